@@ -1,0 +1,170 @@
+//! Polygon triangulation: triangles as they are, quads along the shorter diagonal (as Origami
+//! Simulator does), anything larger (non-convex, with holes, with dangling edges) by a
+//! constrained Delaunay triangulation (spade) of its boundary, keeping the triangles inside.
+
+use crate::faces::Face;
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use std::collections::HashMap;
+
+fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Triangulates one counter-clockwise face. Triangles come out counter-clockwise.
+pub(crate) fn triangulate(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3]>, String> {
+    let o = &face.outer;
+    let mut unique = o.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    let simple = face.inner.is_empty() && unique.len() == o.len();
+    if simple && o.len() == 3 {
+        return Ok(vec![[o[0], o[1], o[2]]]);
+    }
+    if simple && o.len() == 4 {
+        let p: Vec<[f64; 2]> = o.iter().map(|&v| pts[v]).collect();
+        // Diagonal 0–2 needs corners 1 and 3 on opposite sides; likewise 1–3.
+        let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
+        let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
+        let use02 = match (ok02, ok13) {
+            (true, true) => dist(p[0], p[2]) <= dist(p[1], p[3]),
+            (a, _) => a,
+        };
+        return Ok(if use02 {
+            vec![[o[0], o[1], o[2]], [o[0], o[2], o[3]]]
+        } else {
+            vec![[o[1], o[2], o[3]], [o[1], o[3], o[0]]]
+        });
+    }
+    cdt(pts, face)
+}
+
+fn cdt(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3]>, String> {
+    let mut t: ConstrainedDelaunayTriangulation<Point2<f64>> = ConstrainedDelaunayTriangulation::new();
+    let mut handle_of: HashMap<usize, spade::handles::FixedVertexHandle> = HashMap::new();
+    let mut ours: HashMap<usize, usize> = HashMap::new();
+    let loops: Vec<&Vec<usize>> = std::iter::once(&face.outer).chain(face.inner.iter()).collect();
+    for l in &loops {
+        for &v in l.iter() {
+            if handle_of.contains_key(&v) {
+                continue;
+            }
+            let p = pts[v];
+            let h = t
+                .insert(Point2::new(p[0], p[1]))
+                .map_err(|e| format!("vertex {v} cannot be triangulated: {e:?}"))?;
+            if let Some(&other) = ours.get(&h.index()) {
+                if other != v {
+                    return Err(format!("vertices {other} and {v} coincide"));
+                }
+            }
+            ours.insert(h.index(), v);
+            handle_of.insert(v, h);
+        }
+    }
+    for l in &loops {
+        let n = l.len();
+        for i in 0..n {
+            let (a, b) = (handle_of[&l[i]], handle_of[&l[(i + 1) % n]]);
+            if a == b {
+                continue;
+            }
+            if !t.can_add_constraint(a, b) {
+                return Err(format!(
+                    "its boundary edge {}–{} crosses another boundary edge",
+                    l[i],
+                    l[(i + 1) % n]
+                ));
+            }
+            t.add_constraint(a, b);
+        }
+    }
+    // Inside = reachable, without crossing a constraint, from the left side of a loop edge
+    // (every loop has the paper on its left). Exact, unlike a centroid test on slivers.
+    let mut inside_face = vec![false; t.num_all_faces()];
+    let mut stack = Vec::new();
+    for l in &loops {
+        let n = l.len();
+        for i in 0..n {
+            let (a, b) = (handle_of[&l[i]], handle_of[&l[(i + 1) % n]]);
+            if a == b {
+                continue;
+            }
+            if let Some(e) = t.get_edge_from_neighbors(a, b) {
+                if let Some(f) = e.face().as_inner() {
+                    let k = f.fix().index();
+                    if !inside_face[k] {
+                        inside_face[k] = true;
+                        stack.push(f.fix());
+                    }
+                }
+            }
+        }
+    }
+    while let Some(f) = stack.pop() {
+        for e in t.face(f).adjacent_edges() {
+            if e.is_constraint_edge() {
+                continue;
+            }
+            if let Some(g) = e.rev().face().as_inner() {
+                let k = g.fix().index();
+                if !inside_face[k] {
+                    inside_face[k] = true;
+                    stack.push(g.fix());
+                }
+            }
+        }
+    }
+    let mut tris = Vec::new();
+    for f in t.inner_faces() {
+        if !inside_face[f.fix().index()] {
+            continue;
+        }
+        let ids: Vec<usize> = f.vertices().iter().map(|h| ours[&h.fix().index()]).collect();
+        tris.push([ids[0], ids[1], ids[2]]);
+    }
+    if tris.is_empty() {
+        return Err("no triangle lies inside it".into());
+    }
+    Ok(tris)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn total_area(pts: &[[f64; 2]], tris: &[[usize; 3]]) -> f64 {
+        tris.iter()
+            .map(|t| orient(pts[t[0]], pts[t[1]], pts[t[2]]) / 2.0)
+            .sum()
+    }
+
+    #[test]
+    fn quad_takes_the_shorter_diagonal() {
+        let pts = [[0.0, 0.0], [3.0, 0.0], [4.0, 1.0], [1.0, 1.0]];
+        let f = Face { outer: vec![0, 1, 2, 3], inner: vec![] };
+        let t = triangulate(&pts, &f).unwrap();
+        // 1–3 has length √5 < 0–2's √17.
+        assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
+        // A non-convex quad uses the diagonal inside it.
+        let pts = [[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]];
+        let t = triangulate(&pts, &Face { outer: vec![0, 1, 2, 3], inner: vec![] }).unwrap();
+        assert!((total_area(&pts, &t) - 0.5 * 2.0 * 0.5 * 2.0).abs() < 1e-12);
+        assert!(t.iter().all(|tri| tri.contains(&0) && tri.contains(&2)));
+    }
+
+    #[test]
+    fn l_shape_with_a_hole_covers_its_area() {
+        let pts = [
+            [0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [2.0, 2.0], [2.0, 4.0], [0.0, 4.0],
+            [0.5, 0.5], [0.5, 1.5], [1.5, 1.5], [1.5, 0.5],
+        ];
+        let f = Face { outer: vec![0, 1, 2, 3, 4, 5], inner: vec![vec![6, 7, 8, 9]] };
+        let t = triangulate(&pts, &f).unwrap();
+        assert!((total_area(&pts, &t) - (12.0 - 1.0)).abs() < 1e-12);
+        assert!(t.iter().all(|tri| orient(pts[tri[0]], pts[tri[1]], pts[tri[2]]) > 0.0));
+    }
+}
