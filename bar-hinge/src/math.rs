@@ -1,0 +1,330 @@
+//! The constraint math as pure functions, in `f64` ([`f64x`]) for tests and analysis and in
+//! `f32` ([`f32x`]) for the solver: one macro writes both from the same text, so what the
+//! finite-difference tests prove of the one holds for the other.
+//!
+//! Conventions (METHOD.md §2): a crease runs from p3 to p4; face 1 is the triangle on the
+//! left of p3→p4 (it runs p3→p4 counter-clockwise) with wing node p1, face 2 the other with
+//! wing p2. The fold angle θ is 0 flat, positive for a valley (the faces' front sides, where
+//! their normals point, come together), in (−π, π] before unwrapping.
+
+macro_rules! math_impl {
+    ($modname:ident, $f:ty, $V:ty, $doc:expr) => {
+        #[doc = $doc]
+        pub mod $modname {
+            use glam::*;
+
+            /// Vector type of this precision.
+            pub type V = $V;
+
+            /// Unit normal of triangle (a, b, c), counter-clockwise seen from its front.
+            /// Returns zero for a degenerate triangle.
+            #[inline]
+            pub fn face_normal(a: V, b: V, c: V) -> V {
+                (b - a).cross(c - a).normalize_or_zero()
+            }
+
+            /// The fold angle from the two face normals and the unit crease direction ê (p3→p4):
+            /// `atan2(dot(cross(n1, ê), n2), dot(n1, n2))`.
+            #[inline]
+            pub fn fold_angle(n1: V, n2: V, e: V) -> $f {
+                let x = n1.dot(n2).clamp(-1.0, 1.0);
+                let y = n1.cross(e).dot(n2);
+                y.atan2(x)
+            }
+
+            /// Unwraps a new raw angle (in (−π, π]) against the previous step's θ: adds or
+            /// subtracts 2π when the jump exceeds 5 rad, once, exactly as Origami Simulator
+            /// does (a threshold of π would change results on patterns such as the crane).
+            #[inline]
+            pub fn unwrap(raw: $f, previous: $f) -> $f {
+                let tau = 2.0 * (std::f64::consts::PI as $f);
+                let mut diff = raw - previous;
+                if diff < -5.0 {
+                    diff += tau;
+                } else if diff > 5.0 {
+                    diff -= tau;
+                }
+                previous + diff
+            }
+
+            /// θ of a crease from the four node positions (p1, p2 wings; p3→p4 the crease).
+            pub fn fold_angle_of(p1: V, p2: V, p3: V, p4: V) -> $f {
+                let n1 = face_normal(p3, p4, p1);
+                let n2 = face_normal(p4, p3, p2);
+                fold_angle(n1, n2, (p4 - p3).normalize_or_zero())
+            }
+
+            /// Crease geometry: wing heights h1, h2 over the crease line and the projections
+            /// t1, t2 of the wings onto it (0 at p3, 1 at p4). `None` when the crease is
+            /// shorter than `guard` or a wing height is below it (the crease is then skipped
+            /// for that step, as Origami Simulator does with guard 1e-6).
+            #[inline]
+            pub fn crease_geometry(p1: V, p2: V, p3: V, p4: V, guard: $f) -> Option<[$f; 4]> {
+                let e = p4 - p3;
+                let len = e.length();
+                if len < guard {
+                    return None;
+                }
+                let eh = e / len;
+                let v1 = p1 - p3;
+                let v2 = p2 - p3;
+                let proj1 = eh.dot(v1);
+                let proj2 = eh.dot(v2);
+                let h1 = (v1.length_squared() - proj1 * proj1).abs().sqrt();
+                let h2 = (v2.length_squared() - proj2 * proj2).abs().sqrt();
+                if h1 < guard || h2 < guard {
+                    return None;
+                }
+                Some([h1, h2, proj1 / len, proj2 / len])
+            }
+
+            /// ∂θ/∂p for the four nodes (equations 3–6 of the paper), from the normals and
+            /// the crease geometry `[h1, h2, t1, t2]`.
+            #[inline]
+            pub fn fold_angle_gradient(n1: V, n2: V, geo: [$f; 4]) -> [V; 4] {
+                let [h1, h2, t1, t2] = geo;
+                let g1 = n1 / h1;
+                let g2 = n2 / h2;
+                [g1, g2, -(g1 * (1.0 - t1) + g2 * (1.0 - t2)), -(g1 * t1 + g2 * t2)]
+            }
+
+            /// The interior angle at `a` of triangle (a, b, c).
+            #[inline]
+            pub fn corner_angle(a: V, b: V, c: V) -> $f {
+                let u = b - a;
+                let v = c - a;
+                u.cross(v).length().atan2(u.dot(v))
+            }
+
+            /// The three interior angles of triangle (a, b, c), at a, b and c.
+            #[inline]
+            pub fn face_angles(a: V, b: V, c: V) -> [$f; 3] {
+                [corner_angle(a, b, c), corner_angle(b, c, a), corner_angle(c, a, b)]
+            }
+
+            /// ∂α/∂p of the angle at `a` of triangle (a, b, c) with unit normal `n`
+            /// (counter-clockwise), for the nodes a, b and c. `None` when a side at `a` is
+            /// shorter than `guard` (Origami Simulator skips the term, guard 1e-7).
+            #[inline]
+            pub fn corner_angle_gradient(a: V, b: V, c: V, n: V, guard: $f) -> Option<[V; 3]> {
+                let u = b - a;
+                let v = c - a;
+                let lu2 = u.length_squared();
+                let lv2 = v.length_squared();
+                if lu2 < guard * guard || lv2 < guard * guard {
+                    return None;
+                }
+                let gb = -n.cross(u) / lu2;
+                let gc = n.cross(v) / lv2;
+                Some([-(gb + gc), gb, gc])
+            }
+
+            /// The axial (bar) force on node p from its neighbour q: `k (l − l0) l̂`, l̂ the
+            /// unit vector p→q (a stretched bar pulls p towards q).
+            #[inline]
+            pub fn axial_force(p: V, q: V, rest: $f, k: $f) -> V {
+                let d = q - p;
+                let l = d.length();
+                if l == 0.0 {
+                    return V::ZERO;
+                }
+                d * (k * (l - rest) / l)
+            }
+
+            /// Viscous damping on a node from a neighbour: `c (v_neighbour − v)`.
+            #[inline]
+            pub fn damping_force(v: V, v_neighbour: V, c: $f) -> V {
+                (v_neighbour - v) * c
+            }
+
+            /// Bar stiffness `EA / l0`.
+            #[inline]
+            pub fn axial_stiffness(ea: $f, rest: $f) -> $f {
+                ea / rest
+            }
+
+            /// Damping coefficient `2 ζ sqrt(k m)`, mass 1.
+            #[inline]
+            pub fn damping_coefficient(zeta: $f, k: $f) -> $f {
+                2.0 * zeta * k.sqrt()
+            }
+
+            /// Energy of a bar: `½ k (l − l0)²`.
+            #[inline]
+            pub fn bar_energy(p: V, q: V, rest: $f, k: $f) -> $f {
+                let s = (q - p).length() - rest;
+                0.5 * k * s * s
+            }
+        }
+    };
+}
+
+math_impl!(f64x, f64, DVec3, "The constraint math in `f64`.");
+math_impl!(f32x, f32, Vec3, "The constraint math in `f32`, as the solvers run it.");
+
+#[cfg(test)]
+mod tests {
+    use super::f64x::*;
+    use glam::DVec3;
+
+    /// A small deterministic generator (xorshift), so the tests need no extra crate.
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn v(&mut self, s: f64) -> DVec3 {
+            DVec3::new(self.f() - 0.5, self.f() - 0.5, self.f() - 0.5) * s
+        }
+    }
+
+    /// Central difference of a scalar function of one node's position.
+    fn grad_fd(f: &dyn Fn(DVec3) -> f64, p: DVec3, h: f64) -> DVec3 {
+        let mut g = DVec3::ZERO;
+        for k in 0..3 {
+            let mut e = DVec3::ZERO;
+            e[k] = h;
+            g[k] = (f(p + e) - f(p - e)) / (2.0 * h);
+        }
+        g
+    }
+
+    fn rel_err(a: DVec3, b: DVec3) -> f64 {
+        (a - b).length() / b.length().max(a.length()).max(1e-12)
+    }
+
+    /// Random crease configurations: a flat hinge opened to a random fold angle in
+    /// (−179°, 179°), randomly rotated, with random in-plane wing positions and noise.
+    fn random_crease(r: &mut Rng, fold: f64) -> [DVec3; 4] {
+        let p3 = DVec3::ZERO;
+        let p4 = DVec3::new(1.0 + r.f(), 0.0, 0.0);
+        let w1 = DVec3::new(r.f() * 1.4 - 0.2, 0.3 + r.f(), 0.0);
+        let w2 = DVec3::new(r.f() * 1.4 - 0.2, -(0.3 + r.f()), 0.0);
+        // Rotate wing 1 about the x axis by +fold/2 and wing 2 by −fold/2: a valley of `fold`
+        // brings both up (+z).
+        let rot = |p: DVec3, a: f64| DVec3::new(p.x, p.y * a.cos() - p.z * a.sin(), p.y * a.sin() + p.z * a.cos());
+        let p1 = rot(w1, fold / 2.0);
+        let p2 = rot(w2, -fold / 2.0);
+        let q = glam::DQuat::from_axis_angle(r.v(1.0).normalize(), r.f() * 6.0);
+        let t = r.v(3.0);
+        [p1, p2, p3, p4].map(|p| q * p + t)
+    }
+
+    #[test]
+    fn fold_angle_sign_and_value() {
+        let mut r = Rng(7);
+        for fold_deg in [-179.0f64, -120.0, -45.0, -1.0, 0.0, 1.0, 30.0, 90.0, 150.0, 179.0] {
+            let [p1, p2, p3, p4] = random_crease(&mut r, fold_deg.to_radians());
+            let th = fold_angle_of(p1, p2, p3, p4).to_degrees();
+            assert!((th - fold_deg).abs() < 1e-9, "{fold_deg}: got {th}");
+        }
+    }
+
+    #[test]
+    fn fold_angle_gradient_matches_finite_differences() {
+        let mut r = Rng(42);
+        for i in 0..400 {
+            // Folds spread over (−178°, 178°), beyond 90° and near 180° included.
+            let fold = (r.f() * 2.0 - 1.0) * 178f64.to_radians();
+            let mut p = random_crease(&mut r, fold);
+            for x in p.iter_mut() {
+                *x += r.v(0.05);
+            }
+            let n1 = face_normal(p[2], p[3], p[0]);
+            let n2 = face_normal(p[3], p[2], p[1]);
+            let geo = crease_geometry(p[0], p[1], p[2], p[3], 1e-6).unwrap();
+            let g = fold_angle_gradient(n1, n2, geo);
+            let th0 = fold_angle_of(p[0], p[1], p[2], p[3]);
+            for k in 0..4 {
+                let f = |x: DVec3| {
+                    let mut q = p;
+                    q[k] = x;
+                    unwrap(fold_angle_of(q[0], q[1], q[2], q[3]), th0)
+                };
+                let fd = grad_fd(&f, p[k], 1e-6);
+                let e = rel_err(g[k], fd);
+                assert!(e < 1e-5, "case {i} node {} fold {:.1}°: {:?} vs fd {:?} ({e})", k + 1, fold.to_degrees(), g[k], fd);
+            }
+        }
+    }
+
+    #[test]
+    fn corner_angle_gradient_matches_finite_differences() {
+        let mut r = Rng(9);
+        for i in 0..400 {
+            let a = r.v(2.0);
+            let b = a + r.v(2.0) + DVec3::new(0.3, 0.0, 0.0);
+            let c = a + r.v(2.0) + DVec3::new(0.0, 0.3, 0.0);
+            if (b - a).cross(c - a).length() < 0.05 {
+                continue;
+            }
+            let n = face_normal(a, b, c);
+            let g = corner_angle_gradient(a, b, c, n, 1e-7).unwrap();
+            let pts = [a, b, c];
+            for k in 0..3 {
+                let f = |x: DVec3| {
+                    let mut q = pts;
+                    q[k] = x;
+                    corner_angle(q[0], q[1], q[2])
+                };
+                let fd = grad_fd(&f, pts[k], 1e-6);
+                let e = rel_err(g[k], fd);
+                assert!(e < 1e-5, "case {i} node {k}: {:?} vs {:?} ({e})", g[k], fd);
+            }
+        }
+    }
+
+    #[test]
+    fn axial_force_is_minus_energy_gradient() {
+        let mut r = Rng(3);
+        for _ in 0..200 {
+            let p = r.v(2.0);
+            let q = p + r.v(2.0) + DVec3::new(0.5, 0.0, 0.0);
+            let rest = 0.3 + r.f();
+            let k = 1.0 + 10.0 * r.f();
+            let f = axial_force(p, q, rest, k);
+            let fd = -grad_fd(&|x| bar_energy(x, q, rest, k), p, 1e-6);
+            assert!(rel_err(f, fd) < 1e-5);
+            // Newton's third law.
+            let fq = axial_force(q, p, rest, k);
+            assert!((f + fq).length() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn damping_is_relative_velocity() {
+        let v = DVec3::new(1.0, 2.0, 3.0);
+        let w = DVec3::new(-1.0, 0.5, 3.0);
+        assert_eq!(damping_force(v, w, 2.0), DVec3::new(-4.0, -3.0, 0.0));
+        // Rigid translation is not damped.
+        assert_eq!(damping_force(v, v, 2.0), DVec3::ZERO);
+        assert!((damping_coefficient(0.45, 20.0) - 0.9 * 20f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn unwrap_follows_past_pi() {
+        let pi = std::f64::consts::PI;
+        // From 179° a raw reading of −179° is 181°.
+        let th = unwrap((-179f64).to_radians(), 179f64.to_radians());
+        assert!((th.to_degrees() - 181.0).abs() < 1e-9);
+        // Genuine jumps below 5 rad are kept, even past π.
+        assert!((unwrap(1.5, -1.5) - 1.5).abs() < 1e-12);
+        assert!((unwrap(-2.28, 2.0) + 2.28).abs() < 1e-12);
+        // Back from past 180°.
+        let th = unwrap(170f64.to_radians(), 181f64.to_radians());
+        assert!((th.to_degrees() - 170.0).abs() < 1e-9);
+        let _ = pi;
+    }
+
+    #[test]
+    fn degenerate_creases_are_guarded() {
+        let z = DVec3::ZERO;
+        let x = DVec3::X;
+        assert!(crease_geometry(DVec3::Y, -DVec3::Y, z, z, 1e-6).is_none());
+        assert!(crease_geometry(x * 0.5, -DVec3::Y, z, x, 1e-6).is_none(), "wing on the crease line");
+        assert!(corner_angle_gradient(z, z, x, DVec3::Z, 1e-7).is_none());
+    }
+}

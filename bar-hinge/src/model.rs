@@ -1,0 +1,353 @@
+//! The bar-and-hinge model built from a mesh: normalisation, bars, creases, faces and the
+//! per-node incidence lists (CSR) that both solvers gather from.
+
+use crate::math::f64x;
+use crease_mesh::{Assignment, CreasePattern, Mesh};
+use glam::{DVec3, Vec3};
+use serde_json::Value;
+
+/// Compressed per-node lists: node `i`'s items are `items[offsets[i]..offsets[i + 1]]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Csr {
+    /// `n + 1` offsets.
+    pub offsets: Vec<u32>,
+    /// The flat list.
+    pub items: Vec<u32>,
+}
+
+impl Csr {
+    fn build(n: usize, pairs: &[(u32, u32)]) -> Csr {
+        let mut counts = vec![0u32; n + 1];
+        for &(node, _) in pairs {
+            counts[node as usize + 1] += 1;
+        }
+        for i in 0..n {
+            counts[i + 1] += counts[i];
+        }
+        let mut fill = counts.clone();
+        let mut items = vec![0u32; pairs.len()];
+        for &(node, item) in pairs {
+            let k = &mut fill[node as usize];
+            items[*k as usize] = item;
+            *k += 1;
+        }
+        Csr {
+            offsets: counts,
+            items,
+        }
+    }
+
+    /// Node `i`'s items.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.items[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// The longest list.
+    pub fn max_len(&self) -> usize {
+        self.offsets
+            .windows(2)
+            .map(|w| (w[1] - w[0]) as usize)
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// Whether a crease is a mountain/valley fold or a facet crease: they take different
+/// stiffnesses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CreaseKind {
+    /// Mountain or valley: `k_fold`.
+    Fold,
+    /// Facet crease (`F`, `J`, added triangulation edges): `k_facet`.
+    Facet,
+}
+
+/// Per-model options beyond the global parameters.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelOptions {
+    /// Crease stiffness (replacing `k_fold` or `k_facet`) per mesh edge; `None` = the global
+    /// value. Empty = none.
+    pub edge_stiffness: Vec<Option<f32>>,
+    /// Mesh vertices held fixed.
+    pub fixed: Vec<usize>,
+}
+
+impl ModelOptions {
+    /// Reads the custom FOLD fields this project defines:
+    ///
+    /// * `origami:edges_foldStiffness`: one entry per input edge, a number (that crease's
+    ///   stiffness, replacing `k_fold` or `k_facet`) or `null` (the global value);
+    /// * `origami:vertices_fixed`: one entry per input vertex, `true`/`false` (or 1/0): fixed
+    ///   vertices never move.
+    ///
+    /// Errors name the field and the index.
+    pub fn from_pattern(cp: &CreasePattern, mesh: &Mesh) -> Result<ModelOptions, String> {
+        let mut o = ModelOptions::default();
+        if let Some(v) = cp.custom.get("origami:edges_foldStiffness") {
+            let list = v
+                .as_array()
+                .ok_or("origami:edges_foldStiffness is not an array")?;
+            if list.len() != cp.edges.len() {
+                return Err(format!(
+                    "origami:edges_foldStiffness has {} entries but there are {} edges",
+                    list.len(),
+                    cp.edges.len()
+                ));
+            }
+            o.edge_stiffness = vec![None; mesh.edges.len()];
+            for (i, x) in list.iter().enumerate() {
+                let k = match x {
+                    Value::Null => None,
+                    Value::Number(n) => {
+                        let k = n.as_f64().unwrap_or(f64::NAN);
+                        if !k.is_finite() || k < 0.0 {
+                            return Err(format!(
+                                "origami:edges_foldStiffness[{i}] = {k} must be a number >= 0"
+                            ));
+                        }
+                        Some(k as f32)
+                    }
+                    _ => {
+                        return Err(format!(
+                            "origami:edges_foldStiffness[{i}] is not a number or null"
+                        ))
+                    }
+                };
+                for &m in &mesh.edge_map[i] {
+                    o.edge_stiffness[m] = k;
+                }
+            }
+        }
+        if let Some(v) = cp.custom.get("origami:vertices_fixed") {
+            let list = v.as_array().ok_or("origami:vertices_fixed is not an array")?;
+            if list.len() != cp.vertices.len() {
+                return Err(format!(
+                    "origami:vertices_fixed has {} entries but there are {} vertices",
+                    list.len(),
+                    cp.vertices.len()
+                ));
+            }
+            for (i, x) in list.iter().enumerate() {
+                let fixed = match x {
+                    Value::Bool(b) => *b,
+                    Value::Number(n) if n.as_f64() == Some(1.0) => true,
+                    Value::Number(n) if n.as_f64() == Some(0.0) => false,
+                    _ => {
+                        return Err(format!(
+                            "origami:vertices_fixed[{i}] is not true/false (or 1/0)"
+                        ))
+                    }
+                };
+                if fixed {
+                    if let Some(m) = mesh.vertex_map[i] {
+                        o.fixed.push(m);
+                        // Copies made to open a cut move with their original.
+                        for (k, &p) in mesh.vertex_parent.iter().enumerate() {
+                            if p == m && k != m {
+                                o.fixed.push(k);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(o)
+    }
+}
+
+/// The bar-and-hinge model: struct-of-arrays `f32` data with precomputed indices, the same
+/// layout for the CPU solver and the GPU buffers.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Model {
+    /// Rest and starting positions, normalised (centred, radius 1).
+    pub rest: Vec<Vec3>,
+    /// Nodes that never move.
+    pub fixed: Vec<bool>,
+    /// Bar end nodes: one bar per mesh edge, same index.
+    pub bars: Vec<[u32; 2]>,
+    /// Bar rest lengths.
+    pub bar_rest: Vec<f32>,
+    /// Crease nodes `[p1, p2, p3, p4]`: wings of face 1 and 2, then the crease p3→p4.
+    pub creases: Vec<[u32; 4]>,
+    /// Crease faces `[face 1, face 2]` (triangle indices).
+    pub crease_faces: Vec<[u32; 2]>,
+    /// Target angle at 100 %, radians.
+    pub crease_target: Vec<f32>,
+    /// Fold or facet.
+    pub crease_kind: Vec<CreaseKind>,
+    /// Rest length of the crease edge (its stiffness is `l0 · k`).
+    pub crease_rest: Vec<f32>,
+    /// Per-crease stiffness replacing the global `k_fold`/`k_facet`.
+    pub crease_stiffness: Vec<Option<f32>>,
+    /// The mesh edge of each crease.
+    pub crease_edge: Vec<u32>,
+    /// θ at the start (0 from a flat sheet; measured from 3D input).
+    pub crease_theta0: Vec<f32>,
+    /// Triangles.
+    pub faces: Vec<[u32; 3]>,
+    /// Rest interior angles of each triangle, at its three corners.
+    pub face_rest_angles: Vec<[f32; 3]>,
+    /// Per node: `bar << 1 | side` (side 0: the node is `bars[bar][0]`).
+    pub node_bars: Csr,
+    /// Per node: `crease << 2 | role` (role 0: p1, 1: p2, 2: p3, 3: p4).
+    pub node_creases: Csr,
+    /// Per node: `face << 2 | corner`.
+    pub node_faces: Csr,
+    /// Normalisation: model = (x − center) · scale.
+    pub center: DVec3,
+    /// See `center`.
+    pub scale: f64,
+    /// Mesh edge → crease index.
+    pub edge_crease: Vec<Option<u32>>,
+}
+
+/// Why a model could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The mesh has no triangles.
+    #[error("the mesh has no triangles: nothing to fold")]
+    Empty,
+    /// A bar has zero rest length.
+    #[error("bar {bar} (mesh edge between vertices {a} and {b}) has zero length: merge coincident vertices (raise the merge tolerance)")]
+    ZeroLength {
+        /// The bar.
+        bar: usize,
+        /// Its vertices.
+        a: usize,
+        /// See `a`.
+        b: usize,
+    },
+    /// Options name a vertex out of range.
+    #[error("fixed vertex {0} is not a mesh vertex")]
+    BadFixed(usize),
+}
+
+impl Model {
+    /// Builds the model from a mesh.
+    pub fn new(mesh: &Mesh, options: &ModelOptions) -> Result<Model, ModelError> {
+        if mesh.triangles.is_empty() {
+            return Err(ModelError::Empty);
+        }
+        let pts: Vec<DVec3> = mesh.vertices.iter().map(|p| DVec3::from_array(*p)).collect();
+        let (lo, hi) = pts.iter().fold(
+            (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let center = (lo + hi) / 2.0;
+        let radius = pts
+            .iter()
+            .map(|p| (*p - center).length())
+            .fold(0.0, f64::max);
+        let scale = if radius > 0.0 { 1.0 / radius } else { 1.0 };
+        let norm: Vec<DVec3> = pts.iter().map(|p| (*p - center) * scale).collect();
+        let n = norm.len();
+        let mut m = Model {
+            rest: norm.iter().map(|p| p.as_vec3()).collect(),
+            fixed: vec![false; n],
+            center,
+            scale,
+            ..Default::default()
+        };
+        for &f in &options.fixed {
+            if f >= n {
+                return Err(ModelError::BadFixed(f));
+            }
+            m.fixed[f] = true;
+        }
+        m.edge_crease = vec![None; mesh.edges.len()];
+        for (i, e) in mesh.edges.iter().enumerate() {
+            let [a, b] = e.vertices;
+            let len = (norm[a] - norm[b]).length();
+            if len <= 0.0 {
+                return Err(ModelError::ZeroLength { bar: i, a, b });
+            }
+            m.bars.push([a as u32, b as u32]);
+            m.bar_rest.push(len as f32);
+            let Some(right) = e.right else { continue };
+            let kind = match e.assignment {
+                Assignment::Mountain | Assignment::Valley => CreaseKind::Fold,
+                Assignment::Flat | Assignment::Join => CreaseKind::Facet,
+                Assignment::Border | Assignment::Unassigned | Assignment::Cut => continue,
+            };
+            let Some(target) = e.target else { continue };
+            let wing = |t: usize| {
+                mesh.triangles[t]
+                    .iter()
+                    .copied()
+                    .find(|&v| v != a && v != b)
+                    .unwrap_or(a)
+            };
+            let (p1, p2) = (wing(e.left), wing(right));
+            let target = (target.to_radians()) as f32;
+            let theta0 = f64x::fold_angle_of(norm[p1], norm[p2], norm[a], norm[b]);
+            // A crease folded flat (±180°) reads ±π either way: take the branch nearest
+            // its target, so a flat-folded valley starts at +π and a mountain at −π.
+            let pi = std::f64::consts::PI;
+            let theta0 = if theta0.abs() > pi - 1e-6 && target != 0.0 {
+                pi * (target as f64).signum()
+            } else {
+                theta0
+            };
+            m.edge_crease[i] = Some(m.creases.len() as u32);
+            m.creases.push([p1 as u32, p2 as u32, a as u32, b as u32]);
+            m.crease_faces.push([e.left as u32, right as u32]);
+            m.crease_target.push(target);
+            m.crease_kind.push(kind);
+            m.crease_rest.push(len as f32);
+            m.crease_stiffness
+                .push(options.edge_stiffness.get(i).copied().flatten());
+            m.crease_edge.push(i as u32);
+            m.crease_theta0.push(theta0 as f32);
+        }
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| norm[i]);
+            let ang = f64x::face_angles(a, b, c);
+            m.faces.push(t.map(|i| i as u32));
+            m.face_rest_angles.push(ang.map(|x| x as f32));
+        }
+        let mut pairs = Vec::new();
+        for (i, b) in m.bars.iter().enumerate() {
+            pairs.push((b[0], (i as u32) << 1));
+            pairs.push((b[1], (i as u32) << 1 | 1));
+        }
+        m.node_bars = Csr::build(n, &pairs);
+        pairs.clear();
+        for (i, c) in m.creases.iter().enumerate() {
+            for (role, &node) in c.iter().enumerate() {
+                pairs.push((node, (i as u32) << 2 | role as u32));
+            }
+        }
+        m.node_creases = Csr::build(n, &pairs);
+        pairs.clear();
+        for (i, f) in m.faces.iter().enumerate() {
+            for (corner, &node) in f.iter().enumerate() {
+                pairs.push((node, (i as u32) << 2 | corner as u32));
+            }
+        }
+        m.node_faces = Csr::build(n, &pairs);
+        Ok(m)
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.rest.len()
+    }
+
+    /// The shortest bar's rest length.
+    pub fn min_bar(&self) -> f32 {
+        self.bar_rest.iter().copied().fold(f32::MAX, f32::min)
+    }
+
+    /// The time step for these parameters: `Δt = 0.9 / (2π ω_max)`, `ω_max = sqrt(EA / l0_min)`
+    /// (mass 1; the shortest bar sets it).
+    pub fn dt(&self, params: &crate::Params) -> f32 {
+        let w = (params.axial_stiffness as f64 / self.min_bar() as f64).sqrt();
+        (0.9 / (2.0 * std::f64::consts::PI * w)) as f32
+    }
+
+    /// Model coordinates back to the input's units and frame.
+    pub fn to_input(&self, p: Vec3) -> [f64; 3] {
+        (p.as_dvec3() / self.scale + self.center).to_array()
+    }
+}

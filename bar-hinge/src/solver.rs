@@ -1,0 +1,590 @@
+//! The CPU reference solver: the paper's explicit step, gather-only, multi-threaded over
+//! elements and nodes with rayon where the model is large enough to pay for it.
+
+use crate::math::f32x;
+use crate::model::{CreaseKind, Model};
+use crate::Params;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Guard below which a crease (length or wing height) is skipped for a step (model units).
+pub const CREASE_GUARD: f32 = 1e-6;
+/// Guard below which a face-angle term (a side at the corner) is skipped.
+pub const FACE_GUARD: f32 = 1e-7;
+/// Models with at least this many nodes run the step's loops on the rayon pool; smaller ones
+/// run on one thread, where the pool's dispatch would cost more than the work.
+pub const PARALLEL_THRESHOLD: usize = 4096;
+
+/// The solver's state: what a step reads and writes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Node positions, model units.
+    pub pos: Vec<Vec3>,
+    /// Node velocities.
+    pub vel: Vec<Vec3>,
+    /// Unwrapped fold angle of each crease, radians.
+    pub theta: Vec<f32>,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+/// Why stepping stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolverError {
+    /// Positions or velocities became NaN or infinite, or exploded.
+    #[error("the simulation diverged after {steps} steps ({why}); lower the axial stiffness or the fold stiffness, raise the damping, or refine skinny triangles (smallest bar {min_bar:.3e} of the model radius)")]
+    Diverged {
+        /// Steps taken when it was detected.
+        steps: u64,
+        /// What was seen.
+        why: String,
+        /// The shortest bar, for the hint.
+        min_bar: f32,
+    },
+    /// A parameter is out of its domain.
+    #[error("invalid parameter: {0}")]
+    BadParams(String),
+    /// A node index is out of range.
+    #[error("node {0} does not exist")]
+    BadNode(usize),
+}
+
+/// When [`CpuSolver::until_converged`] stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Convergence {
+    /// Steps between checks. Default 100.
+    pub check_every: u64,
+    /// Give up after this many steps (not an error). Default 200,000.
+    pub max_steps: u64,
+    /// Converged when the largest node speed is below this (model radii per unit time)…
+    /// Default 1e-4.
+    pub max_speed: f32,
+    /// …and the global error changed by less than this (percentage points) since the last
+    /// check… Default 1e-4.
+    pub max_error_change: f32,
+    /// …for this many consecutive checks. Default 3.
+    pub consecutive: u32,
+}
+
+impl Convergence {
+    /// The defaults.
+    pub const DEFAULT: Convergence = Convergence {
+        check_every: 100,
+        max_steps: 200_000,
+        max_speed: 1e-4,
+        max_error_change: 1e-4,
+        consecutive: 3,
+    };
+
+    /// Sets the step budget.
+    pub fn with_max_steps(mut self, n: u64) -> Self {
+        self.max_steps = n;
+        self
+    }
+}
+
+impl Default for Convergence {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// What [`CpuSolver::until_converged`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConvergenceReport {
+    /// Steps taken by this call.
+    pub steps: u64,
+    /// Whether the criterion was met (false: the step budget ran out first).
+    pub converged: bool,
+}
+
+/// Energies of the current state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energy {
+    /// Σ ½ m v².
+    pub kinetic: f64,
+    /// Σ ½ k (l − l0)² over bars.
+    pub axial: f64,
+    /// Σ ½ k (θ − θ_target)² over creases.
+    pub crease: f64,
+    /// Σ ½ k_face (α − α0)² over face angles.
+    pub face: f64,
+}
+
+impl Energy {
+    /// Kinetic plus potential.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.axial + self.crease + self.face
+    }
+}
+
+/// Coefficients derived from the parameters, per element.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Coefficients {
+    pub dt: f32,
+    pub bar_k: Vec<f32>,
+    pub bar_c: Vec<f32>,
+    pub crease_k: Vec<f32>,
+    pub crease_target: Vec<f32>,
+    pub face_k: f32,
+}
+
+impl Coefficients {
+    pub fn new(model: &Model, p: &Params) -> Coefficients {
+        let factor = p.fold_percent / 100.0;
+        Coefficients {
+            dt: model.dt(p),
+            bar_k: model
+                .bar_rest
+                .iter()
+                .map(|&l| f32x::axial_stiffness(p.axial_stiffness, l))
+                .collect(),
+            bar_c: model
+                .bar_rest
+                .iter()
+                .map(|&l| {
+                    f32x::damping_coefficient(p.damping, f32x::axial_stiffness(p.axial_stiffness, l))
+                })
+                .collect(),
+            crease_k: (0..model.creases.len())
+                .map(|i| {
+                    let k = model.crease_stiffness[i].unwrap_or(match model.crease_kind[i] {
+                        CreaseKind::Fold => p.fold_stiffness,
+                        CreaseKind::Facet => p.facet_stiffness,
+                    });
+                    model.crease_rest[i] * k
+                })
+                .collect(),
+            crease_target: model.crease_target.iter().map(|&t| t * factor).collect(),
+            face_k: p.face_stiffness,
+        }
+    }
+}
+
+/// The CPU solver.
+pub struct CpuSolver {
+    model: Model,
+    params: Params,
+    coef: Coefficients,
+    state: State,
+    fixed: Vec<bool>,
+    pool: Option<rayon::ThreadPool>,
+    // Per-step scratch.
+    normals: Vec<Vec3>,
+    face_force: Vec<[Vec3; 3]>,
+    crease_force: Vec<[Vec3; 4]>,
+    bar_force: Vec<Vec3>,
+    skipped_creases: u64,
+}
+
+/// Runs `f(i, &mut out[i])` for every element, on the pool when `par`.
+#[inline]
+fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Send) {
+    if par {
+        out.par_iter_mut()
+            .with_min_len(1024)
+            .enumerate()
+            .for_each(|(i, x)| f(i, x));
+    } else {
+        for (i, x) in out.iter_mut().enumerate() {
+            f(i, x);
+        }
+    }
+}
+
+impl CpuSolver {
+    /// A solver at the model's starting state (velocities 0, θ as measured), on rayon's
+    /// global pool.
+    pub fn new(model: Model, params: Params) -> Result<CpuSolver, SolverError> {
+        params.validate().map_err(SolverError::BadParams)?;
+        let coef = Coefficients::new(&model, &params);
+        let n = model.nodes();
+        let state = State {
+            pos: model.rest.clone(),
+            vel: vec![Vec3::ZERO; n],
+            theta: model.crease_theta0.clone(),
+            steps: 0,
+        };
+        Ok(CpuSolver {
+            fixed: model.fixed.clone(),
+            normals: vec![Vec3::ZERO; model.faces.len()],
+            face_force: vec![[Vec3::ZERO; 3]; model.faces.len()],
+            crease_force: vec![[Vec3::ZERO; 4]; model.creases.len()],
+            bar_force: vec![Vec3::ZERO; model.bars.len()],
+            model,
+            params,
+            coef,
+            state,
+            pool: None,
+            skipped_creases: 0,
+        })
+    }
+
+    /// Runs on a dedicated pool of `threads` threads (results are bit-identical for any
+    /// count: every sum is gathered in the same order).
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        self.pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build()
+            .ok();
+        self
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The parameters in force.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Replaces the state (e.g. to continue from a saved or GPU state).
+    pub fn set_state(&mut self, state: State) {
+        self.state = state;
+    }
+
+    /// The time step in force.
+    pub fn dt(&self) -> f32 {
+        self.coef.dt
+    }
+
+    /// Crease-steps skipped by the guards (a collapsed crease is skipped for that step).
+    pub fn skipped_creases(&self) -> u64 {
+        self.skipped_creases
+    }
+
+    /// Changes the parameters between steps (targets, stiffnesses, damping and Δt follow).
+    pub fn set_params(&mut self, params: Params) -> Result<(), SolverError> {
+        params.validate().map_err(SolverError::BadParams)?;
+        self.params = params;
+        self.coef = Coefficients::new(&self.model, &params);
+        Ok(())
+    }
+
+    /// Changes only the fold percent.
+    pub fn set_fold_percent(&mut self, percent: f32) -> Result<(), SolverError> {
+        let p = self.params.with_fold_percent(percent);
+        self.set_params(p)
+    }
+
+    /// Holds a node fixed (velocity zero) or releases it. Nodes fixed by the model stay so.
+    pub fn set_fixed(&mut self, node: usize, fixed: bool) -> Result<(), SolverError> {
+        if node >= self.fixed.len() {
+            return Err(SolverError::BadNode(node));
+        }
+        self.fixed[node] = fixed || self.model.fixed[node];
+        if self.fixed[node] {
+            self.state.vel[node] = Vec3::ZERO;
+        }
+        Ok(())
+    }
+
+    /// Moves a node (dragging): it is held there, fixed, until [`Self::set_fixed`] releases it.
+    pub fn drag_node(&mut self, node: usize, to: Vec3) -> Result<(), SolverError> {
+        self.set_fixed(node, true)?;
+        self.state.pos[node] = to;
+        Ok(())
+    }
+
+    /// Takes `n` steps, then checks for divergence.
+    pub fn step(&mut self, n: u64) -> Result<(), SolverError> {
+        if let Some(pool) = self.pool.take() {
+            pool.install(|| {
+                for _ in 0..n {
+                    self.step_once();
+                }
+            });
+            self.pool = Some(pool);
+        } else {
+            for _ in 0..n {
+                self.step_once();
+            }
+        }
+        self.check()
+    }
+
+    fn check(&self) -> Result<(), SolverError> {
+        let mut worst: f32 = 0.0;
+        for (p, v) in self.state.pos.iter().zip(&self.state.vel) {
+            if !p.is_finite() || !v.is_finite() {
+                return Err(self.diverged("a position or velocity became NaN or infinite".into()));
+            }
+            worst = worst.max(p.length());
+        }
+        if worst > 1e3 {
+            return Err(self.diverged(format!(
+                "a node is {worst:.1e} model radii from the centre"
+            )));
+        }
+        Ok(())
+    }
+
+    fn diverged(&self, why: String) -> SolverError {
+        SolverError::Diverged {
+            steps: self.state.steps,
+            why,
+            min_bar: self.model.min_bar(),
+        }
+    }
+
+    /// One explicit step: normals and face-angle forces per face → fold angles, crease
+    /// geometry and crease forces per crease → bar forces per bar → per node, gather the
+    /// forces, then `v += F Δt / m`, `p += v Δt`.
+    pub fn step_once(&mut self) {
+        let par = self.model.nodes() >= PARALLEL_THRESHOLD;
+        let m = &self.model;
+        let c = &self.coef;
+        let pos = &self.state.pos;
+        let vel = &self.state.vel;
+
+        // Faces: normals and the face-angle forces on their three nodes.
+        let normals = &mut self.normals;
+        each(par, normals, |f, n| {
+            let [a, b, cc] = m.faces[f];
+            *n = f32x::face_normal(pos[a as usize], pos[b as usize], pos[cc as usize]);
+        });
+        let normals = &self.normals;
+        let kf = c.face_k;
+        each(par, &mut self.face_force, |f, out| {
+            *out = face_forces(m, pos, normals[f], f, kf);
+        });
+
+        // Creases: θ (unwrapped), geometry and forces on the four nodes.
+        let skipped = std::sync::atomic::AtomicU64::new(0);
+        let theta = &mut self.state.theta;
+        let crease_force = &mut self.crease_force;
+        let work = |i: usize, th: &mut f32, out: &mut [Vec3; 4]| {
+            let [p1, p2, p3, p4] = m.creases[i].map(|x| pos[x as usize]);
+            let [f1, f2] = m.crease_faces[i];
+            let (n1, n2) = (normals[f1 as usize], normals[f2 as usize]);
+            let e = p4 - p3;
+            let len = e.length();
+            if len < CREASE_GUARD {
+                *out = [Vec3::ZERO; 4];
+                skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                return;
+            }
+            let raw = f32x::fold_angle(n1, n2, e / len);
+            *th = f32x::unwrap(raw, *th);
+            match f32x::crease_geometry(p1, p2, p3, p4, CREASE_GUARD) {
+                None => {
+                    *out = [Vec3::ZERO; 4];
+                    skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
+                Some(geo) => {
+                    let g = f32x::fold_angle_gradient(n1, n2, geo);
+                    let mag = c.crease_k[i] * (c.crease_target[i] - *th);
+                    *out = g.map(|x| x * mag);
+                }
+            }
+        };
+        if par {
+            theta
+                .par_iter_mut()
+                .zip(crease_force.par_iter_mut())
+                .with_min_len(1024)
+                .enumerate()
+                .for_each(|(i, (th, out))| work(i, th, out));
+        } else {
+            for (i, (th, out)) in theta.iter_mut().zip(crease_force.iter_mut()).enumerate() {
+                work(i, th, out);
+            }
+        }
+        self.skipped_creases += skipped.into_inner();
+
+        // Bars: force on their first node (the second takes the opposite).
+        each(par, &mut self.bar_force, |b, out| {
+            let [i, j] = m.bars[b].map(|x| x as usize);
+            *out = f32x::axial_force(pos[i], pos[j], m.bar_rest[b], c.bar_k[b])
+                + f32x::damping_force(vel[i], vel[j], c.bar_c[b]);
+        });
+
+        // Nodes: gather, integrate.
+        let dt = c.dt;
+        let (face_force, crease_force, bar_force) = (&self.face_force, &self.crease_force, &self.bar_force);
+        let fixed = &self.fixed;
+        let update = |i: usize, p: &mut Vec3, v: &mut Vec3| {
+            if fixed[i] {
+                *v = Vec3::ZERO;
+                return;
+            }
+            let f = node_force(m, i, bar_force, crease_force, face_force);
+            *v += f * dt;
+            *p += *v * dt;
+        };
+        let (pos, vel) = (&mut self.state.pos, &mut self.state.vel);
+        if par {
+            pos.par_iter_mut()
+                .zip(vel.par_iter_mut())
+                .with_min_len(1024)
+                .enumerate()
+                .for_each(|(i, (p, v))| update(i, p, v));
+        } else {
+            for (i, (p, v)) in pos.iter_mut().zip(vel.iter_mut()).enumerate() {
+                update(i, p, v);
+            }
+        }
+        self.state.steps += 1;
+    }
+
+    /// Steps until the [`Convergence`] criterion holds or `max_steps` run out.
+    pub fn until_converged(&mut self, crit: &Convergence) -> Result<ConvergenceReport, SolverError> {
+        let start = self.state.steps;
+        let mut calm = 0;
+        let mut last_error = self.global_error_percent();
+        while self.state.steps - start < crit.max_steps {
+            let n = crit.check_every.min(crit.max_steps - (self.state.steps - start)).max(1);
+            self.step(n)?;
+            let speed = self.state.vel.iter().map(|v| v.length()).fold(0.0, f32::max);
+            let err = self.global_error_percent();
+            if speed < crit.max_speed && (err - last_error).abs() < crit.max_error_change {
+                calm += 1;
+                if calm >= crit.consecutive {
+                    return Ok(ConvergenceReport { steps: self.state.steps - start, converged: true });
+                }
+            } else {
+                calm = 0;
+            }
+            last_error = err;
+        }
+        Ok(ConvergenceReport { steps: self.state.steps - start, converged: false })
+    }
+
+    /// Per-node strain: the mean of |ε| = |l − l0| / l0 over the node's bars.
+    pub fn node_strain(&self) -> Vec<f32> {
+        node_strain(&self.model, &self.state.pos)
+    }
+
+    /// Global error: the mean node strain, in percent.
+    pub fn global_error_percent(&self) -> f32 {
+        let s = self.node_strain();
+        100.0 * s.iter().sum::<f32>() / s.len().max(1) as f32
+    }
+
+    /// Energies of the current state (f64 sums).
+    pub fn energy(&self) -> Energy {
+        energy(&self.model, &self.coef, &self.state)
+    }
+
+    /// RMS difference, degrees, between each driven crease's θ and its target × percent.
+    pub fn fold_angle_rms_error_deg(&self) -> f64 {
+        let n = self.state.theta.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let s: f64 = self
+            .state
+            .theta
+            .iter()
+            .zip(&self.coef.crease_target)
+            .map(|(t, g)| ((t - g) as f64).powi(2))
+            .sum();
+        (s / n as f64).sqrt().to_degrees()
+    }
+
+    /// Positions in the input's units and frame.
+    pub fn positions_in_input_units(&self) -> Vec<[f64; 3]> {
+        self.state.pos.iter().map(|p| self.model.to_input(*p)).collect()
+    }
+}
+
+/// Face-angle forces of face `f` on its three nodes, from its unit normal.
+#[inline]
+pub(crate) fn face_forces(m: &Model, pos: &[Vec3], n: Vec3, f: usize, k: f32) -> [Vec3; 3] {
+    let idx = m.faces[f];
+    let p = idx.map(|x| pos[x as usize]);
+    let rest = m.face_rest_angles[f];
+    let mut out = [Vec3::ZERO; 3];
+    for corner in 0..3 {
+        let (a, b, c) = (p[corner], p[(corner + 1) % 3], p[(corner + 2) % 3]);
+        let Some(g) = f32x::corner_angle_gradient(a, b, c, n, FACE_GUARD) else { continue };
+        let alpha = f32x::corner_angle(a, b, c);
+        let s = k * (rest[corner] - alpha);
+        out[corner] += g[0] * s;
+        out[(corner + 1) % 3] += g[1] * s;
+        out[(corner + 2) % 3] += g[2] * s;
+    }
+    out
+}
+
+/// Gathers node `i`'s total force from the per-element forces, in CSR order.
+#[inline]
+pub(crate) fn node_force(
+    m: &Model,
+    i: usize,
+    bar_force: &[Vec3],
+    crease_force: &[[Vec3; 4]],
+    face_force: &[[Vec3; 3]],
+) -> Vec3 {
+    let mut f = Vec3::ZERO;
+    for &item in m.node_bars.of(i) {
+        let b = (item >> 1) as usize;
+        if item & 1 == 0 {
+            f += bar_force[b];
+        } else {
+            f -= bar_force[b];
+        }
+    }
+    for &item in m.node_creases.of(i) {
+        f += crease_force[(item >> 2) as usize][(item & 3) as usize];
+    }
+    for &item in m.node_faces.of(i) {
+        f += face_force[(item >> 2) as usize][(item & 3) as usize];
+    }
+    f
+}
+
+/// Per-node strain of positions `pos`.
+pub fn node_strain(m: &Model, pos: &[Vec3]) -> Vec<f32> {
+    (0..m.nodes())
+        .map(|i| {
+            let list = m.node_bars.of(i);
+            if list.is_empty() {
+                return 0.0;
+            }
+            let s: f32 = list
+                .iter()
+                .map(|&item| {
+                    let b = (item >> 1) as usize;
+                    let [x, y] = m.bars[b];
+                    let l = (pos[y as usize] - pos[x as usize]).length();
+                    ((l - m.bar_rest[b]) / m.bar_rest[b]).abs()
+                })
+                .sum();
+            s / list.len() as f32
+        })
+        .collect()
+}
+
+pub(crate) fn energy(m: &Model, c: &Coefficients, s: &State) -> Energy {
+    let mut e = Energy::default();
+    for v in &s.vel {
+        e.kinetic += 0.5 * v.length_squared() as f64;
+    }
+    for (b, &[i, j]) in m.bars.iter().enumerate() {
+        e.axial += f32x::bar_energy(s.pos[i as usize], s.pos[j as usize], m.bar_rest[b], c.bar_k[b]) as f64;
+    }
+    for (i, &th) in s.theta.iter().enumerate() {
+        // θ of the current positions, on the branch of the last step's θ.
+        let [p1, p2, p3, p4] = m.creases[i].map(|x| s.pos[x as usize]);
+        let th = f32x::unwrap(f32x::fold_angle_of(p1, p2, p3, p4), th);
+        let d = (th - c.crease_target[i]) as f64;
+        e.crease += 0.5 * c.crease_k[i] as f64 * d * d;
+    }
+    for (f, idx) in m.faces.iter().enumerate() {
+        let [a, b, cc] = idx.map(|x| s.pos[x as usize]);
+        let ang = f32x::face_angles(a, b, cc);
+        for k in 0..3 {
+            let d = (ang[k] - m.face_rest_angles[f][k]) as f64;
+            e.face += 0.5 * c.face_k as f64 * d * d;
+        }
+    }
+    e
+}
