@@ -53,5 +53,5 @@ pub use model::{Csr, CreaseKind, Model, ModelError, ModelOptions};
 pub use params::Params;
 pub use solver::{
     node_strain, Convergence, ConvergenceReport, CpuSolver, Energy, SolverError, State,
-    CREASE_GUARD, FACE_GUARD, PARALLEL_THRESHOLD,
+    CREASE_GUARD, FACE_GUARD, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS, PARALLEL_THRESHOLD,
 };

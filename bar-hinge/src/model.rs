@@ -182,7 +182,8 @@ pub struct Model {
     pub crease_stiffness: Vec<Option<f32>>,
     /// The mesh edge of each crease.
     pub crease_edge: Vec<u32>,
-    /// θ at the start (0 from a flat sheet; measured from 3D input).
+    /// θ measured on the starting positions (0 from a flat sheet), in (−π, π]; see
+    /// [`Model::initial_theta`] for the branch a solver starts on.
     pub crease_theta0: Vec<f32>,
     /// Triangles.
     pub faces: Vec<[u32; 3]>,
@@ -281,14 +282,6 @@ impl Model {
             let (p1, p2) = (wing(e.left), wing(right));
             let target = (target.to_radians()) as f32;
             let theta0 = f64x::fold_angle_of(norm[p1], norm[p2], norm[a], norm[b]);
-            // A crease folded flat (±180°) reads ±π either way: take the branch nearest
-            // its target, so a flat-folded valley starts at +π and a mountain at −π.
-            let pi = std::f64::consts::PI;
-            let theta0 = if theta0.abs() > pi - 1e-6 && target != 0.0 {
-                pi * (target as f64).signum()
-            } else {
-                theta0
-            };
             m.edge_crease[i] = Some(m.creases.len() as u32);
             m.creases.push([p1 as u32, p2 as u32, a as u32, b as u32]);
             m.crease_faces.push([e.left as u32, right as u32]);
@@ -327,6 +320,26 @@ impl Model {
         }
         m.node_faces = Csr::build(n, &pairs);
         Ok(m)
+    }
+
+    /// The θ a solver starts from at `fold_percent`: the measured angle, except that a
+    /// crease folded flat (within 1e-4 rad of ±π, where both branches read the same) takes
+    /// the branch nearest its target × percent, so a flat-folded valley starts at +π and a
+    /// mountain at −π.
+    pub fn initial_theta(&self, fold_percent: f32) -> Vec<f32> {
+        let pi = std::f32::consts::PI;
+        self.crease_theta0
+            .iter()
+            .zip(&self.crease_target)
+            .map(|(&th, &t)| {
+                let goal = t * fold_percent / 100.0;
+                if th.abs() > pi - 1e-4 && goal != 0.0 {
+                    pi * goal.signum()
+                } else {
+                    th
+                }
+            })
+            .collect()
     }
 
     /// Number of nodes.

@@ -15,6 +15,13 @@ pub const FACE_GUARD: f32 = 1e-7;
 /// run on one thread, where the pool's dispatch would cost more than the work.
 pub const PARALLEL_THRESHOLD: usize = 4096;
 
+/// Divergence: a node farther than this from the centre (model radii; the model starts
+/// within 1).
+pub const MAX_RADIUS: f32 = 100.0;
+/// Divergence: a global error (mean bar strain) above this, in percent. Origami Simulator's
+/// own runs stay below a few percent; 50 % means the mesh has blown apart.
+pub const MAX_GLOBAL_ERROR_PERCENT: f32 = 50.0;
+
 /// The solver's state: what a step reads and writes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -31,7 +38,9 @@ pub struct State {
 /// Why stepping stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolverError {
-    /// Positions or velocities became NaN or infinite, or exploded.
+    /// Positions or velocities became NaN or infinite, a node flew off ([`MAX_RADIUS`]) or
+    /// the bars stretched beyond [`MAX_GLOBAL_ERROR_PERCENT`]. Checked after every
+    /// [`CpuSolver::step`] call.
     #[error("the simulation diverged after {steps} steps ({why}); lower the axial stiffness or the fold stiffness, raise the damping, or refine skinny triangles (smallest bar {min_bar:.3e} of the model radius)")]
     Diverged {
         /// Steps taken when it was detected.
@@ -202,7 +211,7 @@ impl CpuSolver {
         let state = State {
             pos: model.rest.clone(),
             vel: vec![Vec3::ZERO; n],
-            theta: model.crease_theta0.clone(),
+            theta: model.initial_theta(params.fold_percent),
             steps: 0,
         };
         Ok(CpuSolver {
@@ -318,9 +327,15 @@ impl CpuSolver {
             }
             worst = worst.max(p.length());
         }
-        if worst > 1e3 {
+        if worst > MAX_RADIUS {
             return Err(self.diverged(format!(
                 "a node is {worst:.1e} model radii from the centre"
+            )));
+        }
+        let err = self.global_error_percent();
+        if err > MAX_GLOBAL_ERROR_PERCENT {
+            return Err(self.diverged(format!(
+                "the bars are stretched by {err:.0} % on average"
             )));
         }
         Ok(())

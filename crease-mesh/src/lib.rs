@@ -359,8 +359,14 @@ fn from_graph(cp: &CreasePattern, options: &MeshOptions, file: &str) -> Result<M
     let mut tris = Vec::new();
     let mut tri_face = Vec::new();
     let mut nfaces = 0;
+    let mut nbrs: Vec<Vec<usize>> = vec![Vec::new(); pts.len()];
+    for e in &g.edges {
+        nbrs[e.a].push(e.b);
+        nbrs[e.b].push(e.a);
+    }
+    let continues = |a: usize, b: usize| continues_edge(&pts, &nbrs, a, b) || continues_edge(&pts, &nbrs, b, a);
     for f in &traced.faces {
-        match triangulate::triangulate(&pts, f) {
+        match triangulate::triangulate(&pts, f, &continues) {
             Ok(t) => {
                 tri_face.extend(std::iter::repeat_n(nfaces, t.len()));
                 tris.extend(t);
@@ -376,6 +382,18 @@ fn from_graph(cp: &CreasePattern, options: &MeshOptions, file: &str) -> Result<M
     report.faces = nfaces;
     let rest: Vec<[f64; 3]> = pts.iter().map(|p| [p[0], p[1], 0.0]).collect();
     assemble(rest, tris, tri_face, &g.edges, vertex_map, cp.edges.len(), false, report, file)
+}
+
+/// Whether segment a→b continues, straight through a, an edge (w, a) that arrives at a
+/// from the other side (within 1e-6 rad).
+fn continues_edge(pts: &[[f64; 2]], nbrs: &[Vec<usize>], a: usize, b: usize) -> bool {
+    let d = [pts[b][0] - pts[a][0], pts[b][1] - pts[a][1]];
+    nbrs[a].iter().any(|&w| {
+        let u = [pts[a][0] - pts[w][0], pts[a][1] - pts[w][1]];
+        let cr = u[0] * d[1] - u[1] * d[0];
+        let dt = u[0] * d[0] + u[1] * d[1];
+        dt > 0.0 && cr.abs() <= 1e-6 * dt
+    })
 }
 
 fn newell(pts: &[[f64; 3]], cycle: &[usize]) -> [f64; 3] {
@@ -460,7 +478,7 @@ fn from_faces(cp: &CreasePattern, file: &str, keep_orientation: bool) -> Result<
             report.warnings.push(format!("{file}: faces_vertices[{fi}] intersects itself"));
         }
         let lf = faces::Face { outer: (0..f.len()).collect(), inner: Vec::new() };
-        match triangulate::triangulate(&local, &lf) {
+        match triangulate::triangulate(&local, &lf, &|_, _| false) {
             Ok(t) => {
                 for tri in t {
                     tris.push(tri.map(|k| f[k]));

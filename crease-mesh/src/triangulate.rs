@@ -15,7 +15,16 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// Triangulates one counter-clockwise face. Triangles come out counter-clockwise.
-pub(crate) fn triangulate(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3]>, String> {
+///
+/// `continues(a, b)` tells whether the diagonal a–b would continue an existing edge straight
+/// through a or b: it breaks the tie between the two equal diagonals of a square or
+/// rectangle, where paper folds along the continuation of its creases (the square base's
+/// missing diagonal, for example).
+pub(crate) fn triangulate(
+    pts: &[[f64; 2]],
+    face: &Face,
+    continues: &dyn Fn(usize, usize) -> bool,
+) -> Result<Vec<[usize; 3]>, String> {
     let o = &face.outer;
     let mut unique = o.clone();
     unique.sort_unstable();
@@ -30,7 +39,14 @@ pub(crate) fn triangulate(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3
         let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
         let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
         let use02 = match (ok02, ok13) {
-            (true, true) => dist(p[0], p[2]) <= dist(p[1], p[3]),
+            (true, true) => {
+                let (d02, d13) = (dist(p[0], p[2]), dist(p[1], p[3]));
+                if (d02 - d13).abs() <= 1e-9 * d02.max(d13) {
+                    !(continues(o[1], o[3]) && !continues(o[0], o[2]))
+                } else {
+                    d02 < d13
+                }
+            }
             (a, _) => a,
         };
         return Ok(if use02 {
@@ -146,13 +162,20 @@ mod tests {
     fn quad_takes_the_shorter_diagonal() {
         let pts = [[0.0, 0.0], [3.0, 0.0], [4.0, 1.0], [1.0, 1.0]];
         let f = Face { outer: vec![0, 1, 2, 3], inner: vec![] };
-        let t = triangulate(&pts, &f).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false).unwrap();
         // 1–3 has length √5 < 0–2's √17.
         assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
         // A non-convex quad uses the diagonal inside it.
         let pts = [[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]];
-        let t = triangulate(&pts, &Face { outer: vec![0, 1, 2, 3], inner: vec![] }).unwrap();
+        let t = triangulate(&pts, &Face { outer: vec![0, 1, 2, 3], inner: vec![] }, &|_, _| false).unwrap();
         assert!((total_area(&pts, &t) - 0.5 * 2.0 * 0.5 * 2.0).abs() < 1e-12);
+        assert!(t.iter().all(|tri| tri.contains(&0) && tri.contains(&2)));
+        // A square's tie goes to the diagonal that continues a crease.
+        let pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let f = Face { outer: vec![0, 1, 2, 3], inner: vec![] };
+        let t = triangulate(&pts, &f, &|a, b| (a, b) == (1, 3) || (a, b) == (3, 1)).unwrap();
+        assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
+        let t = triangulate(&pts, &f, &|_, _| false).unwrap();
         assert!(t.iter().all(|tri| tri.contains(&0) && tri.contains(&2)));
     }
 
@@ -163,7 +186,7 @@ mod tests {
             [0.5, 0.5], [0.5, 1.5], [1.5, 1.5], [1.5, 0.5],
         ];
         let f = Face { outer: vec![0, 1, 2, 3, 4, 5], inner: vec![vec![6, 7, 8, 9]] };
-        let t = triangulate(&pts, &f).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false).unwrap();
         assert!((total_area(&pts, &t) - (12.0 - 1.0)).abs() < 1e-12);
         assert!(t.iter().all(|tri| orient(pts[tri[0]], pts[tri[1]], pts[tri[2]]) > 0.0));
     }
