@@ -52,6 +52,7 @@ mod solver;
 pub use model::{Csr, CreaseKind, Model, ModelError, ModelOptions};
 pub use params::Params;
 pub use solver::{
-    node_strain, Convergence, ConvergenceReport, CpuSolver, Energy, SolverError, State,
+    bar_force, crease_forces, energy, face_forces, face_normal, node_force, node_strain,
+    Coefficients, Convergence, ConvergenceReport, CpuSolver, Energy, SolverError, State,
     CREASE_GUARD, FACE_GUARD, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS, PARALLEL_THRESHOLD,
 };

@@ -127,18 +127,25 @@ impl Energy {
     }
 }
 
-/// Coefficients derived from the parameters, per element.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Coefficients {
+/// Coefficients derived from the parameters, per element: what a step multiplies by.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Coefficients {
+    /// Time step.
     pub dt: f32,
+    /// Bar stiffness `EA / l0`.
     pub bar_k: Vec<f32>,
+    /// Bar damping `2 ζ sqrt(k)`.
     pub bar_c: Vec<f32>,
+    /// Crease stiffness `l0 · k_fold` or `l0 · k_facet` (or the edge's own).
     pub crease_k: Vec<f32>,
+    /// Crease target × fold percent, radians.
     pub crease_target: Vec<f32>,
+    /// Face stiffness.
     pub face_k: f32,
 }
 
 impl Coefficients {
+    /// The coefficients of `model` at `p`.
     pub fn new(model: &Model, p: &Params) -> Coefficients {
         let factor = p.fold_percent / 100.0;
         Coefficients {
@@ -259,6 +266,16 @@ impl CpuSolver {
         self.state = state;
     }
 
+    /// The coefficients in force.
+    pub fn coefficients(&self) -> &Coefficients {
+        &self.coef
+    }
+
+    /// The nodes held fixed now (the model's, plus any held or dragged).
+    pub fn fixed(&self) -> &[bool] {
+        &self.fixed
+    }
+
     /// The time step in force.
     pub fn dt(&self) -> f32 {
         self.coef.dt
@@ -361,10 +378,7 @@ impl CpuSolver {
 
         // Faces: normals and the face-angle forces on their three nodes.
         let normals = &mut self.normals;
-        each(par, normals, |f, n| {
-            let [a, b, cc] = m.faces[f];
-            *n = f32x::face_normal(pos[a as usize], pos[b as usize], pos[cc as usize]);
-        });
+        each(par, normals, |f, n| *n = face_normal(m, pos, f));
         let normals = &self.normals;
         let kf = c.face_k;
         each(par, &mut self.face_force, |f, out| {
@@ -376,27 +390,11 @@ impl CpuSolver {
         let theta = &mut self.state.theta;
         let crease_force = &mut self.crease_force;
         let work = |i: usize, th: &mut f32, out: &mut [Vec3; 4]| {
-            let [p1, p2, p3, p4] = m.creases[i].map(|x| pos[x as usize]);
-            let [f1, f2] = m.crease_faces[i];
-            let (n1, n2) = (normals[f1 as usize], normals[f2 as usize]);
-            let e = p4 - p3;
-            let len = e.length();
-            if len < CREASE_GUARD {
-                *out = [Vec3::ZERO; 4];
-                skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                return;
-            }
-            let raw = f32x::fold_angle(n1, n2, e / len);
-            *th = f32x::unwrap(raw, *th);
-            match f32x::crease_geometry(p1, p2, p3, p4, CREASE_GUARD) {
+            match crease_forces(m, pos, normals, i, c.crease_k[i], c.crease_target[i], th) {
+                Some(f) => *out = f,
                 None => {
                     *out = [Vec3::ZERO; 4];
                     skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                }
-                Some(geo) => {
-                    let g = f32x::fold_angle_gradient(n1, n2, geo);
-                    let mag = c.crease_k[i] * (c.crease_target[i] - *th);
-                    *out = g.map(|x| x * mag);
                 }
             }
         };
@@ -416,9 +414,7 @@ impl CpuSolver {
 
         // Bars: force on their first node (the second takes the opposite).
         each(par, &mut self.bar_force, |b, out| {
-            let [i, j] = m.bars[b].map(|x| x as usize);
-            *out = f32x::axial_force(pos[i], pos[j], m.bar_rest[b], c.bar_k[b])
-                + f32x::damping_force(vel[i], vel[j], c.bar_c[b]);
+            *out = bar_force(m, pos, vel, b, c.bar_k[b], c.bar_c[b]);
         });
 
         // Nodes: gather, integrate.
@@ -510,9 +506,51 @@ impl CpuSolver {
     }
 }
 
+/// Crease `i`'s step: updates its unwrapped θ from the face normals and returns the forces
+/// on its four nodes `[p1, p2, p3, p4]`, or `None` when a guard skips it this step (θ is
+/// then left as it was if the crease has collapsed to under [`CREASE_GUARD`]).
+#[inline]
+pub fn crease_forces(
+    m: &Model,
+    pos: &[Vec3],
+    normals: &[Vec3],
+    i: usize,
+    k: f32,
+    target: f32,
+    theta: &mut f32,
+) -> Option<[Vec3; 4]> {
+    let [p1, p2, p3, p4] = m.creases[i].map(|x| pos[x as usize]);
+    let [f1, f2] = m.crease_faces[i];
+    let (n1, n2) = (normals[f1 as usize], normals[f2 as usize]);
+    let e = p4 - p3;
+    let len = e.length();
+    if len < CREASE_GUARD {
+        return None;
+    }
+    *theta = f32x::unwrap(f32x::fold_angle(n1, n2, e / len), *theta);
+    let geo = f32x::crease_geometry(p1, p2, p3, p4, CREASE_GUARD)?;
+    let g = f32x::fold_angle_gradient(n1, n2, geo);
+    let mag = k * (target - *theta);
+    Some(g.map(|x| x * mag))
+}
+
+/// Bar `b`'s axial plus damping force on its first node (the second takes the opposite).
+#[inline]
+pub fn bar_force(m: &Model, pos: &[Vec3], vel: &[Vec3], b: usize, k: f32, c: f32) -> Vec3 {
+    let [i, j] = m.bars[b].map(|x| x as usize);
+    f32x::axial_force(pos[i], pos[j], m.bar_rest[b], k) + f32x::damping_force(vel[i], vel[j], c)
+}
+
+/// Face `f`'s unit normal from the positions.
+#[inline]
+pub fn face_normal(m: &Model, pos: &[Vec3], f: usize) -> Vec3 {
+    let [a, b, c] = m.faces[f];
+    f32x::face_normal(pos[a as usize], pos[b as usize], pos[c as usize])
+}
+
 /// Face-angle forces of face `f` on its three nodes, from its unit normal.
 #[inline]
-pub(crate) fn face_forces(m: &Model, pos: &[Vec3], n: Vec3, f: usize, k: f32) -> [Vec3; 3] {
+pub fn face_forces(m: &Model, pos: &[Vec3], n: Vec3, f: usize, k: f32) -> [Vec3; 3] {
     let idx = m.faces[f];
     let p = idx.map(|x| pos[x as usize]);
     let rest = m.face_rest_angles[f];
@@ -531,7 +569,7 @@ pub(crate) fn face_forces(m: &Model, pos: &[Vec3], n: Vec3, f: usize, k: f32) ->
 
 /// Gathers node `i`'s total force from the per-element forces, in CSR order.
 #[inline]
-pub(crate) fn node_force(
+pub fn node_force(
     m: &Model,
     i: usize,
     bar_force: &[Vec3],
@@ -578,7 +616,8 @@ pub fn node_strain(m: &Model, pos: &[Vec3]) -> Vec<f32> {
         .collect()
 }
 
-pub(crate) fn energy(m: &Model, c: &Coefficients, s: &State) -> Energy {
+/// Energies of state `s` of model `m` with coefficients `c`.
+pub fn energy(m: &Model, c: &Coefficients, s: &State) -> Energy {
     let mut e = Energy::default();
     for v in &s.vel {
         e.kinetic += 0.5 * v.length_squared() as f64;

@@ -1,0 +1,457 @@
+//! The `origami` command line: `info`, `fold`, `render`, `view`.
+
+use crate::app::{self, AppError, Loaded, Run};
+use crate::backend::{Backend, SolverChoice};
+use bar_hinge::Params;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use serde_json::{json, Value};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Fold crease patterns (FOLD or SVG) with the bar-and-hinge model of Origami Simulator.
+#[derive(Parser, Debug)]
+#[command(name = "origami", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Counts, bounding box, minimum triangle angle and warnings of a pattern.
+    Info {
+        /// A .fold or .svg file (default: the embedded Miura-ori).
+        input: Option<PathBuf>,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// FOLD frame to read.
+        #[arg(long, default_value_t = 0)]
+        frame: usize,
+    },
+    /// Fold a pattern and write the result (.fold, .svg, .obj, .stl, .png by extension).
+    Fold {
+        /// A .fold or .svg file (default: the embedded Miura-ori).
+        input: Option<PathBuf>,
+        #[command(flatten)]
+        fold: FoldArgs,
+        /// Output file; repeat for several. The format follows the extension.
+        #[arg(long = "out", value_name = "FILE")]
+        out: Vec<PathBuf>,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Write added triangulation edges as FOLD 1.2's `J` instead of `F`.
+        #[arg(long)]
+        facets_as_join: bool,
+        /// Write double-sided STL (each triangle twice, reversed).
+        #[arg(long)]
+        stl_double_sided: bool,
+    },
+    /// Render the folded state to a PNG, headless.
+    Render {
+        /// A .fold or .svg file (default: the embedded Miura-ori).
+        input: Option<PathBuf>,
+        #[command(flatten)]
+        fold: FoldArgs,
+        /// The PNG to write.
+        #[arg(long = "out", value_name = "FILE")]
+        out: PathBuf,
+        #[command(flatten)]
+        look: RenderArgs,
+    },
+    /// Open the interactive viewer.
+    View {
+        /// A .fold or .svg file (default: the embedded Miura-ori).
+        input: Option<PathBuf>,
+        /// Run this many frames, save the window's contents as a PNG and exit.
+        #[arg(long, num_args = 2, value_names = ["N", "FILE"])]
+        screenshot_after: Vec<String>,
+    },
+}
+
+/// How to fold.
+#[derive(Args, Debug, Clone)]
+pub struct FoldArgs {
+    /// Fold percent, −100 … 100 (e.g. 50 or 62.5).
+    #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
+    pub percent: f32,
+    /// Take exactly N steps (0 writes the starting state).
+    #[arg(long, conflicts_with = "until_converged")]
+    pub steps: Option<u64>,
+    /// Step until converged (the default), at most --max-steps.
+    #[arg(long)]
+    pub until_converged: bool,
+    /// Step budget for --until-converged.
+    #[arg(long, default_value_t = 200_000)]
+    pub max_steps: u64,
+    /// auto: the GPU when an adapter exists, else the CPU.
+    #[arg(long, value_enum, default_value_t = SolverChoice::Auto)]
+    pub solver: SolverChoice,
+    /// Axial stiffness EA (default 20).
+    #[arg(long)]
+    pub axial_stiffness: Option<f32>,
+    /// Face stiffness (default 0.2).
+    #[arg(long)]
+    pub face_stiffness: Option<f32>,
+    /// Fold (mountain/valley) crease stiffness (default 0.7).
+    #[arg(long)]
+    pub fold_stiffness: Option<f32>,
+    /// Facet crease stiffness (default 0.7).
+    #[arg(long)]
+    pub facet_stiffness: Option<f32>,
+    /// Damping ratio ζ (default 0.45).
+    #[arg(long)]
+    pub damping: Option<f32>,
+    /// FOLD frame to read.
+    #[arg(long, default_value_t = 0)]
+    pub frame: usize,
+}
+
+impl FoldArgs {
+    fn params(&self) -> Params {
+        app::params_with(
+            Params::DEFAULT,
+            Some(self.percent),
+            self.axial_stiffness,
+            self.face_stiffness,
+            self.fold_stiffness,
+            self.facet_stiffness,
+            self.damping,
+        )
+    }
+
+    fn run(&self) -> Run {
+        match self.steps {
+            Some(n) => Run::Steps(n),
+            None => Run::UntilConverged(self.max_steps),
+        }
+    }
+}
+
+/// Camera placement for renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum View {
+    /// Looking down −z at the front (+z) of the paper.
+    Front,
+    /// Looking up +z at the back.
+    Back,
+    /// Isometric, from above.
+    Iso,
+    /// Looking down −y from above the sheet's top edge.
+    Top,
+}
+
+/// How a render looks.
+#[derive(Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// Colour by strain (blue → red at --strain-clip) instead of the paper's colours.
+    #[arg(long)]
+    pub strain: bool,
+    /// Strain that maps to red, percent.
+    #[arg(long, default_value_t = 5.0)]
+    pub strain_clip: f32,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1024x768", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Camera.
+    #[arg(long, value_enum, default_value_t = View::Iso)]
+    pub view: View,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT (e.g. 1024x768)"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(format!("{s:?}: width and height must be 1 … 8192"));
+    }
+    Ok((w, h))
+}
+
+/// Runs a parsed command; returns the process exit code.
+pub fn run(cli: Cli) -> Result<(), AppError> {
+    match cli.command {
+        Command::Info { input, json, frame } => info(input.as_deref(), json, frame),
+        Command::Fold {
+            input,
+            fold,
+            out,
+            json,
+            facets_as_join,
+            stl_double_sided,
+        } => {
+            let outputs = Outputs {
+                files: out,
+                facets_as_join,
+                stl_double_sided,
+                look: RenderArgs {
+                    strain: false,
+                    strain_clip: 5.0,
+                    size: (1024, 768),
+                    view: View::Iso,
+                },
+            };
+            fold_cmd(input.as_deref(), &fold, &outputs, json)
+        }
+        Command::Render {
+            input,
+            fold,
+            out,
+            look,
+        } => {
+            let outputs = Outputs {
+                files: vec![out],
+                facets_as_join: false,
+                stl_double_sided: false,
+                look,
+            };
+            fold_cmd(input.as_deref(), &fold, &outputs, false)
+        }
+        Command::View {
+            input,
+            screenshot_after,
+        } => {
+            let shot = match screenshot_after.as_slice() {
+                [] => None,
+                [n, file] => Some((
+                    n.parse::<u64>()
+                        .map_err(|_| AppError::input(format!("--screenshot-after: {n:?} is not a frame count")))?,
+                    PathBuf::from(file),
+                )),
+                _ => return Err(AppError::input("--screenshot-after takes N FILE")),
+            };
+            crate::window::run(input, shot)
+        }
+    }
+}
+
+fn info(input: Option<&Path>, json: bool, frame: usize) -> Result<(), AppError> {
+    let l = app::load(input, frame)?;
+    let cp = &l.pattern;
+    let r = &l.mesh.report;
+    let counts = cp.count_by_assignment();
+    let by: serde_json::Map<String, Value> = fold_io::Assignment::ALL
+        .iter()
+        .zip(counts)
+        .filter(|(_, n)| *n > 0)
+        .map(|(a, n)| (a.letter().to_string(), Value::from(n)))
+        .collect();
+    let (lo, hi) = cp.bounding_box().unwrap_or(([0.0; 3], [0.0; 3]));
+    let warnings = l.warnings();
+    if json {
+        let v = json!({
+            "file": l.name,
+            "vertices": cp.vertices.len(),
+            "edges": cp.edges.len(),
+            "edges_by_assignment": by,
+            "faces": r.faces,
+            "triangles": l.mesh.triangles.len(),
+            "mesh_vertices": l.mesh.vertices.len(),
+            "mesh_edges": l.mesh.edges.len(),
+            "facet_creases_added": r.facet_creases_added,
+            "vertices_merged": r.vertices_merged,
+            "crossings_split": r.crossings_split,
+            "t_junctions_split": r.t_junctions_split,
+            "zero_length_edges_dropped": r.zero_length_edges_dropped,
+            "duplicate_edges_dropped": r.duplicate_edges_dropped,
+            "isolated_vertices_dropped": r.isolated_vertices_dropped,
+            "holes": r.holes,
+            "components": r.components,
+            "cut_vertices_duplicated": r.cut_vertices_duplicated,
+            "edges_off_paper": r.edges_off_paper,
+            "min_triangle_angle_deg": r.min_triangle_angle_deg,
+            "bbox": {"min": lo, "max": hi},
+            "frames": frame,
+            "warnings": warnings,
+        });
+        println!("{v}");
+    } else {
+        println!("{}", l.name);
+        println!("  vertices {}, edges {} ({}), faces given {}", cp.vertices.len(), cp.edges.len(),
+            by.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "), cp.faces.len());
+        println!("  bbox min {:?} max {:?}", lo, hi);
+        println!("  mesh: {} vertices, {} edges, {} triangles from {} faces ({} holes, {} components)",
+            l.mesh.vertices.len(), l.mesh.edges.len(), l.mesh.triangles.len(), r.faces, r.holes, r.components);
+        println!("  cleanup: {} vertices merged, {} crossings and {} T-junctions split, {} zero-length and {} duplicate edges dropped, {} isolated vertices dropped",
+            r.vertices_merged, r.crossings_split, r.t_junctions_split, r.zero_length_edges_dropped, r.duplicate_edges_dropped, r.isolated_vertices_dropped);
+        println!("  facet creases added {}, cut vertices duplicated {}, minimum triangle angle {:.2}°",
+            r.facet_creases_added, r.cut_vertices_duplicated, r.min_triangle_angle_deg);
+        for w in &warnings {
+            println!("  warning: {w}");
+        }
+    }
+    Ok(())
+}
+
+/// What to write.
+pub struct Outputs {
+    pub files: Vec<PathBuf>,
+    pub facets_as_join: bool,
+    pub stl_double_sided: bool,
+    pub look: RenderArgs,
+}
+
+fn fold_cmd(input: Option<&Path>, args: &FoldArgs, outputs: &Outputs, json: bool) -> Result<(), AppError> {
+    // Check the outputs' formats before any work.
+    for f in &outputs.files {
+        match ext(f).as_str() {
+            "fold" | "svg" | "obj" | "stl" | "png" => {}
+            _ => {
+                return Err(AppError::input(format!(
+                    "{}: unknown output format: use .fold, .svg, .obj, .stl or .png",
+                    f.display()
+                )))
+            }
+        }
+    }
+    let params = args.params();
+    params
+        .validate()
+        .map_err(|e| AppError::input(format!("invalid parameter: {e}")))?;
+    let l = app::load(input, args.frame)?;
+    let model = l.model()?;
+    let mut backend = Backend::new(args.solver, model, params, &l.name)?;
+    if let Backend::Cpu(_) = backend {
+        if args.solver == SolverChoice::Auto {
+            eprintln!("origami: no GPU adapter found; using the CPU solver");
+        }
+    }
+    let bar = progress_bar(&args.run());
+    let report = backend.run(args.run(), &l.name, &mut |done, total| {
+        if let Some(b) = &bar {
+            b.set_length(total);
+            b.set_position(done);
+        }
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let mut warnings = l.warnings();
+    if !report.converged {
+        let w = format!(
+            "{}: not converged after {} steps (raise --max-steps, or raise the damping)",
+            l.name, report.steps
+        );
+        eprintln!("origami: warning: {w}");
+        warnings.push(w);
+    }
+    let state = backend.state()?;
+    let model = backend.model();
+    let folded = app::folded_state(&l, model, &state);
+    for f in &outputs.files {
+        write_output(f, &l, &folded, outputs, backend.strain(&state), model)?;
+    }
+    if json {
+        let strain = backend.strain(&state);
+        let max_strain = strain.iter().copied().fold(0.0f32, f32::max);
+        let err = 100.0 * strain.iter().sum::<f32>() / strain.len().max(1) as f32;
+        let ke: f64 = state.vel.iter().map(|v| 0.5 * v.length_squared() as f64).sum();
+        let v = json!({
+            "file": l.name,
+            "vertices": l.mesh.vertices.len(),
+            "edges": l.mesh.edges.len(),
+            "faces": l.mesh.report.faces,
+            "triangles": l.mesh.triangles.len(),
+            "beams": model.bars.len(),
+            "creases": model.creases.len(),
+            "steps": report.steps,
+            "converged": report.converged,
+            "solver": backend.name(),
+            "dt": backend.dt(),
+            "seconds": report.seconds,
+            "steps_per_second": if report.seconds > 0.0 { report.steps as f64 / report.seconds } else { 0.0 },
+            "global_error_percent": err,
+            "max_strain": max_strain,
+            "fold_angle_rms_error_deg": fold_angle_rms_error_deg(model, &state, params.fold_percent),
+            "kinetic_energy": ke,
+            "warnings": warnings,
+        });
+        println!("{v}");
+    }
+    Ok(())
+}
+
+fn fold_angle_rms_error_deg(model: &bar_hinge::Model, state: &bar_hinge::State, percent: f32) -> f64 {
+    let n = state.theta.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let s: f64 = state
+        .theta
+        .iter()
+        .zip(&model.crease_target)
+        .map(|(t, g)| ((*t - *g * percent / 100.0) as f64).powi(2))
+        .sum();
+    (s / n as f64).sqrt().to_degrees()
+}
+
+fn ext(p: &Path) -> String {
+    p.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), AppError> {
+    std::fs::write(path, bytes).map_err(|e| AppError::input(format!("{}: cannot write: {e}", path.display())))
+}
+
+fn write_output(
+    path: &Path,
+    l: &Loaded,
+    folded: &fold_io::FoldedState,
+    outputs: &Outputs,
+    strain: Vec<f32>,
+    model: &bar_hinge::Model,
+) -> Result<(), AppError> {
+    match ext(path).as_str() {
+        "fold" => {
+            let cp = app::folded_pattern(l, folded, outputs.facets_as_join);
+            write_file(path, fold_io::write_fold(&cp, &fold_io::FoldWriteOptions::DEFAULT).as_bytes())
+        }
+        "svg" => write_file(path, fold_io::write_svg(&l.pattern, &fold_io::SvgWriteOptions::DEFAULT).as_bytes()),
+        "obj" => write_file(path, fold_io::write_obj(folded).as_bytes()),
+        "stl" => write_file(path, &fold_io::write_stl(folded, outputs.stl_double_sided)),
+        "png" => {
+            let look = &outputs.look;
+            let positions: Vec<[f32; 3]> = folded
+                .positions
+                .iter()
+                .map(|p| {
+                    let q = (glam::DVec3::from_array(*p) - model.center) * model.scale;
+                    q.as_vec3().to_array()
+                })
+                .collect();
+            let colors = crate::render::vertex_colors(look.strain, &strain, look.strain_clip / 100.0);
+            let img = crate::render::render_offscreen(&crate::render::Scene {
+                positions: &positions,
+                triangles: &folded.triangles,
+                colors: colors.as_deref(),
+                view: look.view,
+                size: look.size,
+            })
+            .map_err(|e| AppError { message: format!("{}: cannot render: {e}", path.display()), code: 4 })?;
+            write_file(path, &crate::render::encode_png(&img, look.size))
+        }
+        _ => unreachable!("checked before folding"),
+    }
+}
+
+fn progress_bar(run: &Run) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let total = match run {
+        Run::Steps(n) => *n,
+        Run::UntilConverged(m) => *m,
+    };
+    let b = indicatif::ProgressBar::new(total);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {pos}/{len} steps {per_sec} [{elapsed_precise}]")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(b)
+}
