@@ -1,1 +1,569 @@
-//! placeholder
+//! # gpu-solver: the explicit bar-and-hinge solver in wgpu compute shaders
+//!
+//! The fourth stage: bar-hinge's [`Model`] packed into storage buffers (see [`layout`]) and
+//! stepped by the WGSL kernels in `solver.wgsl`, two dispatches a step (every element's forces,
+//! then every node's gather and integration), with no float atomics and no caps on how many
+//! bars, creases or faces meet at a node. Many steps are recorded into one command encoder and
+//! submitted together ([`GpuSolver::set_batch`]); parameters live in a uniform buffer, so
+//! changing them rebuilds nothing. State comes back only when asked for.
+//!
+//! The kernels are twins of bar-hinge's CPU functions ([`bar_hinge::face_forces`],
+//! [`bar_hinge::crease_forces`], [`bar_hinge::bar_force`], [`bar_hinge::node_force`]); the tests
+//! compare each kernel with its twin and whole runs with the CPU solver.
+//!
+//! ## Adapters
+//!
+//! [`GpuContext::new`] honours `WGPU_BACKEND` (e.g. `vulkan`, `gl`) and `WGPU_ADAPTER_NAME`
+//! (a case-insensitive part of the adapter's name) and reports the adapter it took. With no
+//! adapter it says to install a Vulkan driver (Mesa's `mesa-vulkan-drivers` gives a software
+//! one, lavapipe) or to use the CPU solver.
+//!
+//! ## Example
+//!
+//! ```no_run
+//! use bar_hinge::{Model, ModelOptions, Params};
+//! # let mesh: crease_mesh::Mesh = unimplemented!();
+//! let ctx = gpu_solver::GpuContext::new().expect("a GPU adapter");
+//! let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+//! let mut solver = gpu_solver::GpuSolver::new(&ctx.device, &ctx.queue, model, Params::DEFAULT).unwrap();
+//! solver.step(10_000).unwrap();
+//! let state = solver.read_state().unwrap();
+//! println!("{} steps on {}", state.steps, ctx.info.name);
+//! ```
+
+pub mod layout;
+
+use bar_hinge::{Convergence, ConvergenceReport, Model, Params, SolverError, State};
+use glam::Vec3;
+use layout::*;
+use wgpu::util::DeviceExt;
+
+/// Why the GPU solver could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter matched.
+    #[error("no GPU adapter found{0}: install a Vulkan driver (on Debian/Ubuntu, `apt-get install mesa-vulkan-drivers` gives a software one, lavapipe) or use the CPU solver (--solver cpu)")]
+    NoAdapter(String),
+    /// The adapter refused a device.
+    #[error("the GPU adapter {adapter} refused a device: {why}")]
+    Device {
+        /// The adapter's name.
+        adapter: String,
+        /// What wgpu said.
+        why: String,
+    },
+    /// The model needs more than the device allows.
+    #[error("the model is too large for this GPU: {0}")]
+    TooLarge(String),
+    /// Reading back a buffer failed.
+    #[error("reading back from the GPU failed: {0}")]
+    Readback(String),
+    /// The simulation diverged, or a parameter or node was bad.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+}
+
+/// A device, its queue and the adapter they came from.
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter's description (name, backend, device type).
+    pub info: wgpu::AdapterInfo,
+}
+
+impl GpuContext {
+    /// Picks an adapter (honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`, preferring a
+    /// discrete GPU) and opens a device with the adapter's own limits.
+    pub fn new() -> Result<GpuContext, GpuError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().map(|s| s.to_lowercase());
+        let mut candidates: Vec<wgpu::Adapter> = adapters
+            .into_iter()
+            .filter(|a| {
+                wanted
+                    .as_deref()
+                    .is_none_or(|w| a.get_info().name.to_lowercase().contains(w))
+            })
+            .collect();
+        let rank = |t: wgpu::DeviceType| match t {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Cpu => 3,
+            wgpu::DeviceType::Other => 4,
+        };
+        candidates.sort_by_key(|a| rank(a.get_info().device_type));
+        let Some(adapter) = candidates.into_iter().next() else {
+            let filter = match (&wanted, std::env::var("WGPU_BACKEND")) {
+                (Some(w), _) => format!(" matching WGPU_ADAPTER_NAME={w:?}"),
+                (None, Ok(b)) => format!(" for WGPU_BACKEND={b:?}"),
+                _ => String::new(),
+            };
+            return Err(GpuError::NoAdapter(filter));
+        };
+        Self::from_adapter(adapter)
+    }
+
+    /// Opens a device on a given adapter.
+    pub fn from_adapter(adapter: wgpu::Adapter) -> Result<GpuContext, GpuError> {
+        let info = adapter.get_info();
+        let mut limits = adapter.limits();
+        // Keep the texture limits modest so a window surface still works on small devices.
+        limits.max_texture_dimension_2d = limits.max_texture_dimension_2d.min(16384);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("origami"),
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device {
+            adapter: info.name.clone(),
+            why: e.to_string(),
+        })?;
+        Ok(GpuContext { device, queue, info })
+    }
+}
+
+/// GPU-side reductions of the state (sums over workgroups finished on the CPU).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Σ ½ |v|².
+    pub kinetic_energy: f64,
+    /// max |v|.
+    pub max_speed: f32,
+    /// Mean node strain, percent (Origami Simulator's global error).
+    pub global_error_percent: f32,
+    /// max |p|, model radii.
+    pub max_radius: f32,
+    /// Whether every value was finite.
+    pub finite: bool,
+}
+
+const WG: u32 = 256;
+
+/// The element forces of one `elements` dispatch, read back (see [`GpuSolver::kernel_elements`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElementForces {
+    /// Per face, the forces on its three corners.
+    pub face: Vec<[Vec3; 3]>,
+    /// Per crease, the forces on p1, p2, p3, p4.
+    pub crease: Vec<[Vec3; 4]>,
+    /// Per bar, the force on its first node.
+    pub bar: Vec<Vec3>,
+    /// θ after the kernel.
+    pub theta: Vec<f32>,
+}
+
+/// The GPU solver.
+pub struct GpuSolver {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    model: Model,
+    params: Params,
+    packed: Packed,
+    fixed: Vec<bool>,
+    steps: u64,
+    batch: u64,
+    uniform: wgpu::Buffer,
+    pos: wgpu::Buffer,
+    vel: wgpu::Buffer,
+    theta: wgpu::Buffer,
+    element_force: wgpu::Buffer,
+    node_range: wgpu::Buffer,
+    partials: wgpu::Buffer,
+    strain: wgpu::Buffer,
+    elements: (wgpu::ComputePipeline, wgpu::BindGroup),
+    nodes: (wgpu::ComputePipeline, wgpu::BindGroup),
+    reduce: (wgpu::ComputePipeline, wgpu::BindGroup),
+}
+
+fn storage(device: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+    // Zero-length bindings are invalid: pad empty arrays to one element of 16 bytes.
+    let zero = [0u8; 16];
+    let contents = if bytes.is_empty() { &zero[..] } else { bytes };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC | extra,
+    })
+}
+
+fn vec4s(v: &[Vec3]) -> Vec<[f32; 4]> {
+    v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect()
+}
+
+/// Workgroup counts covering `n` threads, folded into y past the 65,535 limit of x.
+fn groups(n: u32) -> (u32, u32) {
+    let g = n.div_ceil(WG).max(1);
+    if g <= 65_535 {
+        (g, 1)
+    } else {
+        (65_535, g.div_ceil(65_535))
+    }
+}
+
+impl GpuSolver {
+    /// Uploads the model at its starting state (velocities 0, θ as measured).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, model: Model, params: Params) -> Result<GpuSolver, GpuError> {
+        params.validate().map_err(SolverError::BadParams)?;
+        let fixed = model.fixed.clone();
+        let packed = pack(&model, &fixed);
+        let limits = device.limits();
+        let biggest = [
+            packed.n_elements as u64 * 16,
+            packed.node_items.len() as u64 * 4,
+            model.nodes() as u64 * 16,
+        ]
+        .into_iter()
+        .max()
+        .unwrap_or(0);
+        if biggest > limits.max_storage_buffer_binding_size as u64 || biggest > limits.max_buffer_size {
+            return Err(GpuError::TooLarge(format!(
+                "a buffer of {biggest} bytes exceeds the device's storage binding limit of {} bytes",
+                limits.max_storage_buffer_binding_size
+            )));
+        }
+        let gp = gpu_params(&model, &packed, &params);
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&gp),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let none = wgpu::BufferUsages::empty();
+        let pos = storage(device, "pos", bytemuck::cast_slice(&vec4s(&model.rest)), none);
+        let vel = storage(device, "vel", bytemuck::cast_slice(&vec![[0f32; 4]; model.nodes()]), none);
+        let theta = storage(device, "theta", bytemuck::cast_slice(&model.initial_theta(params.fold_percent)), none);
+        let bars = storage(device, "bars", bytemuck::cast_slice(&packed.bars), none);
+        let creases = storage(device, "creases", bytemuck::cast_slice(&packed.creases), none);
+        let faces = storage(device, "faces", bytemuck::cast_slice(&packed.faces), none);
+        let element_force = storage(device, "element_force", bytemuck::cast_slice(&vec![[0f32; 4]; packed.n_elements as usize]), none);
+        let node_range = storage(device, "node_range", bytemuck::cast_slice(&packed.node_range), none);
+        let node_items = storage(device, "node_items", bytemuck::cast_slice(&packed.node_items), none);
+        let (gx, gy) = groups(model.nodes() as u32);
+        let partials = storage(device, "partials", bytemuck::cast_slice(&vec![[0f32; 4]; (gx * gy) as usize]), none);
+        let strain = storage(device, "strain", bytemuck::cast_slice(&vec![0f32; model.nodes()]), none);
+
+        let module = device.create_shader_module(wgpu::include_wgsl!("solver.wgsl"));
+        let make = |entry: &str, bindings: &[(u32, &wgpu::Buffer)]| {
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            let entries: Vec<wgpu::BindGroupEntry> = bindings
+                .iter()
+                .map(|(b, buf)| wgpu::BindGroupEntry { binding: *b, resource: buf.as_entire_binding() })
+                .collect();
+            let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(entry),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries,
+            });
+            (pipeline, bg)
+        };
+        let elements = make(
+            "elements",
+            &[(0, &uniform), (1, &pos), (2, &vel), (3, &theta), (4, &bars), (5, &creases), (6, &faces), (7, &element_force)],
+        );
+        let nodes = make("nodes", &[(0, &uniform), (1, &pos), (2, &vel), (7, &element_force), (8, &node_range), (9, &node_items)]);
+        let reduce = make(
+            "reduce",
+            &[(0, &uniform), (1, &pos), (2, &vel), (4, &bars), (8, &node_range), (9, &node_items), (10, &partials), (11, &strain)],
+        );
+        Ok(GpuSolver {
+            device: device.clone(),
+            queue: queue.clone(),
+            model,
+            params,
+            packed,
+            fixed,
+            steps: 0,
+            batch: 1000,
+            uniform,
+            pos,
+            vel,
+            theta,
+            element_force,
+            node_range,
+            partials,
+            strain,
+            elements,
+            nodes,
+            reduce,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The parameters in force.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The time step.
+    pub fn dt(&self) -> f32 {
+        self.model.dt(&self.params)
+    }
+
+    /// How many steps one submission records (default 1,000; at least 1).
+    pub fn set_batch(&mut self, steps: u64) {
+        self.batch = steps.max(1);
+    }
+
+    /// The node positions as `vec4<f32>` (w = 0), model units: a renderer can draw from it.
+    pub fn position_buffer(&self) -> &wgpu::Buffer {
+        &self.pos
+    }
+
+    /// Changes the parameters (one uniform upload).
+    pub fn set_params(&mut self, params: Params) -> Result<(), GpuError> {
+        params.validate().map_err(SolverError::BadParams)?;
+        self.params = params;
+        let gp = gpu_params(&self.model, &self.packed, &params);
+        self.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&gp));
+        Ok(())
+    }
+
+    /// Changes only the fold percent.
+    pub fn set_fold_percent(&mut self, percent: f32) -> Result<(), GpuError> {
+        self.set_params(self.params.with_fold_percent(percent))
+    }
+
+    /// Holds a node fixed or releases it (nodes fixed by the model stay fixed).
+    pub fn set_fixed(&mut self, node: usize, fixed: bool) -> Result<(), GpuError> {
+        if node >= self.fixed.len() {
+            return Err(SolverError::BadNode(node).into());
+        }
+        self.fixed[node] = fixed || self.model.fixed[node];
+        let mut r = self.packed.node_range[node];
+        r.fixed = self.fixed[node] as u32;
+        self.packed.node_range[node] = r;
+        self.queue.write_buffer(&self.node_range, (node * 16) as u64, bytemuck::bytes_of(&r));
+        Ok(())
+    }
+
+    /// Moves a node and holds it there (dragging) until [`Self::set_fixed`] releases it.
+    pub fn drag_node(&mut self, node: usize, to: Vec3) -> Result<(), GpuError> {
+        self.set_fixed(node, true)?;
+        self.queue.write_buffer(&self.pos, (node * 16) as u64, bytemuck::cast_slice(&[to.x, to.y, to.z, 0.0]));
+        self.queue.write_buffer(&self.vel, (node * 16) as u64, bytemuck::cast_slice(&[0f32; 4]));
+        Ok(())
+    }
+
+    fn encode_steps(&self, pass: &mut wgpu::ComputePass<'_>, n: u64) {
+        let (ex, ey) = groups(self.packed.n_elements.max(self.model.faces.len() as u32));
+        let (nx, ny) = groups(self.model.nodes() as u32);
+        for _ in 0..n {
+            pass.set_pipeline(&self.elements.0);
+            pass.set_bind_group(0, &self.elements.1, &[]);
+            pass.dispatch_workgroups(ex, ey, 1);
+            pass.set_pipeline(&self.nodes.0);
+            pass.set_bind_group(0, &self.nodes.1, &[]);
+            pass.dispatch_workgroups(nx, ny, 1);
+        }
+    }
+
+    /// Takes `n` steps, `batch` per submission, then checks for divergence on the GPU.
+    pub fn step(&mut self, n: u64) -> Result<(), GpuError> {
+        let mut left = n;
+        while left > 0 {
+            let k = left.min(self.batch);
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                self.encode_steps(&mut pass, k);
+            }
+            self.queue.submit([enc.finish()]);
+            left -= k;
+            self.steps += k;
+        }
+        let s = self.stats()?;
+        self.check(&s)
+    }
+
+    fn check(&self, s: &Stats) -> Result<(), GpuError> {
+        let why = if !s.finite {
+            Some("a position or velocity became NaN or infinite".to_string())
+        } else if s.max_radius > bar_hinge::MAX_RADIUS {
+            Some(format!("a node is {:.1e} model radii from the centre", s.max_radius))
+        } else if s.global_error_percent > bar_hinge::MAX_GLOBAL_ERROR_PERCENT {
+            Some(format!("the bars are stretched by {:.0} % on average", s.global_error_percent))
+        } else {
+            None
+        };
+        match why {
+            Some(why) => Err(SolverError::Diverged { steps: self.steps, why, min_bar: self.model.min_bar() }.into()),
+            None => Ok(()),
+        }
+    }
+
+    fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: bytes.max(4),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(buf, 0, &staging, 0, bytes.max(4));
+        self.queue.submit([enc.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let data = staging
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .to_vec();
+        staging.unmap();
+        Ok(data[..bytes as usize].to_vec())
+    }
+
+    fn read_vec3(&self, buf: &wgpu::Buffer, n: usize) -> Result<Vec<Vec3>, GpuError> {
+        let raw = self.read(buf, (n * 16) as u64)?;
+        let f: &[[f32; 4]] = bytemuck::cast_slice(&raw);
+        Ok(f.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect())
+    }
+
+    /// Reads positions, velocities and θ back.
+    pub fn read_state(&self) -> Result<State, GpuError> {
+        let n = self.model.nodes();
+        let pos = self.read_vec3(&self.pos, n)?;
+        let vel = self.read_vec3(&self.vel, n)?;
+        let raw = self.read(&self.theta, (self.model.creases.len() * 4) as u64)?;
+        let theta = bytemuck::cast_slice::<u8, f32>(&raw).to_vec();
+        Ok(State { pos, vel, theta, steps: self.steps })
+    }
+
+    /// Replaces the state on the GPU.
+    pub fn write_state(&mut self, state: &State) {
+        self.queue.write_buffer(&self.pos, 0, bytemuck::cast_slice(&vec4s(&state.pos)));
+        self.queue.write_buffer(&self.vel, 0, bytemuck::cast_slice(&vec4s(&state.vel)));
+        if !state.theta.is_empty() {
+            self.queue.write_buffer(&self.theta, 0, bytemuck::cast_slice(&state.theta));
+        }
+        self.steps = state.steps;
+    }
+
+    fn run_reduce(&self) {
+        let (gx, gy) = groups(self.model.nodes() as u32);
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.reduce.0);
+            pass.set_bind_group(0, &self.reduce.1, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        self.queue.submit([enc.finish()]);
+    }
+
+    /// Kinetic energy, speed, global error and extent, reduced on the GPU.
+    pub fn stats(&self) -> Result<Stats, GpuError> {
+        self.run_reduce();
+        let (gx, gy) = groups(self.model.nodes() as u32);
+        let raw = self.read(&self.partials, (gx * gy * 16) as u64)?;
+        let parts: &[[f32; 4]] = bytemuck::cast_slice(&raw);
+        let mut s = Stats::default();
+        let mut strain = 0.0f64;
+        for p in parts {
+            s.kinetic_energy += 0.5 * p[0] as f64;
+            s.max_speed = s.max_speed.max(p[1]);
+            strain += p[2] as f64;
+            s.max_radius = s.max_radius.max(p[3]);
+        }
+        s.global_error_percent = (100.0 * strain / self.model.nodes().max(1) as f64) as f32;
+        s.finite = s.kinetic_energy.is_finite() && strain.is_finite() && s.max_radius < 1e38 && s.max_speed < 1e38;
+        Ok(s)
+    }
+
+    /// Per-node strain (mean |ε| of its bars), computed on the GPU.
+    pub fn node_strain(&self) -> Result<Vec<f32>, GpuError> {
+        self.run_reduce();
+        let raw = self.read(&self.strain, (self.model.nodes() * 4) as u64)?;
+        Ok(bytemuck::cast_slice::<u8, f32>(&raw).to_vec())
+    }
+
+    /// Steps until the CPU solver's criterion holds (checked on GPU reductions every
+    /// `check_every` steps) or `max_steps` run out.
+    pub fn until_converged(&mut self, crit: &Convergence) -> Result<ConvergenceReport, GpuError> {
+        let start = self.steps;
+        let mut calm = 0;
+        let mut last = self.stats()?.global_error_percent;
+        while self.steps - start < crit.max_steps {
+            let n = crit.check_every.min(crit.max_steps - (self.steps - start)).max(1);
+            self.step(n)?;
+            let s = self.stats()?;
+            if s.max_speed < crit.max_speed && (s.global_error_percent - last).abs() < crit.max_error_change {
+                calm += 1;
+                if calm >= crit.consecutive {
+                    return Ok(ConvergenceReport { steps: self.steps - start, converged: true });
+                }
+            } else {
+                calm = 0;
+            }
+            last = s.global_error_percent;
+        }
+        Ok(ConvergenceReport { steps: self.steps - start, converged: false })
+    }
+
+    /// Runs the `elements` kernel alone once and reads its output back (for checking it
+    /// against its CPU twins). θ on the GPU is updated as in a step; nothing moves.
+    pub fn kernel_elements(&mut self) -> Result<ElementForces, GpuError> {
+        let (ex, ey) = groups(self.packed.n_elements.max(self.model.faces.len() as u32));
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.elements.0);
+            pass.set_bind_group(0, &self.elements.1, &[]);
+            pass.dispatch_workgroups(ex, ey, 1);
+        }
+        self.queue.submit([enc.finish()]);
+        let all = self.read_vec3(&self.element_force, self.packed.n_elements as usize)?;
+        let nf = self.model.faces.len();
+        let nc = self.model.creases.len();
+        let cb = self.packed.crease_base as usize;
+        let bb = self.packed.bar_base as usize;
+        let raw = self.read(&self.theta, (nc * 4) as u64)?;
+        Ok(ElementForces {
+            face: (0..nf).map(|f| [all[3 * f], all[3 * f + 1], all[3 * f + 2]]).collect(),
+            crease: (0..nc).map(|c| [all[cb + 4 * c], all[cb + 4 * c + 1], all[cb + 4 * c + 2], all[cb + 4 * c + 3]]).collect(),
+            bar: all[bb..bb + self.model.bars.len()].to_vec(),
+            theta: bytemuck::cast_slice::<u8, f32>(&raw).to_vec(),
+        })
+    }
+
+    /// Runs the `nodes` kernel alone once (gather the element forces in the buffer, integrate)
+    /// and returns the new positions and velocities.
+    pub fn kernel_nodes(&mut self) -> Result<(Vec<Vec3>, Vec<Vec3>), GpuError> {
+        let (nx, ny) = groups(self.model.nodes() as u32);
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.nodes.0);
+            pass.set_bind_group(0, &self.nodes.1, &[]);
+            pass.dispatch_workgroups(nx, ny, 1);
+        }
+        self.queue.submit([enc.finish()]);
+        let n = self.model.nodes();
+        Ok((self.read_vec3(&self.pos, n)?, self.read_vec3(&self.vel, n)?))
+    }
+}

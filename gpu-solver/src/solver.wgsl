@@ -1,0 +1,315 @@
+// The bar-and-hinge step on the GPU (METHOD.md §2–3), gather-only, no atomics.
+//
+// Per step, two dispatches:
+//   elements: one thread per index i < max(F, C, B): face i's face-angle forces, crease i's
+//             fold angle (unwrapped) and forces, bar i's axial + damping force, each written to
+//             its own slots of `element_force`;
+//   nodes:    one thread per node: gather its slots (CSR), v += F dt, p += v dt.
+// `reduce` sums |v|², max |v|, the mean bar strain and max |p| per workgroup.
+//
+// Layout of element_force: [0, 3F) face forces (face f, corner k at 3f + k), [3F, 3F + 4C)
+// crease forces (crease c, role r at 3F + 4c + r), [3F + 4C, 3F + 4C + B) bar forces on the
+// bar's first node. Node items are indices into it; bit 31 set means "subtract" (a bar's
+// second node).
+
+struct Params {
+    dt: f32,
+    axial_stiffness: f32,
+    face_stiffness: f32,
+    fold_stiffness: f32,
+    facet_stiffness: f32,
+    damping: f32,
+    fold_factor: f32,
+    crease_guard: f32,
+    face_guard: f32,
+    n_nodes: u32,
+    n_faces: u32,
+    n_creases: u32,
+    n_bars: u32,
+    crease_base: u32,
+    bar_base: u32,
+    n_elements: u32,
+}
+
+struct Bar {
+    a: u32,
+    b: u32,
+    rest: f32,
+    _pad: u32,
+}
+
+struct Crease {
+    nodes: vec4<u32>,
+    face1: u32,
+    face2: u32,
+    rest: f32,
+    // Stiffness replacing k_fold/k_facet, or negative for the global one.
+    stiffness: f32,
+    goal: f32,
+    // 0: fold (mountain/valley), 1: facet.
+    kind: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+struct Face {
+    nodes: vec4<u32>,
+    rest: vec4<f32>,
+}
+
+struct NodeRange {
+    begin: u32,
+    end: u32,
+    fixed: u32,
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read_write> vel: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read_write> theta: array<f32>;
+@group(0) @binding(4) var<storage, read> bars: array<Bar>;
+@group(0) @binding(5) var<storage, read> creases: array<Crease>;
+@group(0) @binding(6) var<storage, read> faces: array<Face>;
+@group(0) @binding(7) var<storage, read_write> element_force: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> node_range: array<NodeRange>;
+@group(0) @binding(9) var<storage, read> node_items: array<u32>;
+@group(0) @binding(10) var<storage, read_write> partials: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read_write> strain_out: array<f32>;
+
+const WG: u32 = 256u;
+
+fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let l = length(v);
+    if (l > 0.0) {
+        return v / l;
+    }
+    return vec3<f32>(0.0);
+}
+
+fn p3(i: u32) -> vec3<f32> {
+    return pos[i].xyz;
+}
+
+fn face_normal(f: u32) -> vec3<f32> {
+    let n = faces[f].nodes;
+    let a = p3(n.x);
+    return normalize_or_zero(cross(p3(n.y) - a, p3(n.z) - a));
+}
+
+fn corner_angle(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    let u = b - a;
+    let v = c - a;
+    return atan2(length(cross(u, v)), dot(u, v));
+}
+
+// Face f: the three corners' angle forces, summed per node.
+fn face_work(f: u32) {
+    let idx = faces[f].nodes;
+    let rest = faces[f].rest;
+    var p = array<vec3<f32>, 3>(p3(idx.x), p3(idx.y), p3(idx.z));
+    let n = face_normal(f);
+    var out = array<vec3<f32>, 3>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    let g2 = params.face_guard * params.face_guard;
+    for (var k = 0u; k < 3u; k = k + 1u) {
+        let k1 = (k + 1u) % 3u;
+        let k2 = (k + 2u) % 3u;
+        let a = p[k];
+        let u = p[k1] - a;
+        let v = p[k2] - a;
+        let lu2 = dot(u, u);
+        let lv2 = dot(v, v);
+        if (lu2 < g2 || lv2 < g2) {
+            continue;
+        }
+        let gb = -cross(n, u) / lu2;
+        let gc = cross(n, v) / lv2;
+        let alpha = atan2(length(cross(u, v)), dot(u, v));
+        let s = params.face_stiffness * (rest[k] - alpha);
+        out[k] = out[k] + (-(gb + gc)) * s;
+        out[k1] = out[k1] + gb * s;
+        out[k2] = out[k2] + gc * s;
+    }
+    element_force[3u * f] = vec4<f32>(out[0], 0.0);
+    element_force[3u * f + 1u] = vec4<f32>(out[1], 0.0);
+    element_force[3u * f + 2u] = vec4<f32>(out[2], 0.0);
+}
+
+fn unwrap(raw: f32, previous: f32) -> f32 {
+    let tau = 6.283185307179586;
+    var diff = raw - previous;
+    if (diff < -5.0) {
+        diff = diff + tau;
+    } else if (diff > 5.0) {
+        diff = diff - tau;
+    }
+    return previous + diff;
+}
+
+fn crease_work(c: u32) {
+    let cr = creases[c];
+    let base = params.crease_base + 4u * c;
+    let zero = vec4<f32>(0.0);
+    let q1 = p3(cr.nodes.x);
+    let q2 = p3(cr.nodes.y);
+    let q3 = p3(cr.nodes.z);
+    let q4 = p3(cr.nodes.w);
+    let n1 = face_normal(cr.face1);
+    let n2 = face_normal(cr.face2);
+    let e = q4 - q3;
+    let len = length(e);
+    if (len < params.crease_guard) {
+        element_force[base] = zero;
+        element_force[base + 1u] = zero;
+        element_force[base + 2u] = zero;
+        element_force[base + 3u] = zero;
+        return;
+    }
+    let eh = e / len;
+    let x = clamp(dot(n1, n2), -1.0, 1.0);
+    let y = dot(cross(n1, eh), n2);
+    let th = unwrap(atan2(y, x), theta[c]);
+    theta[c] = th;
+    let v1 = q1 - q3;
+    let v2 = q2 - q3;
+    let proj1 = dot(eh, v1);
+    let proj2 = dot(eh, v2);
+    let h1 = sqrt(abs(dot(v1, v1) - proj1 * proj1));
+    let h2 = sqrt(abs(dot(v2, v2) - proj2 * proj2));
+    if (h1 < params.crease_guard || h2 < params.crease_guard) {
+        element_force[base] = zero;
+        element_force[base + 1u] = zero;
+        element_force[base + 2u] = zero;
+        element_force[base + 3u] = zero;
+        return;
+    }
+    let t1 = proj1 / len;
+    let t2 = proj2 / len;
+    var k = cr.stiffness;
+    if (k < 0.0) {
+        if (cr.kind == 0u) {
+            k = params.fold_stiffness;
+        } else {
+            k = params.facet_stiffness;
+        }
+    }
+    let mag = cr.rest * k * (cr.goal * params.fold_factor - th);
+    let g1 = n1 / h1;
+    let g2 = n2 / h2;
+    element_force[base] = vec4<f32>(g1 * mag, 0.0);
+    element_force[base + 1u] = vec4<f32>(g2 * mag, 0.0);
+    element_force[base + 2u] = vec4<f32>(-(g1 * (1.0 - t1) + g2 * (1.0 - t2)) * mag, 0.0);
+    element_force[base + 3u] = vec4<f32>(-(g1 * t1 + g2 * t2) * mag, 0.0);
+}
+
+fn bar_work(b: u32) {
+    let bar = bars[b];
+    let d = p3(bar.b) - p3(bar.a);
+    let l = length(d);
+    let k = params.axial_stiffness / bar.rest;
+    let c = 2.0 * params.damping * sqrt(k);
+    var f = vec3<f32>(0.0);
+    if (l != 0.0) {
+        f = d * (k * (l - bar.rest) / l);
+    }
+    f = f + (vel[bar.b].xyz - vel[bar.a].xyz) * c;
+    element_force[params.bar_base + b] = vec4<f32>(f, 0.0);
+}
+
+fn index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return gid.x + gid.y * nwg.x * WG;
+}
+
+@compute @workgroup_size(256)
+fn elements(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = index(gid, nwg);
+    if (i < params.n_faces) {
+        face_work(i);
+    }
+    if (i < params.n_creases) {
+        crease_work(i);
+    }
+    if (i < params.n_bars) {
+        bar_work(i);
+    }
+}
+
+@compute @workgroup_size(256)
+fn nodes(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = index(gid, nwg);
+    if (i >= params.n_nodes) {
+        return;
+    }
+    let r = node_range[i];
+    if (r.fixed != 0u) {
+        vel[i] = vec4<f32>(0.0);
+        return;
+    }
+    var f = vec3<f32>(0.0);
+    for (var k = r.begin; k < r.end; k = k + 1u) {
+        let item = node_items[k];
+        let v = element_force[item & 0x7fffffffu].xyz;
+        if ((item & 0x80000000u) != 0u) {
+            f = f - v;
+        } else {
+            f = f + v;
+        }
+    }
+    let v = vel[i].xyz + f * params.dt;
+    vel[i] = vec4<f32>(v, 0.0);
+    pos[i] = vec4<f32>(pos[i].xyz + v * params.dt, 0.0);
+}
+
+var<workgroup> scratch: array<vec4<f32>, 256>;
+
+// Per node: (|v|², |v|, mean |strain| of its bars, |p|), the strain also to strain_out;
+// per workgroup: sums of x and z, max of
+// y and w, into partials[workgroup]. A non-finite value propagates into the sums.
+@compute @workgroup_size(256)
+fn reduce(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+) {
+    let i = index(gid, nwg);
+    var s = vec4<f32>(0.0);
+    if (i < params.n_nodes) {
+        let v = vel[i].xyz;
+        let vv = dot(v, v);
+        var strain = 0.0;
+        var n = 0u;
+        let r = node_range[i];
+        for (var k = r.begin; k < r.end; k = k + 1u) {
+            let e = node_items[k] & 0x7fffffffu;
+            if (e >= params.bar_base) {
+                let bar = bars[e - params.bar_base];
+                let l = length(p3(bar.b) - p3(bar.a));
+                strain = strain + abs((l - bar.rest) / bar.rest);
+                n = n + 1u;
+            }
+        }
+        if (n > 0u) {
+            strain = strain / f32(n);
+        }
+        strain_out[i] = strain;
+        s = vec4<f32>(vv, sqrt(vv), strain, length(p3(i)));
+        // NaN fails every comparison: make it visible to the max lanes too.
+        if (!(vv == vv) || !(s.w == s.w)) {
+            s = vec4<f32>(vv, 3.0e38, strain, 3.0e38);
+        }
+    }
+    scratch[lid] = s;
+    workgroupBarrier();
+    for (var step = 128u; step > 0u; step = step >> 1u) {
+        if (lid < step) {
+            let a = scratch[lid];
+            let b = scratch[lid + step];
+            scratch[lid] = vec4<f32>(a.x + b.x, max(a.y, b.y), a.z + b.z, max(a.w, b.w));
+        }
+        workgroupBarrier();
+    }
+    if (lid == 0u) {
+        partials[wid.x + wid.y * nwg.x] = scratch[0];
+    }
+}

@@ -1,0 +1,161 @@
+//! Every kernel against its CPU twin, on a real adapter (Mesa lavapipe in CI).
+//! With no adapter these tests print why and pass, unless `ORIGAMI_REQUIRE_GPU=1`, where they
+//! fail.
+
+use bar_hinge::{Coefficients, CpuSolver, Model, ModelOptions, Params, State};
+use crease_mesh::{build_mesh, MeshOptions};
+use glam::Vec3;
+use gpu_solver::{GpuContext, GpuSolver};
+use std::path::Path;
+
+fn context() -> Option<GpuContext> {
+    match GpuContext::new() {
+        Ok(c) => {
+            eprintln!("adapter: {} ({:?}, {:?})", c.info.name, c.info.backend, c.info.device_type);
+            Some(c)
+        }
+        Err(e) => {
+            if std::env::var("ORIGAMI_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("ORIGAMI_REQUIRE_GPU=1 but {e}");
+            }
+            eprintln!("skipped: {e}");
+            None
+        }
+    }
+}
+
+fn model(rel: &str) -> Model {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/patterns/origami-simulator").join(rel);
+    let cp = fold_io::read_file(&p, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+    let mesh = build_mesh(&cp, &MeshOptions::for_svg(), rel).unwrap();
+    Model::new(&mesh, &ModelOptions::default()).unwrap()
+}
+
+/// A random perturbed state: a partly folded pattern (400 CPU steps) plus noise on every
+/// position and velocity, so every term of every kernel is exercised away from rest.
+fn perturbed(m: &Model, params: Params) -> State {
+    let mut s = CpuSolver::new(m.clone(), params).unwrap();
+    s.step(400).unwrap();
+    let mut st = s.state().clone();
+    let mut x: u64 = 0x9e3779b97f4a7c15;
+    let mut r = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+    };
+    for p in st.pos.iter_mut() {
+        *p += Vec3::new(r(), r(), r()) * 2e-3;
+    }
+    for v in st.vel.iter_mut() {
+        *v += Vec3::new(r(), r(), r()) * 1e-2;
+    }
+    st
+}
+
+/// Largest |a − b| over an array, relative to the largest |b|: a difference of f32 rounding
+/// (the GPU may fuse multiply-adds and its atan2 and sqrt are a few ulp off), which on
+/// these sums of a few dozen terms stays near 1e-6; 1e-4 leaves room for cancellation in
+/// l − l0 on strained bars while any wrong term or index shows up at order 1.
+fn rel_diff(a: &[Vec3], b: &[Vec3]) -> f32 {
+    let scale = b.iter().map(|v| v.length()).fold(0.0, f32::max).max(1e-30);
+    a.iter().zip(b).map(|(x, y)| (*x - *y).length()).fold(0.0, f32::max) / scale
+}
+
+const TOL: f32 = 1e-4;
+
+#[test]
+fn kernels_match_their_cpu_twins() {
+    let Some(ctx) = context() else { return };
+    for pattern in ["Origami/traditionalCrane.svg", "Tessellations/huffmanWaterbomb.svg"] {
+        let m = model(pattern);
+        let params = Params::DEFAULT.with_fold_percent(70.0);
+        let st = perturbed(&m, params);
+        let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), params).unwrap();
+        g.write_state(&st);
+        let coef = Coefficients::new(&m, &params);
+
+        // elements: faces, creases (θ too), bars.
+        let gpu = g.kernel_elements().unwrap();
+        let normals: Vec<Vec3> = (0..m.faces.len()).map(|f| bar_hinge::face_normal(&m, &st.pos, f)).collect();
+        let face: Vec<[Vec3; 3]> = (0..m.faces.len())
+            .map(|f| bar_hinge::face_forces(&m, &st.pos, normals[f], f, coef.face_k))
+            .collect();
+        let mut theta = st.theta.clone();
+        let crease: Vec<[Vec3; 4]> = (0..m.creases.len())
+            .map(|c| {
+                bar_hinge::crease_forces(&m, &st.pos, &normals, c, coef.crease_k[c], coef.crease_target[c], &mut theta[c])
+                    .unwrap_or([Vec3::ZERO; 4])
+            })
+            .collect();
+        let bar: Vec<Vec3> = (0..m.bars.len())
+            .map(|b| bar_hinge::bar_force(&m, &st.pos, &st.vel, b, coef.bar_k[b], coef.bar_c[b]))
+            .collect();
+        let flat3 = |v: &[[Vec3; 3]]| v.iter().flatten().copied().collect::<Vec<_>>();
+        let flat4 = |v: &[[Vec3; 4]]| v.iter().flatten().copied().collect::<Vec<_>>();
+        let d = rel_diff(&flat3(&gpu.face), &flat3(&face));
+        assert!(d < TOL, "{pattern}: face kernel off by {d:e}");
+        let d = rel_diff(&flat4(&gpu.crease), &flat4(&crease));
+        assert!(d < TOL, "{pattern}: crease kernel off by {d:e}");
+        let d = rel_diff(&gpu.bar, &bar);
+        assert!(d < TOL, "{pattern}: bar kernel off by {d:e}");
+        let dt = gpu.theta.iter().zip(&theta).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+        assert!(dt < 1e-4, "{pattern}: θ off by {dt} rad");
+
+        // nodes: gather the GPU's own element forces on the CPU and integrate.
+        let (pos, vel) = g.kernel_nodes().unwrap();
+        let dtime = coef.dt;
+        let mut want_p = st.pos.clone();
+        let mut want_v = st.vel.clone();
+        for i in 0..m.nodes() {
+            let f = bar_hinge::node_force(&m, i, &gpu.bar, &gpu.crease, &gpu.face);
+            want_v[i] += f * dtime;
+            want_p[i] += want_v[i] * dtime;
+        }
+        let d = rel_diff(&vel, &want_v);
+        assert!(d < TOL, "{pattern}: node kernel velocities off by {d:e}");
+        let dp = pos.iter().zip(&want_p).map(|(a, b)| (*a - *b).length()).fold(0.0, f32::max);
+        assert!(dp < 1e-6, "{pattern}: node kernel positions off by {dp:e}");
+    }
+}
+
+#[test]
+fn reductions_match_the_cpu() {
+    let Some(ctx) = context() else { return };
+    let m = model("Tessellations/huffmanWaterbomb.svg");
+    let params = Params::DEFAULT;
+    let st = perturbed(&m, params);
+    let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), params).unwrap();
+    g.write_state(&st);
+    let s = g.stats().unwrap();
+    let strain = bar_hinge::node_strain(&m, &st.pos);
+    let err = 100.0 * strain.iter().sum::<f32>() / strain.len() as f32;
+    let ke: f64 = st.vel.iter().map(|v| 0.5 * v.length_squared() as f64).sum();
+    let vmax = st.vel.iter().map(|v| v.length()).fold(0.0, f32::max);
+    assert!(((s.kinetic_energy - ke) / ke).abs() < 1e-5, "{} vs {ke}", s.kinetic_energy);
+    assert!(((s.global_error_percent - err) / err).abs() < 1e-4, "{} vs {err}", s.global_error_percent);
+    assert!(((s.max_speed - vmax) / vmax).abs() < 1e-5);
+    assert!(s.finite);
+    let gs = g.node_strain().unwrap();
+    let d = gs.iter().zip(&strain).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    assert!(d < 1e-5, "per-node strain off by {d}");
+}
+
+#[test]
+fn fixed_and_dragged_nodes_hold() {
+    let Some(ctx) = context() else { return };
+    let m = model("Bases/birdBase.svg");
+    let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), Params::DEFAULT).unwrap();
+    g.set_fixed(0, true).unwrap();
+    let to = m.rest[1] + Vec3::new(0.0, 0.0, 0.3);
+    g.drag_node(1, to).unwrap();
+    g.step(500).unwrap();
+    let s = g.read_state().unwrap();
+    assert_eq!(s.pos[0], m.rest[0]);
+    assert_eq!(s.pos[1], to);
+    assert_eq!(s.vel[0], Vec3::ZERO);
+    g.set_fixed(1, false).unwrap();
+    g.step(10).unwrap();
+    assert_ne!(g.read_state().unwrap().pos[1], to, "released, it moves again");
+    assert!(g.set_fixed(10_000, true).is_err());
+}
