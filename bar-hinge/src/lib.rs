@@ -49,7 +49,7 @@ mod model;
 mod params;
 mod solver;
 
-pub use model::{Csr, CreaseKind, Model, ModelError, ModelOptions};
+pub use model::{CreaseKind, Csr, Model, ModelError, ModelOptions};
 pub use params::Params;
 pub use solver::{
     bar_force, crease_forces, energy, face_forces, face_normal, node_force, node_strain,

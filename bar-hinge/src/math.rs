@@ -85,7 +85,12 @@ macro_rules! math_impl {
                 let [h1, h2, t1, t2] = geo;
                 let g1 = n1 / h1;
                 let g2 = n2 / h2;
-                [g1, g2, -(g1 * (1.0 - t1) + g2 * (1.0 - t2)), -(g1 * t1 + g2 * t2)]
+                [
+                    g1,
+                    g2,
+                    -(g1 * (1.0 - t1) + g2 * (1.0 - t2)),
+                    -(g1 * t1 + g2 * t2),
+                ]
             }
 
             /// The interior angle at `a` of triangle (a, b, c).
@@ -99,7 +104,11 @@ macro_rules! math_impl {
             /// The three interior angles of triangle (a, b, c), at a, b and c.
             #[inline]
             pub fn face_angles(a: V, b: V, c: V) -> [$f; 3] {
-                [corner_angle(a, b, c), corner_angle(b, c, a), corner_angle(c, a, b)]
+                [
+                    corner_angle(a, b, c),
+                    corner_angle(b, c, a),
+                    corner_angle(c, a, b),
+                ]
             }
 
             /// ∂α/∂p of the angle at `a` of triangle (a, b, c) with unit normal `n`
@@ -160,7 +169,12 @@ macro_rules! math_impl {
 }
 
 math_impl!(f64x, f64, DVec3, "The constraint math in `f64`.");
-math_impl!(f32x, f32, Vec3, "The constraint math in `f32`, as the solvers run it.");
+math_impl!(
+    f32x,
+    f32,
+    Vec3,
+    "The constraint math in `f32`, as the solvers run it."
+);
 
 #[cfg(test)]
 mod tests {
@@ -205,7 +219,13 @@ mod tests {
         let w2 = DVec3::new(r.f() * 1.4 - 0.2, -(0.3 + r.f()), 0.0);
         // Rotate wing 1 about the x axis by +fold/2 and wing 2 by −fold/2: a valley of `fold`
         // brings both up (+z).
-        let rot = |p: DVec3, a: f64| DVec3::new(p.x, p.y * a.cos() - p.z * a.sin(), p.y * a.sin() + p.z * a.cos());
+        let rot = |p: DVec3, a: f64| {
+            DVec3::new(
+                p.x,
+                p.y * a.cos() - p.z * a.sin(),
+                p.y * a.sin() + p.z * a.cos(),
+            )
+        };
         let p1 = rot(w1, fold / 2.0);
         let p2 = rot(w2, -fold / 2.0);
         let q = glam::DQuat::from_axis_angle(r.v(1.0).normalize(), r.f() * 6.0);
@@ -216,7 +236,9 @@ mod tests {
     #[test]
     fn fold_angle_sign_and_value() {
         let mut r = Rng(7);
-        for fold_deg in [-179.0f64, -120.0, -45.0, -1.0, 0.0, 1.0, 30.0, 90.0, 150.0, 179.0] {
+        for fold_deg in [
+            -179.0f64, -120.0, -45.0, -1.0, 0.0, 1.0, 30.0, 90.0, 150.0, 179.0,
+        ] {
             let [p1, p2, p3, p4] = random_crease(&mut r, fold_deg.to_radians());
             let th = fold_angle_of(p1, p2, p3, p4).to_degrees();
             assert!((th - fold_deg).abs() < 1e-9, "{fold_deg}: got {th}");
@@ -246,7 +268,14 @@ mod tests {
                 };
                 let fd = grad_fd(&f, p[k], 1e-6);
                 let e = rel_err(g[k], fd);
-                assert!(e < 1e-5, "case {i} node {} fold {:.1}°: {:?} vs fd {:?} ({e})", k + 1, fold.to_degrees(), g[k], fd);
+                assert!(
+                    e < 1e-5,
+                    "case {i} node {} fold {:.1}°: {:?} vs fd {:?} ({e})",
+                    k + 1,
+                    fold.to_degrees(),
+                    g[k],
+                    fd
+                );
             }
         }
     }
@@ -324,7 +353,10 @@ mod tests {
         let z = DVec3::ZERO;
         let x = DVec3::X;
         assert!(crease_geometry(DVec3::Y, -DVec3::Y, z, z, 1e-6).is_none());
-        assert!(crease_geometry(x * 0.5, -DVec3::Y, z, x, 1e-6).is_none(), "wing on the crease line");
+        assert!(
+            crease_geometry(x * 0.5, -DVec3::Y, z, x, 1e-6).is_none(),
+            "wing on the crease line"
+        );
         assert!(corner_angle_gradient(z, z, x, DVec3::Z, 1e-7).is_none());
     }
 }

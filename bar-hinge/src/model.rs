@@ -120,7 +120,9 @@ impl ModelOptions {
             }
         }
         if let Some(v) = cp.custom.get("origami:vertices_fixed") {
-            let list = v.as_array().ok_or("origami:vertices_fixed is not an array")?;
+            let list = v
+                .as_array()
+                .ok_or("origami:vertices_fixed is not an array")?;
             if list.len() != cp.vertices.len() {
                 return Err(format!(
                     "origami:vertices_fixed has {} entries but there are {} vertices",
@@ -230,7 +232,11 @@ impl Model {
         if mesh.triangles.is_empty() {
             return Err(ModelError::Empty);
         }
-        let pts: Vec<DVec3> = mesh.vertices.iter().map(|p| DVec3::from_array(*p)).collect();
+        let pts: Vec<DVec3> = mesh
+            .vertices
+            .iter()
+            .map(|p| DVec3::from_array(*p))
+            .collect();
         let (lo, hi) = pts.iter().fold(
             (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),

@@ -95,7 +95,10 @@ impl Params {
             }
         }
         if !self.fold_percent.is_finite() {
-            return Err(format!("fold_percent = {} is not finite", self.fold_percent));
+            return Err(format!(
+                "fold_percent = {} is not finite",
+                self.fold_percent
+            ));
         }
         Ok(())
     }

@@ -159,7 +159,10 @@ impl Coefficients {
                 .bar_rest
                 .iter()
                 .map(|&l| {
-                    f32x::damping_coefficient(p.damping, f32x::axial_stiffness(p.axial_stiffness, l))
+                    f32x::damping_coefficient(
+                        p.damping,
+                        f32x::axial_stiffness(p.axial_stiffness, l),
+                    )
                 })
                 .collect(),
             crease_k: (0..model.creases.len())
@@ -345,15 +348,11 @@ impl CpuSolver {
             worst = worst.max(p.length());
         }
         if worst > MAX_RADIUS {
-            return Err(self.diverged(format!(
-                "a node is {worst:.1e} model radii from the centre"
-            )));
+            return Err(self.diverged(format!("a node is {worst:.1e} model radii from the centre")));
         }
         let err = self.global_error_percent();
         if err > MAX_GLOBAL_ERROR_PERCENT {
-            return Err(self.diverged(format!(
-                "the bars are stretched by {err:.0} % on average"
-            )));
+            return Err(self.diverged(format!("the bars are stretched by {err:.0} % on average")));
         }
         Ok(())
     }
@@ -389,13 +388,19 @@ impl CpuSolver {
         let skipped = std::sync::atomic::AtomicU64::new(0);
         let theta = &mut self.state.theta;
         let crease_force = &mut self.crease_force;
-        let work = |i: usize, th: &mut f32, out: &mut [Vec3; 4]| {
-            match crease_forces(m, pos, normals, i, c.crease_k[i], c.crease_target[i], th) {
-                Some(f) => *out = f,
-                None => {
-                    *out = [Vec3::ZERO; 4];
-                    skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                }
+        let work = |i: usize, th: &mut f32, out: &mut [Vec3; 4]| match crease_forces(
+            m,
+            pos,
+            normals,
+            i,
+            c.crease_k[i],
+            c.crease_target[i],
+            th,
+        ) {
+            Some(f) => *out = f,
+            None => {
+                *out = [Vec3::ZERO; 4];
+                skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             }
         };
         if par {
@@ -419,7 +424,8 @@ impl CpuSolver {
 
         // Nodes: gather, integrate.
         let dt = c.dt;
-        let (face_force, crease_force, bar_force) = (&self.face_force, &self.crease_force, &self.bar_force);
+        let (face_force, crease_force, bar_force) =
+            (&self.face_force, &self.crease_force, &self.bar_force);
         let fixed = &self.fixed;
         let update = |i: usize, p: &mut Vec3, v: &mut Vec3| {
             if fixed[i] {
@@ -446,26 +452,43 @@ impl CpuSolver {
     }
 
     /// Steps until the [`Convergence`] criterion holds or `max_steps` run out.
-    pub fn until_converged(&mut self, crit: &Convergence) -> Result<ConvergenceReport, SolverError> {
+    pub fn until_converged(
+        &mut self,
+        crit: &Convergence,
+    ) -> Result<ConvergenceReport, SolverError> {
         let start = self.state.steps;
         let mut calm = 0;
         let mut last_error = self.global_error_percent();
         while self.state.steps - start < crit.max_steps {
-            let n = crit.check_every.min(crit.max_steps - (self.state.steps - start)).max(1);
+            let n = crit
+                .check_every
+                .min(crit.max_steps - (self.state.steps - start))
+                .max(1);
             self.step(n)?;
-            let speed = self.state.vel.iter().map(|v| v.length()).fold(0.0, f32::max);
+            let speed = self
+                .state
+                .vel
+                .iter()
+                .map(|v| v.length())
+                .fold(0.0, f32::max);
             let err = self.global_error_percent();
             if speed < crit.max_speed && (err - last_error).abs() < crit.max_error_change {
                 calm += 1;
                 if calm >= crit.consecutive {
-                    return Ok(ConvergenceReport { steps: self.state.steps - start, converged: true });
+                    return Ok(ConvergenceReport {
+                        steps: self.state.steps - start,
+                        converged: true,
+                    });
                 }
             } else {
                 calm = 0;
             }
             last_error = err;
         }
-        Ok(ConvergenceReport { steps: self.state.steps - start, converged: false })
+        Ok(ConvergenceReport {
+            steps: self.state.steps - start,
+            converged: false,
+        })
     }
 
     /// Per-node strain: the mean of |ε| = |l − l0| / l0 over the node's bars.
@@ -502,7 +525,11 @@ impl CpuSolver {
 
     /// Positions in the input's units and frame.
     pub fn positions_in_input_units(&self) -> Vec<[f64; 3]> {
-        self.state.pos.iter().map(|p| self.model.to_input(*p)).collect()
+        self.state
+            .pos
+            .iter()
+            .map(|p| self.model.to_input(*p))
+            .collect()
     }
 }
 
@@ -557,7 +584,9 @@ pub fn face_forces(m: &Model, pos: &[Vec3], n: Vec3, f: usize, k: f32) -> [Vec3;
     let mut out = [Vec3::ZERO; 3];
     for corner in 0..3 {
         let (a, b, c) = (p[corner], p[(corner + 1) % 3], p[(corner + 2) % 3]);
-        let Some(g) = f32x::corner_angle_gradient(a, b, c, n, FACE_GUARD) else { continue };
+        let Some(g) = f32x::corner_angle_gradient(a, b, c, n, FACE_GUARD) else {
+            continue;
+        };
         let alpha = f32x::corner_angle(a, b, c);
         let s = k * (rest[corner] - alpha);
         out[corner] += g[0] * s;
@@ -623,7 +652,12 @@ pub fn energy(m: &Model, c: &Coefficients, s: &State) -> Energy {
         e.kinetic += 0.5 * v.length_squared() as f64;
     }
     for (b, &[i, j]) in m.bars.iter().enumerate() {
-        e.axial += f32x::bar_energy(s.pos[i as usize], s.pos[j as usize], m.bar_rest[b], c.bar_k[b]) as f64;
+        e.axial += f32x::bar_energy(
+            s.pos[i as usize],
+            s.pos[j as usize],
+            m.bar_rest[b],
+            c.bar_k[b],
+        ) as f64;
     }
     for (i, &th) in s.theta.iter().enumerate() {
         // θ of the current positions, on the branch of the last step's θ.
@@ -635,8 +669,8 @@ pub fn energy(m: &Model, c: &Coefficients, s: &State) -> Energy {
     for (f, idx) in m.faces.iter().enumerate() {
         let [a, b, cc] = idx.map(|x| s.pos[x as usize]);
         let ang = f32x::face_angles(a, b, cc);
-        for k in 0..3 {
-            let d = (ang[k] - m.face_rest_angles[f][k]) as f64;
+        for (a, r) in ang.iter().zip(&m.face_rest_angles[f]) {
+            let d = (a - r) as f64;
             e.face += 0.5 * c.face_k as f64 * d * d;
         }
     }

@@ -20,12 +20,22 @@ fn points(v: &Value) -> Vec<[f64; 3]> {
         a.iter()
             .map(|p| {
                 let p = p.as_array().unwrap();
-                [p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), p[2].as_f64().unwrap()]
+                [
+                    p[0].as_f64().unwrap(),
+                    p[1].as_f64().unwrap(),
+                    p[2].as_f64().unwrap(),
+                ]
             })
             .collect()
     } else {
         a.chunks(3)
-            .map(|c| [c[0].as_f64().unwrap(), c[1].as_f64().unwrap(), c[2].as_f64().unwrap()])
+            .map(|c| {
+                [
+                    c[0].as_f64().unwrap(),
+                    c[1].as_f64().unwrap(),
+                    c[2].as_f64().unwrap(),
+                ]
+            })
             .collect()
     }
 }
@@ -46,14 +56,20 @@ fn deviation(pos: &[Vec3], want: &[[f64; 3]]) -> f64 {
 fn run(name: &str) -> Vec<(u64, f64)> {
     let dir = oracle_dir();
     let cp = read_file(&dir.join(format!("{name}.fold")), &ReadOptions::default()).unwrap();
-    let exp: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join(format!("{name}.expect.json"))).unwrap()).unwrap();
+    let exp: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join(format!("{name}.expect.json"))).unwrap(),
+    )
+    .unwrap();
     let mesh = build_mesh(&cp, &MeshOptions::for_fold(), name).unwrap();
     assert_eq!(mesh.vertices.len(), cp.vertices.len(), "node i is vertex i");
     let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
     // Our normalisation is the app's: the same scale factor.
     let scale = exp["scale"].as_f64().unwrap();
-    assert!((model.scale - scale).abs() < 1e-9 * scale, "scale {} vs {scale}", model.scale);
+    assert!(
+        (model.scale - scale).abs() < 1e-9 * scale,
+        "scale {} vs {scale}",
+        model.scale
+    );
     let p = &exp["params"];
     let params = Params {
         axial_stiffness: p["axialStiffness"].as_f64().unwrap() as f32,

@@ -47,7 +47,8 @@ pub fn miura(nx: usize, ny: usize, a: f64, b: f64, alpha: f64, gamma: f64) -> Mi
     let mut folded = Vec::new();
     for i in 0..=nx {
         for j in 0..=ny {
-            cp.vertices.push([s0 * i as f64, a * j as f64 + v0 * (i % 2) as f64, 0.0]);
+            cp.vertices
+                .push([s0 * i as f64, a * j as f64 + v0 * (i % 2) as f64, 0.0]);
             folded.push([
                 s * i as f64,
                 l * j as f64 + v * (i % 2) as f64,
@@ -77,12 +78,27 @@ pub fn miura(nx: usize, ny: usize, a: f64, b: f64, alpha: f64, gamma: f64) -> Mi
             Some((w1, w2)) => {
                 // Wing w1 must be on the left of p3→p4 in the flat pattern.
                 let e = flat(p4) - flat(p3);
-                let (w1, w2) = if e.cross(flat(w1) - flat(p3)).z > 0.0 { (w1, w2) } else { (w2, w1) };
+                let (w1, w2) = if e.cross(flat(w1) - flat(p3)).z > 0.0 {
+                    (w1, w2)
+                } else {
+                    (w2, w1)
+                };
                 let th = f64x::fold_angle_of(fp(w1), fp(w2), fp(p3), fp(p4)).to_degrees();
-                (if th < 0.0 { Assignment::Mountain } else { Assignment::Valley }, Some(th))
+                (
+                    if th < 0.0 {
+                        Assignment::Mountain
+                    } else {
+                        Assignment::Valley
+                    },
+                    Some(th),
+                )
             }
         };
-        edges.push(Edge { vertices: [p3, p4], assignment, fold_angle });
+        edges.push(Edge {
+            vertices: [p3, p4],
+            assignment,
+            fold_angle,
+        });
     };
     // Zigzag edges (i, j)–(i+1, j).
     for j in 0..=ny {
@@ -111,7 +127,9 @@ pub fn miura(nx: usize, ny: usize, a: f64, b: f64, alpha: f64, gamma: f64) -> Mi
 /// A Miura-ori with about `nodes` nodes (a square grid of parallelograms, sides 1, α = 60°,
 /// γ = 30°): the benchmarks' rigid pattern.
 pub fn miura_with_nodes(nodes: usize) -> Miura {
-    let n = ((nodes as f64).sqrt().round() as usize).saturating_sub(1).max(1);
+    let n = ((nodes as f64).sqrt().round() as usize)
+        .saturating_sub(1)
+        .max(1);
     miura(n, n, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians())
 }
 
@@ -119,6 +137,7 @@ pub fn miura_with_nodes(nodes: usize) -> Miura {
 /// the vertical midline a mountain; horizontal cell sides inside the sheet are mountains,
 /// vertical ones facet creases. It cannot fold rigidly (the bases fight each other over the
 /// shared sides): the benchmarks' non-rigid pattern. `(2n+1)(n+1) + n²` nodes.
+#[allow(clippy::needless_range_loop)] // grid coordinates read better as indices
 pub fn waterbomb(n: usize) -> CreasePattern {
     let mut cp = CreasePattern {
         dimension: 2,
@@ -143,19 +162,31 @@ pub fn waterbomb(n: usize) -> CreasePattern {
     }
     let mut edges = Vec::new();
     let mut push = |a: usize, b: usize, asg: Assignment| {
-        edges.push(Edge { vertices: [a, b], assignment: asg, fold_angle: asg.default_fold_angle() });
+        edges.push(Edge {
+            vertices: [a, b],
+            assignment: asg,
+            fold_angle: asg.default_fold_angle(),
+        });
     };
     // Horizontal lines (half-cell pieces): borders at the top and bottom, mountains inside.
     for y in 0..=n {
         for x in 0..cols - 1 {
-            let asg = if y == 0 || y == n { Assignment::Border } else { Assignment::Mountain };
+            let asg = if y == 0 || y == n {
+                Assignment::Border
+            } else {
+                Assignment::Mountain
+            };
             push(corner(x, y), corner(x + 1, y), asg);
         }
     }
     for y in 0..n {
         // Vertical cell sides: borders at the left and right, else flat (F, a facet crease).
         for x in 0..=n {
-            let asg = if x == 0 || x == n { Assignment::Border } else { Assignment::Flat };
+            let asg = if x == 0 || x == n {
+                Assignment::Border
+            } else {
+                Assignment::Flat
+            };
             push(corner(2 * x, y), corner(2 * x, y + 1), asg);
         }
         for x in 0..n {
@@ -179,7 +210,9 @@ pub fn rms_after_alignment(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     let s: f64 = a
         .iter()
         .zip(b)
-        .map(|(p, q)| (r * (DVec3::from_array(*p) - ca) - (DVec3::from_array(*q) - cb)).length_squared())
+        .map(|(p, q)| {
+            (r * (DVec3::from_array(*p) - ca) - (DVec3::from_array(*q) - cb)).length_squared()
+        })
         .sum();
     (s / a.len() as f64).sqrt()
 }
@@ -212,7 +245,10 @@ pub fn hausdorff_after_icp(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     let bs: Vec<DVec3> = b.iter().map(|p| DVec3::from_array(*p)).collect();
     let mut cur: Vec<DVec3> = a.iter().map(|p| DVec3::from_array(*p)).collect();
     for _ in 0..50 {
-        let pairs: Vec<[f64; 3]> = cur.iter().map(|p| bs[nearest(*p, &bs).0].to_array()).collect();
+        let pairs: Vec<[f64; 3]> = cur
+            .iter()
+            .map(|p| bs[nearest(*p, &bs).0].to_array())
+            .collect();
         let from: Vec<[f64; 3]> = cur.iter().map(|p| p.to_array()).collect();
         let (r, ca, cb) = best_rigid_motion(&from, &pairs);
         cur = cur.iter().map(|p| r * (*p - ca) + cb).collect();
@@ -237,7 +273,10 @@ fn kabsch_rotation(h: glam::DMat3) -> glam::DMat3 {
         [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
         [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
     ];
-    let shift: f64 = n.iter().map(|r| r.iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let shift: f64 = n
+        .iter()
+        .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
     let mut q = [1.0, 0.1, 0.01, 0.001];
     for _ in 0..2000 {
         let mut nq = [0.0; 4];
@@ -261,7 +300,9 @@ mod tests {
         // Folded edge lengths equal the flat ones (rigid, isometric folding).
         for e in &m.pattern.edges {
             let [p, q] = e.vertices;
-            let flat = (DVec3::from_array(m.pattern.vertices[p]) - DVec3::from_array(m.pattern.vertices[q])).length();
+            let flat = (DVec3::from_array(m.pattern.vertices[p])
+                - DVec3::from_array(m.pattern.vertices[q]))
+            .length();
             let fold = (DVec3::from_array(m.folded[p]) - DVec3::from_array(m.folded[q])).length();
             assert!((flat - fold).abs() < 1e-12, "{flat} vs {fold}");
         }
@@ -271,19 +312,41 @@ mod tests {
             let [p, q] = e.vertices;
             // Zigzag edges join neighbouring columns; straight ones stay in a column.
             let zigzag = m.pattern.vertices[p][0] != m.pattern.vertices[q][0];
-            let want = if zigzag { m.zigzag_angle } else { m.straight_angle };
-            assert!((th - want).abs() < 1e-9, "{} vs {}", th.to_degrees(), want.to_degrees());
+            let want = if zigzag {
+                m.zigzag_angle
+            } else {
+                m.straight_angle
+            };
+            assert!(
+                (th - want).abs() < 1e-9,
+                "{} vs {}",
+                th.to_degrees(),
+                want.to_degrees()
+            );
         }
         // Both assignments occur.
-        assert!(m.pattern.edges.iter().any(|e| e.assignment == Assignment::Mountain));
-        assert!(m.pattern.edges.iter().any(|e| e.assignment == Assignment::Valley));
+        assert!(m
+            .pattern
+            .edges
+            .iter()
+            .any(|e| e.assignment == Assignment::Mountain));
+        assert!(m
+            .pattern
+            .edges
+            .iter()
+            .any(|e| e.assignment == Assignment::Valley));
     }
 
     #[test]
     fn alignment_recovers_a_rigid_motion() {
-        let a: Vec<[f64; 3]> = (0..20).map(|i| [(i as f64).sin(), (i as f64 * 0.7).cos(), i as f64 * 0.1]).collect();
+        let a: Vec<[f64; 3]> = (0..20)
+            .map(|i| [(i as f64).sin(), (i as f64 * 0.7).cos(), i as f64 * 0.1])
+            .collect();
         let r = glam::DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 2.0);
-        let b: Vec<[f64; 3]> = a.iter().map(|p| (r * DVec3::from_array(*p) + DVec3::new(5.0, -1.0, 2.0)).to_array()).collect();
+        let b: Vec<[f64; 3]> = a
+            .iter()
+            .map(|p| (r * DVec3::from_array(*p) + DVec3::new(5.0, -1.0, 2.0)).to_array())
+            .collect();
         assert!(rms_after_alignment(&a, &b) < 1e-9);
         let mut c = b.clone();
         c[0][0] += 1.0;

@@ -259,12 +259,20 @@ pub(crate) fn split_crossings(g: &mut Graph, tol: f64, report: &mut CleanupRepor
         let mut prev = e.a;
         for (_, v) in s {
             if v != prev {
-                edges.push(GraphEdge { a: prev, b: v, ..*e });
+                edges.push(GraphEdge {
+                    a: prev,
+                    b: v,
+                    ..*e
+                });
                 prev = v;
             }
         }
         if prev != e.b {
-            edges.push(GraphEdge { a: prev, b: e.b, ..*e });
+            edges.push(GraphEdge {
+                a: prev,
+                b: e.b,
+                ..*e
+            });
         }
     }
     g.edges = edges;
@@ -302,7 +310,9 @@ pub(crate) fn merge_collinear(g: &mut Graph, tol: f64) -> usize {
             let (pa, pb, pv) = (g.pts[a], g.pts[b], g.pts[v]);
             let d = sub(pb, pa);
             let len = dot(d, d).sqrt();
-            if len == 0.0 || cross(d, sub(pv, pa)).abs() / len > tol || dot(sub(pv, pa), d) <= 0.0
+            if len == 0.0
+                || cross(d, sub(pv, pa)).abs() / len > tol
+                || dot(sub(pv, pa), d) <= 0.0
                 || dot(sub(pv, pb), d) >= 0.0
             {
                 continue;

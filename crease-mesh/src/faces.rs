@@ -68,7 +68,7 @@ pub(crate) fn trace(pts: &[[f64; 2]], edges: &[GraphEdge]) -> Traced {
     }
     let head = |h: usize| {
         let e = edges[h / 2];
-        if h % 2 == 0 {
+        if h.is_multiple_of(2) {
             e.b
         } else {
             e.a
@@ -76,7 +76,7 @@ pub(crate) fn trace(pts: &[[f64; 2]], edges: &[GraphEdge]) -> Traced {
     };
     let tail = |h: usize| {
         let e = edges[h / 2];
-        if h % 2 == 0 {
+        if h.is_multiple_of(2) {
             e.a
         } else {
             e.b
@@ -213,7 +213,9 @@ pub(crate) fn trace(pts: &[[f64; 2]], edges: &[GraphEdge]) -> Traced {
             }
         }
     }
-    let dangling_edges = (0..ne).filter(|&e| face_of[2 * e] == face_of[2 * e + 1]).count();
+    let dangling_edges = (0..ne)
+        .filter(|&e| face_of[2 * e] == face_of[2 * e + 1])
+        .count();
     Traced {
         holes: is_hole.iter().filter(|&&h| h).count(),
         faces,
@@ -227,14 +229,26 @@ mod tests {
     use super::*;
 
     fn ge(a: usize, b: usize, assignment: Assignment) -> GraphEdge {
-        GraphEdge { a, b, assignment, angle: None, origin: 0 }
+        GraphEdge {
+            a,
+            b,
+            assignment,
+            angle: None,
+            origin: 0,
+        }
     }
 
     #[test]
     fn square_with_diagonal_has_two_faces() {
         let pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
         let b = Assignment::Border;
-        let edges = [ge(0, 1, b), ge(1, 2, b), ge(2, 3, b), ge(3, 0, b), ge(0, 2, Assignment::Valley)];
+        let edges = [
+            ge(0, 1, b),
+            ge(1, 2, b),
+            ge(2, 3, b),
+            ge(3, 0, b),
+            ge(0, 2, Assignment::Valley),
+        ];
         let t = trace(&pts, &edges);
         assert_eq!(t.faces.len(), 2);
         assert_eq!(t.holes, 0);
@@ -247,13 +261,25 @@ mod tests {
     #[test]
     fn floating_border_loop_is_a_hole() {
         let pts = [
-            [0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0],
-            [4.0, 4.0], [6.0, 4.0], [6.0, 6.0], [4.0, 6.0],
+            [0.0, 0.0],
+            [10.0, 0.0],
+            [10.0, 10.0],
+            [0.0, 10.0],
+            [4.0, 4.0],
+            [6.0, 4.0],
+            [6.0, 6.0],
+            [4.0, 6.0],
         ];
         let b = Assignment::Border;
         let edges = [
-            ge(0, 1, b), ge(1, 2, b), ge(2, 3, b), ge(3, 0, b),
-            ge(4, 5, b), ge(5, 6, b), ge(6, 7, b), ge(7, 4, b),
+            ge(0, 1, b),
+            ge(1, 2, b),
+            ge(2, 3, b),
+            ge(3, 0, b),
+            ge(4, 5, b),
+            ge(5, 6, b),
+            ge(6, 7, b),
+            ge(7, 4, b),
         ];
         let t = trace(&pts, &edges);
         assert_eq!(t.components, 2);

@@ -260,14 +260,25 @@ fn pattern_size(pts: &[[f64; 3]]) -> f64 {
 }
 
 /// Builds the mesh. `file` names the input in warnings and errors.
-pub fn build_mesh(cp: &CreasePattern, options: &MeshOptions, file: &str) -> Result<Mesh, MeshError> {
+pub fn build_mesh(
+    cp: &CreasePattern,
+    options: &MeshOptions,
+    file: &str,
+) -> Result<Mesh, MeshError> {
     for (i, p) in cp.vertices.iter().enumerate() {
         if !p.iter().all(|x| x.is_finite()) {
-            return Err(MeshError::NonFinite { file: file.into(), index: i });
+            return Err(MeshError::NonFinite {
+                file: file.into(),
+                index: i,
+            });
         }
     }
     if cp.edges.len() > MAX_EDGES {
-        return Err(MeshError::TooLarge { file: file.into(), edges: cp.edges.len(), max: MAX_EDGES });
+        return Err(MeshError::TooLarge {
+            file: file.into(),
+            edges: cp.edges.len(),
+            max: MAX_EDGES,
+        });
     }
     let three_d = cp.dimension == 3 && cp.vertices.iter().any(|p| p[2] != 0.0);
     let use_faces = !cp.faces.is_empty() && !options.force_cleanup;
@@ -364,7 +375,8 @@ fn from_graph(cp: &CreasePattern, options: &MeshOptions, file: &str) -> Result<M
         nbrs[e.a].push(e.b);
         nbrs[e.b].push(e.a);
     }
-    let continues = |a: usize, b: usize| continues_edge(&pts, &nbrs, a, b) || continues_edge(&pts, &nbrs, b, a);
+    let continues =
+        |a: usize, b: usize| continues_edge(&pts, &nbrs, a, b) || continues_edge(&pts, &nbrs, b, a);
     for f in &traced.faces {
         match triangulate::triangulate(&pts, f, &continues) {
             Ok(t) => {
@@ -381,7 +393,17 @@ fn from_graph(cp: &CreasePattern, options: &MeshOptions, file: &str) -> Result<M
     }
     report.faces = nfaces;
     let rest: Vec<[f64; 3]> = pts.iter().map(|p| [p[0], p[1], 0.0]).collect();
-    assemble(rest, tris, tri_face, &g.edges, vertex_map, cp.edges.len(), false, report, file)
+    assemble(
+        rest,
+        tris,
+        tri_face,
+        &g.edges,
+        vertex_map,
+        cp.edges.len(),
+        false,
+        report,
+        file,
+    )
 }
 
 /// Whether segment a→b continues, straight through a, an edge (w, a) that arrives at a
@@ -426,7 +448,9 @@ fn from_faces(cp: &CreasePattern, file: &str, keep_orientation: bool) -> Result<
         let mut k = f.clone();
         k.sort_unstable();
         if let Some(j) = seen.insert(k, i) {
-            report.warnings.push(format!("{file}: faces_vertices[{i}] repeats face {j}"));
+            report
+                .warnings
+                .push(format!("{file}: faces_vertices[{i}] repeats face {j}"));
         }
     }
     let mut tris = Vec::new();
@@ -435,7 +459,9 @@ fn from_faces(cp: &CreasePattern, file: &str, keep_orientation: bool) -> Result<
         let n = newell(pts, f);
         let len = norm(n);
         if len <= 1e-300 {
-            report.warnings.push(format!("{file}: faces_vertices[{fi}] has zero area; left out"));
+            report.warnings.push(format!(
+                "{file}: faces_vertices[{fi}] has zero area; left out"
+            ));
             continue;
         }
         let nz = [n[0] / len, n[1] / len, n[2] / len];
@@ -445,7 +471,11 @@ fn from_faces(cp: &CreasePattern, file: &str, keep_orientation: bool) -> Result<
         let n = newell(pts, f);
         let nz = [n[0] / len, n[1] / len, n[2] / len];
         // In-plane basis u, v with u × v = the face normal: counter-clockwise stays so.
-        let a = if nz[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let a = if nz[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
         let mut u = [
             a[1] * nz[2] - a[2] * nz[1],
             a[2] * nz[0] - a[0] * nz[2],
@@ -475,9 +505,14 @@ fn from_faces(cp: &CreasePattern, file: &str, keep_orientation: bool) -> Result<
             ));
         }
         if self_intersects(&local) {
-            report.warnings.push(format!("{file}: faces_vertices[{fi}] intersects itself"));
+            report
+                .warnings
+                .push(format!("{file}: faces_vertices[{fi}] intersects itself"));
         }
-        let lf = faces::Face { outer: (0..f.len()).collect(), inner: Vec::new() };
+        let lf = faces::Face {
+            outer: (0..f.len()).collect(),
+            inner: Vec::new(),
+        };
         match triangulate::triangulate(&local, &lf, &|_, _| false) {
             Ok(t) => {
                 for tri in t {
@@ -515,7 +550,17 @@ fn from_faces(cp: &CreasePattern, file: &str, keep_orientation: bool) -> Result<
     roots.sort_unstable();
     roots.dedup();
     report.components = roots.len();
-    assemble(pts.clone(), tris, tri_face, &edges, vertex_map, cp.edges.len(), keep_orientation, report, file)
+    assemble(
+        pts.clone(),
+        tris,
+        tri_face,
+        &edges,
+        vertex_map,
+        cp.edges.len(),
+        keep_orientation,
+        report,
+        file,
+    )
 }
 
 fn root(p: &mut [usize], mut x: usize) -> usize {
@@ -528,10 +573,12 @@ fn root(p: &mut [usize], mut x: usize) -> usize {
 
 fn self_intersects(poly: &[[f64; 2]]) -> bool {
     let n = poly.len();
-    if n < 4 || n > 2000 {
+    if !(4..=2000).contains(&n) {
         return false;
     }
-    let cr = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    let cr = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
     for i in 0..n {
         for j in i + 2..n {
             if i == 0 && j == n - 1 {
@@ -643,8 +690,13 @@ fn assemble(
         return Err(MeshError::NoFaces { file: file.into() });
     }
     let key = |a: usize, b: usize| (a.min(b), a.max(b));
-    let attrs: HashMap<(usize, usize), GraphEdge> = gedges.iter().map(|e| (key(e.a, e.b), *e)).collect();
-    let is_cut = |a: usize, b: usize| attrs.get(&key(a, b)).is_some_and(|e| e.assignment == Assignment::Cut);
+    let attrs: HashMap<(usize, usize), GraphEdge> =
+        gedges.iter().map(|e| (key(e.a, e.b), *e)).collect();
+    let is_cut = |a: usize, b: usize| {
+        attrs
+            .get(&key(a, b))
+            .is_some_and(|e| e.assignment == Assignment::Cut)
+    };
 
     // Cuts: split each vertex on a cut into one copy per fan of triangles joined by non-cut
     // edges around it.
@@ -689,9 +741,9 @@ fn assemble(
                 }
             }
             let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-            for k in 0..ts.len() {
+            for (k, &t) in ts.iter().enumerate() {
                 let r = root(&mut uf, k);
-                groups.entry(r).or_default().push(ts[k]);
+                groups.entry(r).or_default().push(t);
             }
             for (_, group) in groups.into_iter().skip(1) {
                 let copy = rest.len();
@@ -710,7 +762,9 @@ fn assemble(
     }
 
     // Edges from the triangles' sides.
-    let mut sides: BTreeMap<(usize, usize), Vec<(usize, usize, usize)>> = BTreeMap::new();
+    // Per undirected side: (triangle, from, to) as each triangle runs it.
+    type Sides = BTreeMap<(usize, usize), Vec<(usize, usize, usize)>>;
+    let mut sides: Sides = BTreeMap::new();
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
@@ -735,8 +789,23 @@ fn assemble(
         };
         if assignment == Assignment::Cut || list.len() == 1 {
             for &(t, a, b) in list {
-                let assignment = if assignment == Assignment::Cut { Assignment::Border } else { assignment };
-                edges.push((order, edges.len(), MeshEdge { vertices: [a, b], assignment, target, left: t, right: None, origin }));
+                let assignment = if assignment == Assignment::Cut {
+                    Assignment::Border
+                } else {
+                    assignment
+                };
+                edges.push((
+                    order,
+                    edges.len(),
+                    MeshEdge {
+                        vertices: [a, b],
+                        assignment,
+                        target,
+                        left: t,
+                        right: None,
+                        origin,
+                    },
+                ));
             }
             continue;
         }
@@ -748,7 +817,18 @@ fn assemble(
         if c == a {
             flipped_pairs += 1;
         }
-        edges.push((order, edges.len(), MeshEdge { vertices: [a, b], assignment, target, left: t1, right: Some(t2), origin }));
+        edges.push((
+            order,
+            edges.len(),
+            MeshEdge {
+                vertices: [a, b],
+                assignment,
+                target,
+                left: t1,
+                right: Some(t2),
+                origin,
+            },
+        ));
     }
     if nonmanifold > 0 {
         report.warnings.push(format!(
@@ -777,11 +857,7 @@ fn assemble(
         .collect();
     report.edges_off_paper = off.len();
     if report.edges_off_paper > 0 {
-        let list: Vec<String> = off
-            .iter()
-            .take(10)
-            .map(|i| i.to_string())
-            .collect();
+        let list: Vec<String> = off.iter().take(10).map(|i| i.to_string()).collect();
         report.warnings.push(format!(
             "{file}: {} input edge(s) lie on no face (outside the paper or in a hole) and are left out: {}{}",
             report.edges_off_paper,

@@ -42,7 +42,7 @@ pub(crate) fn triangulate(
             (true, true) => {
                 let (d02, d13) = (dist(p[0], p[2]), dist(p[1], p[3]));
                 if (d02 - d13).abs() <= 1e-9 * d02.max(d13) {
-                    !(continues(o[1], o[3]) && !continues(o[0], o[2]))
+                    !continues(o[1], o[3]) || continues(o[0], o[2])
                 } else {
                     d02 < d13
                 }
@@ -59,10 +59,13 @@ pub(crate) fn triangulate(
 }
 
 fn cdt(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3]>, String> {
-    let mut t: ConstrainedDelaunayTriangulation<Point2<f64>> = ConstrainedDelaunayTriangulation::new();
+    let mut t: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
     let mut handle_of: HashMap<usize, spade::handles::FixedVertexHandle> = HashMap::new();
     let mut ours: HashMap<usize, usize> = HashMap::new();
-    let loops: Vec<&Vec<usize>> = std::iter::once(&face.outer).chain(face.inner.iter()).collect();
+    let loops: Vec<&Vec<usize>> = std::iter::once(&face.outer)
+        .chain(face.inner.iter())
+        .collect();
     for l in &loops {
         for &v in l.iter() {
             if handle_of.contains_key(&v) {
@@ -139,7 +142,11 @@ fn cdt(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3]>, String> {
         if !inside_face[f.fix().index()] {
             continue;
         }
-        let ids: Vec<usize> = f.vertices().iter().map(|h| ours[&h.fix().index()]).collect();
+        let ids: Vec<usize> = f
+            .vertices()
+            .iter()
+            .map(|h| ours[&h.fix().index()])
+            .collect();
         tris.push([ids[0], ids[1], ids[2]]);
     }
     if tris.is_empty() {
@@ -161,18 +168,32 @@ mod tests {
     #[test]
     fn quad_takes_the_shorter_diagonal() {
         let pts = [[0.0, 0.0], [3.0, 0.0], [4.0, 1.0], [1.0, 1.0]];
-        let f = Face { outer: vec![0, 1, 2, 3], inner: vec![] };
+        let f = Face {
+            outer: vec![0, 1, 2, 3],
+            inner: vec![],
+        };
         let t = triangulate(&pts, &f, &|_, _| false).unwrap();
         // 1–3 has length √5 < 0–2's √17.
         assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
         // A non-convex quad uses the diagonal inside it.
         let pts = [[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]];
-        let t = triangulate(&pts, &Face { outer: vec![0, 1, 2, 3], inner: vec![] }, &|_, _| false).unwrap();
+        let t = triangulate(
+            &pts,
+            &Face {
+                outer: vec![0, 1, 2, 3],
+                inner: vec![],
+            },
+            &|_, _| false,
+        )
+        .unwrap();
         assert!((total_area(&pts, &t) - 0.5 * 2.0 * 0.5 * 2.0).abs() < 1e-12);
         assert!(t.iter().all(|tri| tri.contains(&0) && tri.contains(&2)));
         // A square's tie goes to the diagonal that continues a crease.
         let pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-        let f = Face { outer: vec![0, 1, 2, 3], inner: vec![] };
+        let f = Face {
+            outer: vec![0, 1, 2, 3],
+            inner: vec![],
+        };
         let t = triangulate(&pts, &f, &|a, b| (a, b) == (1, 3) || (a, b) == (3, 1)).unwrap();
         assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
         let t = triangulate(&pts, &f, &|_, _| false).unwrap();
@@ -182,12 +203,25 @@ mod tests {
     #[test]
     fn l_shape_with_a_hole_covers_its_area() {
         let pts = [
-            [0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [2.0, 2.0], [2.0, 4.0], [0.0, 4.0],
-            [0.5, 0.5], [0.5, 1.5], [1.5, 1.5], [1.5, 0.5],
+            [0.0, 0.0],
+            [4.0, 0.0],
+            [4.0, 2.0],
+            [2.0, 2.0],
+            [2.0, 4.0],
+            [0.0, 4.0],
+            [0.5, 0.5],
+            [0.5, 1.5],
+            [1.5, 1.5],
+            [1.5, 0.5],
         ];
-        let f = Face { outer: vec![0, 1, 2, 3, 4, 5], inner: vec![vec![6, 7, 8, 9]] };
+        let f = Face {
+            outer: vec![0, 1, 2, 3, 4, 5],
+            inner: vec![vec![6, 7, 8, 9]],
+        };
         let t = triangulate(&pts, &f, &|_, _| false).unwrap();
         assert!((total_area(&pts, &t) - (12.0 - 1.0)).abs() < 1e-12);
-        assert!(t.iter().all(|tri| orient(pts[tri[0]], pts[tri[1]], pts[tri[2]]) > 0.0));
+        assert!(t
+            .iter()
+            .all(|tri| orient(pts[tri[0]], pts[tri[1]], pts[tri[2]]) > 0.0));
     }
 }

@@ -51,11 +51,17 @@ fn check_planar_invariants(m: &Mesh, name: &str) {
         let t = m.triangles[e.left];
         let [a, b] = e.vertices;
         let fwd = (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b);
-        assert!(fwd, "{name}: edge {i} does not run forward in its left triangle");
+        assert!(
+            fwd,
+            "{name}: edge {i} does not run forward in its left triangle"
+        );
         if let Some(r) = e.right {
             let t = m.triangles[r];
             let back = (0..3).any(|k| t[k] == b && t[(k + 1) % 3] == a);
-            assert!(back, "{name}: edge {i} does not run backward in its right triangle");
+            assert!(
+                back,
+                "{name}: edge {i} does not run backward in its right triangle"
+            );
         } else {
             let (p, q) = (m.flat[a], m.flat[b]);
             boundary += (p[0] * q[1] - q[0] * p[1]) / 2.0;
@@ -63,7 +69,10 @@ fn check_planar_invariants(m: &Mesh, name: &str) {
         }
     }
     let scale = area.abs().max(1e-300);
-    assert!((area - boundary).abs() <= 1e-9 * scale, "{name}: triangles cover {area}, boundary encloses {boundary}");
+    assert!(
+        (area - boundary).abs() <= 1e-9 * scale,
+        "{name}: triangles cover {area}, boundary encloses {boundary}"
+    );
 
     // Components of triangles.
     let mut parent: Vec<usize> = (0..m.vertices.len()).collect();
@@ -95,23 +104,37 @@ fn check_planar_invariants(m: &Mesh, name: &str) {
         while !visited[cur] {
             visited[cur] = true;
             let head = m.edges[cur].vertices[1];
-            match border_next.get(&head).and_then(|l| l.iter().find(|&&j| !visited[j])) {
+            match border_next
+                .get(&head)
+                .and_then(|l| l.iter().find(|&&j| !visited[j]))
+            {
                 Some(&j) => cur = j,
                 None => break,
             }
         }
     }
     let chi = used.len() as i64 - m.edges.len() as i64 + m.triangles.len() as i64;
-    assert_eq!(chi, 2 * comps.len() as i64 - loops, "{name}: Euler characteristic");
+    assert_eq!(
+        chi,
+        2 * comps.len() as i64 - loops,
+        "{name}: Euler characteristic"
+    );
 }
 
 fn square_with(lines: &[([f64; 2], [f64; 2], Assignment)]) -> CreasePattern {
-    let mut cp = CreasePattern { dimension: 2, ..Default::default() };
+    let mut cp = CreasePattern {
+        dimension: 2,
+        ..Default::default()
+    };
     let add = |p: [f64; 2], q: [f64; 2], a: Assignment, cp: &mut CreasePattern| {
         let i = cp.vertices.len();
         cp.vertices.push([p[0], p[1], 0.0]);
         cp.vertices.push([q[0], q[1], 0.0]);
-        cp.edges.push(Edge { vertices: [i, i + 1], assignment: a, fold_angle: a.default_fold_angle() });
+        cp.edges.push(Edge {
+            vertices: [i, i + 1],
+            assignment: a,
+            fold_angle: a.default_fold_angle(),
+        });
     };
     let c = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]];
     for k in 0..4 {
@@ -137,7 +160,13 @@ fn square_with_one_diagonal() {
     let creases: Vec<_> = m.edges.iter().filter(|e| e.right.is_some()).collect();
     assert_eq!(creases.len(), 1);
     assert_eq!(creases[0].assignment, Assignment::Valley);
-    assert_eq!(m.edges.iter().filter(|e| e.assignment == Assignment::Border).count(), 4);
+    assert_eq!(
+        m.edges
+            .iter()
+            .filter(|e| e.assignment == Assignment::Border)
+            .count(),
+        4
+    );
     assert_eq!(m.report.facet_creases_added, 0);
     check_planar_invariants(&m, "diagonal");
 }
@@ -165,16 +194,27 @@ fn crossings_and_t_junctions_split() {
 #[test]
 fn hexagon_and_holes_triangulate_with_facet_creases() {
     // A regular hexagon: 4 triangles, 3 facet creases.
-    let mut cp = CreasePattern { dimension: 2, ..Default::default() };
+    let mut cp = CreasePattern {
+        dimension: 2,
+        ..Default::default()
+    };
     for k in 0..6 {
         let a = std::f64::consts::PI / 3.0 * k as f64;
         cp.vertices.push([a.cos(), a.sin(), 0.0]);
-        cp.edges.push(Edge { vertices: [k, (k + 1) % 6], assignment: Assignment::Border, fold_angle: None });
+        cp.edges.push(Edge {
+            vertices: [k, (k + 1) % 6],
+            assignment: Assignment::Border,
+            fold_angle: None,
+        });
     }
     let m = build_mesh(&cp, &MeshOptions::DEFAULT, "hex").unwrap();
     assert_eq!(m.triangles.len(), 4);
     assert_eq!(m.report.facet_creases_added, 3);
-    assert!(m.edges.iter().filter(|e| e.origin == EdgeOrigin::Added).all(|e| e.assignment == Assignment::Flat && e.target == Some(0.0)));
+    assert!(m
+        .edges
+        .iter()
+        .filter(|e| e.origin == EdgeOrigin::Added)
+        .all(|e| e.assignment == Assignment::Flat && e.target == Some(0.0)));
     check_planar_invariants(&m, "hex");
 
     // A square with a square hole floating inside (Origami Simulator cannot do this).
@@ -183,8 +223,13 @@ fn hexagon_and_holes_triangulate_with_facet_creases() {
     for k in 0..4 {
         let i = cp.vertices.len();
         cp.vertices.push([h[k][0], h[k][1], 0.0]);
-        cp.vertices.push([h[(k + 1) % 4][0], h[(k + 1) % 4][1], 0.0]);
-        cp.edges.push(Edge { vertices: [i, i + 1], assignment: Assignment::Border, fold_angle: None });
+        cp.vertices
+            .push([h[(k + 1) % 4][0], h[(k + 1) % 4][1], 0.0]);
+        cp.edges.push(Edge {
+            vertices: [i, i + 1],
+            assignment: Assignment::Border,
+            fold_angle: None,
+        });
     }
     let m = build_mesh(&cp, &opts(), "hole").unwrap();
     assert_eq!(m.report.holes, 1);
@@ -202,11 +247,22 @@ fn a_slit_opens_and_a_full_cut_separates() {
     ]);
     let m = build_mesh(&cp, &opts(), "slit").unwrap();
     assert_eq!(m.report.cut_vertices_duplicated, 1);
-    let cut_sides: Vec<_> = m.edges.iter().filter(|e| e.origin == EdgeOrigin::Input(4)).collect();
+    let cut_sides: Vec<_> = m
+        .edges
+        .iter()
+        .filter(|e| e.origin == EdgeOrigin::Input(4))
+        .collect();
     assert_eq!(cut_sides.len(), 2, "the cut is two edges");
-    assert!(cut_sides.iter().all(|e| e.assignment == Assignment::Border && e.right.is_none()));
+    assert!(cut_sides
+        .iter()
+        .all(|e| e.assignment == Assignment::Border && e.right.is_none()));
     // They share the inner end (5, 5) and not the border end.
-    let inner = |e: &&MeshEdge| e.vertices.iter().copied().find(|&v| m.flat[v] == [5.0, 5.0]);
+    let inner = |e: &&MeshEdge| {
+        e.vertices
+            .iter()
+            .copied()
+            .find(|&v| m.flat[v] == [5.0, 5.0])
+    };
     assert_eq!(inner(&cut_sides[0]), inner(&cut_sides[1]));
     assert!(inner(&cut_sides[0]).is_some());
     check_planar_invariants(&m, "slit");
@@ -217,7 +273,11 @@ fn a_slit_opens_and_a_full_cut_separates() {
     // No hinge joins the two halves: every crease has both triangles on one side of y = 5.
     let side = |t: usize| m.triangles[t].iter().map(|&v| m.flat[v][1]).sum::<f64>() > 15.0;
     for e in m.edges.iter().filter(|e| e.right.is_some()) {
-        assert_eq!(side(e.left), side(e.right.unwrap()), "a hinge crosses the cut");
+        assert_eq!(
+            side(e.left),
+            side(e.right.unwrap()),
+            "a hinge crosses the cut"
+        );
     }
     check_planar_invariants(&m, "cut");
 }
@@ -226,14 +286,37 @@ fn a_slit_opens_and_a_full_cut_separates() {
 fn merge_tolerance_and_input_order() {
     // A FOLD-like pattern that needs no change keeps every index.
     let cp = square_with(&[([0.0, 0.0], [10.0, 10.0], Assignment::Mountain)]);
-    let mut compact = CreasePattern { dimension: 2, ..Default::default() };
-    compact.vertices = vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [10.0, 10.0, 0.0], [0.0, 10.0, 0.0]];
+    let mut compact = CreasePattern {
+        dimension: 2,
+        ..Default::default()
+    };
+    compact.vertices = vec![
+        [0.0, 0.0, 0.0],
+        [10.0, 0.0, 0.0],
+        [10.0, 10.0, 0.0],
+        [0.0, 10.0, 0.0],
+    ];
     compact.edges = (0..4)
-        .map(|k| Edge { vertices: [k, (k + 1) % 4], assignment: Assignment::Border, fold_angle: None })
-        .chain([Edge { vertices: [0, 2], assignment: Assignment::Mountain, fold_angle: Some(-180.0) }])
+        .map(|k| Edge {
+            vertices: [k, (k + 1) % 4],
+            assignment: Assignment::Border,
+            fold_angle: None,
+        })
+        .chain([Edge {
+            vertices: [0, 2],
+            assignment: Assignment::Mountain,
+            fold_angle: Some(-180.0),
+        }])
         .collect();
     let m = build_mesh(&compact, &MeshOptions::DEFAULT, "c").unwrap();
-    assert_eq!(m.vertices.iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>(), compact.vertices.iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>());
+    assert_eq!(
+        m.vertices.iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>(),
+        compact
+            .vertices
+            .iter()
+            .map(|p| [p[0], p[1]])
+            .collect::<Vec<_>>()
+    );
     assert_eq!(m.vertex_map, vec![Some(0), Some(1), Some(2), Some(3)]);
     for (i, e) in m.edges.iter().take(5).enumerate() {
         assert_eq!(e.origin, EdgeOrigin::Input(i));
@@ -241,14 +324,23 @@ fn merge_tolerance_and_input_order() {
     // Shift a corner by 0.5: merged at tolerance 1, not at 0.1.
     let mut moved = cp.clone();
     moved.vertices[9] = [10.5, 10.0, 0.0];
-    let m = build_mesh(&moved, &MeshOptions::DEFAULT.with_merge_tolerance(Tolerance::Absolute(1.0)), "m").unwrap();
+    let m = build_mesh(
+        &moved,
+        &MeshOptions::DEFAULT.with_merge_tolerance(Tolerance::Absolute(1.0)),
+        "m",
+    )
+    .unwrap();
     assert_eq!(m.vertices.len(), 4);
-    assert!(build_mesh(&moved, &MeshOptions::DEFAULT.with_merge_tolerance(Tolerance::Absolute(0.1)), "m")
-        .unwrap()
-        .report
-        .warnings
-        .iter()
-        .any(|w| w.contains("lie on no face") || w.contains("dangling")));
+    assert!(build_mesh(
+        &moved,
+        &MeshOptions::DEFAULT.with_merge_tolerance(Tolerance::Absolute(0.1)),
+        "m"
+    )
+    .unwrap()
+    .report
+    .warnings
+    .iter()
+    .any(|w| w.contains("lie on no face") || w.contains("dangling")));
 }
 
 #[test]
@@ -274,8 +366,15 @@ fn known_shared_counts() {
     assert_eq!(m.report.facet_creases_added, 4);
 
     let m = mesh_file("origami-simulator/Bases/birdBase.svg");
-    let n_mv = m.edges.iter().filter(|e| matches!(e.assignment, Assignment::Mountain | Assignment::Valley)).count();
-    assert!(n_mv >= 16, "every M/V line is present (pieces after splitting): {n_mv}");
+    let n_mv = m
+        .edges
+        .iter()
+        .filter(|e| matches!(e.assignment, Assignment::Mountain | Assignment::Valley))
+        .count();
+    assert!(
+        n_mv >= 16,
+        "every M/V line is present (pieces after splitting): {n_mv}"
+    );
     check_planar_invariants(&m, "birdBase");
 
     let m = mesh_file("fold-spec/box.fold");
@@ -306,7 +405,10 @@ fn every_shared_pattern_meshes_validly() {
         let name = f.display().to_string();
         let cp = read_file(&f, &ReadOptions::default()).unwrap();
         let m = build_mesh(&cp, &options_for(&f), &name).unwrap_or_else(|e| panic!("{e}"));
-        assert!(m.report.min_triangle_angle_deg > 0.0, "{name}: degenerate triangle");
+        assert!(
+            m.report.min_triangle_angle_deg > 0.0,
+            "{name}: degenerate triangle"
+        );
         // Every input mountain and valley edge on the paper is in the mesh, still M/V.
         for (i, e) in cp.edges.iter().enumerate() {
             if matches!(e.assignment, Assignment::Mountain | Assignment::Valley) {
@@ -314,7 +416,12 @@ fn every_shared_pattern_meshes_validly() {
                 if pieces.is_empty() {
                     continue; // merged or dropped as duplicate: counted in the report
                 }
-                assert!(pieces.iter().all(|&k| m.edges[k].assignment == e.assignment), "{name}: edge {i}");
+                assert!(
+                    pieces
+                        .iter()
+                        .all(|&k| m.edges[k].assignment == e.assignment),
+                    "{name}: edge {i}"
+                );
             }
         }
         if !m.from_3d {

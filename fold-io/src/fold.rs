@@ -140,7 +140,10 @@ pub fn read_fold(text: &str, file: &str, options: &FoldReadOptions) -> Result<Cr
             if i >= nv {
                 return Err(Error::invalid(
                     file,
-                    format!("vertices_vertices has {} entries but there are {nv} vertices", i + 1),
+                    format!(
+                        "vertices_vertices has {} entries but there are {nv} vertices",
+                        i + 1
+                    ),
                 ));
             }
             let field = format!("vertices_vertices[{i}]");
@@ -166,9 +169,7 @@ pub fn read_fold(text: &str, file: &str, options: &FoldReadOptions) -> Result<Cr
                 out.push(Assignment::from_letter(s).ok_or_else(|| {
                     Error::invalid(
                         file,
-                        format!(
-                            "{field} is {s:?}, not one of the FOLD assignments B M V F U C J"
-                        ),
+                        format!("{field} is {s:?}, not one of the FOLD assignments B M V F U C J"),
                     )
                 })?);
             }
@@ -177,16 +178,17 @@ pub fn read_fold(text: &str, file: &str, options: &FoldReadOptions) -> Result<Cr
         None => Vec::new(),
     };
 
-    let (angle_key, angle_value) = match (frame.get("edges_foldAngle"), frame.get("edges_foldAngles")) {
-        (Some(v), _) => ("edges_foldAngle", Some(v)),
-        (None, Some(v)) => {
-            warnings.push(format!(
-                "{file}: edges_foldAngles is the pre-1.1 name of edges_foldAngle; read as such"
-            ));
-            ("edges_foldAngles", Some(v))
-        }
-        (None, None) => ("edges_foldAngle", None),
-    };
+    let (angle_key, angle_value) =
+        match (frame.get("edges_foldAngle"), frame.get("edges_foldAngles")) {
+            (Some(v), _) => ("edges_foldAngle", Some(v)),
+            (None, Some(v)) => {
+                warnings.push(format!(
+                    "{file}: edges_foldAngles is the pre-1.1 name of edges_foldAngle; read as such"
+                ));
+                ("edges_foldAngles", Some(v))
+            }
+            (None, None) => ("edges_foldAngle", None),
+        };
     let angles: Option<Vec<Option<f64>>> = match angle_value {
         Some(v) => {
             let list = parallel(v, angle_key, ne, "edges_vertices", file)?;
@@ -264,7 +266,10 @@ pub fn read_fold(text: &str, file: &str, options: &FoldReadOptions) -> Result<Cr
             if face.len() < 3 {
                 return Err(Error::invalid(
                     file,
-                    format!("{field} has {} vertices; a face needs at least 3", face.len()),
+                    format!(
+                        "{field} has {} vertices; a face needs at least 3",
+                        face.len()
+                    ),
                 ));
             }
             cp.faces.push(face);
@@ -342,9 +347,8 @@ fn kind(v: &Value) -> &'static str {
 }
 
 fn array<'a>(v: &'a Value, field: &str, file: &str) -> Result<&'a Vec<Value>> {
-    v.as_array().ok_or_else(|| {
-        Error::invalid(file, format!("{field} is {}, expected an array", kind(v)))
-    })
+    v.as_array()
+        .ok_or_else(|| Error::invalid(file, format!("{field} is {}, expected an array", kind(v))))
 }
 
 fn parallel<'a>(
@@ -372,7 +376,10 @@ fn number(v: &Value, field: &str, file: &str) -> Result<f64> {
         Error::invalid(file, format!("{field} is {}, expected a number", kind(v)))
     })?;
     if !x.is_finite() {
-        return Err(Error::invalid(file, format!("{field} is not a finite number")));
+        return Err(Error::invalid(
+            file,
+            format!("{field} is not a finite number"),
+        ));
     }
     Ok(x)
 }
@@ -387,7 +394,10 @@ fn index(v: &Value, field: &str, n: usize, what: &str, file: &str) -> Result<usi
     if i as usize >= n {
         return Err(Error::invalid(
             file,
-            format!("{field} is {i}, out of range: there are {n} {what} (0..{})", n.saturating_sub(1)),
+            format!(
+                "{field} is {i}, out of range: there are {n} {what} (0..{})",
+                n.saturating_sub(1)
+            ),
         ));
     }
     Ok(i as usize)
@@ -401,7 +411,10 @@ fn string_list(frame: &Map<String, Value>, field: &str, file: &str) -> Result<Ve
             .enumerate()
             .map(|(i, s)| {
                 s.as_str().map(str::to_string).ok_or_else(|| {
-                    Error::invalid(file, format!("{field}[{i}] is {}, expected a string", kind(s)))
+                    Error::invalid(
+                        file,
+                        format!("{field}[{i}] is {}, expected a string", kind(s)),
+                    )
                 })
             })
             .collect(),
@@ -463,7 +476,10 @@ pub fn write_fold(cp: &CreasePattern, options: &FoldWriteOptions) -> String {
         m.insert("file_creator".into(), Value::from(options.creator));
     }
     if !cp.frame_classes.is_empty() {
-        m.insert("frame_classes".into(), Value::from(cp.frame_classes.clone()));
+        m.insert(
+            "frame_classes".into(),
+            Value::from(cp.frame_classes.clone()),
+        );
     }
     if !cp.frame_attributes.is_empty() {
         m.insert(
@@ -477,9 +493,7 @@ pub fn write_fold(cp: &CreasePattern, options: &FoldWriteOptions) -> String {
     if let Some(u) = &cp.frame_unit {
         m.insert("frame_unit".into(), Value::from(u.clone()));
     }
-    let flat = options.compact_2d
-        && cp.dimension < 3
-        && cp.vertices.iter().all(|p| p[2] == 0.0);
+    let flat = options.compact_2d && cp.dimension < 3 && cp.vertices.iter().all(|p| p[2] == 0.0);
     let coords: Vec<Value> = cp
         .vertices
         .iter()

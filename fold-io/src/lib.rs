@@ -90,7 +90,12 @@ impl Format {
 }
 
 /// Reads a text in the given format. `file` names it in errors.
-pub fn read_str(text: &str, format: Format, file: &str, options: &ReadOptions) -> Result<CreasePattern> {
+pub fn read_str(
+    text: &str,
+    format: Format,
+    file: &str,
+    options: &ReadOptions,
+) -> Result<CreasePattern> {
     match format {
         Format::Fold => read_fold(text, file, &options.fold),
         Format::Svg => read_svg(text, file, &options.svg),
@@ -107,7 +112,10 @@ pub fn read_file(path: &Path, options: &ReadOptions) -> Result<CreasePattern> {
     })?;
     let text = String::from_utf8(bytes).map_err(|e| Error::Invalid {
         file: file.clone(),
-        message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+        message: format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
     })?;
     read_str(&text, format, &file, options)
 }

@@ -2,8 +2,8 @@
 //! curves and arcs flattened by lyon_geom to a tolerance.
 
 use lyon_geom::{
-    point, vector, Angle, ArcFlags, CubicBezierSegment, LineSegment, Point,
-    QuadraticBezierSegment, SvgArc,
+    point, vector, Angle, ArcFlags, CubicBezierSegment, LineSegment, Point, QuadraticBezierSegment,
+    SvgArc,
 };
 
 /// A parse error at a byte offset of the `d` text.
@@ -20,7 +20,9 @@ struct Cursor<'a> {
 
 impl Cursor<'_> {
     fn skip_ws(&mut self) {
-        while self.i < self.s.len() && (self.s[self.i].is_ascii_whitespace() || self.s[self.i] == b',') {
+        while self.i < self.s.len()
+            && (self.s[self.i].is_ascii_whitespace() || self.s[self.i] == b',')
+        {
             self.i += 1;
         }
     }
@@ -76,7 +78,9 @@ impl Cursor<'_> {
                 Ok(x)
             }
             _ => {
-                let found = s.get(start).map_or("end of data".to_string(), |c| format!("{:?}", *c as char));
+                let found = s
+                    .get(start)
+                    .map_or("end of data".to_string(), |c| format!("{:?}", *c as char));
                 Err(self.error(format!("expected a number, found {found}")))
             }
         }
@@ -107,7 +111,10 @@ impl Cursor<'_> {
 /// Parses path data into polylines (a closed subpath repeats its first point), flattening
 /// curves so that no point of a curve is farther than `tolerance` from its polyline.
 pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, PathError> {
-    let mut c = Cursor { s: d.as_bytes(), i: 0 };
+    let mut c = Cursor {
+        s: d.as_bytes(),
+        i: 0,
+    };
     let mut out: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut cur: Vec<[f64; 2]> = Vec::new();
     let mut pos = point(0.0, 0.0);
@@ -136,7 +143,12 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
             ch
         } else {
             match cmd {
-                None => return Err(c.error(format!("path data must start with a move-to (M or m), found {:?}", ch as char))),
+                None => {
+                    return Err(c.error(format!(
+                        "path data must start with a move-to (M or m), found {:?}",
+                        ch as char
+                    )))
+                }
                 Some(b'M') => b'L',
                 Some(b'm') => b'l',
                 Some(b'Z' | b'z') => return Err(c.error("numbers after a close-path (Z)")),
@@ -146,12 +158,21 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
         if cmd.is_none() && !matches!(this, b'M' | b'm') {
             return Err(PathError {
                 offset: c.i - 1,
-                message: format!("path data must start with a move-to (M or m), found {:?}", this as char),
+                message: format!(
+                    "path data must start with a move-to (M or m), found {:?}",
+                    this as char
+                ),
             });
         }
         let rel = this.is_ascii_lowercase();
         let base = if rel { pos } else { point(0.0, 0.0) };
-        let abs = |q: Point<f64>| if rel { point(base.x + q.x, base.y + q.y) } else { q };
+        let abs = |q: Point<f64>| {
+            if rel {
+                point(base.x + q.x, base.y + q.y)
+            } else {
+                q
+            }
+        };
         let mut next_cubic = None;
         let mut next_quad = None;
         match this.to_ascii_uppercase() {
@@ -191,8 +212,13 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
                 };
                 let ctrl2 = abs(c.point()?);
                 let to = abs(c.point()?);
-                CubicBezierSegment { from: pos, ctrl1, ctrl2, to }
-                    .for_each_flattened(tolerance, &mut |l: &LineSegment<f64>| cur.push(p(l.to)));
+                CubicBezierSegment {
+                    from: pos,
+                    ctrl1,
+                    ctrl2,
+                    to,
+                }
+                .for_each_flattened(tolerance, &mut |l: &LineSegment<f64>| cur.push(p(l.to)));
                 next_cubic = Some(ctrl2);
                 pos = to;
             }
@@ -203,8 +229,12 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
                     last_quad_ctrl.map_or(pos, |k| point(2.0 * pos.x - k.x, 2.0 * pos.y - k.y))
                 };
                 let to = abs(c.point()?);
-                QuadraticBezierSegment { from: pos, ctrl, to }
-                    .for_each_flattened(tolerance, &mut |l: &LineSegment<f64>| cur.push(p(l.to)));
+                QuadraticBezierSegment {
+                    from: pos,
+                    ctrl,
+                    to,
+                }
+                .for_each_flattened(tolerance, &mut |l: &LineSegment<f64>| cur.push(p(l.to)));
                 next_quad = Some(ctrl);
                 pos = to;
             }
@@ -225,7 +255,9 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
                 if arc.is_straight_line() {
                     cur.push(p(to));
                 } else {
-                    arc.for_each_flattened(tolerance, &mut |l: &LineSegment<f64>| cur.push(p(l.to)));
+                    arc.for_each_flattened(tolerance, &mut |l: &LineSegment<f64>| {
+                        cur.push(p(l.to))
+                    });
                     // Land exactly on the endpoint the data names.
                     if let Some(last) = cur.last_mut() {
                         *last = p(to);
@@ -260,7 +292,13 @@ mod tests {
         let pl = parse_path("M10,10 h5 v5 H10 z m1 1 2 0 l0 2", 0.1).unwrap();
         assert_eq!(
             pl[0],
-            vec![[10.0, 10.0], [15.0, 10.0], [15.0, 15.0], [10.0, 15.0], [10.0, 10.0]]
+            vec![
+                [10.0, 10.0],
+                [15.0, 10.0],
+                [15.0, 15.0],
+                [10.0, 15.0],
+                [10.0, 10.0]
+            ]
         );
         // After z the current point is the subpath start; m is relative to it and its
         // extra pairs are line-tos.
@@ -291,7 +329,13 @@ mod tests {
         let e = parse_path("M 0 0 L 1 x", 0.1).unwrap_err();
         assert_eq!(e.offset, 10);
         assert!(parse_path("L 0 0", 0.1).is_err());
-        assert!(parse_path("M 0 0 A 1 1 0 2 0 5 5", 0.1).unwrap_err().message.contains("flag"));
-        assert!(parse_path("M 0 0 K 1 1", 0.1).unwrap_err().message.contains("unknown"));
+        assert!(parse_path("M 0 0 A 1 1 0 2 0 5 5", 0.1)
+            .unwrap_err()
+            .message
+            .contains("flag"));
+        assert!(parse_path("M 0 0 K 1 1", 0.1)
+            .unwrap_err()
+            .message
+            .contains("unknown"));
     }
 }

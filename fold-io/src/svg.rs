@@ -208,7 +208,9 @@ fn parse_css(css: &str, rules: &mut Vec<Rule>) {
     let mut rest = css;
     while let Some(i) = rest.find("/*") {
         text.push_str(&rest[..i]);
-        rest = rest[i + 2..].find("*/").map_or("", |j| &rest[i + 2 + j + 2..]);
+        rest = rest[i + 2..]
+            .find("*/")
+            .map_or("", |j| &rest[i + 2 + j + 2..]);
     }
     text.push_str(rest);
     let mut rest = text.as_str();
@@ -231,7 +233,8 @@ fn parse_css(css: &str, rules: &mut Vec<Rule>) {
                 Selector::Id(i.to_string())
             } else if let Some((e, c)) = sel.split_once('.') {
                 Selector::ElementClass(e.to_string(), c.to_string())
-            } else if !sel.is_empty() && sel.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') {
+            } else if !sel.is_empty() && sel.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+            {
                 Selector::Element(sel.to_string())
             } else {
                 continue;
@@ -294,16 +297,14 @@ fn parse_numbers(s: &str) -> Option<Vec<f64>> {
     for (i, &ch) in chars.iter().enumerate() {
         if ch.is_whitespace() || ch == ',' {
             flush(&mut cur, &mut out)?;
-        } else if (ch == '-' || ch == '+')
-            && !cur.is_empty()
-            && !matches!(chars[i - 1], 'e' | 'E')
-        {
-            flush(&mut cur, &mut out)?;
-            cur.push(ch);
-        } else if ch == '.' && cur.contains('.') && !cur.contains(['e', 'E']) {
-            flush(&mut cur, &mut out)?;
-            cur.push(ch);
         } else {
+            // A sign (not an exponent's) or a second decimal point starts a new number.
+            let sign =
+                (ch == '-' || ch == '+') && !cur.is_empty() && !matches!(chars[i - 1], 'e' | 'E');
+            let point = ch == '.' && cur.contains('.') && !cur.contains(['e', 'E']);
+            if sign || point {
+                flush(&mut cur, &mut out)?;
+            }
             cur.push(ch);
         }
     }
@@ -411,7 +412,13 @@ impl Reader<'_> {
     /// specificity and order, then the `style` attribute, each overriding the one before.
     fn declared(&self, node: &Node) -> HashMap<String, String> {
         let mut props = HashMap::new();
-        for key in ["stroke", "stroke-opacity", "opacity", "display", "visibility"] {
+        for key in [
+            "stroke",
+            "stroke-opacity",
+            "opacity",
+            "display",
+            "visibility",
+        ] {
             if let Some(v) = node.attr(key) {
                 props.insert(key.to_string(), v.trim().to_string());
             }
@@ -452,7 +459,10 @@ impl Reader<'_> {
         if name.starts_with("{foreign}") {
             return Ok(());
         }
-        if matches!(name, "defs" | "symbol" | "clipPath" | "mask" | "marker" | "pattern") {
+        if matches!(
+            name,
+            "defs" | "symbol" | "clipPath" | "mask" | "marker" | "pattern"
+        ) {
             return Ok(());
         }
         let props = self.declared(node);
@@ -469,8 +479,9 @@ impl Reader<'_> {
         }
         if let Some(v) = props.get("stroke-opacity") {
             if v != "inherit" {
-                inh.stroke_opacity = parse_opacity(v)
-                    .ok_or_else(|| self.err(node, format!("stroke-opacity {v:?} is not a number")))?;
+                inh.stroke_opacity = parse_opacity(v).ok_or_else(|| {
+                    self.err(node, format!("stroke-opacity {v:?} is not a number"))
+                })?;
             }
         }
         if let Some(v) = props.get("opacity") {
@@ -489,7 +500,10 @@ impl Reader<'_> {
             return self.geometry(node, &inh);
         }
         if !STRUCTURAL.contains(&name) {
-            *self.ignored_elements.entry(format!("<{name}>")).or_default() += 1;
+            *self
+                .ignored_elements
+                .entry(format!("<{name}>"))
+                .or_default() += 1;
             return Ok(());
         }
         for c in &node.children {
@@ -598,7 +612,8 @@ impl Reader<'_> {
                 let n = if tol >= r {
                     4
                 } else {
-                    ((std::f64::consts::PI / (1.0 - tol / r).acos()).ceil() as usize).clamp(4, 100_000)
+                    ((std::f64::consts::PI / (1.0 - tol / r).acos()).ceil() as usize)
+                        .clamp(4, 100_000)
                 };
                 let mut pl: Vec<[f64; 2]> = (0..n)
                     .map(|i| {
@@ -664,8 +679,9 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
         if let Some(n) = parse_numbers(vb).filter(|n| n.len() == 4) {
             cp.view_box = Some([n[0], n[1], n[2], n[3]]);
         } else {
-            cp.warnings
-                .push(format!("{file}: viewBox {vb:?} is not four numbers; ignored"));
+            cp.warnings.push(format!(
+                "{file}: viewBox {vb:?} is not four numbers; ignored"
+            ));
         }
     }
     if !reader.ignored_colors.is_empty() {
@@ -784,7 +800,10 @@ mod tests {
         let t = parse_transform("translate(10 20) rotate(90) scale(2, 3)").unwrap();
         let p = apply(&t, [1.0, 1.0]);
         // scale → (2, 3); rotate 90° → (−3, 2); translate → (7, 22).
-        assert!((p[0] - 7.0).abs() < 1e-12 && (p[1] - 22.0).abs() < 1e-12, "{p:?}");
+        assert!(
+            (p[0] - 7.0).abs() < 1e-12 && (p[1] - 22.0).abs() < 1e-12,
+            "{p:?}"
+        );
         let t = parse_transform("rotate(90 5 5)").unwrap();
         let p = apply(&t, [5.0, 5.0]);
         assert!((p[0] - 5.0).abs() < 1e-12 && (p[1] - 5.0).abs() < 1e-12);

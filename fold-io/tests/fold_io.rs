@@ -57,14 +57,22 @@ fn known_counts() {
     // only bit-equal endpoints; crease-mesh's merge tolerance joins the two.
     assert_eq!(sv.vertices.len(), 10);
     assert_eq!(
-        (count(&sv, Assignment::Border), count(&sv, Assignment::Mountain), count(&sv, Assignment::Valley)),
+        (
+            count(&sv, Assignment::Border),
+            count(&sv, Assignment::Mountain),
+            count(&sv, Assignment::Valley)
+        ),
         (4, 2, 1)
     );
     assert_eq!(sv.view_box, Some([0.0, 0.0, 3456.0, 6912.0]));
 
     let bb = read("origami-simulator/Bases/birdBase.svg");
     assert_eq!(
-        (count(&bb, Assignment::Border), count(&bb, Assignment::Mountain), count(&bb, Assignment::Valley)),
+        (
+            count(&bb, Assignment::Border),
+            count(&bb, Assignment::Mountain),
+            count(&bb, Assignment::Valley)
+        ),
         (4, 10, 6)
     );
     // Two valleys (the diagonals) have opacity 0.5: 90°.
@@ -76,16 +84,26 @@ fn known_counts() {
     assert_eq!(half.len(), 2);
 
     let bx = read("fold-spec/box.fold");
-    assert_eq!((bx.vertices.len(), bx.edges.len(), bx.faces.len()), (39, 80, 42));
     assert_eq!(
-        (count(&bx, Assignment::Border), count(&bx, Assignment::Mountain), count(&bx, Assignment::Valley)),
+        (bx.vertices.len(), bx.edges.len(), bx.faces.len()),
+        (39, 80, 42)
+    );
+    assert_eq!(
+        (
+            count(&bx, Assignment::Border),
+            count(&bx, Assignment::Mountain),
+            count(&bx, Assignment::Valley)
+        ),
         (22, 24, 34)
     );
     assert_eq!(bx.dimension, 3);
     assert!(bx.is_folded_form());
     // No edges_foldAngle in box.fold: filled in from the assignments, with a warning.
     assert!(bx.warnings.iter().any(|w| w.contains("no edges_foldAngle")));
-    assert!(bx.edges.iter().all(|e| e.fold_angle == e.assignment.default_fold_angle()));
+    assert!(bx
+        .edges
+        .iter()
+        .all(|e| e.fold_angle == e.assignment.default_fold_angle()));
 }
 
 #[test]
@@ -126,8 +144,12 @@ fn svg_fold_svg_fold_keeps_every_edge() {
             &FoldReadOptions::DEFAULT,
         )
         .unwrap();
-        let c = read_svg(&write_svg(&b, &SvgWriteOptions::DEFAULT), "c.svg", &SvgReadOptions::DEFAULT)
-            .unwrap();
+        let c = read_svg(
+            &write_svg(&b, &SvgWriteOptions::DEFAULT),
+            "c.svg",
+            &SvgReadOptions::DEFAULT,
+        )
+        .unwrap();
         let d = read_fold(
             &write_fold(&c, &FoldWriteOptions::DEFAULT),
             "d.fold",
@@ -142,13 +164,21 @@ fn svg_fold_svg_fold_keeps_every_edge() {
         for (i, (e, g)) in b.edges.iter().zip(&d.edges).enumerate() {
             assert_eq!(e.assignment, g.assignment, "{} edge {i}", f.display());
             match (e.fold_angle, g.fold_angle) {
-                (Some(x), Some(y)) => assert!(rel_close(x, y, 180.0), "{} edge {i}: {x} vs {y}", f.display()),
+                (Some(x), Some(y)) => assert!(
+                    rel_close(x, y, 180.0),
+                    "{} edge {i}: {x} vs {y}",
+                    f.display()
+                ),
                 (x, y) => assert_eq!(x, y, "{} edge {i}", f.display()),
             }
             for k in 0..2 {
                 let p = b.vertices[e.vertices[k]];
                 let q = d.vertices[g.vertices[k]];
-                assert!(rel_close(p[0], q[0], size) && rel_close(p[1], q[1], size), "{} edge {i}", f.display());
+                assert!(
+                    rel_close(p[0], q[0], size) && rel_close(p[1], q[1], size),
+                    "{} edge {i}",
+                    f.display()
+                );
             }
         }
     }
@@ -164,36 +194,63 @@ fn fold_err(text: &str) -> String {
 #[test]
 fn fold_errors_name_file_field_and_index() {
     let m = fold_err("{\"vertices_coords\": [[0,0],\n [1,0]");
-    assert!(m.starts_with("bad.fold:2:") && m.contains("invalid JSON"), "{m}");
+    assert!(
+        m.starts_with("bad.fold:2:") && m.contains("invalid JSON"),
+        "{m}"
+    );
     let m = fold_err("[1,2]");
-    assert!(m.contains("bad.fold") && m.contains("not a JSON object"), "{m}");
+    assert!(
+        m.contains("bad.fold") && m.contains("not a JSON object"),
+        "{m}"
+    );
     let m = fold_err(r#"{"vertices_coords": [[0,0],[1,"x"]]}"#);
-    assert!(m.contains("vertices_coords[1][1]") && m.contains("a string"), "{m}");
+    assert!(
+        m.contains("vertices_coords[1][1]") && m.contains("a string"),
+        "{m}"
+    );
     let m = fold_err(r#"{"vertices_coords": [[0,0],[1,0]], "edges_vertices": [[0,1],[1,2]]}"#);
-    assert!(m.contains("edges_vertices[1][1]") && m.contains("out of range"), "{m}");
+    assert!(
+        m.contains("edges_vertices[1][1]") && m.contains("out of range"),
+        "{m}"
+    );
     let m = fold_err(
         r#"{"vertices_coords": [[0,0],[1,0]], "edges_vertices": [[0,1]], "edges_assignment": ["B","M"]}"#,
     );
-    assert!(m.contains("edges_assignment has 2 entries") && m.contains("edges_vertices has 1"), "{m}");
+    assert!(
+        m.contains("edges_assignment has 2 entries") && m.contains("edges_vertices has 1"),
+        "{m}"
+    );
     let m = fold_err(r#"{"vertices_coords": [[0,0],[1e999,0]]}"#);
-    assert!(m.contains("bad.fold:1:") && m.contains("out of range"), "{m}");
+    assert!(
+        m.contains("bad.fold:1:") && m.contains("out of range"),
+        "{m}"
+    );
     let m = fold_err(
         r#"{"vertices_coords": [[0,0],[1,0]], "edges_vertices": [[0,1]], "edges_assignment": ["X"]}"#,
     );
-    assert!(m.contains("edges_assignment[0]") && m.contains("\"X\""), "{m}");
+    assert!(
+        m.contains("edges_assignment[0]") && m.contains("\"X\""),
+        "{m}"
+    );
     let m = fold_err(r#"{"vertices_coords": []}"#);
     assert!(m.contains("needs vertices"), "{m}");
     let m = fold_err(r#"{"edges_vertices": []}"#);
     assert!(m.contains("no vertices_coords"), "{m}");
     let m = fold_err(r#"{"vertices_coords": [[0,0,0,0]]}"#);
     assert!(m.contains("vertices_coords[0] has 4"), "{m}");
-    let m = fold_err(r#"{"vertices_coords": [[0,0],[1,0]], "edges_vertices": [[0,1]], "edges_foldAngle": ["a"]}"#);
+    let m = fold_err(
+        r#"{"vertices_coords": [[0,0],[1,0]], "edges_vertices": [[0,1]], "edges_foldAngle": ["a"]}"#,
+    );
     assert!(m.contains("edges_foldAngle[0]"), "{m}");
     let m = fold_err(r#"{"vertices_coords": [[0,0],[1,0],[0,1]], "faces_vertices": [[0,1,-1]]}"#);
     assert!(m.contains("faces_vertices[0][2]"), "{m}");
-    let m = read_fold(r#"{"vertices_coords": [[0,0]]}"#, "f.fold", &FoldReadOptions::DEFAULT.with_frame(2))
-        .unwrap_err()
-        .to_string();
+    let m = read_fold(
+        r#"{"vertices_coords": [[0,0]]}"#,
+        "f.fold",
+        &FoldReadOptions::DEFAULT.with_frame(2),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(m.contains("frame 2"), "{m}");
 }
 
@@ -205,8 +262,14 @@ fn fold_fills_in_what_files_lack() {
         &FoldReadOptions::DEFAULT,
     )
     .unwrap();
-    assert!(cp.edges.iter().all(|e| e.assignment == Assignment::Unassigned && e.fold_angle.is_none()));
-    assert!(cp.warnings.iter().any(|w| w.contains("no edges_assignment")));
+    assert!(cp
+        .edges
+        .iter()
+        .all(|e| e.assignment == Assignment::Unassigned && e.fold_angle.is_none()));
+    assert!(cp
+        .warnings
+        .iter()
+        .any(|w| w.contains("no edges_assignment")));
     assert!(cp.faces.is_empty());
 
     let cp = read_fold(
@@ -261,7 +324,12 @@ fn frames_and_custom_fields() {
     assert_eq!(f2.vertices.len(), 1);
     assert!(f2.edges.is_empty(), "frame 2 does not inherit");
     // Custom fields survive a write.
-    let back = read_fold(&write_fold(&f0, &FoldWriteOptions::DEFAULT), "w.fold", &FoldReadOptions::DEFAULT).unwrap();
+    let back = read_fold(
+        &write_fold(&f0, &FoldWriteOptions::DEFAULT),
+        "w.fold",
+        &FoldReadOptions::DEFAULT,
+    )
+    .unwrap();
     assert_eq!(back.custom, f0.custom);
     assert_eq!(back.file_meta.get("file_creator").unwrap(), "test");
 }
@@ -279,18 +347,24 @@ fn svg_err(text: &str) -> String {
 
 #[test]
 fn svg_transforms_compose_through_groups() {
-    let cp = svg(
-        r##"<g transform="translate(10,0)"><g transform="scale(2)">
-            <line x1="1" y1="1" x2="2" y2="1" stroke="red" transform="rotate(90 1 1)"/></g></g>"##,
-    );
+    let cp = svg(r##"<g transform="translate(10,0)"><g transform="scale(2)">
+            <line x1="1" y1="1" x2="2" y2="1" stroke="red" transform="rotate(90 1 1)"/></g></g>"##);
     // rotate(90 about (1,1)): (2,1) → (1,2); scale 2 → (2,2),(2,4); translate → (12,2),(12,4);
     // then y flipped.
     let e = &cp.edges[0];
     let a = cp.vertices[e.vertices[0]];
     let b = cp.vertices[e.vertices[1]];
-    assert!((a[0] - 12.0).abs() < 1e-12 && (a[1] + 2.0).abs() < 1e-12, "{a:?}");
-    assert!((b[0] - 12.0).abs() < 1e-12 && (b[1] + 4.0).abs() < 1e-12, "{b:?}");
-    let cp = svg(r##"<line x1="0" y1="0" x2="0" y2="1" stroke="red" transform="matrix(1 0 1 1 0 0)"/>"##);
+    assert!(
+        (a[0] - 12.0).abs() < 1e-12 && (a[1] + 2.0).abs() < 1e-12,
+        "{a:?}"
+    );
+    assert!(
+        (b[0] - 12.0).abs() < 1e-12 && (b[1] + 4.0).abs() < 1e-12,
+        "{b:?}"
+    );
+    let cp = svg(
+        r##"<line x1="0" y1="0" x2="0" y2="1" stroke="red" transform="matrix(1 0 1 1 0 0)"/>"##,
+    );
     assert!((cp.vertices[1][0] - 1.0).abs() < 1e-12);
 }
 
@@ -319,12 +393,10 @@ fn svg_css_and_inheritance() {
 
 #[test]
 fn svg_opacity_multiplies_and_stroke_opacity_inherits() {
-    let cp = svg(
-        r##"<g opacity="0.5" stroke-opacity="0.5"><g opacity="0.5">
+    let cp = svg(r##"<g opacity="0.5" stroke-opacity="0.5"><g opacity="0.5">
            <line x1="0" y1="0" x2="1" y2="0" stroke="blue"/>
            <line x1="0" y1="1" x2="1" y2="1" stroke="red" stroke-opacity="1"/></g></g>
-           <line x1="0" y1="2" x2="1" y2="2" stroke="red" style="opacity:0.25"/>"##,
-    );
+           <line x1="0" y1="2" x2="1" y2="2" stroke="red" style="opacity:0.25"/>"##);
     assert_eq!(cp.edges[0].fold_angle, Some(180.0 * 0.25 * 0.5));
     assert_eq!(cp.edges[1].fold_angle, Some(-180.0 * 0.25));
     assert_eq!(cp.edges[2].fold_angle, Some(-45.0));
@@ -334,10 +406,13 @@ fn svg_opacity_multiplies_and_stroke_opacity_inherits() {
 fn svg_quarter_circle_is_flattened_within_tolerance() {
     let r = 100.0;
     for tol in [0.2, 0.01, 2.0] {
-        let text = format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\"><path d=\"M 100 0 A 100 100 0 0 1 0 100\" stroke=\"#000\"/></svg>"
-        );
-        let cp = read_svg(&text, "arc.svg", &SvgReadOptions::DEFAULT.with_curve_tolerance(tol)).unwrap();
+        let text = "<svg xmlns=\"http://www.w3.org/2000/svg\"><path d=\"M 100 0 A 100 100 0 0 1 0 100\" stroke=\"#000\"/></svg>";
+        let cp = read_svg(
+            text,
+            "arc.svg",
+            &SvgReadOptions::DEFAULT.with_curve_tolerance(tol),
+        )
+        .unwrap();
         assert!(cp.edges.len() >= 2);
         let mut worst: f64 = 0.0;
         for e in &cp.edges {
@@ -346,15 +421,24 @@ fn svg_quarter_circle_is_flattened_within_tolerance() {
             for v in [a, b] {
                 // Vertices lie on the circle (to f32 precision).
                 let dev = ((v[0] * v[0] + v[1] * v[1]).sqrt() - r).abs();
-                assert!(dev < 1e-3 * r.max(tol), "vertex {v:?} is {dev} off the circle");
+                assert!(
+                    dev < 1e-3 * r.max(tol),
+                    "vertex {v:?} is {dev} off the circle"
+                );
             }
             // The chord's midpoint is where it is farthest from the arc.
             let m = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
             worst = worst.max(r - (m[0] * m[0] + m[1] * m[1]).sqrt());
         }
         // lyon flattens in f32: allow its rounding (1e-4 of the radius) above the tolerance.
-        assert!(worst <= tol + 1e-4 * r, "tolerance {tol}: deviation {worst}");
-        assert!(worst > tol / 8.0, "tolerance {tol}: far finer ({worst}) than asked, too many segments");
+        assert!(
+            worst <= tol + 1e-4 * r,
+            "tolerance {tol}: deviation {worst}"
+        );
+        assert!(
+            worst > tol / 8.0,
+            "tolerance {tol}: far finer ({worst}) than asked, too many segments"
+        );
     }
 }
 
@@ -366,7 +450,7 @@ fn svg_shapes() {
            <circle cx="0" cy="0" r="50" stroke="#000"/><ellipse cx="0" cy="0" rx="10" ry="5" stroke="#0F0"/>
            <path d="m 0 0 h 10 v 10 l -10 0 z M 20 20 Q 30 30 40 20 C 50 10 60 30 70 20" stroke="#f00"/>"##,
     );
-    assert_eq!(count(&cp, Assignment::Border) >= 2 + 3 + 4 + 8, true);
+    assert!(count(&cp, Assignment::Border) >= 2 + 3 + 4 + 8);
     assert!(count(&cp, Assignment::Cut) >= 4);
     assert!(count(&cp, Assignment::Mountain) >= 4 + 2);
 }
@@ -381,19 +465,32 @@ fn svg_warns_about_what_it_ignores() {
     );
     assert_eq!(cp.edges.len(), 1, "only the red line outside defs");
     let w = cp.warnings.join("\n");
-    assert!(w.contains("t.svg") && w.contains("ignored 4 element(s)"), "{w}");
-    assert!(w.contains("#808080 ×2") && w.contains("orange ×1") && w.contains("none ×1"), "{w}");
+    assert!(
+        w.contains("t.svg") && w.contains("ignored 4 element(s)"),
+        "{w}"
+    );
+    assert!(
+        w.contains("#808080 ×2") && w.contains("orange ×1") && w.contains("none ×1"),
+        "{w}"
+    );
     assert!(w.contains("<text> ×1"), "{w}");
 }
 
 #[test]
 fn svg_errors_name_line_and_column() {
     let m = svg_err("<svg xmlns=\"http://www.w3.org/2000/svg\">\n<line x1=\"0\" </svg>");
-    assert!(m.starts_with("bad.svg:2:") && m.contains("malformed XML"), "{m}");
-    let m = svg_err("<?xml version=\"1.0\"?>\n<!DOCTYPE svg [ <!ENTITY a \"aaaa\"> ]>\n<svg>&a;</svg>");
+    assert!(
+        m.starts_with("bad.svg:2:") && m.contains("malformed XML"),
+        "{m}"
+    );
+    let m =
+        svg_err("<?xml version=\"1.0\"?>\n<!DOCTYPE svg [ <!ENTITY a \"aaaa\"> ]>\n<svg>&a;</svg>");
     assert!(m.starts_with("bad.svg:2:") && m.contains("entity"), "{m}");
     let m = svg_err("<svg>\n\n<path d=\"M 0 0 L 1 x\" stroke=\"red\"/></svg>");
-    assert!(m.starts_with("bad.svg:3:") && m.contains("path data"), "{m}");
+    assert!(
+        m.starts_with("bad.svg:3:") && m.contains("path data"),
+        "{m}"
+    );
     let m = svg_err("<svg><line x1=\"a\" stroke=\"red\"/></svg>");
     assert!(m.contains("x1=\"a\""), "{m}");
     let m = svg_err("<svg><line transform=\"spin(3)\" stroke=\"red\"/></svg>");
@@ -407,10 +504,19 @@ fn svg_errors_name_line_and_column() {
 #[test]
 fn obj_and_stl_writers() {
     let state = FoldedState {
-        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 1.0]],
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 1.0],
+        ],
         flat: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]],
         triangles: vec![[0, 1, 2], [1, 3, 2]],
-        edges: vec![Edge { vertices: [1, 2], assignment: Assignment::Valley, fold_angle: Some(45.0) }],
+        edges: vec![Edge {
+            vertices: [1, 2],
+            assignment: Assignment::Valley,
+            fold_angle: Some(45.0),
+        }],
     };
     let obj = write_obj(&state);
     assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 4);
@@ -421,7 +527,10 @@ fn obj_and_stl_writers() {
         let stl = write_stl(&state, double);
         let n = if double { 4 } else { 2 };
         assert_eq!(stl.len(), 84 + 50 * n);
-        assert_eq!(u32::from_le_bytes(stl[80..84].try_into().unwrap()), n as u32);
+        assert_eq!(
+            u32::from_le_bytes(stl[80..84].try_into().unwrap()),
+            n as u32
+        );
         // First triangle lies in z = 0, counter-clockwise: normal +z.
         let nz = f32::from_le_bytes(stl[92..96].try_into().unwrap());
         assert_eq!(nz, 1.0);

@@ -97,7 +97,12 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
         .bars
         .iter()
         .zip(&model.bar_rest)
-        .map(|(b, &rest)| GpuBar { a: b[0], b: b[1], rest, _pad: 0 })
+        .map(|(b, &rest)| GpuBar {
+            a: b[0],
+            b: b[1],
+            rest,
+            _pad: 0,
+        })
         .collect();
     let creases = (0..model.creases.len())
         .map(|i| GpuCrease {
@@ -126,7 +131,7 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
         .collect();
     let mut node_range = Vec::with_capacity(model.nodes());
     let mut node_items = Vec::new();
-    for i in 0..model.nodes() {
+    for (i, &fixed) in fixed.iter().enumerate().take(model.nodes()) {
         let begin = node_items.len() as u32;
         for &item in model.node_bars.of(i) {
             let b = item >> 1;
@@ -141,7 +146,7 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
         node_range.push(GpuNodeRange {
             begin,
             end: node_items.len() as u32,
-            fixed: fixed[i] as u32,
+            fixed: fixed as u32,
             _pad: 0,
         });
     }

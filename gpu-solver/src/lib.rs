@@ -77,9 +77,12 @@ impl GpuContext {
     /// Picks an adapter (honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`, preferring a
     /// discrete GPU) and opens a device with the adapter's own limits.
     pub fn new() -> Result<GpuContext, GpuError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().map(|s| s.to_lowercase());
+        let wanted = std::env::var("WGPU_ADAPTER_NAME")
+            .ok()
+            .map(|s| s.to_lowercase());
         let mut candidates: Vec<wgpu::Adapter> = adapters
             .into_iter()
             .filter(|a| {
@@ -122,7 +125,11 @@ impl GpuContext {
             adapter: info.name.clone(),
             why: e.to_string(),
         })?;
-        Ok(GpuContext { device, queue, info })
+        Ok(GpuContext {
+            device,
+            queue,
+            info,
+        })
     }
 }
 
@@ -179,14 +186,22 @@ pub struct GpuSolver {
     reduce: (wgpu::ComputePipeline, wgpu::BindGroup),
 }
 
-fn storage(device: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+fn storage(
+    device: &wgpu::Device,
+    label: &str,
+    bytes: &[u8],
+    extra: wgpu::BufferUsages,
+) -> wgpu::Buffer {
     // Zero-length bindings are invalid: pad empty arrays to one element of 16 bytes.
     let zero = [0u8; 16];
     let contents = if bytes.is_empty() { &zero[..] } else { bytes };
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
         contents,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC | extra,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC
+            | extra,
     })
 }
 
@@ -206,7 +221,12 @@ fn groups(n: u32) -> (u32, u32) {
 
 impl GpuSolver {
     /// Uploads the model at its starting state (velocities 0, θ as measured).
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, model: Model, params: Params) -> Result<GpuSolver, GpuError> {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        model: Model,
+        params: Params,
+    ) -> Result<GpuSolver, GpuError> {
         params.validate().map_err(SolverError::BadParams)?;
         let fixed = model.fixed.clone();
         let packed = pack(&model, &fixed);
@@ -219,7 +239,7 @@ impl GpuSolver {
         .into_iter()
         .max()
         .unwrap_or(0);
-        if biggest > limits.max_storage_buffer_binding_size as u64 || biggest > limits.max_buffer_size {
+        if biggest > limits.max_storage_buffer_binding_size || biggest > limits.max_buffer_size {
             return Err(GpuError::TooLarge(format!(
                 "a buffer of {biggest} bytes exceeds the device's storage binding limit of {} bytes",
                 limits.max_storage_buffer_binding_size
@@ -232,18 +252,63 @@ impl GpuSolver {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let none = wgpu::BufferUsages::empty();
-        let pos = storage(device, "pos", bytemuck::cast_slice(&vec4s(&model.rest)), none);
-        let vel = storage(device, "vel", bytemuck::cast_slice(&vec![[0f32; 4]; model.nodes()]), none);
-        let theta = storage(device, "theta", bytemuck::cast_slice(&model.initial_theta(params.fold_percent)), none);
+        let pos = storage(
+            device,
+            "pos",
+            bytemuck::cast_slice(&vec4s(&model.rest)),
+            none,
+        );
+        let vel = storage(
+            device,
+            "vel",
+            bytemuck::cast_slice(&vec![[0f32; 4]; model.nodes()]),
+            none,
+        );
+        let theta = storage(
+            device,
+            "theta",
+            bytemuck::cast_slice(&model.initial_theta(params.fold_percent)),
+            none,
+        );
         let bars = storage(device, "bars", bytemuck::cast_slice(&packed.bars), none);
-        let creases = storage(device, "creases", bytemuck::cast_slice(&packed.creases), none);
+        let creases = storage(
+            device,
+            "creases",
+            bytemuck::cast_slice(&packed.creases),
+            none,
+        );
         let faces = storage(device, "faces", bytemuck::cast_slice(&packed.faces), none);
-        let element_force = storage(device, "element_force", bytemuck::cast_slice(&vec![[0f32; 4]; packed.n_elements as usize]), none);
-        let node_range = storage(device, "node_range", bytemuck::cast_slice(&packed.node_range), none);
-        let node_items = storage(device, "node_items", bytemuck::cast_slice(&packed.node_items), none);
+        let element_force = storage(
+            device,
+            "element_force",
+            bytemuck::cast_slice(&vec![[0f32; 4]; packed.n_elements as usize]),
+            none,
+        );
+        let node_range = storage(
+            device,
+            "node_range",
+            bytemuck::cast_slice(&packed.node_range),
+            none,
+        );
+        let node_items = storage(
+            device,
+            "node_items",
+            bytemuck::cast_slice(&packed.node_items),
+            none,
+        );
         let (gx, gy) = groups(model.nodes() as u32);
-        let partials = storage(device, "partials", bytemuck::cast_slice(&vec![[0f32; 4]; (gx * gy) as usize]), none);
-        let strain = storage(device, "strain", bytemuck::cast_slice(&vec![0f32; model.nodes()]), none);
+        let partials = storage(
+            device,
+            "partials",
+            bytemuck::cast_slice(&vec![[0f32; 4]; (gx * gy) as usize]),
+            none,
+        );
+        let strain = storage(
+            device,
+            "strain",
+            bytemuck::cast_slice(&vec![0f32; model.nodes()]),
+            none,
+        );
 
         let module = device.create_shader_module(wgpu::include_wgsl!("solver.wgsl"));
         let make = |entry: &str, bindings: &[(u32, &wgpu::Buffer)]| {
@@ -257,7 +322,10 @@ impl GpuSolver {
             });
             let entries: Vec<wgpu::BindGroupEntry> = bindings
                 .iter()
-                .map(|(b, buf)| wgpu::BindGroupEntry { binding: *b, resource: buf.as_entire_binding() })
+                .map(|(b, buf)| wgpu::BindGroupEntry {
+                    binding: *b,
+                    resource: buf.as_entire_binding(),
+                })
                 .collect();
             let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(entry),
@@ -268,12 +336,40 @@ impl GpuSolver {
         };
         let elements = make(
             "elements",
-            &[(0, &uniform), (1, &pos), (2, &vel), (3, &theta), (4, &bars), (5, &creases), (6, &faces), (7, &element_force)],
+            &[
+                (0, &uniform),
+                (1, &pos),
+                (2, &vel),
+                (3, &theta),
+                (4, &bars),
+                (5, &creases),
+                (6, &faces),
+                (7, &element_force),
+            ],
         );
-        let nodes = make("nodes", &[(0, &uniform), (1, &pos), (2, &vel), (7, &element_force), (8, &node_range), (9, &node_items)]);
+        let nodes = make(
+            "nodes",
+            &[
+                (0, &uniform),
+                (1, &pos),
+                (2, &vel),
+                (7, &element_force),
+                (8, &node_range),
+                (9, &node_items),
+            ],
+        );
         let reduce = make(
             "reduce",
-            &[(0, &uniform), (1, &pos), (2, &vel), (4, &bars), (8, &node_range), (9, &node_items), (10, &partials), (11, &strain)],
+            &[
+                (0, &uniform),
+                (1, &pos),
+                (2, &vel),
+                (4, &bars),
+                (8, &node_range),
+                (9, &node_items),
+                (10, &partials),
+                (11, &strain),
+            ],
         );
         Ok(GpuSolver {
             device: device.clone(),
@@ -333,7 +429,8 @@ impl GpuSolver {
         params.validate().map_err(SolverError::BadParams)?;
         self.params = params;
         let gp = gpu_params(&self.model, &self.packed, &params);
-        self.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&gp));
+        self.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&gp));
         Ok(())
     }
 
@@ -351,15 +448,24 @@ impl GpuSolver {
         let mut r = self.packed.node_range[node];
         r.fixed = self.fixed[node] as u32;
         self.packed.node_range[node] = r;
-        self.queue.write_buffer(&self.node_range, (node * 16) as u64, bytemuck::bytes_of(&r));
+        self.queue
+            .write_buffer(&self.node_range, (node * 16) as u64, bytemuck::bytes_of(&r));
         Ok(())
     }
 
     /// Moves a node and holds it there (dragging) until [`Self::set_fixed`] releases it.
     pub fn drag_node(&mut self, node: usize, to: Vec3) -> Result<(), GpuError> {
         self.set_fixed(node, true)?;
-        self.queue.write_buffer(&self.pos, (node * 16) as u64, bytemuck::cast_slice(&[to.x, to.y, to.z, 0.0]));
-        self.queue.write_buffer(&self.vel, (node * 16) as u64, bytemuck::cast_slice(&[0f32; 4]));
+        self.queue.write_buffer(
+            &self.pos,
+            (node * 16) as u64,
+            bytemuck::cast_slice(&[to.x, to.y, to.z, 0.0]),
+        );
+        self.queue.write_buffer(
+            &self.vel,
+            (node * 16) as u64,
+            bytemuck::cast_slice(&[0f32; 4]),
+        );
         Ok(())
     }
 
@@ -398,14 +504,25 @@ impl GpuSolver {
         let why = if !s.finite {
             Some("a position or velocity became NaN or infinite".to_string())
         } else if s.max_radius > bar_hinge::MAX_RADIUS {
-            Some(format!("a node is {:.1e} model radii from the centre", s.max_radius))
+            Some(format!(
+                "a node is {:.1e} model radii from the centre",
+                s.max_radius
+            ))
         } else if s.global_error_percent > bar_hinge::MAX_GLOBAL_ERROR_PERCENT {
-            Some(format!("the bars are stretched by {:.0} % on average", s.global_error_percent))
+            Some(format!(
+                "the bars are stretched by {:.0} % on average",
+                s.global_error_percent
+            ))
         } else {
             None
         };
         match why {
-            Some(why) => Err(SolverError::Diverged { steps: self.steps, why, min_bar: self.model.min_bar() }.into()),
+            Some(why) => Err(SolverError::Diverged {
+                steps: self.steps,
+                why,
+                min_bar: self.model.min_bar(),
+            }
+            .into()),
             None => Ok(()),
         }
     }
@@ -451,15 +568,23 @@ impl GpuSolver {
         let vel = self.read_vec3(&self.vel, n)?;
         let raw = self.read(&self.theta, (self.model.creases.len() * 4) as u64)?;
         let theta = bytemuck::cast_slice::<u8, f32>(&raw).to_vec();
-        Ok(State { pos, vel, theta, steps: self.steps })
+        Ok(State {
+            pos,
+            vel,
+            theta,
+            steps: self.steps,
+        })
     }
 
     /// Replaces the state on the GPU.
     pub fn write_state(&mut self, state: &State) {
-        self.queue.write_buffer(&self.pos, 0, bytemuck::cast_slice(&vec4s(&state.pos)));
-        self.queue.write_buffer(&self.vel, 0, bytemuck::cast_slice(&vec4s(&state.vel)));
+        self.queue
+            .write_buffer(&self.pos, 0, bytemuck::cast_slice(&vec4s(&state.pos)));
+        self.queue
+            .write_buffer(&self.vel, 0, bytemuck::cast_slice(&vec4s(&state.vel)));
         if !state.theta.is_empty() {
-            self.queue.write_buffer(&self.theta, 0, bytemuck::cast_slice(&state.theta));
+            self.queue
+                .write_buffer(&self.theta, 0, bytemuck::cast_slice(&state.theta));
         }
         self.steps = state.steps;
     }
@@ -491,7 +616,10 @@ impl GpuSolver {
             s.max_radius = s.max_radius.max(p[3]);
         }
         s.global_error_percent = (100.0 * strain / self.model.nodes().max(1) as f64) as f32;
-        s.finite = s.kinetic_energy.is_finite() && strain.is_finite() && s.max_radius < 1e38 && s.max_speed < 1e38;
+        s.finite = s.kinetic_energy.is_finite()
+            && strain.is_finite()
+            && s.max_radius < 1e38
+            && s.max_speed < 1e38;
         Ok(s)
     }
 
@@ -509,20 +637,31 @@ impl GpuSolver {
         let mut calm = 0;
         let mut last = self.stats()?.global_error_percent;
         while self.steps - start < crit.max_steps {
-            let n = crit.check_every.min(crit.max_steps - (self.steps - start)).max(1);
+            let n = crit
+                .check_every
+                .min(crit.max_steps - (self.steps - start))
+                .max(1);
             self.step(n)?;
             let s = self.stats()?;
-            if s.max_speed < crit.max_speed && (s.global_error_percent - last).abs() < crit.max_error_change {
+            if s.max_speed < crit.max_speed
+                && (s.global_error_percent - last).abs() < crit.max_error_change
+            {
                 calm += 1;
                 if calm >= crit.consecutive {
-                    return Ok(ConvergenceReport { steps: self.steps - start, converged: true });
+                    return Ok(ConvergenceReport {
+                        steps: self.steps - start,
+                        converged: true,
+                    });
                 }
             } else {
                 calm = 0;
             }
             last = s.global_error_percent;
         }
-        Ok(ConvergenceReport { steps: self.steps - start, converged: false })
+        Ok(ConvergenceReport {
+            steps: self.steps - start,
+            converged: false,
+        })
     }
 
     /// Runs the `elements` kernel alone once and reads its output back (for checking it
@@ -544,8 +683,19 @@ impl GpuSolver {
         let bb = self.packed.bar_base as usize;
         let raw = self.read(&self.theta, (nc * 4) as u64)?;
         Ok(ElementForces {
-            face: (0..nf).map(|f| [all[3 * f], all[3 * f + 1], all[3 * f + 2]]).collect(),
-            crease: (0..nc).map(|c| [all[cb + 4 * c], all[cb + 4 * c + 1], all[cb + 4 * c + 2], all[cb + 4 * c + 3]]).collect(),
+            face: (0..nf)
+                .map(|f| [all[3 * f], all[3 * f + 1], all[3 * f + 2]])
+                .collect(),
+            crease: (0..nc)
+                .map(|c| {
+                    [
+                        all[cb + 4 * c],
+                        all[cb + 4 * c + 1],
+                        all[cb + 4 * c + 2],
+                        all[cb + 4 * c + 3],
+                    ]
+                })
+                .collect(),
             bar: all[bb..bb + self.model.bars.len()].to_vec(),
             theta: bytemuck::cast_slice::<u8, f32>(&raw).to_vec(),
         })

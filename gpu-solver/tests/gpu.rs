@@ -11,7 +11,10 @@ use std::path::Path;
 fn context() -> Option<GpuContext> {
     match GpuContext::new() {
         Ok(c) => {
-            eprintln!("adapter: {} ({:?}, {:?})", c.info.name, c.info.backend, c.info.device_type);
+            eprintln!(
+                "adapter: {} ({:?}, {:?})",
+                c.info.name, c.info.backend, c.info.device_type
+            );
             Some(c)
         }
         Err(e) => {
@@ -25,7 +28,9 @@ fn context() -> Option<GpuContext> {
 }
 
 fn model(rel: &str) -> Model {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/patterns/origami-simulator").join(rel);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/patterns/origami-simulator")
+        .join(rel);
     let cp = fold_io::read_file(&p, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
     let mesh = build_mesh(&cp, &MeshOptions::for_svg(), rel).unwrap();
     Model::new(&mesh, &ModelOptions::default()).unwrap()
@@ -59,7 +64,11 @@ fn perturbed(m: &Model, params: Params) -> State {
 /// l − l0 on strained bars while any wrong term or index shows up at order 1.
 fn rel_diff(a: &[Vec3], b: &[Vec3]) -> f32 {
     let scale = b.iter().map(|v| v.length()).fold(0.0, f32::max).max(1e-30);
-    a.iter().zip(b).map(|(x, y)| (*x - *y).length()).fold(0.0, f32::max) / scale
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (*x - *y).length())
+        .fold(0.0, f32::max)
+        / scale
 }
 
 const TOL: f32 = 1e-4;
@@ -67,7 +76,10 @@ const TOL: f32 = 1e-4;
 #[test]
 fn kernels_match_their_cpu_twins() {
     let Some(ctx) = context() else { return };
-    for pattern in ["Origami/traditionalCrane.svg", "Tessellations/huffmanWaterbomb.svg"] {
+    for pattern in [
+        "Origami/traditionalCrane.svg",
+        "Tessellations/huffmanWaterbomb.svg",
+    ] {
         let m = model(pattern);
         let params = Params::DEFAULT.with_fold_percent(70.0);
         let st = perturbed(&m, params);
@@ -77,15 +89,25 @@ fn kernels_match_their_cpu_twins() {
 
         // elements: faces, creases (θ too), bars.
         let gpu = g.kernel_elements().unwrap();
-        let normals: Vec<Vec3> = (0..m.faces.len()).map(|f| bar_hinge::face_normal(&m, &st.pos, f)).collect();
+        let normals: Vec<Vec3> = (0..m.faces.len())
+            .map(|f| bar_hinge::face_normal(&m, &st.pos, f))
+            .collect();
         let face: Vec<[Vec3; 3]> = (0..m.faces.len())
             .map(|f| bar_hinge::face_forces(&m, &st.pos, normals[f], f, coef.face_k))
             .collect();
         let mut theta = st.theta.clone();
         let crease: Vec<[Vec3; 4]> = (0..m.creases.len())
             .map(|c| {
-                bar_hinge::crease_forces(&m, &st.pos, &normals, c, coef.crease_k[c], coef.crease_target[c], &mut theta[c])
-                    .unwrap_or([Vec3::ZERO; 4])
+                bar_hinge::crease_forces(
+                    &m,
+                    &st.pos,
+                    &normals,
+                    c,
+                    coef.crease_k[c],
+                    coef.crease_target[c],
+                    &mut theta[c],
+                )
+                .unwrap_or([Vec3::ZERO; 4])
             })
             .collect();
         let bar: Vec<Vec3> = (0..m.bars.len())
@@ -99,7 +121,12 @@ fn kernels_match_their_cpu_twins() {
         assert!(d < TOL, "{pattern}: crease kernel off by {d:e}");
         let d = rel_diff(&gpu.bar, &bar);
         assert!(d < TOL, "{pattern}: bar kernel off by {d:e}");
-        let dt = gpu.theta.iter().zip(&theta).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+        let dt = gpu
+            .theta
+            .iter()
+            .zip(&theta)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
         assert!(dt < 1e-4, "{pattern}: θ off by {dt} rad");
 
         // nodes: gather the GPU's own element forces on the CPU and integrate.
@@ -114,7 +141,11 @@ fn kernels_match_their_cpu_twins() {
         }
         let d = rel_diff(&vel, &want_v);
         assert!(d < TOL, "{pattern}: node kernel velocities off by {d:e}");
-        let dp = pos.iter().zip(&want_p).map(|(a, b)| (*a - *b).length()).fold(0.0, f32::max);
+        let dp = pos
+            .iter()
+            .zip(&want_p)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f32::max);
         assert!(dp < 1e-6, "{pattern}: node kernel positions off by {dp:e}");
     }
 }
@@ -132,12 +163,24 @@ fn reductions_match_the_cpu() {
     let err = 100.0 * strain.iter().sum::<f32>() / strain.len() as f32;
     let ke: f64 = st.vel.iter().map(|v| 0.5 * v.length_squared() as f64).sum();
     let vmax = st.vel.iter().map(|v| v.length()).fold(0.0, f32::max);
-    assert!(((s.kinetic_energy - ke) / ke).abs() < 1e-5, "{} vs {ke}", s.kinetic_energy);
-    assert!(((s.global_error_percent - err) / err).abs() < 1e-4, "{} vs {err}", s.global_error_percent);
+    assert!(
+        ((s.kinetic_energy - ke) / ke).abs() < 1e-5,
+        "{} vs {ke}",
+        s.kinetic_energy
+    );
+    assert!(
+        ((s.global_error_percent - err) / err).abs() < 1e-4,
+        "{} vs {err}",
+        s.global_error_percent
+    );
     assert!(((s.max_speed - vmax) / vmax).abs() < 1e-5);
     assert!(s.finite);
     let gs = g.node_strain().unwrap();
-    let d = gs.iter().zip(&strain).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    let d = gs
+        .iter()
+        .zip(&strain)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f32::max);
     assert!(d < 1e-5, "per-node strain off by {d}");
 }
 
@@ -156,6 +199,10 @@ fn fixed_and_dragged_nodes_hold() {
     assert_eq!(s.vel[0], Vec3::ZERO);
     g.set_fixed(1, false).unwrap();
     g.step(10).unwrap();
-    assert_ne!(g.read_state().unwrap().pos[1], to, "released, it moves again");
+    assert_ne!(
+        g.read_state().unwrap().pos[1],
+        to,
+        "released, it moves again"
+    );
     assert!(g.set_fixed(10_000, true).is_err());
 }

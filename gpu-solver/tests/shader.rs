@@ -7,14 +7,19 @@ use std::mem::{offset_of, size_of};
 const SOURCE: &str = include_str!("../src/solver.wgsl");
 
 fn module() -> naga::Module {
-    naga::front::wgsl::parse_str(SOURCE).unwrap_or_else(|e| panic!("solver.wgsl: {}", e.emit_to_string(SOURCE)))
+    naga::front::wgsl::parse_str(SOURCE)
+        .unwrap_or_else(|e| panic!("solver.wgsl: {}", e.emit_to_string(SOURCE)))
 }
 
 #[test]
 fn solver_wgsl_validates() {
     let m = module();
-    let mut v = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
-    v.validate(&m).unwrap_or_else(|e| panic!("solver.wgsl: {}", e.emit_to_string(SOURCE)));
+    let mut v = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    );
+    v.validate(&m)
+        .unwrap_or_else(|e| panic!("solver.wgsl: {}", e.emit_to_string(SOURCE)));
     let entries: Vec<&str> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
     assert_eq!(entries, ["elements", "nodes", "reduce"]);
 }
@@ -25,7 +30,10 @@ fn wgsl_struct(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
         if ty.name.as_deref() == Some(name) {
             if let naga::TypeInner::Struct { members, span } = &ty.inner {
                 return (
-                    members.iter().map(|x| (x.name.clone().unwrap_or_default(), x.offset)).collect(),
+                    members
+                        .iter()
+                        .map(|x| (x.name.clone().unwrap_or_default(), x.offset))
+                        .collect(),
                     *span,
                 );
             }
@@ -46,9 +54,36 @@ macro_rules! check {
 #[test]
 fn rust_structs_match_their_wgsl_twins() {
     let m = module();
-    check!(m, "Params", GpuParams, [dt, axial_stiffness, face_stiffness, fold_stiffness, facet_stiffness, damping, fold_factor, crease_guard, face_guard, n_nodes, n_faces, n_creases, n_bars, crease_base, bar_base, n_elements]);
+    check!(
+        m,
+        "Params",
+        GpuParams,
+        [
+            dt,
+            axial_stiffness,
+            face_stiffness,
+            fold_stiffness,
+            facet_stiffness,
+            damping,
+            fold_factor,
+            crease_guard,
+            face_guard,
+            n_nodes,
+            n_faces,
+            n_creases,
+            n_bars,
+            crease_base,
+            bar_base,
+            n_elements
+        ]
+    );
     check!(m, "Bar", GpuBar, [a, b, rest, _pad]);
-    check!(m, "Crease", GpuCrease, [nodes, face1, face2, rest, stiffness, goal, kind, _pad0, _pad1]);
+    check!(
+        m,
+        "Crease",
+        GpuCrease,
+        [nodes, face1, face2, rest, stiffness, goal, kind, _pad0, _pad1]
+    );
     check!(m, "Face", GpuFace, [nodes, rest]);
     check!(m, "NodeRange", GpuNodeRange, [begin, end, fixed, _pad]);
 }

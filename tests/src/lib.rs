@@ -18,7 +18,10 @@ pub fn patterns() -> PathBuf {
 
 /// Mesh options by file type: SVG merges within 3 user units, FOLD within 1e-9 of its size.
 pub fn mesh_options(path: &Path) -> MeshOptions {
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg")) {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
         MeshOptions::for_svg()
     } else {
         MeshOptions::for_fold()

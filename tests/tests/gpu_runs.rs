@@ -32,7 +32,12 @@ fn cpu_gpu_gap(ctx: &GpuContext, m: Model, params: Params, steps: u64) -> f32 {
     cpu.step(steps).unwrap();
     gpu.step(steps).unwrap();
     let g = gpu.read_state().unwrap();
-    cpu.state().pos.iter().zip(&g.pos).map(|(a, b)| (*a - *b).length()).fold(0.0, f32::max)
+    cpu.state()
+        .pos
+        .iter()
+        .zip(&g.pos)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f32::max)
 }
 
 /// 2,000 steps: the two agree within 1e-4 of the model size. Both run f32 with the same
@@ -46,11 +51,24 @@ fn gpu_runs_match_the_cpu() {
     let miura_model = Model::new(&mesh, &ModelOptions::default()).unwrap();
     for (name, model, percent) in [
         ("miura 10×10", miura_model, 100.0),
-        ("huffmanWaterbomb", shared_model("Tessellations/huffmanWaterbomb.svg"), 100.0),
+        (
+            "huffmanWaterbomb",
+            shared_model("Tessellations/huffmanWaterbomb.svg"),
+            100.0,
+        ),
         // At 100 % the crane passes a near-singular hinge where f32 rounding picks the branch.
-        ("traditionalCrane", shared_model("Origami/traditionalCrane.svg"), 50.0),
+        (
+            "traditionalCrane",
+            shared_model("Origami/traditionalCrane.svg"),
+            50.0,
+        ),
     ] {
-        let gap = cpu_gpu_gap(&ctx, model, Params::DEFAULT.with_fold_percent(percent), 2000);
+        let gap = cpu_gpu_gap(
+            &ctx,
+            model,
+            Params::DEFAULT.with_fold_percent(percent),
+            2000,
+        );
         eprintln!("{name}: CPU–GPU gap {gap:.2e}");
         assert!(gap < 1e-4, "{name}: CPU and GPU differ by {gap}");
     }
@@ -63,7 +81,9 @@ fn gpu_miura_reaches_its_exact_shape() {
     let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
     let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
     let mut g = GpuSolver::new(&ctx.device, &ctx.queue, model, Params::DEFAULT).unwrap();
-    let r = g.until_converged(&bar_hinge::Convergence::DEFAULT.with_max_steps(100_000)).unwrap();
+    let r = g
+        .until_converged(&bar_hinge::Convergence::DEFAULT.with_max_steps(100_000))
+        .unwrap();
     assert!(r.converged, "not converged after {} steps", r.steps);
     let s = g.read_state().unwrap();
     let got: Vec<[f64; 3]> = s.pos.iter().map(|p| g.model().to_input(*p)).collect();
@@ -92,7 +112,13 @@ fn reading_back_mid_run_changes_nothing() {
 fn gpu_divergence_is_detected() {
     let Some(ctx) = context() else { return };
     let m = shared_model("Bases/birdBase.svg");
-    let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m, Params::DEFAULT.with_face_stiffness(2e6)).unwrap();
+    let mut g = GpuSolver::new(
+        &ctx.device,
+        &ctx.queue,
+        m,
+        Params::DEFAULT.with_face_stiffness(2e6),
+    )
+    .unwrap();
     let e = g.step(2000).unwrap_err().to_string();
     assert!(e.contains("diverged"), "{e}");
 }

@@ -10,26 +10,46 @@ use serde_json::Value;
 use tests::*;
 
 fn fold_angles_deg(s: &CpuSolver) -> Vec<f64> {
-    s.state().theta.iter().map(|t| (*t as f64).to_degrees()).collect()
+    s.state()
+        .theta
+        .iter()
+        .map(|t| (*t as f64).to_degrees())
+        .collect()
 }
 
 /// Miura-ori folded from flat at 100 % reaches its exact rigid shape.
 #[test]
 fn miura_folds_to_its_exact_shape() {
     for (nx, ny, gamma_deg) in [(3, 3, 30.0), (4, 6, 45.0), (6, 4, 20.0)] {
-        let m = miura(nx, ny, 1.0, 1.0, 60f64.to_radians(), f64::to_radians(gamma_deg));
+        let m = miura(
+            nx,
+            ny,
+            1.0,
+            1.0,
+            60f64.to_radians(),
+            f64::to_radians(gamma_deg),
+        );
         let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
         let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
         let mut s = CpuSolver::new(model, Params::DEFAULT).unwrap();
-        let r = s.until_converged(&Convergence::DEFAULT.with_max_steps(100_000)).unwrap();
-        assert!(r.converged, "{nx}×{ny} γ={gamma_deg}: not converged in {} steps", r.steps);
+        let r = s
+            .until_converged(&Convergence::DEFAULT.with_max_steps(100_000))
+            .unwrap();
+        assert!(
+            r.converged,
+            "{nx}×{ny} γ={gamma_deg}: not converged in {} steps",
+            r.steps
+        );
         let got = s.positions_in_input_units();
         let size = {
             let (lo, hi) = fold_io::bounding_box(&m.folded).unwrap();
             ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
         };
         let rms = rms_after_alignment(&got, &m.folded);
-        assert!(rms < 0.005 * size, "{nx}×{ny} γ={gamma_deg}: RMS {rms} vs size {size}");
+        assert!(
+            rms < 0.005 * size,
+            "{nx}×{ny} γ={gamma_deg}: RMS {rms} vs size {size}"
+        );
         // Fold angles of the M/V creases against their exact targets.
         let th = fold_angles_deg(&s);
         let mut sq = 0.0;
@@ -44,8 +64,15 @@ fn miura_folds_to_its_exact_shape() {
             }
         }
         let rms_deg = (sq / n as f64).sqrt();
-        assert!(rms_deg < 1.0, "{nx}×{ny} γ={gamma_deg}: fold angles off by {rms_deg}° RMS");
-        eprintln!("miura {nx}×{ny} γ={gamma_deg}: {} steps, RMS {:.2e} of size, angles {rms_deg:.3}° RMS", r.steps, rms / size);
+        assert!(
+            rms_deg < 1.0,
+            "{nx}×{ny} γ={gamma_deg}: fold angles off by {rms_deg}° RMS"
+        );
+        eprintln!(
+            "miura {nx}×{ny} γ={gamma_deg}: {} steps, RMS {:.2e} of size, angles {rms_deg:.3}° RMS",
+            r.steps,
+            rms / size
+        );
     }
 }
 
@@ -65,7 +92,13 @@ fn a_single_crease_reaches_90_and_170_degrees() {
         let mut s = single_crease(opacity);
         let r = s.until_converged(&Convergence::DEFAULT).unwrap();
         assert!(r.converged);
-        let c = s.model().edge_crease.iter().zip(&s.model().crease_kind).position(|(_, k)| *k == bar_hinge::CreaseKind::Fold).unwrap();
+        let c = s
+            .model()
+            .edge_crease
+            .iter()
+            .zip(&s.model().crease_kind)
+            .position(|(_, k)| *k == bar_hinge::CreaseKind::Fold)
+            .unwrap();
         let th = fold_angles_deg(&s)[c];
         assert!((th - want).abs() < 0.5, "target {want}: reached {th}");
     }
@@ -94,7 +127,12 @@ fn an_undriven_hinge_stays_where_it_is_put() {
 }
 
 fn percent_from_name(name: &str) -> f32 {
-    name.rsplit('_').next().unwrap().trim_end_matches(".fold").parse().unwrap()
+    name.rsplit('_')
+        .next()
+        .unwrap()
+        .trim_end_matches(".fold")
+        .parse()
+        .unwrap()
 }
 
 /// Starting from Origami Simulator's exported state at fold p % with fold percent p, every
@@ -110,7 +148,13 @@ fn reference_states_are_equilibria() {
         let mut s = solver(&cp, &mesh, Params::DEFAULT.with_fold_percent(p));
         let start = s.state().pos.clone();
         s.step(20_000).unwrap();
-        let worst = s.state().pos.iter().zip(&start).map(|(a, b)| (*a - *b).length()).fold(0.0, f32::max);
+        let worst = s
+            .state()
+            .pos
+            .iter()
+            .zip(&start)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f32::max);
         assert!(worst < 1e-3, "{name}: a node moved {worst}");
     }
 }
@@ -144,10 +188,21 @@ fn goldens_match_origami_simulator() {
             .as_array()
             .unwrap()
             .chunks(3)
-            .map(|c| Vec3::new(c[0].as_f64().unwrap() as f32, c[1].as_f64().unwrap() as f32, c[2].as_f64().unwrap() as f32))
+            .map(|c| {
+                Vec3::new(
+                    c[0].as_f64().unwrap() as f32,
+                    c[1].as_f64().unwrap() as f32,
+                    c[2].as_f64().unwrap() as f32,
+                )
+            })
             .collect();
         assert_eq!(want.len(), s.model().nodes(), "{model}: node count");
-        let ours: Vec<[f64; 3]> = s.state().pos.iter().map(|p| [p.x as f64, p.z as f64, -p.y as f64]).collect();
+        let ours: Vec<[f64; 3]> = s
+            .state()
+            .pos
+            .iter()
+            .map(|p| [p.x as f64, p.z as f64, -p.y as f64])
+            .collect();
         let want: Vec<[f64; 3]> = want.iter().map(|p| p.as_dvec3().to_array()).collect();
         let d = bench::patterns::hausdorff_after_icp(&ours, &want);
         eprintln!("{}: {d:.2e}", path.display());
@@ -163,7 +218,11 @@ fn goldens_match_origami_simulator() {
 fn energy_decays_on_a_damped_run() {
     let m = miura(4, 4, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
     let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
-    let mut s = CpuSolver::new(Model::new(&mesh, &ModelOptions::default()).unwrap(), Params::DEFAULT).unwrap();
+    let mut s = CpuSolver::new(
+        Model::new(&mesh, &ModelOptions::default()).unwrap(),
+        Params::DEFAULT,
+    )
+    .unwrap();
     let e0 = s.energy().total();
     assert!(e0 > 0.0);
     let mut prev = e0;
@@ -204,9 +263,16 @@ fn results_do_not_depend_on_the_thread_count() {
     let m = bench::patterns::miura_with_nodes(5000);
     let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
     let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
-    assert!(model.nodes() >= bar_hinge::PARALLEL_THRESHOLD, "large enough to run in parallel");
-    let mut one = CpuSolver::new(model.clone(), Params::DEFAULT).unwrap().with_threads(1);
-    let mut two = CpuSolver::new(model, Params::DEFAULT).unwrap().with_threads(2);
+    assert!(
+        model.nodes() >= bar_hinge::PARALLEL_THRESHOLD,
+        "large enough to run in parallel"
+    );
+    let mut one = CpuSolver::new(model.clone(), Params::DEFAULT)
+        .unwrap()
+        .with_threads(1);
+    let mut two = CpuSolver::new(model, Params::DEFAULT)
+        .unwrap()
+        .with_threads(2);
     one.step(50).unwrap();
     two.step(50).unwrap();
     assert_eq!(one.state(), two.state(), "bit-identical");
@@ -217,9 +283,9 @@ fn divergence_is_detected_and_explained() {
     let mut s = single_crease(1.0);
     // Δt follows the axial stiffness only (METHOD.md §3): a face stiffness 10⁵ times the
     // axial one makes the explicit step unstable, and the solver must say so.
-    s.set_params(Params::DEFAULT.with_face_stiffness(2e6)).unwrap();
+    s.set_params(Params::DEFAULT.with_face_stiffness(2e6))
+        .unwrap();
     let e = s.step(2000).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("diverged") && msg.contains("damping"), "{msg}");
 }
-

@@ -66,10 +66,14 @@ pub fn load(input: Option<&Path>, frame: usize) -> Result<Loaded, AppError> {
             (name, fold_io::read_file(p, &read)?, is_svg)
         }
     };
-    let mopts = if is_svg { MeshOptions::for_svg() } else { MeshOptions::for_fold() };
+    let mopts = if is_svg {
+        MeshOptions::for_svg()
+    } else {
+        MeshOptions::for_fold()
+    };
     let mesh = build_mesh(&pattern, &mopts, &name).map_err(|e| AppError::input(e.to_string()))?;
-    let options =
-        ModelOptions::from_pattern(&pattern, &mesh).map_err(|e| AppError::input(format!("{name}: {e}")))?;
+    let options = ModelOptions::from_pattern(&pattern, &mesh)
+        .map_err(|e| AppError::input(format!("{name}: {e}")))?;
     Ok(Loaded {
         name,
         pattern,
@@ -88,13 +92,18 @@ impl Loaded {
 
     /// The bar-and-hinge model.
     pub fn model(&self) -> Result<Model, AppError> {
-        Model::new(&self.mesh, &self.options).map_err(|e| AppError::input(format!("{}: {e}", self.name)))
+        Model::new(&self.mesh, &self.options)
+            .map_err(|e| AppError::input(format!("{}: {e}", self.name)))
     }
 }
 
 /// Maps a solver error to the user's line.
 pub fn solver_error(name: &str, e: SolverError) -> AppError {
-    let code = if matches!(e, SolverError::Diverged { .. }) { 3 } else { 1 };
+    let code = if matches!(e, SolverError::Diverged { .. }) {
+        3
+    } else {
+        1
+    };
     AppError {
         message: format!("{name}: {e}"),
         code,

@@ -89,19 +89,19 @@ pub struct FoldArgs {
     #[arg(long, value_enum, default_value_t = SolverChoice::Auto)]
     pub solver: SolverChoice,
     /// Axial stiffness EA (default 20).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub axial_stiffness: Option<f32>,
     /// Face stiffness (default 0.2).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub face_stiffness: Option<f32>,
     /// Fold (mountain/valley) crease stiffness (default 0.7).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub fold_stiffness: Option<f32>,
     /// Facet crease stiffness (default 0.7).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub facet_stiffness: Option<f32>,
     /// Damping ratio ζ (default 0.45).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub damping: Option<f32>,
     /// FOLD frame to read.
     #[arg(long, default_value_t = 0)]
@@ -129,16 +129,16 @@ impl FoldArgs {
     }
 }
 
-/// Camera placement for renders.
+/// Camera placement for renders (CAD convention, z up; the paper's front is its +z side).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum View {
-    /// Looking down −z at the front (+z) of the paper.
+    /// From −y, looking along +y.
     Front,
-    /// Looking up +z at the back.
+    /// From +y, looking along −y.
     Back,
-    /// Isometric, from above.
+    /// From (1, −1, 1), looking at the centre.
     Iso,
-    /// Looking down −y from above the sheet's top edge.
+    /// From +z, looking down at the paper's front.
     Top,
 }
 
@@ -163,8 +163,14 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT (e.g. 1024x768)"))?;
-    let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
-    let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad height in {s:?}"))?;
     if w == 0 || h == 0 || w > 8192 || h > 8192 {
         return Err(format!("{s:?}: width and height must be 1 … 8192"));
     }
@@ -217,8 +223,9 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             let shot = match screenshot_after.as_slice() {
                 [] => None,
                 [n, file] => Some((
-                    n.parse::<u64>()
-                        .map_err(|_| AppError::input(format!("--screenshot-after: {n:?} is not a frame count")))?,
+                    n.parse::<u64>().map_err(|_| {
+                        AppError::input(format!("--screenshot-after: {n:?} is not a frame count"))
+                    })?,
                     PathBuf::from(file),
                 )),
                 _ => return Err(AppError::input("--screenshot-after takes N FILE")),
@@ -270,15 +277,32 @@ fn info(input: Option<&Path>, json: bool, frame: usize) -> Result<(), AppError> 
         println!("{v}");
     } else {
         println!("{}", l.name);
-        println!("  vertices {}, edges {} ({}), faces given {}", cp.vertices.len(), cp.edges.len(),
-            by.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "), cp.faces.len());
+        println!(
+            "  vertices {}, edges {} ({}), faces given {}",
+            cp.vertices.len(),
+            cp.edges.len(),
+            by.iter()
+                .map(|(k, v)| format!("{k} {v}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            cp.faces.len()
+        );
         println!("  bbox min {:?} max {:?}", lo, hi);
-        println!("  mesh: {} vertices, {} edges, {} triangles from {} faces ({} holes, {} components)",
-            l.mesh.vertices.len(), l.mesh.edges.len(), l.mesh.triangles.len(), r.faces, r.holes, r.components);
+        println!(
+            "  mesh: {} vertices, {} edges, {} triangles from {} faces ({} holes, {} components)",
+            l.mesh.vertices.len(),
+            l.mesh.edges.len(),
+            l.mesh.triangles.len(),
+            r.faces,
+            r.holes,
+            r.components
+        );
         println!("  cleanup: {} vertices merged, {} crossings and {} T-junctions split, {} zero-length and {} duplicate edges dropped, {} isolated vertices dropped",
             r.vertices_merged, r.crossings_split, r.t_junctions_split, r.zero_length_edges_dropped, r.duplicate_edges_dropped, r.isolated_vertices_dropped);
-        println!("  facet creases added {}, cut vertices duplicated {}, minimum triangle angle {:.2}°",
-            r.facet_creases_added, r.cut_vertices_duplicated, r.min_triangle_angle_deg);
+        println!(
+            "  facet creases added {}, cut vertices duplicated {}, minimum triangle angle {:.2}°",
+            r.facet_creases_added, r.cut_vertices_duplicated, r.min_triangle_angle_deg
+        );
         for w in &warnings {
             println!("  warning: {w}");
         }
@@ -294,7 +318,12 @@ pub struct Outputs {
     pub look: RenderArgs,
 }
 
-fn fold_cmd(input: Option<&Path>, args: &FoldArgs, outputs: &Outputs, json: bool) -> Result<(), AppError> {
+fn fold_cmd(
+    input: Option<&Path>,
+    args: &FoldArgs,
+    outputs: &Outputs,
+    json: bool,
+) -> Result<(), AppError> {
     // Check the outputs' formats before any work.
     for f in &outputs.files {
         match ext(f).as_str() {
@@ -348,7 +377,11 @@ fn fold_cmd(input: Option<&Path>, args: &FoldArgs, outputs: &Outputs, json: bool
         let strain = backend.strain(&state);
         let max_strain = strain.iter().copied().fold(0.0f32, f32::max);
         let err = 100.0 * strain.iter().sum::<f32>() / strain.len().max(1) as f32;
-        let ke: f64 = state.vel.iter().map(|v| 0.5 * v.length_squared() as f64).sum();
+        let ke: f64 = state
+            .vel
+            .iter()
+            .map(|v| 0.5 * v.length_squared() as f64)
+            .sum();
         let v = json!({
             "file": l.name,
             "vertices": l.mesh.vertices.len(),
@@ -374,7 +407,11 @@ fn fold_cmd(input: Option<&Path>, args: &FoldArgs, outputs: &Outputs, json: bool
     Ok(())
 }
 
-fn fold_angle_rms_error_deg(model: &bar_hinge::Model, state: &bar_hinge::State, percent: f32) -> f64 {
+fn fold_angle_rms_error_deg(
+    model: &bar_hinge::Model,
+    state: &bar_hinge::State,
+    percent: f32,
+) -> f64 {
     let n = state.theta.len();
     if n == 0 {
         return 0.0;
@@ -396,7 +433,8 @@ fn ext(p: &Path) -> String {
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), AppError> {
-    std::fs::write(path, bytes).map_err(|e| AppError::input(format!("{}: cannot write: {e}", path.display())))
+    std::fs::write(path, bytes)
+        .map_err(|e| AppError::input(format!("{}: cannot write: {e}", path.display())))
 }
 
 fn write_output(
@@ -410,9 +448,15 @@ fn write_output(
     match ext(path).as_str() {
         "fold" => {
             let cp = app::folded_pattern(l, folded, outputs.facets_as_join);
-            write_file(path, fold_io::write_fold(&cp, &fold_io::FoldWriteOptions::DEFAULT).as_bytes())
+            write_file(
+                path,
+                fold_io::write_fold(&cp, &fold_io::FoldWriteOptions::DEFAULT).as_bytes(),
+            )
         }
-        "svg" => write_file(path, fold_io::write_svg(&l.pattern, &fold_io::SvgWriteOptions::DEFAULT).as_bytes()),
+        "svg" => write_file(
+            path,
+            fold_io::write_svg(&l.pattern, &fold_io::SvgWriteOptions::DEFAULT).as_bytes(),
+        ),
         "obj" => write_file(path, fold_io::write_obj(folded).as_bytes()),
         "stl" => write_file(path, &fold_io::write_stl(folded, outputs.stl_double_sided)),
         "png" => {
@@ -425,7 +469,8 @@ fn write_output(
                     q.as_vec3().to_array()
                 })
                 .collect();
-            let colors = crate::render::vertex_colors(look.strain, &strain, look.strain_clip / 100.0);
+            let colors =
+                crate::render::vertex_colors(look.strain, &strain, look.strain_clip / 100.0);
             let img = crate::render::render_offscreen(&crate::render::Scene {
                 positions: &positions,
                 triangles: &folded.triangles,
@@ -433,10 +478,19 @@ fn write_output(
                 view: look.view,
                 size: look.size,
             })
-            .map_err(|e| AppError { message: format!("{}: cannot render: {e}", path.display()), code: 4 })?;
-            write_file(path, &crate::render::encode_png(&img, look.size))
+            .map_err(|e| AppError {
+                message: format!("{}: cannot render: {e}", path.display()),
+                code: 4,
+            })?;
+            let png = crate::render::encode_png(&img, look.size).map_err(|e| {
+                AppError::input(format!("{}: cannot encode PNG: {e}", path.display()))
+            })?;
+            write_file(path, &png)
         }
-        _ => unreachable!("checked before folding"),
+        other => Err(AppError::input(format!(
+            "{}: unknown output format {other:?}",
+            path.display()
+        ))),
     }
 }
 
@@ -450,8 +504,10 @@ fn progress_bar(run: &Run) -> Option<indicatif::ProgressBar> {
     };
     let b = indicatif::ProgressBar::new(total);
     b.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} {pos}/{len} steps {per_sec} [{elapsed_precise}]")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{spinner} {pos}/{len} steps {per_sec} [{elapsed_precise}]",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     Some(b)
 }

@@ -1,0 +1,182 @@
+//! One interface over the CPU and GPU solvers for the CLI and the window.
+
+use crate::app::{run_cpu, solver_error, AppError, Run, RunReport};
+use bar_hinge::{Convergence, CpuSolver, Model, Params, State};
+use clap::ValueEnum;
+use gpu_solver::{GpuContext, GpuError, GpuSolver};
+
+/// Which solver to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SolverChoice {
+    /// The GPU when an adapter exists, else the CPU (and say so).
+    Auto,
+    /// The GPU, or an error when there is no adapter.
+    Gpu,
+    /// The CPU reference solver.
+    Cpu,
+}
+
+/// A solver of either kind.
+pub enum Backend {
+    /// The CPU solver.
+    Cpu(Box<CpuSolver>),
+    /// The GPU solver and its adapter's name.
+    Gpu(Box<GpuSolver>, String),
+}
+
+fn gpu_error(name: &str, e: GpuError) -> AppError {
+    match e {
+        GpuError::Solver(s) => solver_error(name, s),
+        GpuError::NoAdapter(_) => AppError {
+            message: e.to_string(),
+            code: 4,
+        },
+        other => AppError {
+            message: format!("{name}: {other}"),
+            code: 4,
+        },
+    }
+}
+
+impl Backend {
+    /// Makes the solver `choice` asks for.
+    pub fn new(
+        choice: SolverChoice,
+        model: Model,
+        params: Params,
+        name: &str,
+    ) -> Result<Backend, AppError> {
+        let cpu = |model: Model| -> Result<Backend, AppError> {
+            Ok(Backend::Cpu(Box::new(
+                CpuSolver::new(model, params).map_err(|e| solver_error(name, e))?,
+            )))
+        };
+        match choice {
+            SolverChoice::Cpu => cpu(model),
+            SolverChoice::Gpu | SolverChoice::Auto => match GpuContext::new() {
+                Ok(ctx) => {
+                    let g = GpuSolver::new(&ctx.device, &ctx.queue, model, params)
+                        .map_err(|e| gpu_error(name, e))?;
+                    Ok(Backend::Gpu(Box::new(g), ctx.info.name))
+                }
+                Err(e) if choice == SolverChoice::Gpu => Err(gpu_error(name, e)),
+                Err(_) => cpu(model),
+            },
+        }
+    }
+
+    /// `"cpu"` or `"gpu:<adapter name>"`.
+    pub fn name(&self) -> String {
+        match self {
+            Backend::Cpu(_) => "cpu".into(),
+            Backend::Gpu(_, a) => format!("gpu:{a}"),
+        }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        match self {
+            Backend::Cpu(s) => s.model(),
+            Backend::Gpu(s, _) => s.model(),
+        }
+    }
+
+    /// The time step.
+    pub fn dt(&self) -> f32 {
+        match self {
+            Backend::Cpu(s) => s.dt(),
+            Backend::Gpu(s, _) => s.dt(),
+        }
+    }
+
+    /// Runs, reporting progress between batches.
+    pub fn run(
+        &mut self,
+        run: Run,
+        name: &str,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<RunReport, AppError> {
+        match self {
+            Backend::Cpu(s) => run_cpu(s, run, name, progress),
+            Backend::Gpu(s, _) => {
+                let t0 = std::time::Instant::now();
+                let (steps, converged) = match run {
+                    Run::Steps(n) => {
+                        let mut done = 0;
+                        while done < n {
+                            let k = (n - done).min(10_000);
+                            s.step(k).map_err(|e| gpu_error(name, e))?;
+                            done += k;
+                            progress(done, n);
+                        }
+                        (n, true)
+                    }
+                    Run::UntilConverged(max) => {
+                        let mut done = 0;
+                        let mut converged = false;
+                        while done < max && !converged {
+                            let chunk = (max - done).min(10_000);
+                            let r = s
+                                .until_converged(&Convergence::DEFAULT.with_max_steps(chunk))
+                                .map_err(|e| gpu_error(name, e))?;
+                            done += r.steps;
+                            converged = r.converged;
+                            progress(done, max);
+                        }
+                        (done, converged)
+                    }
+                };
+                Ok(RunReport {
+                    steps,
+                    converged,
+                    seconds: t0.elapsed().as_secs_f64(),
+                })
+            }
+        }
+    }
+
+    /// Steps `n` times (for the window).
+    pub fn step(&mut self, n: u64, name: &str) -> Result<(), AppError> {
+        match self {
+            Backend::Cpu(s) => s.step(n).map_err(|e| solver_error(name, e)),
+            Backend::Gpu(s, _) => s.step(n).map_err(|e| gpu_error(name, e)),
+        }
+    }
+
+    /// The current state (read back from the GPU).
+    pub fn state(&self) -> Result<State, AppError> {
+        match self {
+            Backend::Cpu(s) => Ok(s.state().clone()),
+            Backend::Gpu(s, _) => s.read_state().map_err(|e| gpu_error("GPU", e)),
+        }
+    }
+
+    /// Per-node strain of a state.
+    pub fn strain(&self, state: &State) -> Vec<f32> {
+        bar_hinge::node_strain(self.model(), &state.pos)
+    }
+
+    /// Changes the parameters.
+    pub fn set_params(&mut self, p: Params, name: &str) -> Result<(), AppError> {
+        match self {
+            Backend::Cpu(s) => s.set_params(p).map_err(|e| solver_error(name, e)),
+            Backend::Gpu(s, _) => s.set_params(p).map_err(|e| gpu_error(name, e)),
+        }
+    }
+
+    /// Holds or releases a node.
+    pub fn set_fixed(&mut self, node: usize, fixed: bool, name: &str) -> Result<(), AppError> {
+        match self {
+            Backend::Cpu(s) => s.set_fixed(node, fixed).map_err(|e| solver_error(name, e)),
+            Backend::Gpu(s, _) => s.set_fixed(node, fixed).map_err(|e| gpu_error(name, e)),
+        }
+    }
+
+    /// Drags a node to a position (model units), holding it there.
+    pub fn drag_node(&mut self, node: usize, to: glam::Vec3, name: &str) -> Result<(), AppError> {
+        match self {
+            Backend::Cpu(s) => s.drag_node(node, to).map_err(|e| solver_error(name, e)),
+            Backend::Gpu(s, _) => s.drag_node(node, to).map_err(|e| gpu_error(name, e)),
+        }
+    }
+}

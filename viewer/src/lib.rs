@@ -1,0 +1,51 @@
+//! # viewer: the `origami` binary
+//!
+//! The last stage, where the others meet: a headless command line for batch work and a
+//! minimal interactive window. Subcommands (their flags are stable: scripts call them):
+//!
+//! * `origami info [INPUT] [--json]`: counts, bounding box, minimum triangle angle, warnings.
+//! * `origami fold [INPUT] [--percent P] [--steps N | --until-converged [--max-steps N]]
+//!   [--solver auto|gpu|cpu] [stiffness and damping flags] [--frame K] [--out FILE]... [--json]`:
+//!   fold and write `.fold`, `.svg`, `.obj`, `.stl` or `.png` by extension.
+//! * `origami render [INPUT] --out image.png [fold flags] [--strain] [--size WxH]
+//!   [--view front|back|iso|top]`: an offscreen wgpu render, no window needed.
+//! * `origami view [INPUT] [--screenshot-after N FILE]`: the window.
+//!
+//! With no INPUT, every subcommand uses the embedded 6×6 Miura-ori. Errors are one line on
+//! stderr and a non-zero exit: 1 bad input, 2 bad usage, 3 the simulation diverged, 4 no GPU
+//! adapter (or a GPU failure); never a panic.
+
+pub mod app;
+pub mod backend;
+pub mod cli;
+pub mod render;
+pub mod window;
+
+use clap::Parser;
+
+/// Parses the arguments, runs, prints any error as one line, and returns the exit code.
+pub fn main_with_args<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("origami: internal error (please report it): {info}");
+    }));
+    let cli = match cli::Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match std::panic::catch_unwind(|| cli::run(cli)) {
+        Ok(Ok(())) => 0,
+        Ok(Err(e)) => {
+            eprintln!("origami: error: {}", e.message);
+            e.code
+        }
+        Err(_) => 101,
+    }
+}

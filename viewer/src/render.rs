@@ -1,0 +1,512 @@
+//! Drawing the folded mesh with wgpu: the same pipeline renders offscreen (`origami render`,
+//! `.png` outputs) and into the window, pulling node positions from a storage buffer so the
+//! window can draw from the GPU solver's own buffer without reading it back.
+
+use crate::cli::View;
+use glam::{Mat4, Vec3};
+use wgpu::util::DeviceExt;
+
+/// MSAA samples for every render.
+pub const SAMPLES: u32 = 4;
+/// Depth format.
+pub const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Background colour (linear RGB as written: the PNG stores these bytes).
+pub const BACKGROUND: [f64; 3] = [0.96, 0.96, 0.96];
+
+/// The camera uniform (`Camera` in render.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct CameraUniform {
+    pub view_proj: [[f32; 4]; 4],
+    pub light: [f32; 4],
+    pub mode: [f32; 4],
+}
+
+/// An orbiting camera, z up: it looks at `center` from `distance` along `dir`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// The point looked at.
+    pub center: Vec3,
+    /// Unit vector from the centre to the eye.
+    pub dir: Vec3,
+    /// Distance to the eye.
+    pub distance: f32,
+    /// Vertical field of view, radians.
+    pub fovy: f32,
+}
+
+impl Camera {
+    /// A camera for one of the named views, fitted to points (CAD convention, z up: front
+    /// looks along +y, back along −y, top down −z, iso from (1, −1, 1)).
+    pub fn for_view(view: View, points: &[[f32; 3]]) -> Camera {
+        let dir = match view {
+            View::Front => Vec3::new(0.0, -1.0, 0.0),
+            View::Back => Vec3::new(0.0, 1.0, 0.0),
+            View::Top => Vec3::new(0.0, 0.0, 1.0),
+            View::Iso => Vec3::new(1.0, -1.0, 1.0).normalize(),
+        };
+        let mut c = Camera {
+            center: Vec3::ZERO,
+            dir,
+            distance: 3.0,
+            fovy: 35f32.to_radians(),
+        };
+        c.fit(points, 1.0);
+        c
+    }
+
+    /// Centres on the points' bounding box and backs off until their bounding sphere fits.
+    pub fn fit(&mut self, points: &[[f32; 3]], aspect: f32) {
+        if points.is_empty() {
+            return;
+        }
+        let (lo, hi) = points.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), p| (lo.min(Vec3::from(*p)), hi.max(Vec3::from(*p))),
+        );
+        self.center = (lo + hi) / 2.0;
+        let r = points
+            .iter()
+            .map(|p| (Vec3::from(*p) - self.center).length())
+            .fold(1e-6, f32::max);
+        let half = (self.fovy / 2.0).min((self.fovy / 2.0).tan().atan2(1.0 / aspect.min(1.0)));
+        self.distance = 1.15 * r / half.sin();
+    }
+
+    /// The up vector: z, or y when looking straight down or up.
+    pub fn up(&self) -> Vec3 {
+        if self.dir.z.abs() > 0.999 {
+            Vec3::Y
+        } else {
+            Vec3::Z
+        }
+    }
+
+    /// View-projection matrix for an aspect ratio (width / height).
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        let eye = self.center + self.dir * self.distance;
+        let view = Mat4::look_at_rh(eye, self.center, self.up());
+        let near = (self.distance * 0.01).max(1e-4);
+        let proj = Mat4::perspective_rh(self.fovy, aspect, near, self.distance * 10.0);
+        proj * view
+    }
+
+    /// Turns the camera about the centre (yaw about z, pitch towards or away from z).
+    pub fn orbit(&mut self, dyaw: f32, dpitch: f32) {
+        let pitch = self.dir.z.clamp(-1.0, 1.0).asin();
+        let yaw = self.dir.y.atan2(self.dir.x);
+        let pitch = (pitch + dpitch).clamp(-1.55, 1.55);
+        let yaw = yaw + dyaw;
+        self.dir = Vec3::new(
+            pitch.cos() * yaw.cos(),
+            pitch.cos() * yaw.sin(),
+            pitch.sin(),
+        );
+    }
+
+    /// The uniform block.
+    pub fn uniform(&self, aspect: f32, strain_mode: bool) -> CameraUniform {
+        let light = (self.dir + self.up() * 0.5).normalize();
+        CameraUniform {
+            view_proj: self.view_proj(aspect).to_cols_array_2d(),
+            light: [light.x, light.y, light.z, 0.0],
+            mode: [if strain_mode { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// Strain colours (METHOD.md §5): hue from 0.7 (blue, no strain) down to 0 (red) at `clip`,
+/// linearly, full saturation and value. `None` unless `strain_mode`.
+pub fn vertex_colors(strain_mode: bool, strain: &[f32], clip: f32) -> Option<Vec<[f32; 3]>> {
+    strain_mode.then(|| {
+        strain
+            .iter()
+            .map(|&s| {
+                let t = if clip > 0.0 {
+                    (s / clip).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                hsv(0.7 * (1.0 - t), 1.0, 1.0)
+            })
+            .collect()
+    })
+}
+
+fn hsv(h: f32, s: f32, v: f32) -> [f32; 3] {
+    let h6 = (h.rem_euclid(1.0)) * 6.0;
+    let i = h6.floor();
+    let f = h6 - i;
+    let (p, q, t) = (v * (1.0 - s), v * (1.0 - s * f), v * (1.0 - s * (1.0 - f)));
+    match i as i32 {
+        0 => [v, t, p],
+        1 => [q, v, p],
+        2 => [p, v, t],
+        3 => [p, q, v],
+        4 => [t, p, v],
+        _ => [v, p, q],
+    }
+}
+
+/// The render pipeline for one colour format.
+pub struct Renderer {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl Renderer {
+    /// Builds the pipeline (render.wgsl) for `format` with [`SAMPLES`]× MSAA and depth.
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Renderer {
+        let module = device.create_shader_module(wgpu::include_wgsl!("render.wgsl"));
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("render"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1),
+                storage(2),
+            ],
+        });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("render"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("render"),
+            layout: Some(&pl),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: SAMPLES,
+                ..Default::default()
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Renderer { pipeline, layout }
+    }
+
+    /// The bind group layout: camera uniform, node positions, node colours.
+    pub fn layout(&self) -> &wgpu::BindGroupLayout {
+        &self.layout
+    }
+
+    /// A bind group over a camera uniform, node positions (`vec4<f32>` each) and node colours.
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        camera: &wgpu::Buffer,
+        positions: &wgpu::Buffer,
+        colors: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("render"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: camera.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: positions.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: colors.as_entire_binding(),
+                },
+            ],
+        })
+    }
+
+    /// Records the draw.
+    pub fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        bind: &wgpu::BindGroup,
+        indices: &wgpu::Buffer,
+        count: u32,
+    ) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind, &[]);
+        pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..count, 0, 0..1);
+    }
+}
+
+/// Buffers for one mesh.
+pub struct MeshBuffers {
+    /// Triangle indices.
+    pub indices: wgpu::Buffer,
+    /// How many.
+    pub count: u32,
+    /// Node colours (`vec4<f32>`).
+    pub colors: wgpu::Buffer,
+}
+
+impl MeshBuffers {
+    /// Uploads triangles and colours (white when none are given).
+    pub fn new(
+        device: &wgpu::Device,
+        triangles: &[[usize; 3]],
+        nodes: usize,
+        colors: Option<&[[f32; 3]]>,
+    ) -> MeshBuffers {
+        let idx: Vec<u32> = triangles.iter().flatten().map(|&i| i as u32).collect();
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("indices"),
+            contents: bytemuck::cast_slice(&idx),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let cols: Vec<[f32; 4]> = match colors {
+            Some(c) => c.iter().map(|c| [c[0], c[1], c[2], 1.0]).collect(),
+            None => vec![[1.0; 4]; nodes.max(1)],
+        };
+        let colors = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("colors"),
+            contents: bytemuck::cast_slice(&cols),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        });
+        MeshBuffers {
+            indices,
+            count: idx.len() as u32,
+            colors,
+        }
+    }
+}
+
+/// What to render offscreen.
+pub struct Scene<'a> {
+    /// Node positions (model units).
+    pub positions: &'a [[f32; 3]],
+    /// Triangles.
+    pub triangles: &'a [[usize; 3]],
+    /// Per-node colours (strain mode), or `None` for the paper's two sides.
+    pub colors: Option<&'a [[f32; 3]]>,
+    /// Camera.
+    pub view: View,
+    /// Width and height.
+    pub size: (u32, u32),
+}
+
+/// Multisampled colour and depth targets of a size.
+pub fn targets(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    (w, h): (u32, u32),
+) -> (wgpu::TextureView, wgpu::TextureView) {
+    let make = |format, label| {
+        device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: SAMPLES,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&Default::default())
+    };
+    (make(format, "msaa"), make(DEPTH, "depth"))
+}
+
+/// Renders a scene headless and returns RGBA8 pixels, rows top to bottom.
+pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, String> {
+    let ctx = gpu_solver::GpuContext::new().map_err(|e| e.to_string())?;
+    let device = &ctx.device;
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let (w, h) = scene.size;
+    let renderer = Renderer::new(device, format);
+    let cam = Camera::for_view(scene.view, scene.positions);
+    let mut cam = cam;
+    cam.fit(scene.positions, w as f32 / h as f32);
+    let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("camera"),
+        contents: bytemuck::bytes_of(&cam.uniform(w as f32 / h as f32, scene.colors.is_some())),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let pos: Vec<[f32; 4]> = scene
+        .positions
+        .iter()
+        .map(|p| [p[0], p[1], p[2], 0.0])
+        .collect();
+    let positions = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("positions"),
+        contents: bytemuck::cast_slice(&pos),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let mesh = MeshBuffers::new(device, scene.triangles, scene.positions.len(), scene.colors);
+    let bind = renderer.bind(device, &uniform, &positions, &mesh.colors);
+    let resolve = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("image"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let resolve_view = resolve.create_view(&Default::default());
+    let (msaa, depth) = targets(device, format, (w, h));
+    let row = (w * 4).div_ceil(256) * 256;
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: (row * h) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("render"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &msaa,
+                depth_slice: None,
+                resolve_target: Some(&resolve_view),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: BACKGROUND[0],
+                        g: BACKGROUND[1],
+                        b: BACKGROUND[2],
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        renderer.draw(&mut pass, &bind, &mesh.indices, mesh.count);
+    }
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &resolve,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(h),
+            },
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    ctx.queue.submit([enc.finish()]);
+    read_rows(device, &readback, w, h, row)
+}
+
+/// Maps a readback buffer and strips the row padding.
+pub fn read_rows(
+    device: &wgpu::Device,
+    buf: &wgpu::Buffer,
+    w: u32,
+    h: u32,
+    row: u32,
+) -> Result<Vec<u8>, String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buf.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| e.to_string())?;
+    rx.recv()
+        .map_err(|e| e.to_string())?
+        .map_err(|e| e.to_string())?;
+    let data = buf.get_mapped_range(..).map_err(|e| e.to_string())?;
+    let mut out = Vec::with_capacity((w * h * 4) as usize);
+    for y in 0..h as usize {
+        let start = y * row as usize;
+        out.extend_from_slice(&data[start..start + (w * 4) as usize]);
+    }
+    drop(data);
+    buf.unmap();
+    Ok(out)
+}
+
+/// Encodes RGBA8 pixels as a PNG.
+pub fn encode_png(rgba: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+        writer.write_image_data(rgba).map_err(|e| e.to_string())?;
+    }
+    Ok(out)
+}

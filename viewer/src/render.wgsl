@@ -1,0 +1,46 @@
+// Draws the folded mesh straight from a node-position storage buffer (the GPU solver's own,
+// in the window): vertex pulling through the triangle index buffer, flat normals from screen
+// derivatives, two-sided material (Origami Simulator's front #ec008b, back #dddddd) or per-node
+// strain colours.
+
+struct Camera {
+    view_proj: mat4x4<f32>,
+    // xyz: direction towards the light (world); w unused.
+    light: vec4<f32>,
+    // x: 1 = colour by the per-node colours, 0 = the paper's two sides.
+    mode: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> cam: Camera;
+@group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> colors: array<vec4<f32>>;
+
+struct VOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) color: vec3<f32>,
+}
+
+@vertex
+fn vs(@builtin(vertex_index) node: u32) -> VOut {
+    let p = positions[node].xyz;
+    var o: VOut;
+    o.clip = cam.view_proj * vec4<f32>(p, 1.0);
+    o.world = p;
+    o.color = colors[node].xyz;
+    return o;
+}
+
+@fragment
+fn fs(v: VOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    var n = normalize(cross(dpdx(v.world), dpdy(v.world)));
+    var base = vec3<f32>(0.8667, 0.8667, 0.8667);
+    if (front) {
+        base = vec3<f32>(0.9255, 0.0, 0.5451);
+    }
+    if (cam.mode.x > 0.5) {
+        base = v.color;
+    }
+    let d = abs(dot(n, normalize(cam.light.xyz)));
+    return vec4<f32>(base * (0.35 + 0.65 * d), 1.0);
+}

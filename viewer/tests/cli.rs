@@ -1,0 +1,509 @@
+//! The `origami` binary end to end: every subcommand, every output format (re-read with
+//! fold-io and checked) and the error paths.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn origami() -> Command {
+    let mut c = Command::cargo_bin("origami").unwrap();
+    c.env("XDG_RUNTIME_DIR", xdg());
+    c
+}
+
+fn xdg() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("origami-xdg-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o700));
+    }
+    d
+}
+
+fn shared(rel: &str) -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/patterns")
+        .join(rel);
+    assert!(p.exists(), "missing {}", p.display());
+    p
+}
+
+fn json_of(out: &[u8]) -> Value {
+    serde_json::from_slice(out)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(out)))
+}
+
+fn gpu_required() -> bool {
+    std::env::var("ORIGAMI_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+#[test]
+fn info_json_has_the_documented_fields() {
+    let out = origami()
+        .args(["info", "--json"])
+        .arg(shared("origami-simulator/Bases/birdBase.svg"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json_of(&out.stdout);
+    for k in [
+        "vertices",
+        "edges",
+        "edges_by_assignment",
+        "faces",
+        "triangles",
+        "facet_creases_added",
+        "vertices_merged",
+        "crossings_split",
+        "min_triangle_angle_deg",
+        "bbox",
+        "warnings",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["edges_by_assignment"]["M"], 10);
+    assert_eq!(v["edges_by_assignment"]["V"], 6);
+    assert_eq!(v["triangles"], 16);
+    // Without input: the embedded Miura-ori.
+    let out = origami().args(["info", "--json"]).output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(json_of(&out.stdout)["vertices"], 49);
+    let out = origami().arg("info").output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("minimum triangle angle"));
+}
+
+#[test]
+fn fold_writes_every_format_and_they_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = |n: &str| dir.path().join(n);
+    let out = origami()
+        .args(["fold", "--solver", "cpu", "--json", "--percent", "62.5"])
+        .arg(shared("origami-simulator/Bases/waterbombBase.svg"))
+        .arg("--out")
+        .arg(f("a.fold"))
+        .arg("--out")
+        .arg(f("a.svg"))
+        .arg("--out")
+        .arg(f("a.obj"))
+        .arg("--out")
+        .arg(f("a.stl"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json_of(&out.stdout);
+    for k in [
+        "vertices",
+        "edges",
+        "faces",
+        "triangles",
+        "beams",
+        "creases",
+        "steps",
+        "converged",
+        "solver",
+        "dt",
+        "seconds",
+        "steps_per_second",
+        "global_error_percent",
+        "max_strain",
+        "fold_angle_rms_error_deg",
+        "kinetic_energy",
+        "warnings",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["solver"], "cpu");
+    assert_eq!(v["converged"], true);
+
+    // FOLD: a 3D folded form whose creases sit at 62.5 % of their targets.
+    let cp = fold_io::read_file(&f("a.fold"), &Default::default()).unwrap();
+    assert!(cp.is_folded_form());
+    assert_eq!(cp.dimension, 3);
+    assert_eq!(cp.vertices.len(), v["vertices"].as_u64().unwrap() as usize);
+    assert_eq!(cp.faces.len(), v["triangles"].as_u64().unwrap() as usize);
+    assert!(
+        cp.vertices.iter().any(|p| p[2].abs() > 1.0),
+        "it left the plane"
+    );
+    let flat = fold_io::read_file(
+        &shared("origami-simulator/Bases/waterbombBase.svg"),
+        &Default::default(),
+    )
+    .unwrap();
+    let (lo, hi) = flat.bounding_box().unwrap();
+    for p in &cp.vertices {
+        // In the input's units: inside the flat sheet's extent (folding shrinks, never grows).
+        assert!(
+            p[0] >= lo[0] - 1.0 && p[0] <= hi[0] + 1.0,
+            "{p:?} outside {lo:?}..{hi:?}"
+        );
+    }
+    assert!(
+        cp.edges
+            .iter()
+            .any(|e| e.fold_angle.is_some_and(|a| a.abs() > 30.0)),
+        "creases folded"
+    );
+
+    // SVG: the crease pattern, same edges as the input.
+    let svg = fold_io::read_file(&f("a.svg"), &Default::default()).unwrap();
+    assert_eq!(svg.edges.len(), flat.edges.len());
+
+    // OBJ: one v per vertex, one f per triangle.
+    let obj = std::fs::read_to_string(f("a.obj")).unwrap();
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("v ")).count(),
+        cp.vertices.len()
+    );
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("f ")).count(),
+        cp.faces.len()
+    );
+
+    // STL: 84 + 50 bytes per triangle.
+    let stl = std::fs::read(f("a.stl")).unwrap();
+    assert_eq!(stl.len(), 84 + 50 * cp.faces.len());
+}
+
+#[test]
+fn folded_fold_has_the_current_angles() {
+    // The embedded Miura-ori has an exact rigid folding: at 100 % every M/V crease reaches its
+    // target, and the output's edges are the input's, in order, then the added facet creases.
+    let dir = tempfile::tempdir().unwrap();
+    let out = origami()
+        .args(["fold", "--solver", "cpu", "--facets-as-join", "--out"])
+        .arg(dir.path().join("m.fold"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let input = fold_io::read_fold(viewer::app::DEFAULT_PATTERN, "m", &Default::default()).unwrap();
+    let cp = fold_io::read_file(&dir.path().join("m.fold"), &Default::default()).unwrap();
+    for (i, e) in input.edges.iter().enumerate() {
+        assert_eq!(cp.edges[i].assignment, e.assignment, "edge {i}");
+        if let (Some(t), true) = (
+            e.fold_angle,
+            matches!(
+                e.assignment,
+                fold_io::Assignment::Mountain | fold_io::Assignment::Valley
+            ),
+        ) {
+            let got = cp.edges[i].fold_angle.unwrap();
+            assert!((got - t).abs() < 1.0, "edge {i}: {got} vs target {t}");
+        }
+    }
+    let added = &cp.edges[input.edges.len()..];
+    assert!(
+        !added.is_empty()
+            && added
+                .iter()
+                .all(|e| e.assignment == fold_io::Assignment::Join)
+    );
+}
+
+#[test]
+fn steps_zero_writes_the_starting_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = origami()
+        .args(["fold", "--solver", "cpu", "--steps", "0", "--json", "--out"])
+        .arg(dir.path().join("flat.fold"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_eq!(json_of(&out.stdout)["steps"], 0);
+    let cp = fold_io::read_file(&dir.path().join("flat.fold"), &Default::default()).unwrap();
+    assert!(cp.vertices.iter().all(|p| p[2].abs() < 1e-9), "still flat");
+    // The embedded pattern's vertices come first, in order.
+    let embedded =
+        fold_io::read_fold(viewer::app::DEFAULT_PATTERN, "m", &Default::default()).unwrap();
+    for (a, b) in embedded.vertices.iter().zip(&cp.vertices) {
+        assert!((a[0] - b[0]).abs() < 1e-5 && (a[1] - b[1]).abs() < 1e-5);
+    }
+}
+
+#[test]
+fn max_steps_unconverged_is_a_warning_not_an_error() {
+    let out = origami()
+        .args([
+            "fold",
+            "--solver",
+            "cpu",
+            "--until-converged",
+            "--max-steps",
+            "50",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v = json_of(&out.stdout);
+    assert_eq!(v["converged"], false);
+    assert!(v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("not converged")));
+}
+
+#[test]
+fn errors_are_one_line_and_non_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.fold");
+    std::fs::write(
+        &bad,
+        r#"{"vertices_coords": [[0,0]], "edges_vertices": [[0,3]]}"#,
+    )
+    .unwrap();
+    let cases: Vec<(Vec<String>, &str, i32)> = vec![
+        (
+            vec!["fold".into(), "/no/such/file.fold".into()],
+            "/no/such/file.fold",
+            1,
+        ),
+        (
+            vec!["fold".into(), bad.display().to_string()],
+            "edges_vertices[0][1]",
+            1,
+        ),
+        (vec!["info".into(), "notes.txt".into()], "unknown format", 1),
+        (
+            vec!["fold".into(), "--percent".into(), "abc".into()],
+            "abc",
+            2,
+        ),
+        (
+            vec![
+                "fold".into(),
+                "--damping".into(),
+                "-1".into(),
+                "--solver".into(),
+                "cpu".into(),
+            ],
+            "damping",
+            1,
+        ),
+        (
+            vec!["fold".into(), "--out".into(), "x.docx".into()],
+            "unknown output format",
+            1,
+        ),
+        (
+            vec![
+                "fold".into(),
+                "--solver".into(),
+                "cpu".into(),
+                "--face-stiffness".into(),
+                "2e6".into(),
+                "--steps".into(),
+                "3000".into(),
+            ],
+            "diverged",
+            3,
+        ),
+    ];
+    for (args, needle, code) in cases {
+        let out = origami().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        if code != 2 {
+            assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
+        }
+    }
+}
+
+fn png_pixels(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut r = dec.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size().unwrap()];
+    let info = r.next_frame(&mut buf).unwrap();
+    let ch = info.color_type.samples();
+    assert!(ch == 3 || ch == 4, "RGB or RGBA");
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    let px = buf[..info.buffer_size()]
+        .chunks(ch)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    (info.width, info.height, px)
+}
+
+/// Renders need an adapter; without one (and without ORIGAMI_REQUIRE_GPU=1) they are skipped.
+fn render(args: &[&str], out: &Path) -> bool {
+    let o = origami()
+        .arg("render")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        if !gpu_required() && err.contains("no GPU adapter") {
+            eprintln!("skipped: {err}");
+            return false;
+        }
+        panic!("render failed: {err}");
+    }
+    true
+}
+
+#[test]
+fn render_shows_the_model_in_its_colours() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.png");
+    if !render(&["--solver", "cpu", "--size", "320x200"], &out) {
+        return;
+    }
+    let (w, h, px) = png_pixels(&out);
+    assert_eq!((w, h), (320, 200));
+    let bg = px[0];
+    let differ = px.iter().filter(|p| **p != bg).count();
+    assert!(
+        differ > px.len() / 20,
+        "only {differ} pixels differ from the background"
+    );
+    // The front colour #ec008b, shaded: strongly red-magenta pixels.
+    let magenta = px
+        .iter()
+        .filter(|p| p[0] > 120 && p[1] < 40 && p[2] > 60 && p[2] < p[0])
+        .count();
+    assert!(magenta > 100, "no front-coloured pixels ({magenta})");
+}
+
+#[test]
+fn strain_mode_shows_red_on_an_overstrained_pattern() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.png");
+    // Four valleys at one vertex cannot fold without stretching the paper: driven hard with
+    // soft bars, the strain passes the 1 % clip.
+    let svg = dir.path().join("valleys.svg");
+    std::fs::write(&svg, r##"<svg xmlns="http://www.w3.org/2000/svg"><rect x="0" y="0" width="100" height="100" stroke="#000"/>
+        <line x1="0" y1="0" x2="100" y2="100" stroke="#00f"/><line x1="100" y1="0" x2="0" y2="100" stroke="#00f"/></svg>"##).unwrap();
+    let svg = svg.display().to_string();
+    if !render(
+        &[
+            svg.as_str(),
+            "--solver",
+            "cpu",
+            "--steps",
+            "3000",
+            "--axial-stiffness",
+            "10",
+            "--fold-stiffness",
+            "3",
+            "--strain",
+            "--strain-clip",
+            "1",
+            "--size",
+            "256x256",
+            "--view",
+            "top",
+        ],
+        &out,
+    ) {
+        return;
+    }
+    let (_, _, px) = png_pixels(&out);
+    let red = px
+        .iter()
+        .filter(|p| p[0] > 150 && p[1] < 60 && p[2] < 60)
+        .count();
+    assert!(red > 50, "no red strain pixels ({red})");
+}
+
+#[test]
+fn fold_png_output_and_view_without_display() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.png");
+    let o = origami()
+        .args(["fold", "--solver", "cpu", "--steps", "200", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    if o.status.success() {
+        let (w, h, _) = png_pixels(&out);
+        assert_eq!((w, h), (1024, 768));
+    } else {
+        assert!(!gpu_required(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    // No display: one line pointing to render / fold.
+    let o = origami()
+        .arg("view")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("render") && err.contains("fold"), "{err}");
+}
+
+/// The window, for real: under Xvfb with Mesa's software Vulkan (CI runs the tests under
+/// `xvfb-run`), `view --screenshot-after N FILE` saves the window's contents and exits.
+#[test]
+fn window_screenshot_shows_the_model() {
+    let has_display =
+        std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
+    // Without a display, start a virtual one with xvfb-run (Debian's `xvfb` package) if
+    // it is installed.
+    let xvfb = !has_display
+        && std::process::Command::new("xvfb-run")
+            .arg("--help")
+            .output()
+            .is_ok();
+    if !has_display && !xvfb {
+        assert!(
+            !gpu_required(),
+            "ORIGAMI_REQUIRE_GPU=1 but there is no display and no xvfb-run to make one"
+        );
+        eprintln!("skipped: no display and no xvfb-run");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("window.png");
+    let mut cmd = if xvfb {
+        let mut c = Command::new("xvfb-run");
+        c.args(["-a", "-s", "-screen 0 1280x1024x24"])
+            .arg(assert_cmd::cargo::cargo_bin("origami"))
+            .env("XDG_RUNTIME_DIR", xdg());
+        c
+    } else {
+        origami()
+    };
+    let o = cmd
+        .arg("view")
+        .arg(shared("origami-simulator/Bases/waterbombBase.svg"))
+        .arg("--screenshot-after")
+        .arg("20")
+        .arg(&shot)
+        .timeout(std::time::Duration::from_secs(120))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, h, px) = png_pixels(&shot);
+    assert!(w > 100 && h > 100);
+    let first = px[0];
+    assert!(px.iter().any(|p| *p != first), "blank screenshot");
+    let magenta = px
+        .iter()
+        .filter(|p| p[0] > 120 && p[1] < 40 && p[2] > 60 && p[2] < p[0])
+        .count();
+    let grey = px
+        .iter()
+        .filter(|p| p[0] > 150 && p[0] == p[1] && p[1] == p[2] && p[0] < 235)
+        .count();
+    assert!(
+        magenta + grey > 500,
+        "no model colour in the screenshot ({magenta} front, {grey} back pixels)"
+    );
+}
