@@ -8,13 +8,19 @@
 //! their normals point, come together), in (−π, π] before unwrapping.
 
 macro_rules! math_impl {
-    ($modname:ident, $f:ty, $V:ty, $doc:expr) => {
+    ($modname:ident, $f:ty, $V:ty, $atan2:path, $doc:expr) => {
         #[doc = $doc]
         pub mod $modname {
             use glam::*;
 
             /// Vector type of this precision.
             pub type V = $V;
+
+            /// The atan2 of this precision (see [`crate::math::atan2_f32`] for `f32`).
+            #[inline]
+            pub fn atan2(y: $f, x: $f) -> $f {
+                $atan2(y, x)
+            }
 
             /// Unit normal of triangle (a, b, c), counter-clockwise seen from its front.
             /// Returns zero for a degenerate triangle.
@@ -29,7 +35,7 @@ macro_rules! math_impl {
             pub fn fold_angle(n1: V, n2: V, e: V) -> $f {
                 let x = n1.dot(n2).clamp(-1.0, 1.0);
                 let y = n1.cross(e).dot(n2);
-                y.atan2(x)
+                atan2(y, x)
             }
 
             /// Unwraps a new raw angle (in (−π, π]) against the previous step's θ: adds or
@@ -98,17 +104,73 @@ macro_rules! math_impl {
             pub fn corner_angle(a: V, b: V, c: V) -> $f {
                 let u = b - a;
                 let v = c - a;
-                u.cross(v).length().atan2(u.dot(v))
+                atan2(u.cross(v).length(), u.dot(v))
             }
 
-            /// The three interior angles of triangle (a, b, c), at a, b and c.
+            /// The three interior angles of triangle (a, b, c), at a, b and c. The sine side
+            /// of every corner's atan2 is twice the area, computed once.
             #[inline]
             pub fn face_angles(a: V, b: V, c: V) -> [$f; 3] {
+                let (d0, d1, d2) = (b - a, c - b, a - c);
+                let twice_area = d0.cross(-d2).length();
                 [
-                    corner_angle(a, b, c),
-                    corner_angle(b, c, a),
-                    corner_angle(c, a, b),
+                    atan2(twice_area, -d0.dot(d2)),
+                    atan2(twice_area, -d1.dot(d0)),
+                    atan2(twice_area, -d2.dot(d1)),
                 ]
+            }
+
+            /// Triangle (a, b, c)'s unit normal and the face-angle forces
+            /// `−k (α − α0) ∂α/∂p`, summed over its three angles, on a, b and c.
+            ///
+            /// The same as three [`corner_angle_gradient`] terms, with what the corners share
+            /// computed once: with edges d0 = b − a, d1 = c − b, d2 = a − c and
+            /// w_i = n × d_i / |d_i|², the angle gradients are combinations of the w_i, so
+            /// F_a = w0 (s_a − s_b) + w2 (s_a − s_c) and cyclically, s = k (α0 − α). A
+            /// corner with a side shorter than `guard` is skipped (its s is 0), as in
+            /// Origami Simulator.
+            #[inline]
+            pub fn face_angle_forces(
+                a: V,
+                b: V,
+                c: V,
+                rest: [$f; 3],
+                k: $f,
+                guard: $f,
+            ) -> (V, [V; 3]) {
+                let (d0, d1, d2) = (b - a, c - b, a - c);
+                let raw = d0.cross(-d2);
+                let twice_area = raw.length();
+                if twice_area == 0.0 {
+                    return (V::ZERO, [V::ZERO; 3]);
+                }
+                let n = raw / twice_area;
+                let g2 = guard * guard;
+                let (l0, l1, l2) = (
+                    d0.length_squared(),
+                    d1.length_squared(),
+                    d2.length_squared(),
+                );
+                let w = |d: V, l: $f| if l < g2 { V::ZERO } else { n.cross(d) / l };
+                let (w0, w1, w2) = (w(d0, l0), w(d1, l1), w(d2, l2));
+                let s = |rest: $f, dot: $f, ok: bool| {
+                    if ok {
+                        k * (rest - atan2(twice_area, dot))
+                    } else {
+                        0.0
+                    }
+                };
+                let sa = s(rest[0], -d0.dot(d2), l0 >= g2 && l2 >= g2);
+                let sb = s(rest[1], -d1.dot(d0), l1 >= g2 && l0 >= g2);
+                let sc = s(rest[2], -d2.dot(d1), l2 >= g2 && l1 >= g2);
+                (
+                    n,
+                    [
+                        w0 * (sa - sb) + w2 * (sa - sc),
+                        w0 * (sb - sa) + w1 * (sb - sc),
+                        w2 * (sc - sa) + w1 * (sc - sb),
+                    ],
+                )
             }
 
             /// ∂α/∂p of the angle at `a` of triangle (a, b, c) with unit normal `n`
@@ -168,11 +230,58 @@ macro_rules! math_impl {
     };
 }
 
-math_impl!(f64x, f64, DVec3, "The constraint math in `f64`.");
+fn atan2_f64(y: f64, x: f64) -> f64 {
+    y.atan2(x)
+}
+
+/// atan2 in `f32` without a libm call: reduce to an argument in [0, tan(π/8)] (octant
+/// symmetries and `atan a = π/4 + atan((a − 1)/(a + 1))`), then the odd minimax polynomial of
+/// Cephes' `atanf` (relative error about 2e-7, the precision of `f32` itself). The solver
+/// calls it four times per face and once per crease each step; glibc's `atanf` took 40 % of
+/// the step's time.
+#[inline]
+pub fn atan2_f32(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay > ax;
+    let (lo, hi) = if swap { (ax, ay) } else { (ay, ax) };
+    if hi == 0.0 {
+        return if x.is_sign_negative() {
+            PI.copysign(y)
+        } else {
+            0.0f32.copysign(y)
+        };
+    }
+    // atan(lo/hi), reduced with atan a = π/4 + atan((a − 1)/(a + 1)) when a > tan(π/8);
+    // (a − 1)/(a + 1) = (lo − hi)/(lo + hi), so one division either way. Selects, not
+    // branches: the octant is data-dependent and would mispredict.
+    let big = lo > 0.414_213_57 * hi;
+    let num = if big { lo - hi } else { lo };
+    let den = if big { lo + hi } else { hi };
+    let base = if big { FRAC_PI_4 } else { 0.0 };
+    let t = num / den;
+    let z = t * t;
+    let p =
+        (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t
+            + t;
+    let r = base + p;
+    let r = if swap { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
+    r.copysign(y)
+}
+
+math_impl!(
+    f64x,
+    f64,
+    DVec3,
+    crate::math::atan2_f64,
+    "The constraint math in `f64`."
+);
 math_impl!(
     f32x,
     f32,
     Vec3,
+    crate::math::atan2_f32,
     "The constraint math in `f32`, as the solvers run it."
 );
 
@@ -307,6 +416,43 @@ mod tests {
     }
 
     #[test]
+    fn face_forces_are_minus_the_face_energy_gradient() {
+        let mut r = Rng(11);
+        for i in 0..300 {
+            let a = r.v(2.0);
+            let b = a + r.v(2.0) + DVec3::new(0.4, 0.0, 0.0);
+            let c = a + r.v(2.0) + DVec3::new(0.0, 0.4, 0.0);
+            if (b - a).cross(c - a).length() < 0.05 {
+                continue;
+            }
+            let rest = [r.f() * 1.5 + 0.2, r.f() * 1.5 + 0.2, r.f() * 1.5 + 0.2];
+            let k = 0.2 + r.f();
+            let energy = |p: [DVec3; 3]| {
+                let ang = face_angles(p[0], p[1], p[2]);
+                (0..3)
+                    .map(|j| 0.5 * k * (ang[j] - rest[j]).powi(2))
+                    .sum::<f64>()
+            };
+            let pts = [a, b, c];
+            let (n, f) = face_angle_forces(a, b, c, rest, k, 1e-7);
+            assert!((n - face_normal(a, b, c)).length() < 1e-12);
+            for j in 0..3 {
+                let fd = -grad_fd(
+                    &|x| {
+                        let mut q = pts;
+                        q[j] = x;
+                        energy(q)
+                    },
+                    pts[j],
+                    1e-6,
+                );
+                let e = rel_err(f[j], fd);
+                assert!(e < 1e-5, "case {i} node {j}: {:?} vs {:?} ({e})", f[j], fd);
+            }
+        }
+    }
+
+    #[test]
     fn axial_force_is_minus_energy_gradient() {
         let mut r = Rng(3);
         for _ in 0..200 {
@@ -346,6 +492,30 @@ mod tests {
         let th = unwrap(170f64.to_radians(), 181f64.to_radians());
         assert!((th.to_degrees() - 170.0).abs() < 1e-9);
         let _ = pi;
+    }
+
+    #[test]
+    fn fast_atan2_matches_std() {
+        let mut worst = 0.0f64;
+        let mut r = Rng(5);
+        for i in 0..200_000 {
+            let (y, x) = if i < 16 {
+                let v = [-1.0f32, -0.0, 0.0, 1.0];
+                (v[i / 4], v[i % 4])
+            } else {
+                (
+                    ((r.f() - 0.5) * 10f64.powf(r.f() * 8.0 - 4.0)) as f32,
+                    ((r.f() - 0.5) * 10f64.powf(r.f() * 8.0 - 4.0)) as f32,
+                )
+            };
+            let want = (y as f64).atan2(x as f64);
+            let got = super::atan2_f32(y, x) as f64;
+            // Within 3e-7 rad (a few f32 ulps of π) everywhere, signs and quadrants included.
+            let err = (got - want).abs();
+            assert!(err < 3e-7, "atan2({y}, {x}) = {got}, want {want}");
+            worst = worst.max(err);
+        }
+        assert!(worst > 0.0);
     }
 
     #[test]

@@ -375,14 +375,30 @@ impl CpuSolver {
         let pos = &self.state.pos;
         let vel = &self.state.vel;
 
-        // Faces: normals and the face-angle forces on their three nodes.
-        let normals = &mut self.normals;
-        each(par, normals, |f, n| *n = face_normal(m, pos, f));
-        let normals = &self.normals;
+        // Faces: normals and the face-angle forces on their three nodes, in one pass.
         let kf = c.face_k;
-        each(par, &mut self.face_force, |f, out| {
-            *out = face_forces(m, pos, normals[f], f, kf);
-        });
+        let face_work = |f: usize, n: &mut Vec3, out: &mut [Vec3; 3]| {
+            let [a, b, cc] = m.faces[f].map(|x| pos[x as usize]);
+            (*n, *out) = f32x::face_angle_forces(a, b, cc, m.face_rest_angles[f], kf, FACE_GUARD);
+        };
+        if par {
+            self.normals
+                .par_iter_mut()
+                .zip(self.face_force.par_iter_mut())
+                .with_min_len(1024)
+                .enumerate()
+                .for_each(|(f, (n, out))| face_work(f, n, out));
+        } else {
+            for (f, (n, out)) in self
+                .normals
+                .iter_mut()
+                .zip(self.face_force.iter_mut())
+                .enumerate()
+            {
+                face_work(f, n, out);
+            }
+        }
+        let normals = &self.normals;
 
         // Creases: θ (unwrapped), geometry and forces on the four nodes.
         let skipped = std::sync::atomic::AtomicU64::new(0);
@@ -549,14 +565,24 @@ pub fn crease_forces(
     let [p1, p2, p3, p4] = m.creases[i].map(|x| pos[x as usize]);
     let [f1, f2] = m.crease_faces[i];
     let (n1, n2) = (normals[f1 as usize], normals[f2 as usize]);
+    // The crease's length, direction and geometry in one go (the same arithmetic as
+    // `f32x::fold_angle` and `f32x::crease_geometry`, sharing the length).
     let e = p4 - p3;
     let len = e.length();
     if len < CREASE_GUARD {
         return None;
     }
-    *theta = f32x::unwrap(f32x::fold_angle(n1, n2, e / len), *theta);
-    let geo = f32x::crease_geometry(p1, p2, p3, p4, CREASE_GUARD)?;
-    let g = f32x::fold_angle_gradient(n1, n2, geo);
+    let inv = 1.0 / len;
+    let eh = e * inv;
+    *theta = f32x::unwrap(f32x::fold_angle(n1, n2, eh), *theta);
+    let (v1, v2) = (p1 - p3, p2 - p3);
+    let (proj1, proj2) = (eh.dot(v1), eh.dot(v2));
+    let h1 = (v1.length_squared() - proj1 * proj1).abs().sqrt();
+    let h2 = (v2.length_squared() - proj2 * proj2).abs().sqrt();
+    if h1 < CREASE_GUARD || h2 < CREASE_GUARD {
+        return None;
+    }
+    let g = f32x::fold_angle_gradient(n1, n2, [h1, h2, proj1 * inv, proj2 * inv]);
     let mag = k * (target - *theta);
     Some(g.map(|x| x * mag))
 }

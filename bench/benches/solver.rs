@@ -1,1 +1,240 @@
-fn main() {}
+//! Scaling benchmarks (the paper's Figure 9 for our solvers), convergence, and import + mesh.
+//!
+//! Sizes: `ORIGAMI_BENCH_SIZES` (comma-separated node counts, default `100,1000,10000,100000`;
+//! a bigger machine can add `1000000`). Every size is an n×n Miura-ori with exact targets
+//! (`bench::patterns::miura_with_nodes`), plus the waterbomb grid for the CPU.
+//! `cargo run -p bench --bin report` turns the results into BENCHMARKS.md.
+
+use bar_hinge::{Convergence, CpuSolver, Model, ModelOptions, Params};
+use bench::patterns::{miura, miura_with_nodes, waterbomb};
+use crease_mesh::{build_mesh, MeshOptions};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn sizes() -> Vec<usize> {
+    std::env::var("ORIGAMI_BENCH_SIZES")
+        .ok()
+        .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![100, 1000, 10_000, 100_000])
+}
+
+fn model_of(cp: &fold_io::CreasePattern) -> Model {
+    let mesh = build_mesh(cp, &MeshOptions::for_fold(), "generated").unwrap();
+    Model::new(&mesh, &ModelOptions::default()).unwrap()
+}
+
+/// A solver warmed up 200 steps from flat (so every crease is working, none at rest).
+fn warm_cpu(model: Model, threads: usize) -> CpuSolver {
+    let mut s = CpuSolver::new(model, Params::DEFAULT)
+        .unwrap()
+        .with_threads(threads);
+    s.step(200).unwrap();
+    s
+}
+
+fn cpu_steps(c: &mut Criterion) {
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for (pattern, make) in [
+        (
+            "miura",
+            (|n: usize| miura_with_nodes(n).pattern) as fn(usize) -> fold_io::CreasePattern,
+        ),
+        ("waterbomb", |n: usize| {
+            waterbomb(((n as f64 / 3.0).sqrt().round() as usize).max(1))
+        }),
+    ] {
+        for threads in [1, all] {
+            let mut g = c.benchmark_group(format!("cpu_step/{pattern}/threads={threads}"));
+            g.sample_size(10)
+                .warm_up_time(Duration::from_millis(500))
+                .measurement_time(Duration::from_secs(2));
+            for &n in &sizes() {
+                let model = model_of(&make(n));
+                let nodes = model.nodes();
+                let mut s = warm_cpu(model, threads);
+                g.throughput(Throughput::Elements(nodes as u64));
+                g.bench_with_input(BenchmarkId::from_parameter(nodes), &nodes, |b, _| {
+                    b.iter(|| s.step_once())
+                });
+            }
+            g.finish();
+        }
+    }
+}
+
+fn gpu_steps(c: &mut Criterion) {
+    let ctx = match gpu_solver::GpuContext::new() {
+        Ok(ctx) => ctx,
+        Err(e) => {
+            eprintln!("gpu benchmarks skipped: {e}");
+            return;
+        }
+    };
+    eprintln!(
+        "gpu benchmarks on {} ({:?})",
+        ctx.info.name, ctx.info.backend
+    );
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/criterion");
+    let _ = std::fs::create_dir_all(&dir);
+    let _ = std::fs::write(
+        dir.join("gpu-adapter.txt"),
+        format!(
+            "{} ({:?}, {:?})",
+            ctx.info.name, ctx.info.backend, ctx.info.device_type
+        ),
+    );
+    for k in [1u64, 100, 1000] {
+        let mut g = c.benchmark_group(format!("gpu_step/K={k}"));
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(300))
+            .measurement_time(Duration::from_secs(2));
+        for &n in &sizes() {
+            let model = model_of(&miura_with_nodes(n).pattern);
+            let nodes = model.nodes();
+            let mut s = gpu_solver::GpuSolver::new(&ctx.device, &ctx.queue, model, Params::DEFAULT)
+                .unwrap();
+            s.set_batch(k);
+            s.step(200).unwrap();
+            // Skip a combination whose one iteration would take over 3 s (a software adapter
+            // at large N): criterion needs ten of them.
+            let t0 = Instant::now();
+            s.submit_steps(10);
+            s.wait().unwrap();
+            let per_step = t0.elapsed().as_secs_f64() / 10.0;
+            if per_step * k as f64 > 3.0 {
+                eprintln!(
+                    "gpu_step/K={k}/{nodes}: skipped ({:.1} s per submission)",
+                    per_step * k as f64
+                );
+                continue;
+            }
+            g.throughput(Throughput::Elements(nodes as u64 * k));
+            g.bench_with_input(BenchmarkId::from_parameter(nodes), &nodes, |b, _| {
+                b.iter(|| {
+                    s.submit_steps(k);
+                    s.wait().unwrap();
+                })
+            });
+        }
+        g.finish();
+    }
+}
+
+/// Time to converge from flat, for the exact 10×10 Miura-ori, at the defaults and at the
+/// paper's stiff MERLIN comparison (EA = 1e5, k_facet = 1e4, k_fold = 0.1).
+fn converge(c: &mut Criterion) {
+    let m = miura(10, 10, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
+    let model = model_of(&m.pattern);
+    let stiff = Params::DEFAULT
+        .with_axial_stiffness(1e5)
+        .with_facet_stiffness(1e4)
+        .with_fold_stiffness(0.1);
+    let mut g = c.benchmark_group("converge/miura10x10");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(5));
+    for (name, params) in [("defaults", Params::DEFAULT), ("stiff", stiff)] {
+        // Record the step count once (it is deterministic).
+        let mut s = CpuSolver::new(model.clone(), params)
+            .unwrap()
+            .with_threads(1);
+        let r = s
+            .until_converged(&Convergence::DEFAULT.with_max_steps(2_000_000))
+            .unwrap();
+        eprintln!(
+            "converge/miura10x10/{name}: {} steps, converged {}",
+            r.steps, r.converged
+        );
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/criterion");
+        let _ = std::fs::create_dir_all(&dir);
+        let _ = std::fs::write(
+            dir.join(format!("converge-{name}.steps")),
+            r.steps.to_string(),
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut s = CpuSolver::new(model.clone(), params)
+                    .unwrap()
+                    .with_threads(1);
+                s.until_converged(&Convergence::DEFAULT.with_max_steps(2_000_000))
+                    .unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+/// A 5,000-line SVG: a 50×50 grid of squares with both diagonals (crossings everywhere).
+fn grid_svg(n: usize) -> String {
+    let mut s = String::from("<svg xmlns=\"http://www.w3.org/2000/svg\">\n");
+    let size = 10.0 * n as f64;
+    for i in 0..=n {
+        let x = 10.0 * i as f64;
+        s.push_str(&format!(
+            "<line x1=\"{x}\" y1=\"0\" x2=\"{x}\" y2=\"{size}\" stroke=\"{}\"/>\n",
+            if i == 0 || i == n { "#000" } else { "#f00" }
+        ));
+        s.push_str(&format!(
+            "<line x1=\"0\" y1=\"{x}\" x2=\"{size}\" y2=\"{x}\" stroke=\"{}\"/>\n",
+            if i == 0 || i == n { "#000" } else { "#00f" }
+        ));
+    }
+    // Long diagonals across the whole sheet, every one crossing hundreds of grid lines.
+    let mut k = 0;
+    while 2 * (n + 1) + k < 5000 {
+        let t = 10.0 * (k % (2 * n)) as f64 / 2.0 + 2.5;
+        s.push_str(&format!(
+            "<line x1=\"{t}\" y1=\"0\" x2=\"0\" y2=\"{t}\" stroke=\"#ff0\"/>\n"
+        ));
+        k += 1;
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn import_and_mesh(c: &mut Criterion) {
+    let shared =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/patterns/origami-simulator");
+    let mut g = c.benchmark_group("mesh");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(200))
+        .measurement_time(Duration::from_secs(2));
+    for rel in [
+        "Tessellations/langHoneycomb.svg",
+        "Tessellations/huffmanWaterbomb.svg",
+        "Polygami/polygamiCross.svg",
+        "Curved/Leafy_Opus_T-69.svg",
+    ] {
+        let path = shared.join(rel);
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            eprintln!("mesh/{rel}: skipped, {} not found", path.display());
+            continue;
+        };
+        let name = rel.rsplit('/').next().unwrap_or(rel).to_string();
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let cp = fold_io::read_svg(&text, rel, &fold_io::SvgReadOptions::DEFAULT).unwrap();
+                build_mesh(&cp, &MeshOptions::for_svg(), rel).unwrap()
+            })
+        });
+    }
+    let svg = grid_svg(50);
+    g.bench_function("generated-5000-lines", |b| {
+        b.iter(|| {
+            let cp =
+                fold_io::read_svg(&svg, "grid.svg", &fold_io::SvgReadOptions::DEFAULT).unwrap();
+            build_mesh(
+                &cp,
+                &MeshOptions::for_svg()
+                    .with_merge_tolerance(crease_mesh::Tolerance::Absolute(1e-6)),
+                "grid.svg",
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, cpu_steps, gpu_steps, converge, import_and_mesh);
+criterion_main!(benches);

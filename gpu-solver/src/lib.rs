@@ -484,6 +484,14 @@ impl GpuSolver {
 
     /// Takes `n` steps, `batch` per submission, then checks for divergence on the GPU.
     pub fn step(&mut self, n: u64) -> Result<(), GpuError> {
+        self.submit_steps(n);
+        let s = self.stats()?;
+        self.check(&s)
+    }
+
+    /// Records and submits `n` steps (`batch` per submission) without waiting for them or
+    /// checking the result: for benchmarks and for callers that check later.
+    pub fn submit_steps(&mut self, n: u64) {
         let mut left = n;
         while left > 0 {
             let k = left.min(self.batch);
@@ -496,8 +504,14 @@ impl GpuSolver {
             left -= k;
             self.steps += k;
         }
-        let s = self.stats()?;
-        self.check(&s)
+    }
+
+    /// Waits until the GPU has finished everything submitted.
+    pub fn wait(&self) -> Result<(), GpuError> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| GpuError::Readback(e.to_string()))
     }
 
     fn check(&self, s: &Stats) -> Result<(), GpuError> {

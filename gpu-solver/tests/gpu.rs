@@ -93,7 +93,7 @@ fn kernels_match_their_cpu_twins() {
             .map(|f| bar_hinge::face_normal(&m, &st.pos, f))
             .collect();
         let face: Vec<[Vec3; 3]> = (0..m.faces.len())
-            .map(|f| bar_hinge::face_forces(&m, &st.pos, normals[f], f, coef.face_k))
+            .map(|f| bar_hinge::face_forces(&m, &st.pos, f, coef.face_k))
             .collect();
         let mut theta = st.theta.clone();
         let crease: Vec<[Vec3; 4]> = (0..m.creases.len())

@@ -1,0 +1,26 @@
+//! Quick timing of the CPU step on Miura-ori of several sizes (one thread), for profiling;
+//! the recorded figures come from the criterion benchmarks.
+fn main() {
+    for n in [81usize, 625, 4225] {
+        let m = bench::patterns::miura_with_nodes(n);
+        let mesh = crease_mesh::build_mesh(&m.pattern, &crease_mesh::MeshOptions::for_fold(), "m")
+            .unwrap();
+        let model = bar_hinge::Model::new(&mesh, &Default::default()).unwrap();
+        let nodes = model.nodes();
+        let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT)
+            .unwrap()
+            .with_threads(1);
+        s.step(200).unwrap();
+        let steps = (2_000_000 / nodes).max(100) as u64;
+        let t = std::time::Instant::now();
+        for _ in 0..steps {
+            s.step_once();
+        }
+        let dt = t.elapsed().as_secs_f64();
+        println!(
+            "{nodes} nodes: {:.0} steps/s, {:.1} ns/node-step",
+            steps as f64 / dt,
+            dt * 1e9 / (steps as f64 * nodes as f64)
+        );
+    }
+}
