@@ -27,7 +27,7 @@ pub(crate) fn merge_map(pts: &[[f64; 2]], tol: f64, from: usize) -> Vec<usize> {
         if i >= from {
             'search: for dx in -1..=1 {
                 for dy in -1..=1 {
-                    if let Some(list) = grid.get(&(cx + dx, cy + dy)) {
+                    if let Some(list) = grid.get(&(cx.saturating_add(dx), cy.saturating_add(dy))) {
                         for &j in list {
                             let q = pts[j];
                             if (p[0] - q[0]).hypot(p[1] - q[1]) <= tol {

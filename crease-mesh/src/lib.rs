@@ -253,6 +253,21 @@ pub(crate) struct GraphEdge {
     pub origin: usize,
 }
 
+/// The input's edges as graph edges, each remembering its input index.
+fn graph_edges(cp: &CreasePattern) -> Vec<GraphEdge> {
+    cp.edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| GraphEdge {
+            a: e.vertices[0],
+            b: e.vertices[1],
+            assignment: e.assignment,
+            angle: e.fold_angle,
+            origin: i,
+        })
+        .collect()
+}
+
 fn pattern_size(pts: &[[f64; 3]]) -> f64 {
     fold_io::bounding_box(pts)
         .map(|(lo, hi)| (hi[0] - lo[0]).max(hi[1] - lo[1]).max(hi[2] - lo[2]))
@@ -304,18 +319,7 @@ fn from_graph(cp: &CreasePattern, options: &MeshOptions, file: &str) -> Result<M
     .max(0.0);
     let pts: Vec<[f64; 2]> = cp.vertices.iter().map(|p| [p[0], p[1]]).collect();
     let n_in = pts.len();
-    let edges: Vec<GraphEdge> = cp
-        .edges
-        .iter()
-        .enumerate()
-        .map(|(i, e)| GraphEdge {
-            a: e.vertices[0],
-            b: e.vertices[1],
-            assignment: e.assignment,
-            angle: e.fold_angle,
-            origin: i,
-        })
-        .collect();
+    let edges = graph_edges(cp);
     let map = cleanup::merge_map(&pts, tol, 0);
     report.vertices_merged = map.iter().enumerate().filter(|(i, m)| *i != **m).count();
     let edges = cleanup::remap_edges(&edges, &map, &mut report, file);
@@ -526,18 +530,7 @@ fn from_faces(cp: &CreasePattern, file: &str, keep_orientation: bool) -> Result<
         }
     }
     report.faces = cp.faces.len();
-    let edges: Vec<GraphEdge> = cp
-        .edges
-        .iter()
-        .enumerate()
-        .map(|(i, e)| GraphEdge {
-            a: e.vertices[0],
-            b: e.vertices[1],
-            assignment: e.assignment,
-            angle: e.fold_angle,
-            origin: i,
-        })
-        .collect();
+    let edges = graph_edges(cp);
     let vertex_map = (0..pts.len()).map(Some).collect();
     let mut comp: Vec<usize> = (0..pts.len()).collect();
     for t in &tris {

@@ -544,6 +544,12 @@ impl Reader<'_> {
         let polylines = self.polylines(node)?;
         for pl in polylines {
             let pts: Vec<[f64; 2]> = pl.iter().map(|p| apply(&inh.transform, *p)).collect();
+            if pts.iter().flatten().any(|x| !x.is_finite()) {
+                return Err(self.err(
+                    node,
+                    "a coordinate overflows to infinity after the transforms".into(),
+                ));
+            }
             for w in pts.windows(2) {
                 let a = self.add_vertex(w[0]);
                 let b = self.add_vertex(w[1]);

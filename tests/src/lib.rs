@@ -59,3 +59,63 @@ pub fn all_patterns(dir: &Path) -> Vec<PathBuf> {
     out.sort();
     out
 }
+
+/// The mesh fuzz target's decoding of bytes into a line arrangement (shared with
+/// `fuzz/fuzz_targets/mesh.rs` so its crashes replay here): vertices on a 16×16 integer grid
+/// (coincidences, collinear overlaps and crossings are common), then edges of every
+/// assignment, at most 65. `None` for fewer than 4 bytes.
+pub fn arrangement_from_bytes(data: &[u8]) -> Option<CreasePattern> {
+    use fold_io::{Assignment, Edge};
+    if data.len() < 4 {
+        return None;
+    }
+    let nv = (data[0] as usize % 24) + 3;
+    let mut cp = CreasePattern {
+        dimension: 2,
+        ..Default::default()
+    };
+    let mut it = data[1..].iter().copied();
+    for _ in 0..nv {
+        let x = it.next().unwrap_or(0) % 16;
+        let y = it.next().unwrap_or(0) % 16;
+        cp.vertices.push([x as f64, y as f64, 0.0]);
+    }
+    while let (Some(a), Some(b), Some(k)) = (it.next(), it.next(), it.next()) {
+        let asg = Assignment::ALL[k as usize % 7];
+        cp.edges.push(Edge {
+            vertices: [a as usize % nv, b as usize % nv],
+            assignment: asg,
+            fold_angle: asg.default_fold_angle(),
+        });
+        if cp.edges.len() > 64 {
+            break;
+        }
+    }
+    Some(cp)
+}
+
+/// What the mesh fuzz target asserts of a pattern: the mesh is valid (every triangle
+/// counter-clockwise with positive area, every edge on its left triangle) or an error, and
+/// the model folds 50 steps without NaN or reports divergence.
+pub fn check_mesh_and_fold(cp: &CreasePattern, opts: &MeshOptions) {
+    let Ok(mesh) = build_mesh(cp, opts, "fuzz") else {
+        return;
+    };
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.flat[i]);
+        let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+        assert!(area > 0.0, "triangle {t:?} has area {area}");
+    }
+    for e in &mesh.edges {
+        let t = mesh.triangles[e.left];
+        assert!(t.contains(&e.vertices[0]) && t.contains(&e.vertices[1]));
+    }
+    let Ok(model) = Model::new(&mesh, &ModelOptions::default()) else {
+        return;
+    };
+    let mut s = CpuSolver::new(model, Params::DEFAULT).unwrap();
+    match s.step(50) {
+        Ok(()) => assert!(s.state().pos.iter().all(|p| p.is_finite())),
+        Err(e) => assert!(e.to_string().contains("diverged"), "{e}"),
+    }
+}

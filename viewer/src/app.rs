@@ -130,20 +130,23 @@ pub struct RunReport {
     pub seconds: f64,
 }
 
-/// Runs the CPU solver, calling `progress(steps_done, steps_planned)` between batches.
-pub fn run_cpu(
-    solver: &mut CpuSolver,
+/// Drives a solver through a [`Run`] in chunks of `chunk` steps, calling
+/// `progress(steps_done, steps_planned)` between them: `step(n)` takes n steps,
+/// `converge(n)` steps until converged or n steps ran.
+pub fn drive<E>(
     run: Run,
-    name: &str,
+    chunk: u64,
+    step: &mut dyn FnMut(u64) -> Result<(), E>,
+    converge: &mut dyn FnMut(u64) -> Result<bar_hinge::ConvergenceReport, E>,
     progress: &mut dyn FnMut(u64, u64),
-) -> Result<RunReport, AppError> {
+) -> Result<RunReport, E> {
     let t0 = std::time::Instant::now();
     let (steps, converged) = match run {
         Run::Steps(n) => {
             let mut done = 0;
             while done < n {
-                let k = (n - done).min(1000);
-                solver.step(k).map_err(|e| solver_error(name, e))?;
+                let k = (n - done).min(chunk);
+                step(k)?;
                 done += k;
                 progress(done, n);
             }
@@ -153,10 +156,7 @@ pub fn run_cpu(
             let mut done = 0;
             let mut converged = false;
             while done < max && !converged {
-                let chunk = (max - done).min(5000);
-                let r = solver
-                    .until_converged(&Convergence::DEFAULT.with_max_steps(chunk))
-                    .map_err(|e| solver_error(name, e))?;
+                let r = converge((max - done).min(chunk))?;
                 done += r.steps;
                 converged = r.converged;
                 progress(done, max);
@@ -169,6 +169,27 @@ pub fn run_cpu(
         converged,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// Runs the CPU solver (1,000 steps between divergence checks and progress reports).
+pub fn run_cpu(
+    solver: &mut CpuSolver,
+    run: Run,
+    name: &str,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RunReport, AppError> {
+    let cell = std::cell::RefCell::new(solver);
+    drive(
+        run,
+        1000,
+        &mut |n| cell.borrow_mut().step(n),
+        &mut |n| {
+            cell.borrow_mut()
+                .until_converged(&Convergence::DEFAULT.with_max_steps(n))
+        },
+        progress,
+    )
+    .map_err(|e| solver_error(name, e))
 }
 
 /// The folded result in the input's units, with each edge's current fold angle: the

@@ -99,38 +99,18 @@ impl Backend {
         match self {
             Backend::Cpu(s) => run_cpu(s, run, name, progress),
             Backend::Gpu(s, _) => {
-                let t0 = std::time::Instant::now();
-                let (steps, converged) = match run {
-                    Run::Steps(n) => {
-                        let mut done = 0;
-                        while done < n {
-                            let k = (n - done).min(10_000);
-                            s.step(k).map_err(|e| gpu_error(name, e))?;
-                            done += k;
-                            progress(done, n);
-                        }
-                        (n, true)
-                    }
-                    Run::UntilConverged(max) => {
-                        let mut done = 0;
-                        let mut converged = false;
-                        while done < max && !converged {
-                            let chunk = (max - done).min(10_000);
-                            let r = s
-                                .until_converged(&Convergence::DEFAULT.with_max_steps(chunk))
-                                .map_err(|e| gpu_error(name, e))?;
-                            done += r.steps;
-                            converged = r.converged;
-                            progress(done, max);
-                        }
-                        (done, converged)
-                    }
-                };
-                Ok(RunReport {
-                    steps,
-                    converged,
-                    seconds: t0.elapsed().as_secs_f64(),
-                })
+                let cell = std::cell::RefCell::new(s);
+                crate::app::drive(
+                    run,
+                    10_000,
+                    &mut |n| cell.borrow_mut().step(n),
+                    &mut |n| {
+                        cell.borrow_mut()
+                            .until_converged(&Convergence::DEFAULT.with_max_steps(n))
+                    },
+                    progress,
+                )
+                .map_err(|e| gpu_error(name, e))
             }
         }
     }

@@ -389,29 +389,9 @@ pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, String> {
     });
     let mesh = MeshBuffers::new(device, scene.triangles, scene.positions.len(), scene.colors);
     let bind = renderer.bind(device, &uniform, &positions, &mesh.colors);
-    let resolve = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("image"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let resolve = capture_target(device, format, (w, h));
     let resolve_view = resolve.create_view(&Default::default());
     let (msaa, depth) = targets(device, format, (w, h));
-    let row = (w * 4).div_ceil(256) * 256;
-    let readback = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: (row * h) as u64,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -444,15 +424,57 @@ pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, String> {
         });
         renderer.draw(&mut pass, &bind, &mesh.indices, mesh.count);
     }
+    let (readback, row) = copy_to_readback(device, &mut enc, &resolve, (w, h));
+    ctx.queue.submit([enc.finish()]);
+    read_rows(device, &readback, w, h, row)
+}
+
+/// A single-sample texture to resolve a frame into and copy out of.
+pub fn capture_target(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    (w, h): (u32, u32),
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("capture"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
+/// Records a copy of a 4-byte-per-pixel texture into a new mappable buffer; returns it and
+/// its padded row length.
+pub fn copy_to_readback(
+    device: &wgpu::Device,
+    enc: &mut wgpu::CommandEncoder,
+    tex: &wgpu::Texture,
+    (w, h): (u32, u32),
+) -> (wgpu::Buffer, u32) {
+    let row = (w * 4).div_ceil(256) * 256;
+    let buf = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: (row * h) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
     enc.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
-            texture: &resolve,
+            texture: tex,
             mip_level: 0,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
         },
         wgpu::TexelCopyBufferInfo {
-            buffer: &readback,
+            buffer: &buf,
             layout: wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(row),
@@ -465,8 +487,7 @@ pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, String> {
             depth_or_array_layers: 1,
         },
     );
-    ctx.queue.submit([enc.finish()]);
-    read_rows(device, &readback, w, h, row)
+    (buf, row)
 }
 
 /// Maps a readback buffer and strips the row padding.

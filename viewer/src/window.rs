@@ -374,20 +374,21 @@ impl Gfx {
         })
     }
 
+    /// Loads a pattern (the embedded one for `None`) onto this window's device.
+    fn load_model(&self, path: Option<&std::path::Path>) -> Result<Model3d, AppError> {
+        let l = app::load(path, 0)?;
+        let core = GfxCore {
+            device: &self.device,
+            queue: &self.queue,
+            adapter: &self.adapter,
+            renderer: &self.renderer,
+            camera_buf: &self.camera_buf,
+        };
+        Model3d::new(&core, l, self.controls.params)
+    }
+
     fn open(&mut self, path: PathBuf) {
-        match app::load(Some(&path), 0).and_then(|l| {
-            Model3d::new(
-                &GfxCore {
-                    device: &self.device,
-                    queue: &self.queue,
-                    adapter: &self.adapter,
-                    renderer: &self.renderer,
-                    camera_buf: &self.camera_buf,
-                },
-                l,
-                self.controls.params,
-            )
-        }) {
+        match self.load_model(Some(&path)) {
             Ok(m) => {
                 self.window
                     .set_title(&format!("origami — {}", m.loaded.name));
@@ -414,25 +415,9 @@ impl Gfx {
     }
 
     fn reset(&mut self) {
-        let path = self.model.loaded.name.clone();
-        let loaded = if path == app::DEFAULT_NAME {
-            app::load(None, 0)
-        } else {
-            app::load(Some(std::path::Path::new(&path)), 0)
-        };
-        match loaded.and_then(|l| {
-            Model3d::new(
-                &GfxCore {
-                    device: &self.device,
-                    queue: &self.queue,
-                    adapter: &self.adapter,
-                    renderer: &self.renderer,
-                    camera_buf: &self.camera_buf,
-                },
-                l,
-                self.controls.params,
-            )
-        }) {
+        let name = self.model.loaded.name.clone();
+        let path = (name != app::DEFAULT_NAME).then(|| PathBuf::from(name));
+        match self.load_model(path.as_deref()) {
             Ok(m) => self.model = m,
             Err(e) => self.controls.status = e.message,
         }
@@ -737,20 +722,11 @@ impl Gfx {
         };
         let view = frame.texture.create_view(&Default::default());
         let shot_tex = want_shot.then(|| {
-            self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("screenshot"),
-                size: wgpu::Extent3d {
-                    width: self.config.width,
-                    height: self.config.height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: self.config.format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
+            render::capture_target(
+                &self.device,
+                self.config.format,
+                (self.config.width, self.config.height),
+            )
         });
         let shot_view = shot_tex
             .as_ref()
@@ -830,37 +806,9 @@ impl Gfx {
             self.egui_renderer.render(&mut pass, &jobs, &screen);
         }
         let (w, h) = (self.config.width, self.config.height);
-        let row = (w * 4).div_ceil(256) * 256;
-        let readback = shot_tex.as_ref().map(|tex| {
-            let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("screenshot"),
-                size: (row * h) as u64,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            enc.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo {
-                    texture: tex,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &buf,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(row),
-                        rows_per_image: Some(h),
-                    },
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-            );
-            buf
-        });
+        let readback = shot_tex
+            .as_ref()
+            .map(|tex| render::copy_to_readback(&self.device, &mut enc, tex, (w, h)));
         self.queue.submit([enc.finish()]);
         self.queue.present(frame);
         for id in &to_free {
@@ -868,7 +816,7 @@ impl Gfx {
         }
         match readback {
             None => Ok(None),
-            Some(buf) => {
+            Some((buf, row)) => {
                 let mut px =
                     render::read_rows(&self.device, &buf, w, h, row).map_err(AppError::input)?;
                 if matches!(
