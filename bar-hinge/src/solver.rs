@@ -601,25 +601,11 @@ pub fn face_normal(m: &Model, pos: &[Vec3], f: usize) -> Vec3 {
     f32x::face_normal(pos[a as usize], pos[b as usize], pos[c as usize])
 }
 
-/// Face-angle forces of face `f` on its three nodes, from its unit normal.
+/// Face-angle forces of face `f` on its three nodes (see [`f32x::face_angle_forces`]).
 #[inline]
-pub fn face_forces(m: &Model, pos: &[Vec3], n: Vec3, f: usize, k: f32) -> [Vec3; 3] {
-    let idx = m.faces[f];
-    let p = idx.map(|x| pos[x as usize]);
-    let rest = m.face_rest_angles[f];
-    let mut out = [Vec3::ZERO; 3];
-    for corner in 0..3 {
-        let (a, b, c) = (p[corner], p[(corner + 1) % 3], p[(corner + 2) % 3]);
-        let Some(g) = f32x::corner_angle_gradient(a, b, c, n, FACE_GUARD) else {
-            continue;
-        };
-        let alpha = f32x::corner_angle(a, b, c);
-        let s = k * (rest[corner] - alpha);
-        out[corner] += g[0] * s;
-        out[(corner + 1) % 3] += g[1] * s;
-        out[(corner + 2) % 3] += g[2] * s;
-    }
-    out
+pub fn face_forces(m: &Model, pos: &[Vec3], f: usize, k: f32) -> [Vec3; 3] {
+    let [a, b, c] = m.faces[f].map(|x| pos[x as usize]);
+    f32x::face_angle_forces(a, b, c, m.face_rest_angles[f], k, FACE_GUARD).1
 }
 
 /// Gathers node `i`'s total force from the per-element forces, in CSR order.
