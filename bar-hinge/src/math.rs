@@ -76,8 +76,8 @@ macro_rules! math_impl {
                 let v2 = p2 - p3;
                 let proj1 = eh.dot(v1);
                 let proj2 = eh.dot(v2);
-                let h1 = (v1.length_squared() - proj1 * proj1).abs().sqrt();
-                let h2 = (v2.length_squared() - proj2 * proj2).abs().sqrt();
+                let h1 = eh.cross(v1).length();
+                let h2 = eh.cross(v2).length();
                 if h1 < guard || h2 < guard {
                     return None;
                 }

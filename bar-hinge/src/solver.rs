@@ -577,8 +577,10 @@ pub fn crease_forces(
     *theta = f32x::unwrap(f32x::fold_angle(n1, n2, eh), *theta);
     let (v1, v2) = (p1 - p3, p2 - p3);
     let (proj1, proj2) = (eh.dot(v1), eh.dot(v2));
-    let h1 = (v1.length_squared() - proj1 * proj1).abs().sqrt();
-    let h2 = (v2.length_squared() - proj2 * proj2).abs().sqrt();
+    // Lever arms as |ê × v| rather than sqrt(|v|² − (ê·v)²): no cancellation on skinny
+    // wings, where f32 rounding (and a GPU's fused multiply-adds) would otherwise decide h.
+    let h1 = eh.cross(v1).length();
+    let h2 = eh.cross(v2).length();
     if h1 < CREASE_GUARD || h2 < CREASE_GUARD {
         return None;
     }

@@ -97,10 +97,36 @@ fn face_normal(f: u32) -> vec3<f32> {
     return normalize_or_zero(cross(p3(n.y) - a, p3(n.z) - a));
 }
 
+// atan2 as bar-hinge's `atan2_f32` computes it (octant reduction, then Cephes' atanf
+// polynomial; about 2e-7 relative), not the built-in: WGSL allows the built-in 4096 ulp of
+// error and vendors differ, while this gives every GPU the CPU solver's angles.
+fn atan2_poly(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let ay = abs(y);
+    let swap = ay > ax;
+    let lo = select(ay, ax, swap);
+    let hi = select(ax, ay, swap);
+    if (hi == 0.0) {
+        // atan2(±0, +0) = ±0, atan2(±0, −0) = ±π (sign of zero is lost here: both +).
+        return select(0.0, 3.1415927, x < 0.0);
+    }
+    let big = lo > 0.41421357 * hi;
+    let num = select(lo, lo - hi, big);
+    let den = select(hi, lo + hi, big);
+    let base = select(0.0, 0.7853982, big);
+    let t = num / den;
+    let z = t * t;
+    let p = (((0.080537446 * z - 0.13877685) * z + 0.19977711) * z - 0.3333295) * z * t + t;
+    var r = base + p;
+    r = select(r, 1.5707964 - r, swap);
+    r = select(r, 3.1415927 - r, x < 0.0);
+    return select(r, -r, y < 0.0);
+}
+
 fn corner_angle(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
     let u = b - a;
     let v = c - a;
-    return atan2(length(cross(u, v)), dot(u, v));
+    return atan2_poly(length(cross(u, v)), dot(u, v));
 }
 
 // Face f: the three corners' angle forces, summed per node.
@@ -124,7 +150,7 @@ fn face_work(f: u32) {
         }
         let gb = -cross(n, u) / lu2;
         let gc = cross(n, v) / lv2;
-        let alpha = atan2(length(cross(u, v)), dot(u, v));
+        let alpha = atan2_poly(length(cross(u, v)), dot(u, v));
         let s = params.face_stiffness * (rest[k] - alpha);
         out[k] = out[k] + (-(gb + gc)) * s;
         out[k1] = out[k1] + gb * s;
@@ -168,14 +194,14 @@ fn crease_work(c: u32) {
     let eh = e / len;
     let x = clamp(dot(n1, n2), -1.0, 1.0);
     let y = dot(cross(n1, eh), n2);
-    let th = unwrap(atan2(y, x), theta[c]);
+    let th = unwrap(atan2_poly(y, x), theta[c]);
     theta[c] = th;
     let v1 = q1 - q3;
     let v2 = q2 - q3;
     let proj1 = dot(eh, v1);
     let proj2 = dot(eh, v2);
-    let h1 = sqrt(abs(dot(v1, v1) - proj1 * proj1));
-    let h2 = sqrt(abs(dot(v2, v2) - proj2 * proj2));
+    let h1 = length(cross(eh, v1));
+    let h2 = length(cross(eh, v2));
     if (h1 < params.crease_guard || h2 < params.crease_guard) {
         element_force[base] = zero;
         element_force[base + 1u] = zero;
