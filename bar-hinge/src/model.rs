@@ -197,6 +197,11 @@ pub struct Model {
     pub node_creases: Csr,
     /// Per node: `face << 2 | corner`.
     pub node_faces: Csr,
+    /// Per node, everything it gathers in one list: indices into the element-force array
+    /// laid out as [`Model::element_layout`] says, with [`Model::NEGATE`] set where the
+    /// force is subtracted (a bar's second node). Order: bars, creases, faces, as in
+    /// `node_bars`, `node_creases`, `node_faces`.
+    pub gather: Csr,
     /// Normalisation: model = (x − center) · scale.
     pub center: DVec3,
     /// See `center`.
@@ -325,7 +330,41 @@ impl Model {
             }
         }
         m.node_faces = Csr::build(n, &pairs);
+        m.gather = m.build_gather();
         Ok(m)
+    }
+
+    /// Bit 31 of a [`Model::gather`] item: subtract the force.
+    pub const NEGATE: u32 = 0x8000_0000;
+
+    /// Where each element's forces live in the one element-force array both solvers fill:
+    /// `(crease_base, bar_base, len)`: face f's corner k at `3f + k`, crease c's role r at
+    /// `crease_base + 4c + r`, bar b's force on its first node at `bar_base + b`.
+    pub fn element_layout(&self) -> (usize, usize, usize) {
+        let crease_base = 3 * self.faces.len();
+        let bar_base = crease_base + 4 * self.creases.len();
+        (crease_base, bar_base, bar_base + self.bars.len())
+    }
+
+    fn build_gather(&self) -> Csr {
+        let (cb, bb, _) = self.element_layout();
+        let mut offsets = Vec::with_capacity(self.nodes() + 1);
+        let mut items = Vec::new();
+        offsets.push(0);
+        for i in 0..self.nodes() {
+            for &item in self.node_bars.of(i) {
+                let b = (bb as u32) + (item >> 1);
+                items.push(if item & 1 == 1 { b | Self::NEGATE } else { b });
+            }
+            for &item in self.node_creases.of(i) {
+                items.push(cb as u32 + 4 * (item >> 2) + (item & 3));
+            }
+            for &item in self.node_faces.of(i) {
+                items.push(3 * (item >> 2) + (item & 3));
+            }
+            offsets.push(items.len() as u32);
+        }
+        Csr { offsets, items }
     }
 
     /// The θ a solver starts from at `fold_percent`: the measured angle, except that a

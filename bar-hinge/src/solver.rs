@@ -190,9 +190,8 @@ pub struct CpuSolver {
     pool: Option<rayon::ThreadPool>,
     // Per-step scratch.
     normals: Vec<Vec3>,
-    face_force: Vec<[Vec3; 3]>,
-    crease_force: Vec<[Vec3; 4]>,
-    bar_force: Vec<Vec3>,
+    /// Every element's forces, laid out as `Model::element_layout` says.
+    element_force: Vec<Vec3>,
     skipped_creases: u64,
 }
 
@@ -227,9 +226,7 @@ impl CpuSolver {
         Ok(CpuSolver {
             fixed: model.fixed.clone(),
             normals: vec![Vec3::ZERO; model.faces.len()],
-            face_force: vec![[Vec3::ZERO; 3]; model.faces.len()],
-            crease_force: vec![[Vec3::ZERO; 4]; model.creases.len()],
-            bar_force: vec![Vec3::ZERO; model.bars.len()],
+            element_force: vec![Vec3::ZERO; model.element_layout().2],
             model,
             params,
             coef,
@@ -375,16 +372,23 @@ impl CpuSolver {
         let pos = &self.state.pos;
         let vel = &self.state.vel;
 
+        let (crease_base, bar_base, _) = m.element_layout();
+        let (face_force, rest) = self.element_force.split_at_mut(crease_base);
+        let (crease_force, bar_out) = rest.split_at_mut(bar_base - crease_base);
+
         // Faces: normals and the face-angle forces on their three nodes, in one pass.
         let kf = c.face_k;
-        let face_work = |f: usize, n: &mut Vec3, out: &mut [Vec3; 3]| {
+        let face_work = |f: usize, n: &mut Vec3, out: &mut [Vec3]| {
             let [a, b, cc] = m.faces[f].map(|x| pos[x as usize]);
-            (*n, *out) = f32x::face_angle_forces(a, b, cc, m.face_rest_angles[f], kf, FACE_GUARD);
+            let (normal, forces) =
+                f32x::face_angle_forces(a, b, cc, m.face_rest_angles[f], kf, FACE_GUARD);
+            *n = normal;
+            out.copy_from_slice(&forces);
         };
         if par {
             self.normals
                 .par_iter_mut()
-                .zip(self.face_force.par_iter_mut())
+                .zip(face_force.par_chunks_exact_mut(3))
                 .with_min_len(1024)
                 .enumerate()
                 .for_each(|(f, (n, out))| face_work(f, n, out));
@@ -392,7 +396,7 @@ impl CpuSolver {
             for (f, (n, out)) in self
                 .normals
                 .iter_mut()
-                .zip(self.face_force.iter_mut())
+                .zip(face_force.chunks_exact_mut(3))
                 .enumerate()
             {
                 face_work(f, n, out);
@@ -403,8 +407,7 @@ impl CpuSolver {
         // Creases: θ (unwrapped), geometry and forces on the four nodes.
         let skipped = std::sync::atomic::AtomicU64::new(0);
         let theta = &mut self.state.theta;
-        let crease_force = &mut self.crease_force;
-        let work = |i: usize, th: &mut f32, out: &mut [Vec3; 4]| match crease_forces(
+        let work = |i: usize, th: &mut f32, out: &mut [Vec3]| match crease_forces(
             m,
             pos,
             normals,
@@ -413,42 +416,45 @@ impl CpuSolver {
             c.crease_target[i],
             th,
         ) {
-            Some(f) => *out = f,
+            Some(f) => out.copy_from_slice(&f),
             None => {
-                *out = [Vec3::ZERO; 4];
+                out.fill(Vec3::ZERO);
                 skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             }
         };
         if par {
             theta
                 .par_iter_mut()
-                .zip(crease_force.par_iter_mut())
+                .zip(crease_force.par_chunks_exact_mut(4))
                 .with_min_len(1024)
                 .enumerate()
                 .for_each(|(i, (th, out))| work(i, th, out));
         } else {
-            for (i, (th, out)) in theta.iter_mut().zip(crease_force.iter_mut()).enumerate() {
+            for (i, (th, out)) in theta
+                .iter_mut()
+                .zip(crease_force.chunks_exact_mut(4))
+                .enumerate()
+            {
                 work(i, th, out);
             }
         }
         self.skipped_creases += skipped.into_inner();
 
         // Bars: force on their first node (the second takes the opposite).
-        each(par, &mut self.bar_force, |b, out| {
+        each(par, bar_out, |b, out| {
             *out = bar_force(m, pos, vel, b, c.bar_k[b], c.bar_c[b]);
         });
 
         // Nodes: gather, integrate.
         let dt = c.dt;
-        let (face_force, crease_force, bar_force) =
-            (&self.face_force, &self.crease_force, &self.bar_force);
+        let forces = &self.element_force;
         let fixed = &self.fixed;
         let update = |i: usize, p: &mut Vec3, v: &mut Vec3| {
             if fixed[i] {
                 *v = Vec3::ZERO;
                 return;
             }
-            let f = node_force(m, i, bar_force, crease_force, face_force);
+            let f = node_force(m, i, forces);
             *v += f * dt;
             *p += *v * dt;
         };
@@ -610,29 +616,18 @@ pub fn face_forces(m: &Model, pos: &[Vec3], f: usize, k: f32) -> [Vec3; 3] {
     f32x::face_angle_forces(a, b, c, m.face_rest_angles[f], k, FACE_GUARD).1
 }
 
-/// Gathers node `i`'s total force from the per-element forces, in CSR order.
+/// Gathers node `i`'s total force from the element-force array (laid out as
+/// [`Model::element_layout`] says), in [`Model::gather`] order.
 #[inline]
-pub fn node_force(
-    m: &Model,
-    i: usize,
-    bar_force: &[Vec3],
-    crease_force: &[[Vec3; 4]],
-    face_force: &[[Vec3; 3]],
-) -> Vec3 {
+pub fn node_force(m: &Model, i: usize, forces: &[Vec3]) -> Vec3 {
     let mut f = Vec3::ZERO;
-    for &item in m.node_bars.of(i) {
-        let b = (item >> 1) as usize;
-        if item & 1 == 0 {
-            f += bar_force[b];
+    for &item in m.gather.of(i) {
+        let v = forces[(item & !Model::NEGATE) as usize];
+        if item & Model::NEGATE != 0 {
+            f -= v;
         } else {
-            f -= bar_force[b];
+            f += v;
         }
-    }
-    for &item in m.node_creases.of(i) {
-        f += crease_force[(item >> 2) as usize][(item & 3) as usize];
-    }
-    for &item in m.node_faces.of(i) {
-        f += face_force[(item >> 2) as usize][(item & 3) as usize];
     }
     f
 }

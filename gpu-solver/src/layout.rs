@@ -72,7 +72,7 @@ pub struct GpuNodeRange {
 }
 
 /// Bit 31 of a node item: subtract the force (a bar's second node).
-pub const NEGATE: u32 = 0x8000_0000;
+pub const NEGATE: u32 = Model::NEGATE;
 
 /// Everything the kernels read, packed.
 pub struct Packed {
@@ -86,13 +86,12 @@ pub struct Packed {
     pub n_elements: u32,
 }
 
-/// Packs the model: element forces live at `[3F faces | 4C creases | B bars]`, and each
-/// node's items (indices there) come in the CPU solver's gather order: bars, creases, faces.
+/// Packs the model: element forces live at `[3F faces | 4C creases | B bars]`
+/// ([`Model::element_layout`]), and each node gathers the CPU solver's own list
+/// ([`Model::gather`]).
 pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
-    let nf = model.faces.len() as u32;
-    let nc = model.creases.len() as u32;
-    let crease_base = 3 * nf;
-    let bar_base = crease_base + 4 * nc;
+    let (crease_base, bar_base, _) = model.element_layout();
+    let (crease_base, bar_base) = (crease_base as u32, bar_base as u32);
     let bars = model
         .bars
         .iter()
@@ -129,27 +128,16 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
             rest: [r[0], r[1], r[2], 0.0],
         })
         .collect();
-    let mut node_range = Vec::with_capacity(model.nodes());
-    let mut node_items = Vec::new();
-    for (i, &fixed) in fixed.iter().enumerate().take(model.nodes()) {
-        let begin = node_items.len() as u32;
-        for &item in model.node_bars.of(i) {
-            let b = item >> 1;
-            node_items.push((bar_base + b) | if item & 1 == 1 { NEGATE } else { 0 });
-        }
-        for &item in model.node_creases.of(i) {
-            node_items.push(crease_base + 4 * (item >> 2) + (item & 3));
-        }
-        for &item in model.node_faces.of(i) {
-            node_items.push(3 * (item >> 2) + (item & 3));
-        }
-        node_range.push(GpuNodeRange {
-            begin,
-            end: node_items.len() as u32,
-            fixed: fixed as u32,
+    // The CPU solver's own gather lists: the same element-force layout on both.
+    let node_range = (0..model.nodes())
+        .map(|i| GpuNodeRange {
+            begin: model.gather.offsets[i],
+            end: model.gather.offsets[i + 1],
+            fixed: fixed[i] as u32,
             _pad: 0,
-        });
-    }
+        })
+        .collect();
+    let node_items = model.gather.items.clone();
     Packed {
         bars,
         creases,

@@ -161,6 +161,8 @@ pub struct ElementForces {
     pub bar: Vec<Vec3>,
     /// θ after the kernel.
     pub theta: Vec<f32>,
+    /// The whole element-force array, laid out as [`Model::element_layout`] says.
+    pub all: Vec<Vec3>,
 }
 
 /// The GPU solver.
@@ -712,6 +714,7 @@ impl GpuSolver {
                 .collect(),
             bar: all[bb..bb + self.model.bars.len()].to_vec(),
             theta: bytemuck::cast_slice::<u8, f32>(&raw).to_vec(),
+            all,
         })
     }
 

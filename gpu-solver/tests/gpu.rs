@@ -135,7 +135,7 @@ fn kernels_match_their_cpu_twins() {
         let mut want_p = st.pos.clone();
         let mut want_v = st.vel.clone();
         for i in 0..m.nodes() {
-            let f = bar_hinge::node_force(&m, i, &gpu.bar, &gpu.crease, &gpu.face);
+            let f = bar_hinge::node_force(&m, i, &gpu.all);
             want_v[i] += f * dtime;
             want_p[i] += want_v[i] * dtime;
         }
