@@ -5,15 +5,16 @@ use crate::math::f32x;
 use crate::model::{CreaseKind, Model};
 use crate::Params;
 use glam::Vec3;
-use rayon::prelude::*;
 
 /// Guard below which a crease (length or wing height) is skipped for a step (model units).
 pub const CREASE_GUARD: f32 = 1e-6;
 /// Guard below which a face-angle term (a side at the corner) is skipped.
 pub const FACE_GUARD: f32 = 1e-7;
-/// Models with at least this many nodes run the step's loops on the rayon pool; smaller ones
-/// run on one thread, where the pool's dispatch would cost more than the work.
-pub const PARALLEL_THRESHOLD: usize = 4096;
+/// Models with at least this many nodes run [`CpuSolver::step`] on every thread of the solver's
+/// rayon pool (each thread a fixed share of the faces, bars, creases and nodes, spin barriers
+/// between the passes); smaller ones on one thread, where the barriers would cost more than
+/// the work.
+pub const PARALLEL_THRESHOLD: usize = 512;
 
 /// Divergence: a node farther than this from the centre (model radii; the model starts
 /// within 1).
@@ -187,7 +188,7 @@ pub struct CpuSolver {
     coef: Coefficients,
     state: State,
     fixed: Vec<bool>,
-    pool: Option<rayon::ThreadPool>,
+    pool: rayon::ThreadPool,
     // Per-step scratch.
     normals: Vec<Vec3>,
     /// Every element's forces, laid out as `Model::element_layout` says.
@@ -195,19 +196,69 @@ pub struct CpuSolver {
     skipped_creases: u64,
 }
 
-/// Runs `f(i, &mut out[i])` for every element, on the pool when `par`.
-#[inline]
-fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Send) {
-    if par {
-        out.par_iter_mut()
-            .with_min_len(1024)
-            .enumerate()
-            .for_each(|(i, x)| f(i, x));
-    } else {
-        for (i, x) in out.iter_mut().enumerate() {
-            f(i, x);
+/// A raw view of a slice shared by the threads of one parallel step. Within a pass every
+/// thread writes only its own index range of the arrays that pass writes, and no thread reads
+/// those arrays until the next barrier, so the views never alias a live write.
+#[derive(Clone, Copy)]
+struct Shared<T>(*mut T, usize);
+unsafe impl<T> Send for Shared<T> {}
+unsafe impl<T> Sync for Shared<T> {}
+
+impl<T> Shared<T> {
+    fn new(v: &mut [T]) -> Self {
+        Shared(v.as_mut_ptr(), v.len())
+    }
+    /// Safety: nobody writes the slice until the caller's next barrier.
+    unsafe fn all(&self) -> &[T] {
+        std::slice::from_raw_parts(self.0, self.1)
+    }
+    /// Safety: `r` is this thread's own range, disjoint from every other thread's.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn part(&self, r: std::ops::Range<usize>) -> &mut [T] {
+        debug_assert!(r.end <= self.1);
+        std::slice::from_raw_parts_mut(self.0.add(r.start), r.len())
+    }
+}
+
+/// A barrier that spins (then yields), so the threads of a parallel step stay awake between
+/// its passes: waking a sleeping pool thread costs more than a small model's pass.
+struct SpinBarrier {
+    count: std::sync::atomic::AtomicUsize,
+    generation: std::sync::atomic::AtomicUsize,
+    n: usize,
+}
+
+impl SpinBarrier {
+    fn new(n: usize) -> Self {
+        SpinBarrier {
+            count: 0.into(),
+            generation: 0.into(),
+            n,
         }
     }
+    fn wait(&self) {
+        use std::sync::atomic::Ordering::*;
+        let g = self.generation.load(Acquire);
+        if self.count.fetch_add(1, AcqRel) + 1 == self.n {
+            self.count.store(0, Relaxed);
+            self.generation.fetch_add(1, Release);
+            return;
+        }
+        let mut spins = 0u32;
+        while self.generation.load(Acquire) == g {
+            spins += 1;
+            if spins < 1 << 14 {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+    }
+}
+
+/// Thread `t` of `n`'s share of `0..len`.
+fn share(len: usize, t: usize, n: usize) -> std::ops::Range<usize> {
+    len * t / n..len * (t + 1) / n
 }
 
 impl CpuSolver {
@@ -231,7 +282,9 @@ impl CpuSolver {
             params,
             coef,
             state,
-            pool: None,
+            pool: rayon::ThreadPoolBuilder::new().build().map_err(|e| {
+                SolverError::BadParams(format!("cannot start the solver's threads: {e}"))
+            })?,
             skipped_creases: 0,
         })
     }
@@ -239,10 +292,12 @@ impl CpuSolver {
     /// Runs on a dedicated pool of `threads` threads (results are bit-identical for any
     /// count: every sum is gathered in the same order).
     pub fn with_threads(mut self, threads: usize) -> Self {
-        self.pool = rayon::ThreadPoolBuilder::new()
+        if let Ok(pool) = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
             .build()
-            .ok();
+        {
+            self.pool = pool;
+        }
         self
     }
 
@@ -321,18 +376,12 @@ impl CpuSolver {
 
     /// Takes `n` steps, then checks for divergence.
     pub fn step(&mut self, n: u64) -> Result<(), SolverError> {
-        if let Some(pool) = self.pool.take() {
-            pool.install(|| {
-                for _ in 0..n {
-                    self.step_once();
-                }
-            });
-            self.pool = Some(pool);
+        let threads = if self.model.nodes() >= PARALLEL_THRESHOLD {
+            self.pool.current_num_threads()
         } else {
-            for _ in 0..n {
-                self.step_once();
-            }
-        }
+            1
+        };
+        self.steps_on(n, threads);
         self.check()
     }
 
@@ -366,111 +415,106 @@ impl CpuSolver {
     /// geometry and crease forces per crease → bar forces per bar → per node, gather the
     /// forces, then `v += F Δt / m`, `p += v Δt`.
     pub fn step_once(&mut self) {
-        let par = self.model.nodes() >= PARALLEL_THRESHOLD;
+        self.steps_on(1, 1);
+    }
+
+    /// `n` steps on `threads` threads (1: the calling thread). Every pass computes each
+    /// element and node exactly as the sequential step does, so the result does not depend
+    /// on `threads`.
+    fn steps_on(&mut self, n: u64, threads: usize) {
         let m = &self.model;
         let c = &self.coef;
-        let pos = &self.state.pos;
-        let vel = &self.state.vel;
-
         let (crease_base, bar_base, _) = m.element_layout();
-        let (face_force, rest) = self.element_force.split_at_mut(crease_base);
-        let (crease_force, bar_out) = rest.split_at_mut(bar_base - crease_base);
-
-        // Faces: normals and the face-angle forces on their three nodes, in one pass.
-        let kf = c.face_k;
-        let face_work = |f: usize, n: &mut Vec3, out: &mut [Vec3]| {
-            let [a, b, cc] = m.faces[f].map(|x| pos[x as usize]);
-            let (normal, forces) =
-                f32x::face_angle_forces(a, b, cc, m.face_rest_angles[f], kf, FACE_GUARD);
-            *n = normal;
-            out.copy_from_slice(&forces);
-        };
-        if par {
-            self.normals
-                .par_iter_mut()
-                .zip(face_force.par_chunks_exact_mut(3))
-                .with_min_len(1024)
-                .enumerate()
-                .for_each(|(f, (n, out))| face_work(f, n, out));
-        } else {
-            for (f, (n, out)) in self
-                .normals
-                .iter_mut()
-                .zip(face_force.chunks_exact_mut(3))
-                .enumerate()
-            {
-                face_work(f, n, out);
-            }
-        }
-        let normals = &self.normals;
-
-        // Creases: θ (unwrapped), geometry and forces on the four nodes.
+        let pos = Shared::new(&mut self.state.pos);
+        let vel = Shared::new(&mut self.state.vel);
+        let theta = Shared::new(&mut self.state.theta);
+        let normals = Shared::new(&mut self.normals);
+        let forces = Shared::new(&mut self.element_force);
+        let fixed = &self.fixed;
+        let barrier = SpinBarrier::new(threads);
         let skipped = std::sync::atomic::AtomicU64::new(0);
-        let theta = &mut self.state.theta;
-        let work = |i: usize, th: &mut f32, out: &mut [Vec3]| match crease_forces(
-            m,
-            pos,
-            normals,
-            i,
-            c.crease_k[i],
-            c.crease_target[i],
-            th,
-        ) {
-            Some(f) => out.copy_from_slice(&f),
-            None => {
-                out.fill(Vec3::ZERO);
-                skipped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let (nf, nc, nb, nn) = (m.faces.len(), m.creases.len(), m.bars.len(), m.nodes());
+        let run = |t: usize| {
+            let mut skip = 0u64;
+            for _ in 0..n {
+                // Pass 1: faces (normals, face-angle forces) and bars; reads pos and vel.
+                // SAFETY (all passes): see `Shared`; the passes are separated by barriers.
+                unsafe {
+                    let (p, v) = (pos.all(), vel.all());
+                    let fr = share(nf, t, threads);
+                    let out_n = normals.part(fr.clone());
+                    let out_f = forces.part(3 * fr.start..3 * fr.end);
+                    for (k, f) in fr.enumerate() {
+                        let [a, b, cc] = m.faces[f].map(|x| p[x as usize]);
+                        let (normal, ff) = f32x::face_angle_forces(
+                            a,
+                            b,
+                            cc,
+                            m.face_rest_angles[f],
+                            c.face_k,
+                            FACE_GUARD,
+                        );
+                        out_n[k] = normal;
+                        out_f[3 * k..3 * k + 3].copy_from_slice(&ff);
+                    }
+                    let br = share(nb, t, threads);
+                    let out_b = forces.part(bar_base + br.start..bar_base + br.end);
+                    for (k, b) in br.enumerate() {
+                        out_b[k] = bar_force(m, p, v, b, c.bar_k[b], c.bar_c[b]);
+                    }
+                }
+                barrier.wait();
+                // Pass 2: creases; reads pos and normals.
+                unsafe {
+                    let (p, nrm) = (pos.all(), normals.all());
+                    let cr = share(nc, t, threads);
+                    let th = theta.part(cr.clone());
+                    let out = forces.part(crease_base + 4 * cr.start..crease_base + 4 * cr.end);
+                    for (k, i) in cr.enumerate() {
+                        match crease_forces(
+                            m,
+                            p,
+                            nrm,
+                            i,
+                            c.crease_k[i],
+                            c.crease_target[i],
+                            &mut th[k],
+                        ) {
+                            Some(f) => out[4 * k..4 * k + 4].copy_from_slice(&f),
+                            None => {
+                                out[4 * k..4 * k + 4].fill(Vec3::ZERO);
+                                skip += 1;
+                            }
+                        }
+                    }
+                }
+                barrier.wait();
+                // Pass 3: nodes gather and integrate their own range; reads the forces.
+                unsafe {
+                    let f = forces.all();
+                    let r = share(nn, t, threads);
+                    let (p, v) = (pos.part(r.clone()), vel.part(r.clone()));
+                    for (k, i) in r.enumerate() {
+                        if fixed[i] {
+                            v[k] = Vec3::ZERO;
+                            continue;
+                        }
+                        let force = node_force(m, i, f);
+                        v[k] += force * c.dt;
+                        p[k] += v[k] * c.dt;
+                    }
+                }
+                barrier.wait();
             }
+            skipped.fetch_add(skip, std::sync::atomic::Ordering::Relaxed);
         };
-        if par {
-            theta
-                .par_iter_mut()
-                .zip(crease_force.par_chunks_exact_mut(4))
-                .with_min_len(1024)
-                .enumerate()
-                .for_each(|(i, (th, out))| work(i, th, out));
+        if threads <= 1 {
+            run(0);
         } else {
-            for (i, (th, out)) in theta
-                .iter_mut()
-                .zip(crease_force.chunks_exact_mut(4))
-                .enumerate()
-            {
-                work(i, th, out);
-            }
+            self.pool.broadcast(|ctx| run(ctx.index()));
         }
         self.skipped_creases += skipped.into_inner();
-
-        // Bars: force on their first node (the second takes the opposite).
-        each(par, bar_out, |b, out| {
-            *out = bar_force(m, pos, vel, b, c.bar_k[b], c.bar_c[b]);
-        });
-
-        // Nodes: gather, integrate.
-        let dt = c.dt;
-        let forces = &self.element_force;
-        let fixed = &self.fixed;
-        let update = |i: usize, p: &mut Vec3, v: &mut Vec3| {
-            if fixed[i] {
-                *v = Vec3::ZERO;
-                return;
-            }
-            let f = node_force(m, i, forces);
-            *v += f * dt;
-            *p += *v * dt;
-        };
-        let (pos, vel) = (&mut self.state.pos, &mut self.state.vel);
-        if par {
-            pos.par_iter_mut()
-                .zip(vel.par_iter_mut())
-                .with_min_len(1024)
-                .enumerate()
-                .for_each(|(i, (p, v))| update(i, p, v));
-        } else {
-            for (i, (p, v)) in pos.iter_mut().zip(vel.iter_mut()).enumerate() {
-                update(i, p, v);
-            }
-        }
-        self.state.steps += 1;
+        self.state.steps += n;
     }
 
     /// Steps until the [`Convergence`] criterion holds or `max_steps` run out.

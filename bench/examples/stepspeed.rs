@@ -9,13 +9,16 @@ fn main() {
         let nodes = model.nodes();
         let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT)
             .unwrap()
-            .with_threads(1);
+            .with_threads(
+                std::env::var("T")
+                    .ok()
+                    .and_then(|t| t.parse().ok())
+                    .unwrap_or(1),
+            );
         s.step(200).unwrap();
         let steps = (2_000_000 / nodes).max(100) as u64;
         let t = std::time::Instant::now();
-        for _ in 0..steps {
-            s.step_once();
-        }
+        s.step(steps).unwrap();
         let dt = t.elapsed().as_secs_f64();
         println!(
             "{nodes} nodes: {:.0} steps/s, {:.1} ns/node-step",

@@ -273,9 +273,18 @@ fn results_do_not_depend_on_the_thread_count() {
     let mut two = CpuSolver::new(model, Params::DEFAULT)
         .unwrap()
         .with_threads(2);
+    let mut three = CpuSolver::new(one.model().clone(), Params::DEFAULT)
+        .unwrap()
+        .with_threads(3);
     one.step(50).unwrap();
     two.step(50).unwrap();
+    three.step(50).unwrap();
     assert_eq!(one.state(), two.state(), "bit-identical");
+    assert_eq!(
+        one.state(),
+        three.state(),
+        "bit-identical with uneven shares"
+    );
 }
 
 #[test]

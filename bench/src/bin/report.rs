@@ -75,7 +75,10 @@ fn read_rows(root: &Path) -> Vec<Row> {
 }
 
 fn steps_per_iter(row: &Row) -> f64 {
-    // gpu_step/K=k runs k steps per iteration.
+    // gpu_step/K=k runs k steps per iteration; cpu_step runs 100.
+    if row.group.starts_with("cpu_step") {
+        return 100.0;
+    }
     row.group
         .split("K=")
         .nth(1)
