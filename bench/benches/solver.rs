@@ -53,9 +53,11 @@ fn cpu_steps(c: &mut Criterion) {
                 let model = model_of(&make(n));
                 let nodes = model.nodes();
                 let mut s = warm_cpu(model, threads);
-                g.throughput(Throughput::Elements(nodes as u64));
+                // 100 steps per iteration, as `step` runs them (the parallel path keeps its
+                // threads for the whole call); the report divides by 100.
+                g.throughput(Throughput::Elements(nodes as u64 * 100));
                 g.bench_with_input(BenchmarkId::from_parameter(nodes), &nodes, |b, _| {
-                    b.iter(|| s.step_once())
+                    b.iter(|| s.step(100).unwrap())
                 });
             }
             g.finish();
@@ -134,13 +136,18 @@ fn converge(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(5));
-    for (name, params) in [("defaults", Params::DEFAULT), ("stiff", stiff)] {
+    // The stiff run is capped at 300,000 steps (about 5 s here): the explicit method needs
+    // about 150,000 for this model at these settings in the paper, and criterion needs ten runs.
+    for (name, params, cap) in [
+        ("defaults", Params::DEFAULT, 200_000),
+        ("stiff", stiff, 300_000),
+    ] {
         // Record the step count once (it is deterministic).
         let mut s = CpuSolver::new(model.clone(), params)
             .unwrap()
             .with_threads(1);
         let r = s
-            .until_converged(&Convergence::DEFAULT.with_max_steps(2_000_000))
+            .until_converged(&Convergence::DEFAULT.with_max_steps(cap))
             .unwrap();
         eprintln!(
             "converge/miura10x10/{name}: {} steps, converged {}",
@@ -148,16 +155,18 @@ fn converge(c: &mut Criterion) {
         );
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/criterion");
         let _ = std::fs::create_dir_all(&dir);
-        let _ = std::fs::write(
-            dir.join(format!("converge-{name}.steps")),
-            r.steps.to_string(),
-        );
+        let steps = if r.converged {
+            r.steps.to_string()
+        } else {
+            format!("> {} (not converged)", r.steps)
+        };
+        let _ = std::fs::write(dir.join(format!("converge-{name}.steps")), steps);
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut s = CpuSolver::new(model.clone(), params)
                     .unwrap()
                     .with_threads(1);
-                s.until_converged(&Convergence::DEFAULT.with_max_steps(2_000_000))
+                s.until_converged(&Convergence::DEFAULT.with_max_steps(cap))
                     .unwrap()
             })
         });
@@ -236,5 +245,10 @@ fn import_and_mesh(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cpu_steps, gpu_steps, converge, import_and_mesh);
+criterion_group! {
+    name = benches;
+    // No plots: BENCHMARKS.md's report draws its own (and criterion's need system fonts).
+    config = Criterion::default().without_plots();
+    targets = cpu_steps, gpu_steps, converge, import_and_mesh
+}
 criterion_main!(benches);
