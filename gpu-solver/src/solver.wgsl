@@ -172,10 +172,16 @@ fn unwrap(raw: f32, previous: f32) -> f32 {
     return previous + diff;
 }
 
+// A crease skipped by a guard this step exerts nothing.
+fn skip_crease(base: u32) {
+    for (var r = 0u; r < 4u; r = r + 1u) {
+        element_force[base + r] = vec4<f32>(0.0);
+    }
+}
+
 fn crease_work(c: u32) {
     let cr = creases[c];
     let base = params.crease_base + 4u * c;
-    let zero = vec4<f32>(0.0);
     let q1 = p3(cr.nodes.x);
     let q2 = p3(cr.nodes.y);
     let q3 = p3(cr.nodes.z);
@@ -185,10 +191,7 @@ fn crease_work(c: u32) {
     let e = q4 - q3;
     let len = length(e);
     if (len < params.crease_guard) {
-        element_force[base] = zero;
-        element_force[base + 1u] = zero;
-        element_force[base + 2u] = zero;
-        element_force[base + 3u] = zero;
+        skip_crease(base);
         return;
     }
     let eh = e / len;
@@ -203,10 +206,7 @@ fn crease_work(c: u32) {
     let h1 = length(cross(eh, v1));
     let h2 = length(cross(eh, v2));
     if (h1 < params.crease_guard || h2 < params.crease_guard) {
-        element_force[base] = zero;
-        element_force[base + 1u] = zero;
-        element_force[base + 2u] = zero;
-        element_force[base + 3u] = zero;
+        skip_crease(base);
         return;
     }
     let t1 = proj1 / len;
