@@ -4,8 +4,9 @@
 //! uploaded each frame.
 //!
 //! Mouse: left-drag orbits, right-drag (or shift + left) pans, the wheel zooms; ctrl +
-//! left-drag grabs the nearest vertex and drags it (held fixed while dragged). Drop a `.fold`
-//! or `.svg` file on the window to open it.
+//! left-drag grabs the nearest vertex and drags it (held fixed while dragged). Open a file
+//! with the Open… dialog (the desktop's, through the XDG portal or zenity), the path box, or
+//! by dropping a `.fold` or `.svg` file on the window.
 
 use crate::app::{self, AppError, Loaded};
 use crate::backend::{Backend, SolverChoice};
@@ -572,6 +573,9 @@ impl Gfx {
                     actions.push(Action::Open(PathBuf::from(c.open_path.trim())));
                 }
             });
+            if ui.button("Open…").clicked() {
+                actions.push(Action::Dialog);
+            }
             ui.label("or drop a .fold / .svg file on the window");
             ui.horizontal(|ui| {
                 for ext in ["fold", "obj", "stl", "png"] {
@@ -647,6 +651,16 @@ impl Gfx {
                     }
                 }
                 Action::Open(p) => self.open(p),
+                Action::Dialog => match rfd::FileDialog::new()
+                    .add_filter("crease pattern", &["fold", "svg"])
+                    .pick_file()
+                {
+                    Some(p) => self.open(p),
+                    None => {
+                        self.controls.status =
+                            "no file chosen (the dialog needs a desktop portal; type a path or drop a file instead)".into()
+                    }
+                },
                 Action::Export(ext) => self.export(ext),
             }
         }
@@ -830,6 +844,8 @@ fn fonts() -> egui::FontDefinitions {
 }
 
 enum Action {
+    /// The desktop's file dialog (through the XDG portal).
+    Dialog,
     Step,
     Reset,
     Params,
