@@ -74,14 +74,8 @@ pub(crate) fn trace(pts: &[[f64; 2]], edges: &[GraphEdge]) -> Traced {
             e.a
         }
     };
-    let tail = |h: usize| {
-        let e = edges[h / 2];
-        if h.is_multiple_of(2) {
-            e.a
-        } else {
-            e.b
-        }
-    };
+    // A half-edge starts where its twin ends.
+    let tail = |h: usize| head(h ^ 1);
     let mut pos = vec![0usize; 2 * ne];
     for (v, list) in out.iter_mut().enumerate() {
         let p = pts[v];

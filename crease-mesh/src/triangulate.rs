@@ -84,41 +84,32 @@ fn cdt(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3]>, String> {
             handle_of.insert(v, h);
         }
     }
-    for l in &loops {
-        let n = l.len();
-        for i in 0..n {
-            let (a, b) = (handle_of[&l[i]], handle_of[&l[(i + 1) % n]]);
-            if a == b {
-                continue;
-            }
-            if !t.can_add_constraint(a, b) {
-                return Err(format!(
-                    "its boundary edge {}–{} crosses another boundary edge",
-                    l[i],
-                    l[(i + 1) % n]
-                ));
-            }
-            t.add_constraint(a, b);
+    // Every loop's directed edges (a loop has the paper on its left).
+    let sides: Vec<(usize, usize)> = loops
+        .iter()
+        .flat_map(|l| (0..l.len()).map(move |i| (l[i], l[(i + 1) % l.len()])))
+        .filter(|(a, b)| handle_of[a] != handle_of[b])
+        .collect();
+    for &(a, b) in &sides {
+        let (ha, hb) = (handle_of[&a], handle_of[&b]);
+        if !t.can_add_constraint(ha, hb) {
+            return Err(format!(
+                "its boundary edge {a}–{b} crosses another boundary edge"
+            ));
         }
+        t.add_constraint(ha, hb);
     }
     // Inside = reachable, without crossing a constraint, from the left side of a loop edge
     // (every loop has the paper on its left). Exact, unlike a centroid test on slivers.
     let mut inside_face = vec![false; t.num_all_faces()];
     let mut stack = Vec::new();
-    for l in &loops {
-        let n = l.len();
-        for i in 0..n {
-            let (a, b) = (handle_of[&l[i]], handle_of[&l[(i + 1) % n]]);
-            if a == b {
-                continue;
-            }
-            if let Some(e) = t.get_edge_from_neighbors(a, b) {
-                if let Some(f) = e.face().as_inner() {
-                    let k = f.fix().index();
-                    if !inside_face[k] {
-                        inside_face[k] = true;
-                        stack.push(f.fix());
-                    }
+    for &(a, b) in &sides {
+        if let Some(e) = t.get_edge_from_neighbors(handle_of[&a], handle_of[&b]) {
+            if let Some(f) = e.face().as_inner() {
+                let k = f.fix().index();
+                if !inside_face[k] {
+                    inside_face[k] = true;
+                    stack.push(f.fix());
                 }
             }
         }
