@@ -255,6 +255,11 @@ pub fn read_fold(text: &str, file: &str, options: &FoldReadOptions) -> Result<Cr
     }
 
     // Faces.
+    if frame.get("faces_vertices").is_none() && ne > 0 {
+        warnings.push(format!(
+            "{file}: no faces_vertices; faces will be traced from the edges"
+        ));
+    }
     if let Some(fv) = frame.get("faces_vertices") {
         for (i, f) in array(fv, "faces_vertices", file)?.iter().enumerate() {
             let field = format!("faces_vertices[{i}]");

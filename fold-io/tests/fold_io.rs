@@ -271,6 +271,7 @@ fn fold_fills_in_what_files_lack() {
         .iter()
         .any(|w| w.contains("no edges_assignment")));
     assert!(cp.faces.is_empty());
+    assert!(cp.warnings.iter().any(|w| w.contains("no faces_vertices")));
 
     let cp = read_fold(
         r#"{"vertices_coords": [[0,0],[1,0],[1,1]], "edges_vertices": [[0,1],[1,2],[2,0]],
