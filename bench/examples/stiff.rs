@@ -1,9 +1,13 @@
 //! Watch the stiff MERLIN-comparison Miura (EA = 1e5, k_facet = 1e4, k_fold = 0.1) converge.
 fn main() {
     let m = bench::patterns::miura(10, 10, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
-    let mesh = crease_mesh::build_mesh(&m.pattern, &crease_mesh::MeshOptions::for_fold(), "m").unwrap();
+    let mesh =
+        crease_mesh::build_mesh(&m.pattern, &crease_mesh::MeshOptions::for_fold(), "m").unwrap();
     let model = bar_hinge::Model::new(&mesh, &Default::default()).unwrap();
-    let p = bar_hinge::Params::DEFAULT.with_axial_stiffness(1e5).with_facet_stiffness(1e4).with_fold_stiffness(0.1);
+    let p = bar_hinge::Params::DEFAULT
+        .with_axial_stiffness(1e5)
+        .with_facet_stiffness(1e4)
+        .with_fold_stiffness(0.1);
     let mut s = bar_hinge::CpuSolver::new(model, p).unwrap().with_threads(1);
     println!("dt {}", s.dt());
     for k in 1..=30 {

@@ -29,6 +29,19 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    let runtime_dir = quiet_missing_runtime_dir();
+    let code = run_with_args(args);
+    if let Some(dir) = runtime_dir {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    code
+}
+
+fn run_with_args<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
     std::panic::set_hook(Box::new(|info| {
         eprintln!("origami: internal error (please report it): {info}");
     }));
@@ -48,4 +61,24 @@ where
         }
         Err(_) => 101,
     }
+}
+
+/// Without `XDG_RUNTIME_DIR` (a bare container or CI shell), the Wayland client library that
+/// Vulkan drivers probe prints "error: XDG_RUNTIME_DIR is invalid or not set" on every run, even
+/// headless ones that succeed. Give the process a private one (mode 0700, as the spec asks)
+/// before any thread starts; it is removed at exit.
+fn quiet_missing_runtime_dir() -> Option<std::path::PathBuf> {
+    #[cfg(all(unix, not(target_os = "macos")))]
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = std::env::temp_dir().join(format!("origami-runtime-{}", std::process::id()));
+        if std::fs::create_dir_all(&dir).is_ok()
+            && std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
+        {
+            // Single-threaded here: main_with_args runs this first.
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+            return Some(dir);
+        }
+    }
+    None
 }
