@@ -52,7 +52,7 @@ mod solver;
 pub use model::{CreaseKind, Csr, Model, ModelError, ModelOptions};
 pub use params::Params;
 pub use solver::{
-    bar_force, crease_forces, energy, face_forces, face_normal, node_force, node_strain,
-    Coefficients, Convergence, ConvergenceReport, CpuSolver, Energy, SolverError, State,
-    CREASE_GUARD, FACE_GUARD, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS, PARALLEL_THRESHOLD,
+    bar_force, crease_forces, divergence, energy, face_forces, face_normal, node_force,
+    node_strain, Coefficients, Convergence, ConvergenceReport, CpuSolver, Energy, SolverError,
+    State, CREASE_GUARD, FACE_GUARD, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS, PARALLEL_THRESHOLD,
 };

@@ -60,28 +60,46 @@ macro_rules! math_impl {
                 fold_angle(n1, n2, (p4 - p3).normalize_or_zero())
             }
 
-            /// Crease geometry: wing heights h1, h2 over the crease line and the projections
-            /// t1, t2 of the wings onto it (0 at p3, 1 at p4). `None` when the crease is
-            /// shorter than `guard` or a wing height is below it (the crease is then skipped
-            /// for that step, as Origami Simulator does with guard 1e-6).
+            /// The crease p3→p4's unit direction ê and 1/length, or `None` when it is shorter
+            /// than `guard` (the crease is then skipped for that step, as Origami Simulator does
+            /// with guard 1e-6).
             #[inline]
-            pub fn crease_geometry(p1: V, p2: V, p3: V, p4: V, guard: $f) -> Option<[$f; 4]> {
+            pub fn crease_axis(p3: V, p4: V, guard: $f) -> Option<(V, $f)> {
                 let e = p4 - p3;
                 let len = e.length();
                 if len < guard {
                     return None;
                 }
-                let eh = e / len;
-                let v1 = p1 - p3;
-                let v2 = p2 - p3;
-                let proj1 = eh.dot(v1);
-                let proj2 = eh.dot(v2);
+                let inv = 1.0 / len;
+                Some((e * inv, inv))
+            }
+
+            /// Lever arms h1, h2 of the wings over the crease line and their projections t1,
+            /// t2 onto it (0 at p3, 1 at p4), from [`crease_axis`]; `None` when a lever arm is
+            /// below `guard`. h is |ê × v| rather than sqrt(|v|² − (ê·v)²): no cancellation on
+            /// skinny wings, where f32 rounding (and a GPU's fused multiply-adds) would decide it.
+            #[inline]
+            pub fn lever_arms(
+                p1: V,
+                p2: V,
+                p3: V,
+                (eh, inv): (V, $f),
+                guard: $f,
+            ) -> Option<[$f; 4]> {
+                let (v1, v2) = (p1 - p3, p2 - p3);
                 let h1 = eh.cross(v1).length();
                 let h2 = eh.cross(v2).length();
                 if h1 < guard || h2 < guard {
                     return None;
                 }
-                Some([h1, h2, proj1 / len, proj2 / len])
+                Some([h1, h2, eh.dot(v1) * inv, eh.dot(v2) * inv])
+            }
+
+            /// Crease geometry `[h1, h2, t1, t2]` from the four positions: [`crease_axis`] then
+            /// [`lever_arms`].
+            #[inline]
+            pub fn crease_geometry(p1: V, p2: V, p3: V, p4: V, guard: $f) -> Option<[$f; 4]> {
+                lever_arms(p1, p2, p3, crease_axis(p3, p4, guard)?, guard)
             }
 
             /// ∂θ/∂p for the four nodes (equations 3–6 of the paper), from the normals and

@@ -23,6 +23,32 @@ pub const MAX_RADIUS: f32 = 100.0;
 /// own runs stay below a few percent; 50 % means the mesh has blown apart.
 pub const MAX_GLOBAL_ERROR_PERCENT: f32 = 50.0;
 
+/// The divergence rule both solvers apply after each batch of steps: `Err(Diverged)` when a
+/// position or velocity is not finite, a node is beyond [`MAX_RADIUS`], or the global error
+/// (mean bar strain, percent) passes [`MAX_GLOBAL_ERROR_PERCENT`].
+pub fn divergence(
+    steps: u64,
+    finite: bool,
+    max_radius: f32,
+    global_error_percent: f32,
+    min_bar: f32,
+) -> Result<(), SolverError> {
+    let why = if !finite {
+        "a position or velocity became NaN or infinite".to_string()
+    } else if max_radius > MAX_RADIUS {
+        format!("a node is {max_radius:.1e} model radii from the centre")
+    } else if global_error_percent > MAX_GLOBAL_ERROR_PERCENT {
+        format!("the bars are stretched by {global_error_percent:.0} % on average")
+    } else {
+        return Ok(());
+    };
+    Err(SolverError::Diverged {
+        steps,
+        why,
+        min_bar,
+    })
+}
+
 /// The solver's state: what a step reads and writes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -386,29 +412,30 @@ impl CpuSolver {
     }
 
     fn check(&self) -> Result<(), SolverError> {
-        let mut worst: f32 = 0.0;
-        for (p, v) in self.state.pos.iter().zip(&self.state.vel) {
-            if !p.is_finite() || !v.is_finite() {
-                return Err(self.diverged("a position or velocity became NaN or infinite".into()));
-            }
-            worst = worst.max(p.length());
-        }
-        if worst > MAX_RADIUS {
-            return Err(self.diverged(format!("a node is {worst:.1e} model radii from the centre")));
-        }
-        let err = self.global_error_percent();
-        if err > MAX_GLOBAL_ERROR_PERCENT {
-            return Err(self.diverged(format!("the bars are stretched by {err:.0} % on average")));
-        }
-        Ok(())
-    }
-
-    fn diverged(&self, why: String) -> SolverError {
-        SolverError::Diverged {
-            steps: self.state.steps,
-            why,
-            min_bar: self.model.min_bar(),
-        }
+        let finite = self
+            .state
+            .pos
+            .iter()
+            .zip(&self.state.vel)
+            .all(|(p, v)| p.is_finite() && v.is_finite());
+        let radius = self
+            .state
+            .pos
+            .iter()
+            .map(|p| p.length())
+            .fold(0.0, f32::max);
+        let error = if finite {
+            self.global_error_percent()
+        } else {
+            0.0
+        };
+        divergence(
+            self.state.steps,
+            finite,
+            radius,
+            error,
+            self.model.min_bar(),
+        )
     }
 
     /// One explicit step: normals and face-angle forces per face → fold angles, crease
@@ -615,26 +642,10 @@ pub fn crease_forces(
     let [p1, p2, p3, p4] = m.creases[i].map(|x| pos[x as usize]);
     let [f1, f2] = m.crease_faces[i];
     let (n1, n2) = (normals[f1 as usize], normals[f2 as usize]);
-    // The crease's length, direction and geometry in one go (the same arithmetic as
-    // `f32x::fold_angle` and `f32x::crease_geometry`, sharing the length).
-    let e = p4 - p3;
-    let len = e.length();
-    if len < CREASE_GUARD {
-        return None;
-    }
-    let inv = 1.0 / len;
-    let eh = e * inv;
-    *theta = f32x::unwrap(f32x::fold_angle(n1, n2, eh), *theta);
-    let (v1, v2) = (p1 - p3, p2 - p3);
-    let (proj1, proj2) = (eh.dot(v1), eh.dot(v2));
-    // Lever arms as |ê × v| rather than sqrt(|v|² − (ê·v)²): no cancellation on skinny
-    // wings, where f32 rounding (and a GPU's fused multiply-adds) would otherwise decide h.
-    let h1 = eh.cross(v1).length();
-    let h2 = eh.cross(v2).length();
-    if h1 < CREASE_GUARD || h2 < CREASE_GUARD {
-        return None;
-    }
-    let g = f32x::fold_angle_gradient(n1, n2, [h1, h2, proj1 * inv, proj2 * inv]);
+    let axis = f32x::crease_axis(p3, p4, CREASE_GUARD)?;
+    // θ follows the faces even when a lever arm is too short to push on.
+    *theta = f32x::unwrap(f32x::fold_angle(n1, n2, axis.0), *theta);
+    let g = f32x::fold_angle_gradient(n1, n2, f32x::lever_arms(p1, p2, p3, axis, CREASE_GUARD)?);
     let mag = k * (target - *theta);
     Some(g.map(|x| x * mag))
 }

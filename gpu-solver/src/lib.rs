@@ -517,30 +517,14 @@ impl GpuSolver {
     }
 
     fn check(&self, s: &Stats) -> Result<(), GpuError> {
-        let why = if !s.finite {
-            Some("a position or velocity became NaN or infinite".to_string())
-        } else if s.max_radius > bar_hinge::MAX_RADIUS {
-            Some(format!(
-                "a node is {:.1e} model radii from the centre",
-                s.max_radius
-            ))
-        } else if s.global_error_percent > bar_hinge::MAX_GLOBAL_ERROR_PERCENT {
-            Some(format!(
-                "the bars are stretched by {:.0} % on average",
-                s.global_error_percent
-            ))
-        } else {
-            None
-        };
-        match why {
-            Some(why) => Err(SolverError::Diverged {
-                steps: self.steps,
-                why,
-                min_bar: self.model.min_bar(),
-            }
-            .into()),
-            None => Ok(()),
-        }
+        bar_hinge::divergence(
+            self.steps,
+            s.finite,
+            s.max_radius,
+            s.global_error_percent,
+            self.model.min_bar(),
+        )?;
+        Ok(())
     }
 
     fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
