@@ -370,11 +370,11 @@ fn fold_cmd(
     let state = backend.state()?;
     let model = backend.model();
     let folded = app::folded_state(&l, model, &state);
+    let strain = backend.strain(&state);
     for f in &outputs.files {
-        write_output(f, &l, &folded, outputs, backend.strain(&state), model)?;
+        write_output(f, &l, &folded, outputs, &strain, model)?;
     }
     if json {
-        let strain = backend.strain(&state);
         let max_strain = strain.iter().copied().fold(0.0f32, f32::max);
         let err = 100.0 * strain.iter().sum::<f32>() / strain.len().max(1) as f32;
         let ke: f64 = state
@@ -442,7 +442,7 @@ fn write_output(
     l: &Loaded,
     folded: &fold_io::FoldedState,
     outputs: &Outputs,
-    strain: Vec<f32>,
+    strain: &[f32],
     model: &bar_hinge::Model,
 ) -> Result<(), AppError> {
     match ext(path).as_str() {
@@ -470,7 +470,7 @@ fn write_output(
                 })
                 .collect();
             let colors =
-                crate::render::vertex_colors(look.strain, &strain, look.strain_clip / 100.0);
+                crate::render::vertex_colors(look.strain, strain, look.strain_clip / 100.0);
             let img = crate::render::render_offscreen(&crate::render::Scene {
                 positions: &positions,
                 triangles: &folded.triangles,

@@ -418,39 +418,46 @@ pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, String> {
     let (msaa, depth) = targets(device, format, (w, h));
     let mut enc = device.create_command_encoder(&Default::default());
     {
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("render"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &msaa,
-                depth_slice: None,
-                resolve_target: Some(&resolve_view),
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: BACKGROUND[0],
-                        g: BACKGROUND[1],
-                        b: BACKGROUND[2],
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Discard,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = scene_pass(&mut enc, &msaa, &depth, &resolve_view);
         renderer.draw(&mut pass, &bind, &mesh.indices, mesh.count);
     }
     let (readback, row) = copy_to_readback(device, &mut enc, &resolve, (w, h));
     ctx.queue.submit([enc.finish()]);
     read_rows(device, &readback, w, h, row)
+}
+
+/// A render pass that clears the multisampled colour and depth targets to the background and
+/// resolves into `target`: the scene pass of every render, offscreen or in the window.
+pub fn scene_pass<'e>(
+    enc: &'e mut wgpu::CommandEncoder,
+    msaa: &wgpu::TextureView,
+    depth: &wgpu::TextureView,
+    target: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
+    let [r, g, b] = BACKGROUND;
+    enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("scene"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: msaa,
+            depth_slice: None,
+            resolve_target: Some(target),
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }),
+                store: wgpu::StoreOp::Discard,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 /// A single-sample texture to resolve a frame into and copy out of.

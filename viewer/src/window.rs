@@ -718,34 +718,7 @@ impl Gfx {
             std::iter::once(&view).chain(shot_view.as_ref()).collect();
         for target in targets {
             {
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("scene"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &self.msaa.0,
-                        depth_slice: None,
-                        resolve_target: Some(target),
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color {
-                                r: render::BACKGROUND[0],
-                                g: render::BACKGROUND[1],
-                                b: render::BACKGROUND[2],
-                                a: 1.0,
-                            }),
-                            store: wgpu::StoreOp::Discard,
-                        },
-                    })],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &self.msaa.1,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(1.0),
-                            store: wgpu::StoreOp::Discard,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
+                let mut pass = render::scene_pass(&mut enc, &self.msaa.0, &self.msaa.1, target);
                 let [vx, vy, vw, vh] = self.view_rect;
                 let (fw, fh) = (self.config.width as f32, self.config.height as f32);
                 let (vx, vy) = (vx.clamp(0.0, fw - 1.0), vy.clamp(0.0, fh - 1.0));
