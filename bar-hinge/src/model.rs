@@ -42,15 +42,6 @@ impl Csr {
     pub fn of(&self, i: usize) -> &[u32] {
         &self.items[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
-
-    /// The longest list.
-    pub fn max_len(&self) -> usize {
-        self.offsets
-            .windows(2)
-            .map(|w| (w[1] - w[0]) as usize)
-            .max()
-            .unwrap_or(0)
-    }
 }
 
 /// Whether a crease is a mountain/valley fold or a facet crease: they take different

@@ -71,14 +71,6 @@ impl Assignment {
             Assignment::Border | Assignment::Unassigned | Assignment::Cut => None,
         }
     }
-
-    /// Whether the solver drives this edge towards a target angle (M, V, F, J).
-    pub fn is_driven(self) -> bool {
-        matches!(
-            self,
-            Assignment::Mountain | Assignment::Valley | Assignment::Flat | Assignment::Join
-        )
-    }
 }
 
 /// One edge of a crease pattern.
