@@ -664,11 +664,6 @@ impl Gfx {
                 Action::Export(ext) => self.export(ext),
             }
         }
-        if !self.controls.strain {
-            let white = vec![[1f32; 4]; self.model.backend.model().nodes().max(1)];
-            self.queue
-                .write_buffer(&self.model.mesh.colors, 0, bytemuck::cast_slice(&white));
-        }
         let cam = self.camera.uniform(self.aspect(), self.controls.strain);
         self.queue
             .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&cam));
