@@ -641,8 +641,10 @@ impl GpuSolver {
                 .check_every
                 .min(crit.max_steps - (self.steps - start))
                 .max(1);
-            self.step(n)?;
+            // One reduction serves both the divergence check and the criterion.
+            self.submit_steps(n);
             let s = self.stats()?;
+            self.check(&s)?;
             if s.max_speed < crit.max_speed
                 && (s.global_error_percent - last).abs() < crit.max_error_change
             {
