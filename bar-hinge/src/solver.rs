@@ -402,16 +402,22 @@ impl CpuSolver {
 
     /// Takes `n` steps, then checks for divergence.
     pub fn step(&mut self, n: u64) -> Result<(), SolverError> {
+        self.advance(n);
+        self.check().map(|_| ())
+    }
+
+    /// `n` steps, on the pool when the model is large enough, unchecked.
+    fn advance(&mut self, n: u64) {
         let threads = if self.model.nodes() >= PARALLEL_THRESHOLD {
             self.pool.current_num_threads()
         } else {
             1
         };
         self.steps_on(n, threads);
-        self.check()
     }
 
-    fn check(&self) -> Result<(), SolverError> {
+    /// The divergence check; returns the global error it measured on the way.
+    fn check(&self) -> Result<f32, SolverError> {
         let finite = self
             .state
             .pos
@@ -436,6 +442,7 @@ impl CpuSolver {
             error,
             self.model.min_bar(),
         )
+        .map(|()| error)
     }
 
     /// One explicit step: normals and face-angle forces per face → fold angles, crease
@@ -557,14 +564,14 @@ impl CpuSolver {
                 .check_every
                 .min(crit.max_steps - (self.state.steps - start))
                 .max(1);
-            self.step(n)?;
+            self.advance(n);
+            let err = self.check()?;
             let speed = self
                 .state
                 .vel
                 .iter()
                 .map(|v| v.length())
                 .fold(0.0, f32::max);
-            let err = self.global_error_percent();
             if speed < crit.max_speed && (err - last_error).abs() < crit.max_error_change {
                 calm += 1;
                 if calm >= crit.consecutive {
