@@ -44,9 +44,11 @@
 //! assert!((theta - 90.0).abs() < 1.0, "{theta}");
 //! ```
 
+pub mod lanes;
 pub mod math;
 mod model;
 mod params;
+mod plan;
 mod solver;
 
 pub use model::{CreaseKind, Csr, Model, ModelError, ModelOptions};

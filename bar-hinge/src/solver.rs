@@ -1,7 +1,9 @@
 //! The CPU reference solver: the paper's explicit step, gather-only, multi-threaded over
 //! elements and nodes with rayon where the model is large enough to pay for it.
 
+use crate::lanes::{self, L, V, W};
 use crate::math::f32x;
+use crate::plan::{chunks, element_range, Plan, PlanCoefficients, BLOCK};
 use crate::model::{CreaseKind, Model};
 use crate::Params;
 use glam::Vec3;
@@ -215,10 +217,13 @@ pub struct CpuSolver {
     state: State,
     fixed: Vec<bool>,
     pool: rayon::ThreadPool,
-    // Per-step scratch.
-    normals: Vec<Vec3>,
-    /// Every element's forces, laid out as `Model::element_layout` says.
-    element_force: Vec<Vec3>,
+    /// The step's own element order and layout, and the coefficients in that order.
+    plan: Plan,
+    plan_coef: PlanCoefficients,
+    // Per-step scratch: normal and force blocks, θ in plan order (padded to whole chunks).
+    normals: Vec<V>,
+    forces: Vec<V>,
+    theta: Vec<f32>,
     skipped_creases: u64,
 }
 
@@ -287,6 +292,233 @@ fn share(len: usize, t: usize, n: usize) -> std::ops::Range<usize> {
     len * t / n..len * (t + 1) / n
 }
 
+/// One call of [`CpuSolver::steps_on`]: what every thread reads and writes.
+struct StepJob<'a> {
+    plan: &'a Plan,
+    pc: &'a PlanCoefficients,
+    dt: f32,
+    face_k: f32,
+    pos: Shared<Vec3>,
+    vel: Shared<Vec3>,
+    theta: Shared<f32>,
+    normals: Shared<V>,
+    forces: Shared<V>,
+    fixed: &'a [bool],
+    barrier: SpinBarrier,
+    skipped: std::sync::atomic::AtomicU64,
+    threads: usize,
+    n: u64,
+}
+
+/// The lane indices of the chunk at `start` of elements `0..len`: lanes past the end repeat
+/// the last element (computed, stored in the block's unused lanes, never gathered).
+#[inline(always)]
+fn chunk(start: usize, len: usize) -> [usize; W] {
+    let mut idx = [0usize; W];
+    for (l, x) in idx.iter_mut().enumerate() {
+        *x = (start + l).min(len - 1);
+    }
+    idx
+}
+
+/// `blocks` as the flat floats they are (see [`BLOCK`]).
+#[inline(always)]
+fn flat(blocks: &[V]) -> &[f32] {
+    // SAFETY: `V` is `repr(C)`, three `L`s of `W` `f32` each with no padding.
+    unsafe { std::slice::from_raw_parts(blocks.as_ptr().cast::<f32>(), blocks.len() * BLOCK) }
+}
+
+impl StepJob<'_> {
+    /// Thread `t`'s part of the `n` steps, on the widest vector unit the CPU has (the lanes'
+    /// arithmetic is the same IEEE operations on every path, so the results are too).
+    fn run(&self, t: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            unsafe { self.run_avx2(t) };
+            return;
+        }
+        self.run_lanes(t);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&self, t: usize) {
+        self.run_lanes(t);
+    }
+
+    #[inline(always)]
+    fn run_lanes(&self, t: usize) {
+        let (pl, threads) = (self.plan, self.threads);
+        let nodes = share(self.fixed.len(), t, threads);
+        let fr = element_range(&pl.face_key, nodes.clone(), t, threads);
+        let cr = element_range(&pl.crease_key, nodes.clone(), t, threads);
+        let br = element_range(&pl.bar_key, nodes.clone(), t, threads);
+        let mut skip = 0u64;
+        for _ in 0..self.n {
+            // Pass 1: faces (normals, face-angle forces) and bars; reads pos and vel.
+            // SAFETY (all passes): see `Shared`; the passes are separated by barriers, and
+            // each thread writes only the blocks of its own chunks and its own nodes.
+            unsafe {
+                let (p, v) = (self.pos.all(), self.vel.all());
+                let (q0, q1) = (fr.start / W, chunks(fr.end));
+                let out_n = self.normals.part(q0..q1);
+                let out_f = self.forces.part(3 * q0..3 * q1);
+                faces_pass(pl, self.face_k, p, fr.clone(), out_n, out_f);
+                let (q0, q1) = (br.start / W, chunks(br.end));
+                let out_b = self.forces.part(pl.bar_block + q0..pl.bar_block + q1);
+                bars_pass(pl, self.pc, p, v, br.clone(), out_b);
+            }
+            self.barrier.wait();
+            // Pass 2: creases; reads pos and normals.
+            unsafe {
+                let (p, nrm) = (self.pos.all(), flat(self.normals.all()));
+                let (q0, q1) = (cr.start / W, chunks(cr.end));
+                let th = self.theta.part(q0 * W..q1 * W);
+                let out = self
+                    .forces
+                    .part(pl.crease_block + 4 * q0..pl.crease_block + 4 * q1);
+                skip += creases_pass(pl, self.pc, p, nrm, cr.clone(), th, out);
+            }
+            self.barrier.wait();
+            // Pass 3: nodes gather and integrate their own range; reads the forces.
+            unsafe {
+                let f = flat(self.forces.all());
+                let (p, v) = (self.pos.part(nodes.clone()), self.vel.part(nodes.clone()));
+                for (k, i) in nodes.clone().enumerate() {
+                    if self.fixed[i] {
+                        v[k] = Vec3::ZERO;
+                        continue;
+                    }
+                    let force = gather_force(pl.gather_of(i), f);
+                    v[k] += force * self.dt;
+                    p[k] += v[k] * self.dt;
+                }
+            }
+            self.barrier.wait();
+        }
+        self.skipped
+            .fetch_add(skip, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// The sum of the forces at `items` (float offsets of their x in `f`, [`Model::NEGATE`] to
+/// subtract), in list order.
+#[inline(always)]
+fn gather_force(items: &[u32], f: &[f32]) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    for &item in items {
+        let o = (item & !Model::NEGATE) as usize;
+        // f − v as f + (−v), the sign flipped without a branch (the same IEEE result; the
+        // flag is data-dependent and would mispredict).
+        let sign = item & Model::NEGATE;
+        let flip = |x: f32| f32::from_bits(x.to_bits() ^ sign);
+        sum += Vec3::new(flip(f[o]), flip(f[o + W]), flip(f[o + 2 * W]));
+    }
+    sum
+}
+
+/// Faces `fr` (whole chunks from a multiple of [`W`]): normals into `out_n`, face-angle forces
+/// into `out_f` (three blocks per chunk).
+#[inline(always)]
+fn faces_pass(
+    pl: &Plan,
+    face_k: f32,
+    p: &[Vec3],
+    fr: std::ops::Range<usize>,
+    out_n: &mut [V],
+    out_f: &mut [V],
+) {
+    let k = L::splat(face_k);
+    let len = pl.faces.len();
+    for (q, start) in fr.step_by(W).enumerate() {
+        let idx = chunk(start, len);
+        let (n, f) = lanes::face_angle_forces(
+            V::gather_of(p, &pl.faces, &idx, 0),
+            V::gather_of(p, &pl.faces, &idx, 1),
+            V::gather_of(p, &pl.faces, &idx, 2),
+            [
+                L::gather_of(&pl.face_rest, &idx, 0),
+                L::gather_of(&pl.face_rest, &idx, 1),
+                L::gather_of(&pl.face_rest, &idx, 2),
+            ],
+            k,
+            FACE_GUARD,
+        );
+        out_n[q] = n;
+        out_f[3 * q] = f[0];
+        out_f[3 * q + 1] = f[1];
+        out_f[3 * q + 2] = f[2];
+    }
+}
+
+/// Bars `br`: the force on each bar's first node, one block per chunk.
+#[inline(always)]
+fn bars_pass(
+    pl: &Plan,
+    pc: &PlanCoefficients,
+    p: &[Vec3],
+    v: &[Vec3],
+    br: std::ops::Range<usize>,
+    out: &mut [V],
+) {
+    let len = pl.bars.len();
+    for (q, start) in br.step_by(W).enumerate() {
+        let idx = chunk(start, len);
+        out[q] = lanes::bar_force(
+            V::gather_of(p, &pl.bars, &idx, 0),
+            V::gather_of(p, &pl.bars, &idx, 1),
+            V::gather_of(v, &pl.bars, &idx, 0),
+            V::gather_of(v, &pl.bars, &idx, 1),
+            L::gather(&pl.bar_rest, &idx),
+            L::gather(&pc.bar_k, &idx),
+            L::gather(&pc.bar_c, &idx),
+        );
+    }
+}
+
+/// Creases `cr`: θ (internal order, padded to whole chunks) updated in `th`, the forces on
+/// their four nodes into `out` (four blocks per chunk). Returns how many were skipped by a
+/// guard.
+#[inline(always)]
+fn creases_pass(
+    pl: &Plan,
+    pc: &PlanCoefficients,
+    p: &[Vec3],
+    normals: &[f32],
+    cr: std::ops::Range<usize>,
+    th: &mut [f32],
+    out: &mut [V],
+) -> u64 {
+    let len = pl.creases.len();
+    let mut skipped = 0;
+    for (q, start) in cr.step_by(W).enumerate() {
+        let idx = chunk(start, len);
+        let mut theta = L::splat(0.0);
+        theta.0.copy_from_slice(&th[q * W..q * W + W]);
+        let (new_theta, f, ok) = lanes::crease_forces(
+            [
+                V::gather_of(p, &pl.creases, &idx, 0),
+                V::gather_of(p, &pl.creases, &idx, 1),
+                V::gather_of(p, &pl.creases, &idx, 2),
+                V::gather_of(p, &pl.creases, &idx, 3),
+            ],
+            V::gather_flat(normals, &pl.crease_normals, &idx, 0),
+            V::gather_flat(normals, &pl.crease_normals, &idx, 1),
+            L::gather(&pc.crease_k, &idx),
+            L::gather(&pc.crease_target, &idx),
+            theta,
+            CREASE_GUARD,
+        );
+        th[q * W..q * W + W].copy_from_slice(&new_theta.0);
+        for (j, fj) in f.into_iter().enumerate() {
+            out[4 * q + j] = fj;
+        }
+        skipped += ok.count_false((len - start).min(W));
+    }
+    skipped
+}
+
 impl CpuSolver {
     /// A solver at the model's starting state (velocities 0, θ as measured), on rayon's
     /// global pool.
@@ -300,10 +532,14 @@ impl CpuSolver {
             theta: model.initial_theta(params.fold_percent),
             steps: 0,
         };
+        let plan = Plan::new(&model);
         Ok(CpuSolver {
             fixed: model.fixed.clone(),
-            normals: vec![Vec3::ZERO; model.faces.len()],
-            element_force: vec![Vec3::ZERO; model.element_layout().2],
+            normals: Plan::zero_blocks(plan.normal_blocks()),
+            forces: Plan::zero_blocks(plan.blocks),
+            theta: vec![0.0; chunks(model.creases.len()) * W],
+            plan_coef: plan.coefficients(&coef),
+            plan,
             model,
             params,
             coef,
@@ -372,6 +608,7 @@ impl CpuSolver {
         params.validate().map_err(SolverError::BadParams)?;
         self.params = params;
         self.coef = Coefficients::new(&self.model, &params);
+        self.plan_coef = self.plan.coefficients(&self.coef);
         Ok(())
     }
 
@@ -456,98 +693,38 @@ impl CpuSolver {
     /// element and node exactly as the sequential step does, so the result does not depend
     /// on `threads`.
     fn steps_on(&mut self, n: u64, threads: usize) {
-        let m = &self.model;
-        let c = &self.coef;
-        let (crease_base, bar_base, _) = m.element_layout();
-        let pos = Shared::new(&mut self.state.pos);
-        let vel = Shared::new(&mut self.state.vel);
-        let theta = Shared::new(&mut self.state.theta);
-        let normals = Shared::new(&mut self.normals);
-        let forces = Shared::new(&mut self.element_force);
-        let fixed = &self.fixed;
-        let barrier = SpinBarrier::new(threads);
-        let skipped = std::sync::atomic::AtomicU64::new(0);
-        let (nf, nc, nb, nn) = (m.faces.len(), m.creases.len(), m.bars.len(), m.nodes());
-        let run = |t: usize| {
-            let mut skip = 0u64;
-            for _ in 0..n {
-                // Pass 1: faces (normals, face-angle forces) and bars; reads pos and vel.
-                // SAFETY (all passes): see `Shared`; the passes are separated by barriers.
-                unsafe {
-                    let (p, v) = (pos.all(), vel.all());
-                    let fr = share(nf, t, threads);
-                    let out_n = normals.part(fr.clone());
-                    let out_f = forces.part(3 * fr.start..3 * fr.end);
-                    for (k, f) in fr.enumerate() {
-                        let [a, b, cc] = m.faces[f].map(|x| p[x as usize]);
-                        let (normal, ff) = f32x::face_angle_forces(
-                            a,
-                            b,
-                            cc,
-                            m.face_rest_angles[f],
-                            c.face_k,
-                            FACE_GUARD,
-                        );
-                        out_n[k] = normal;
-                        out_f[3 * k..3 * k + 3].copy_from_slice(&ff);
-                    }
-                    let br = share(nb, t, threads);
-                    let out_b = forces.part(bar_base + br.start..bar_base + br.end);
-                    for (k, b) in br.enumerate() {
-                        out_b[k] = bar_force(m, p, v, b, c.bar_k[b], c.bar_c[b]);
-                    }
-                }
-                barrier.wait();
-                // Pass 2: creases; reads pos and normals.
-                unsafe {
-                    let (p, nrm) = (pos.all(), normals.all());
-                    let cr = share(nc, t, threads);
-                    let th = theta.part(cr.clone());
-                    let out = forces.part(crease_base + 4 * cr.start..crease_base + 4 * cr.end);
-                    for (k, i) in cr.enumerate() {
-                        match crease_forces(
-                            m,
-                            p,
-                            nrm,
-                            i,
-                            c.crease_k[i],
-                            c.crease_target[i],
-                            &mut th[k],
-                        ) {
-                            Some(f) => out[4 * k..4 * k + 4].copy_from_slice(&f),
-                            None => {
-                                out[4 * k..4 * k + 4].fill(Vec3::ZERO);
-                                skip += 1;
-                            }
-                        }
-                    }
-                }
-                barrier.wait();
-                // Pass 3: nodes gather and integrate their own range; reads the forces.
-                unsafe {
-                    let f = forces.all();
-                    let r = share(nn, t, threads);
-                    let (p, v) = (pos.part(r.clone()), vel.part(r.clone()));
-                    for (k, i) in r.enumerate() {
-                        if fixed[i] {
-                            v[k] = Vec3::ZERO;
-                            continue;
-                        }
-                        let force = node_force(m, i, f);
-                        v[k] += force * c.dt;
-                        p[k] += v[k] * c.dt;
-                    }
-                }
-                barrier.wait();
+        // θ into plan order (the tail lanes repeat the last crease, as the chunks do).
+        let order = &self.plan.crease_of;
+        for (k, t) in self.theta.iter_mut().enumerate() {
+            if let Some(&i) = order.get(k.min(order.len().saturating_sub(1))) {
+                *t = self.state.theta[i as usize];
             }
-            skipped.fetch_add(skip, std::sync::atomic::Ordering::Relaxed);
+        }
+        let job = StepJob {
+            plan: &self.plan,
+            pc: &self.plan_coef,
+            dt: self.coef.dt,
+            face_k: self.coef.face_k,
+            pos: Shared::new(&mut self.state.pos),
+            vel: Shared::new(&mut self.state.vel),
+            theta: Shared::new(&mut self.theta),
+            normals: Shared::new(&mut self.normals),
+            forces: Shared::new(&mut self.forces),
+            fixed: &self.fixed,
+            barrier: SpinBarrier::new(threads),
+            skipped: std::sync::atomic::AtomicU64::new(0),
+            threads,
+            n,
         };
         if threads <= 1 {
-            run(0);
+            job.run(0);
         } else {
-            self.pool.broadcast(|ctx| run(ctx.index()));
+            self.pool.broadcast(|ctx| job.run(ctx.index()));
         }
-        self.skipped_creases += skipped.into_inner();
+        self.skipped_creases += job.skipped.into_inner();
+        for (k, &i) in self.plan.crease_of.iter().enumerate() {
+            self.state.theta[i as usize] = self.theta[k];
+        }
         self.state.steps += n;
     }
 
@@ -685,11 +862,11 @@ pub fn node_force(m: &Model, i: usize, forces: &[Vec3]) -> Vec3 {
     let mut f = Vec3::ZERO;
     for &item in m.gather.of(i) {
         let v = forces[(item & !Model::NEGATE) as usize];
-        if item & Model::NEGATE != 0 {
-            f -= v;
-        } else {
-            f += v;
-        }
+        // f − v as f + (−v), the sign flipped without a branch (the same IEEE result; the
+        // flag is data-dependent and would mispredict).
+        let sign = item & Model::NEGATE;
+        let flip = |x: f32| f32::from_bits(x.to_bits() ^ sign);
+        f += Vec3::new(flip(v.x), flip(v.y), flip(v.z));
     }
     f
 }

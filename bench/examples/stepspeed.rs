@@ -16,10 +16,16 @@ fn main() {
                     .unwrap_or(1),
             );
         s.step(200).unwrap();
-        let steps = (2_000_000 / nodes).max(100) as u64;
-        let t = std::time::Instant::now();
-        s.step(steps).unwrap();
-        let dt = t.elapsed().as_secs_f64();
+        // The best of five runs: this machine's timings are noisy, and the best is the one
+        // least disturbed.
+        let steps = (1_000_000 / nodes).max(100) as u64;
+        let dt = (0..5)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                s.step(steps).unwrap();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min);
         println!(
             "{nodes} nodes: {:.0} steps/s, {:.1} ns/node-step",
             steps as f64 / dt,
