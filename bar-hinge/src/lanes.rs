@@ -1,5 +1,5 @@
 //! The solver's kernels on [`W`] elements at once: the twins of [`crate::math::f32x`]'s face,
-//! crease and bar functions, written on lane arrays ([`L`], [`V`]) so the compiler turns each
+//! crease and bar functions ([`face_angle_forces`], [`crease_forces`], [`bar_force`]), written on lane arrays ([`L`], [`V`]) so the compiler turns each
 //! operation into one vector instruction (SSE on any x86-64, AVX2 where the CPU has it, NEON on
 //! aarch64).
 //!
@@ -8,6 +8,9 @@
 //! bit-identical to the scalar function's, whatever the vector width (the tests check this on
 //! random and degenerate triangles and creases). Lanes past the end of a chunk are fed copies of
 //! a real element and their results dropped.
+
+// Lane loops index several arrays by the lane number: the form the vectoriser reads best.
+#![allow(clippy::needless_range_loop)]
 
 use glam::Vec3;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
@@ -154,24 +157,6 @@ impl L {
     cmp!(gt, >);
     cmp!(ge, >=);
     cmp!(eq, ==);
-    /// Gathers `src[idx[i]]` into lane `i`.
-    #[inline(always)]
-    pub fn gather(src: &[f32], idx: &[usize; W]) -> L {
-        let mut r = [0.0f32; W];
-        for i in 0..W {
-            r[i] = src[idx[i]];
-        }
-        L(r)
-    }
-    /// Gathers `src[idx[i]][j]` into lane `i`.
-    #[inline(always)]
-    pub fn gather_of<const K: usize>(src: &[[f32; K]], idx: &[usize; W], j: usize) -> L {
-        let mut r = [0.0f32; W];
-        for i in 0..W {
-            r[i] = src[idx[i]][j];
-        }
-        L(r)
-    }
 }
 
 impl M {
@@ -243,60 +228,6 @@ impl V {
         y: L::splat(0.0),
         z: L::splat(0.0),
     };
-    /// Gathers `src[idx[i]]` into lane `i`.
-    #[inline(always)]
-    pub fn gather(src: &[Vec3], idx: &[usize; W]) -> V {
-        let (mut x, mut y, mut z) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
-        for i in 0..W {
-            let p = src[idx[i]];
-            x[i] = p.x;
-            y[i] = p.y;
-            z[i] = p.z;
-        }
-        V {
-            x: L(x),
-            y: L(y),
-            z: L(z),
-        }
-    }
-    /// Gathers `src[idx[i][j]]` into lane `i`: corner `j` of element `idx[i]`.
-    #[inline(always)]
-    pub fn gather_of<const K: usize>(src: &[Vec3], elems: &[[u32; K]], idx: &[usize; W], j: usize) -> V {
-        let (mut x, mut y, mut z) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
-        for i in 0..W {
-            let p = src[elems[idx[i]][j] as usize];
-            x[i] = p.x;
-            y[i] = p.y;
-            z[i] = p.z;
-        }
-        V {
-            x: L(x),
-            y: L(y),
-            z: L(z),
-        }
-    }
-    /// Gathers, into lane `i`, the vector whose x is at `src[at[idx[i]][j]]` (y and z [`W`]
-    /// and 2[`W`] floats on: a block of [`V`]s seen as floats).
-    #[inline(always)]
-    pub fn gather_flat<const K: usize>(
-        src: &[f32],
-        at: &[[u32; K]],
-        idx: &[usize; W],
-        j: usize,
-    ) -> V {
-        let (mut x, mut y, mut z) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
-        for i in 0..W {
-            let o = at[idx[i]][j] as usize;
-            x[i] = src[o];
-            y[i] = src[o + W];
-            z[i] = src[o + 2 * W];
-        }
-        V {
-            x: L(x),
-            y: L(y),
-            z: L(z),
-        }
-    }
     /// Lane `i` as a `Vec3`.
     #[inline(always)]
     pub fn lane(&self, i: usize) -> Vec3 {
@@ -411,10 +342,9 @@ pub fn atan2(y: L, x: L) -> L {
     let base = L::select(big, L::splat(FRAC_PI_4), L::splat(0.0));
     let t = num / den;
     let z = t * t;
-    let p = (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1)
-        * z
-        * t
-        + t;
+    let p =
+        (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t
+            + t;
     let r = base + p;
     let r = L::select(swap, FRAC_PI_2 - r, r);
     let r = L::select(x.lt(L::splat(0.0)), PI - r, r);
@@ -477,7 +407,7 @@ fn corner_stress(k: L, rest: L, twice_area: L, dot: L, ok: M) -> L {
     L::select(ok, k * (rest - atan2(twice_area, dot)), L::splat(0.0))
 }
 
-/// [`crate::solver::crease_forces`] on every lane, from the four node positions
+/// [`crate::math::f32x::crease_step`] on every lane, from the four node positions
 /// `[p1, p2, p3, p4]`, the two face normals, the stiffness, the target and the last θ.
 /// Returns the new θ, the forces on the four nodes and which lanes pushed (false: a guard
 /// skipped the crease; θ is then the old one if the crease itself collapsed).
@@ -538,7 +468,7 @@ pub fn crease_forces(
     (new_theta, f, ok)
 }
 
-/// [`crate::solver::bar_force`] on every lane: axial plus damping force on each bar's first
+/// [`crate::bar_force`] on every lane: axial plus damping force on each bar's first
 /// node from its two ends' positions and velocities.
 #[inline(always)]
 pub fn bar_force(pi: V, pj: V, vi: V, vj: V, rest: L, k: L, c: L) -> V {
@@ -546,4 +476,384 @@ pub fn bar_force(pi: V, pj: V, vi: V, vj: V, rest: L, k: L, c: L) -> V {
     let l = d.length();
     let axial = V::select(l.eq(L::splat(0.0)), V::ZERO, d * (k * (l - rest) / l));
     axial + (vj - vi) * c
+}
+
+/// How a chunk's lanes are loaded from the solver's arrays: [`Scalar`] loads on any CPU, or
+/// the AVX2 gather instructions ([`Avx2`]). Both load the same values.
+///
+/// # Safety
+/// Implementations may skip bounds checks: every index must be in bounds (the plan's indices
+/// are checked when it is built), and [`Avx2`] may only be used on a CPU with AVX2.
+pub unsafe trait Loads {
+    /// Lane `i` = `src[at[i]]` (x, y and z).
+    ///
+    /// # Safety
+    /// See the trait.
+    unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V;
+    /// Lane `i` = the vector whose x is `src[at[i]]`, y `src[at[i] + W]`, z `src[at[i] + 2W]`
+    /// (a block of [`V`]s seen as floats).
+    ///
+    /// # Safety
+    /// See the trait.
+    unsafe fn flat(src: &[f32], at: &[u32; W]) -> V;
+}
+
+/// Loads one lane at a time, bounds-checked.
+pub struct Scalar;
+
+unsafe impl Loads for Scalar {
+    #[inline(always)]
+    unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
+        let (mut x, mut y, mut z) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
+        for i in 0..W {
+            let p = src[at[i] as usize];
+            x[i] = p.x;
+            y[i] = p.y;
+            z[i] = p.z;
+        }
+        V {
+            x: L(x),
+            y: L(y),
+            z: L(z),
+        }
+    }
+    #[inline(always)]
+    unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
+        let (mut x, mut y, mut z) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
+        for i in 0..W {
+            let o = at[i] as usize;
+            x[i] = src[o];
+            y[i] = src[o + W];
+            z[i] = src[o + 2 * W];
+        }
+        V {
+            x: L(x),
+            y: L(y),
+            z: L(z),
+        }
+    }
+}
+
+/// Loads with AVX2's `vgatherdps`, eight lanes per instruction (faster than eight loads and
+/// inserts, which all queue on one shuffle port).
+#[cfg(target_arch = "x86_64")]
+pub struct Avx2;
+
+#[cfg(target_arch = "x86_64")]
+const _: () = assert!(W == 8, "the AVX2 loads are written for eight lanes");
+
+#[cfg(target_arch = "x86_64")]
+unsafe impl Loads for Avx2 {
+    #[inline(always)]
+    unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
+        let i = _mm256_loadu_si256(at.as_ptr().cast());
+        let i3 = _mm256_add_epi32(_mm256_add_epi32(i, i), i);
+        let base = src.as_ptr().cast::<f32>();
+        V {
+            x: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base, i3)),
+            y: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(1), i3)),
+            z: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(2), i3)),
+        }
+    }
+    #[inline(always)]
+    unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) + 2 * W < src.len()));
+        let i = _mm256_loadu_si256(at.as_ptr().cast());
+        let base = src.as_ptr();
+        V {
+            x: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base, i)),
+            y: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(W), i)),
+            z: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(2 * W), i)),
+        }
+    }
+}
+
+impl L {
+    /// Flips the sign of the lanes whose `bits` have the sign bit set (`x` → `−x`, exact).
+    #[inline(always)]
+    pub fn flip_sign(self, bits: &[u32; W]) -> L {
+        let mut r = [0.0f32; W];
+        for i in 0..W {
+            r[i] = f32::from_bits(self.0[i].to_bits() ^ (bits[i] & 0x8000_0000));
+        }
+        L(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{atan2_f32, f32x};
+    use crate::{CREASE_GUARD, FACE_GUARD};
+
+    /// A small deterministic generator (xorshift), so failures reproduce.
+    struct Rng(u64);
+    impl Rng {
+        fn u(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn f(&mut self) -> f32 {
+            2.0 * self.u() - 1.0
+        }
+        fn v(&mut self) -> Vec3 {
+            Vec3::new(self.f(), self.f(), self.f())
+        }
+    }
+
+    fn lanes3(v: [Vec3; W]) -> V {
+        V {
+            x: L(v.map(|p| p.x)),
+            y: L(v.map(|p| p.y)),
+            z: L(v.map(|p| p.z)),
+        }
+    }
+
+    fn same(a: Vec3, b: Vec3) -> bool {
+        a.to_array()
+            .iter()
+            .zip(b.to_array())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    /// Eight kinds of triangle per chunk: random, tiny, collinear (zero area), two coincident
+    /// corners, a side just under and just over the guard, needle, and scaled huge.
+    fn triangle(r: &mut Rng, kind: usize) -> [Vec3; 3] {
+        let (a, b, c) = (r.v(), r.v(), r.v());
+        match kind {
+            0 => [a, b, c],
+            1 => [a, a + (b - a) * 1e-3, a + (c - a) * 1e-3],
+            2 => [a, b, a + (b - a) * 0.25],
+            3 => [a, a, c],
+            4 => [a, a + Vec3::X * FACE_GUARD * 0.5, c],
+            5 => [a, a + Vec3::X * FACE_GUARD * 2.0, c],
+            6 => [a, b, b + (c - b) * 1e-6],
+            _ => [a * 1e3, b * 1e3, c * 1e3],
+        }
+    }
+
+    /// Every lane is bit for bit the scalar function: the tolerance is zero because the lanes
+    /// do the same IEEE operations in the same order.
+    #[test]
+    fn face_lanes_are_the_scalar_face_function() {
+        let mut r = Rng(0x5eed);
+        for round in 0..500 {
+            let tris: [[Vec3; 3]; W] = std::array::from_fn(|l| triangle(&mut r, (l + round) % 8));
+            let rest: [[f32; 3]; W] = std::array::from_fn(|_| [r.u() * 3.0, r.u(), r.u()]);
+            let k = 0.2 + r.u();
+            let (n, f) = face_angle_forces(
+                lanes3(tris.map(|t| t[0])),
+                lanes3(tris.map(|t| t[1])),
+                lanes3(tris.map(|t| t[2])),
+                [0, 1, 2].map(|j| L(rest.map(|r| r[j]))),
+                L::splat(k),
+                FACE_GUARD,
+            );
+            for l in 0..W {
+                let [a, b, c] = tris[l];
+                let (sn, sf) = f32x::face_angle_forces(a, b, c, rest[l], k, FACE_GUARD);
+                assert!(
+                    same(n.lane(l), sn),
+                    "normal, lane {l}: {:?} {sn:?}",
+                    n.lane(l)
+                );
+                for j in 0..3 {
+                    assert!(
+                        same(f[j].lane(l), sf[j]),
+                        "force {j}, lane {l}, round {round}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Creases of every kind: random folds from −179° to 179° (θ unwrapping across ±π
+    /// included), a collapsed crease, a wing on the crease line, and a tiny crease.
+    #[test]
+    fn crease_lanes_are_the_scalar_crease_step() {
+        let mut r = Rng(0xc0ffee);
+        for round in 0..500 {
+            let mut cases = [[Vec3::ZERO; 4]; W];
+            let mut normals = [(Vec3::ZERO, Vec3::ZERO); W];
+            let mut theta = [0.0f32; W];
+            for l in 0..W {
+                let fold = r.f() * 3.12;
+                let (p3, p4) = (r.v(), r.v());
+                let up = (p4 - p3).any_orthonormal_vector();
+                let side = (p4 - p3).normalize().cross(up);
+                let wing =
+                    |s: f32, a: f32| p3 + (p4 - p3) * s + (up * a.cos() + side * a.sin()) * 0.5;
+                let mut p = [
+                    wing(0.3, fold / 2.0),
+                    wing(0.6, std::f32::consts::PI - fold / 2.0),
+                    p3,
+                    p4,
+                ];
+                match (l + round) % 8 {
+                    5 => p[3] = p[2],
+                    6 => p[0] = p[2] + (p[3] - p[2]) * 0.5,
+                    7 => p[3] = p[2] + (p[3] - p[2]) * 1e-7,
+                    _ => {}
+                }
+                cases[l] = p;
+                normals[l] = (
+                    f32x::face_normal(p[2], p[3], p[0]),
+                    f32x::face_normal(p[3], p[2], p[1]),
+                );
+                // The last θ near the new one, or a turn away (the unwrap must add 2π).
+                theta[l] = fold
+                    + if round % 3 == 0 {
+                        6.2 * r.f().signum()
+                    } else {
+                        0.1 * r.f()
+                    };
+            }
+            let (k, target) = (0.7 + r.u(), r.f() * 3.0);
+            let (new_theta, f, ok) = crease_forces(
+                [0, 1, 2, 3].map(|j| lanes3(cases.map(|c| c[j]))),
+                lanes3(normals.map(|n| n.0)),
+                lanes3(normals.map(|n| n.1)),
+                L::splat(k),
+                L::splat(target),
+                L(theta),
+                CREASE_GUARD,
+            );
+            for l in 0..W {
+                let mut th = theta[l];
+                let s = f32x::crease_step(
+                    cases[l],
+                    normals[l].0,
+                    normals[l].1,
+                    k,
+                    target,
+                    &mut th,
+                    CREASE_GUARD,
+                );
+                assert_eq!(
+                    new_theta.0[l].to_bits(),
+                    th.to_bits(),
+                    "θ, lane {l}, round {round}"
+                );
+                assert_eq!(ok.0[l] != 0, s.is_some(), "guard, lane {l}, round {round}");
+                let s = s.unwrap_or([Vec3::ZERO; 4]);
+                for j in 0..4 {
+                    assert!(
+                        same(f[j].lane(l), s[j]),
+                        "force {j}, lane {l}, round {round}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bar_lanes_are_the_scalar_bar_force() {
+        let mut r = Rng(42);
+        for round in 0..500 {
+            let ends: [[Vec3; 4]; W] = std::array::from_fn(|l| {
+                let p = r.v();
+                let q = if (l + round) % 8 == 7 { p } else { r.v() };
+                [p, q, r.v(), r.v()]
+            });
+            let (rest, k, c) = (r.u() + 0.1, 10.0 + r.u(), r.u());
+            let f = bar_force(
+                lanes3(ends.map(|e| e[0])),
+                lanes3(ends.map(|e| e[1])),
+                lanes3(ends.map(|e| e[2])),
+                lanes3(ends.map(|e| e[3])),
+                L::splat(rest),
+                L::splat(k),
+                L::splat(c),
+            );
+            for (l, [p, q, v, w]) in ends.into_iter().enumerate() {
+                let s = f32x::axial_force(p, q, rest, k) + f32x::damping_force(v, w, c);
+                assert!(same(f.lane(l), s), "lane {l}, round {round}");
+            }
+        }
+    }
+
+    #[test]
+    fn atan2_lanes_are_the_scalar_atan2() {
+        let mut r = Rng(9);
+        let special = [
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            1e-30,
+            -1e-30,
+            1e30,
+            f32::MIN_POSITIVE,
+        ];
+        for round in 0..2000 {
+            let (y, x): ([f32; W], [f32; W]) = if round < special.len() {
+                (special.map(|s| s * special[round].signum()), special)
+            } else {
+                let e = |r: &mut Rng| r.f() * 10f32.powf(r.f() * 6.0);
+                (
+                    std::array::from_fn(|_| e(&mut r)),
+                    std::array::from_fn(|_| e(&mut r)),
+                )
+            };
+            let a = atan2(L(y), L(x));
+            for l in 0..W {
+                assert_eq!(
+                    a.0[l].to_bits(),
+                    atan2_f32(y[l], x[l]).to_bits(),
+                    "atan2({}, {})",
+                    y[l],
+                    x[l]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_way_of_loading_loads_the_same() {
+        let mut r = Rng(3);
+        let pts: Vec<Vec3> = (0..100).map(|_| r.v()).collect();
+        let floats: Vec<f32> = (0..100 * BLOCK_FLOATS).map(|_| r.f()).collect();
+        for _ in 0..100 {
+            let at: [u32; W] = std::array::from_fn(|_| (r.u() * 99.0) as u32);
+            let flat_at = at.map(|i| i * 3 * W as u32 + i % W as u32);
+            // SAFETY: every index is in bounds.
+            let (v, f) = unsafe { (Scalar::vec3s(&pts, &at), Scalar::flat(&floats, &flat_at)) };
+            for l in 0..W {
+                assert_eq!(v.lane(l), pts[at[l] as usize]);
+                let o = flat_at[l] as usize;
+                assert_eq!(
+                    f.lane(l),
+                    Vec3::new(floats[o], floats[o + W], floats[o + 2 * W])
+                );
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2; every index is in bounds.
+                let (va, fa) = unsafe { (Avx2::vec3s(&pts, &at), Avx2::flat(&floats, &flat_at)) };
+                assert_eq!(va, v);
+                assert_eq!(fa, f);
+            }
+        }
+    }
+
+    const BLOCK_FLOATS: usize = 3 * W;
+
+    #[test]
+    fn sign_flips_only_where_asked() {
+        let x = L(std::array::from_fn(|i| i as f32 - 3.5));
+        let bits: [u32; W] = std::array::from_fn(|i| if i % 3 == 0 { 0x8000_0005 } else { 7 });
+        let y = x.flip_sign(&bits);
+        for i in 0..W {
+            assert_eq!(y.0[i], if i % 3 == 0 { -x.0[i] } else { x.0[i] });
+        }
+        // −0.0 is the identity of addition, the padding of the gather rows relies on it.
+        for v in [0.0f32, -0.0, 1.5, -2.25, f32::MIN_POSITIVE] {
+            assert_eq!((v + -0.0).to_bits(), v.to_bits());
+        }
+    }
 }

@@ -117,6 +117,29 @@ macro_rules! math_impl {
                 ]
             }
 
+            /// One crease's step from its nodes `[p1, p2, p3, p4]` and its faces' unit
+            /// normals: updates the unwrapped θ and returns `k (target − θ) ∂θ/∂p` on the four
+            /// nodes, or `None` when a guard skips it (θ is then left as it was if the crease
+            /// itself is shorter than `guard`; it still follows the faces if only a lever arm
+            /// is too short to push on).
+            #[inline]
+            pub fn crease_step(
+                p: [V; 4],
+                n1: V,
+                n2: V,
+                k: $f,
+                target: $f,
+                theta: &mut $f,
+                guard: $f,
+            ) -> Option<[V; 4]> {
+                let [p1, p2, p3, p4] = p;
+                let axis = crease_axis(p3, p4, guard)?;
+                *theta = unwrap(fold_angle(n1, n2, axis.0), *theta);
+                let g = fold_angle_gradient(n1, n2, lever_arms(p1, p2, p3, axis, guard)?);
+                let mag = k * (target - *theta);
+                Some(g.map(|x| x * mag))
+            }
+
             /// The interior angle at `a` of triangle (a, b, c).
             #[inline]
             pub fn corner_angle(a: V, b: V, c: V) -> $f {

@@ -14,7 +14,7 @@
 //! Each node still sums its forces in [`Model::gather`]'s order, only read from where this
 //! layout put them, so the step's results are the same bits as in mesh order.
 
-use crate::lanes::{V, W};
+use crate::lanes::{L, V, W};
 use crate::model::Model;
 use crate::solver::Coefficients;
 
@@ -26,55 +26,63 @@ pub fn chunks(n: usize) -> usize {
     n.div_ceil(W)
 }
 
-/// The order, the per-element data in that order, and the gather list into the blocks.
+/// The order, the per-element data in that order (per chunk of [`W`], lane-major), and the
+/// nodes' gather lists into the blocks.
 #[derive(Clone, Debug, Default)]
 pub struct Plan {
-    /// Node indices of each face, internal order.
-    pub faces: Vec<[u32; 3]>,
-    /// Rest angles, internal order.
-    pub face_rest: Vec<[f32; 3]>,
+    /// Faces, bars and creases.
+    pub counts: [usize; 3],
+    /// Node indices of each chunk's faces, corner-major (tail lanes repeat the last face).
+    pub face_nodes: Vec<[[u32; W]; 3]>,
+    /// Rest angles of each chunk's faces.
+    pub face_rest: Vec<[L; 3]>,
     /// Smallest node of each face (sorted).
     pub face_key: Vec<u32>,
     /// Internal bar k is model bar `bar_of[k]`.
     pub bar_of: Vec<u32>,
-    /// End nodes, internal order.
-    pub bars: Vec<[u32; 2]>,
-    /// Rest lengths, internal order.
-    pub bar_rest: Vec<f32>,
+    /// End nodes of each chunk's bars.
+    pub bar_nodes: Vec<[[u32; W]; 2]>,
+    /// Rest lengths of each chunk's bars.
+    pub bar_rest: Vec<L>,
     /// Smallest node of each bar (sorted).
     pub bar_key: Vec<u32>,
     /// Internal crease k is model crease `crease_of[k]`.
     pub crease_of: Vec<u32>,
-    /// `[p1, p2, p3, p4]`, internal order.
-    pub creases: Vec<[u32; 4]>,
-    /// Float offsets of the x of each crease's two face normals in the normal blocks.
-    pub crease_normals: Vec<[u32; 2]>,
+    /// `[p1, p2, p3, p4]` of each chunk's creases.
+    pub crease_nodes: Vec<[[u32; W]; 4]>,
+    /// Float offsets of the x of each chunk's creases' two face normals in the normal blocks.
+    pub crease_normals: Vec<[[u32; W]; 2]>,
     /// Smallest node of each crease (sorted).
     pub crease_key: Vec<u32>,
-    /// Per node, where its gather list starts in `gather` (one more entry than nodes).
-    pub gather_offsets: Vec<u32>,
-    /// Float offset of the x of each gathered force in the force blocks, with
-    /// [`Model::NEGATE`] as in [`Model::gather`].
-    pub gather: Vec<u32>,
+    /// Per chunk of [`W`] nodes, where its gather rows start in `gather` and how many there
+    /// are (the longest list of its nodes).
+    pub gather_rows: Vec<(u32, u32)>,
+    /// Gather rows: lane i of row j of a node chunk is the float offset of the x of the j-th
+    /// force node i gathers, with [`Model::NEGATE`] as in [`Model::gather`]; lists shorter
+    /// than the row count are padded with [`Plan::pad`], a block of −0.0 (adding −0.0 changes
+    /// no sum, so the sums are exactly those of the lists in order).
+    pub gather: Vec<[u32; W]>,
     /// First block of the creases' forces (the faces' come first, three blocks per chunk).
     pub crease_block: usize,
     /// First block of the bars' forces (after four blocks per crease chunk).
     pub bar_block: usize,
-    /// Number of force blocks.
+    /// The −0.0 block that pads the gather rows (the last block).
+    pub pad: usize,
+    /// Number of force blocks, the pad included.
     pub blocks: usize,
 }
 
-/// Per-element coefficients in the plan's order.
+/// Per-element coefficients in the plan's order, per chunk.
 #[derive(Clone, Debug, Default)]
 pub struct PlanCoefficients {
     /// Bar stiffness.
-    pub bar_k: Vec<f32>,
+    pub bar_k: Vec<L>,
     /// Bar damping.
-    pub bar_c: Vec<f32>,
+    pub bar_c: Vec<L>,
     /// Crease stiffness.
-    pub crease_k: Vec<f32>,
+    pub crease_k: Vec<L>,
     /// Crease target.
-    pub crease_target: Vec<f32>,
+    pub crease_target: Vec<L>,
 }
 
 /// Sorts `0..n` by `key`, ties in model order; returns the order and the sorted keys.
@@ -98,6 +106,30 @@ fn offset(block: usize, k: usize) -> u32 {
     (block * BLOCK + k % W) as u32
 }
 
+/// Per chunk of `order` (tail lanes repeating the last element), `f` of each lane's model
+/// element.
+fn per_chunk<T: Copy + Default, const K: usize>(
+    order: &[u32],
+    f: impl Fn(usize) -> [T; K],
+) -> Vec<[[T; W]; K]> {
+    (0..chunks(order.len()))
+        .map(|q| {
+            let mut c = [[T::default(); W]; K];
+            for l in 0..W {
+                let e = order[(q * W + l).min(order.len() - 1)] as usize;
+                for (j, v) in f(e).into_iter().enumerate() {
+                    c[j][l] = v;
+                }
+            }
+            c
+        })
+        .collect()
+}
+
+fn lanes_of(v: Vec<[[f32; W]; 1]>) -> Vec<L> {
+    v.into_iter().map(|[x]| L(x)).collect()
+}
+
 impl Plan {
     /// The plan of `m`.
     pub fn new(m: &Model) -> Plan {
@@ -109,7 +141,7 @@ impl Plan {
             (inverse(&face_of), inverse(&bar_of), inverse(&crease_of));
         let crease_block = 3 * chunks(m.faces.len());
         let bar_block = crease_block + 4 * chunks(m.creases.len());
-        let blocks = bar_block + chunks(m.bars.len());
+        let pad = bar_block + chunks(m.bars.len());
         let normal_at = |f: u32| {
             let k = face_at[f as usize] as usize;
             offset(k / W, k)
@@ -129,41 +161,58 @@ impl Plan {
                 offset(bar_block + k / W, k)
             }
         };
-        let gather = m
-            .gather
-            .items
-            .iter()
-            .map(|&item| slot((item & !Model::NEGATE) as usize) | (item & Model::NEGATE))
-            .collect();
+        let nodes = m.nodes();
+        let mut gather_rows = Vec::with_capacity(chunks(nodes));
+        let mut gather = Vec::new();
+        for q in 0..chunks(nodes) {
+            let list = |l: usize| {
+                let i = q * W + l;
+                if i < nodes {
+                    m.gather.of(i)
+                } else {
+                    &[]
+                }
+            };
+            let depth = (0..W).map(|l| list(l).len()).max().unwrap_or(0);
+            gather_rows.push((gather.len() as u32, depth as u32));
+            for j in 0..depth {
+                let mut row = [offset(pad, 0); W];
+                for (l, r) in row.iter_mut().enumerate() {
+                    if let Some(&item) = list(l).get(j) {
+                        *r = slot((item & !Model::NEGATE) as usize) | (item & Model::NEGATE);
+                    }
+                }
+                gather.push(row);
+            }
+        }
         Plan {
-            faces: face_of.iter().map(|&f| m.faces[f as usize]).collect(),
-            face_rest: face_of
-                .iter()
-                .map(|&f| m.face_rest_angles[f as usize])
+            counts: [m.faces.len(), m.bars.len(), m.creases.len()],
+            face_nodes: per_chunk(&face_of, |f| m.faces[f]),
+            face_rest: per_chunk(&face_of, |f| m.face_rest_angles[f])
+                .into_iter()
+                .map(|c| c.map(L))
                 .collect(),
             face_key,
-            bars: bar_of.iter().map(|&b| m.bars[b as usize]).collect(),
-            bar_rest: bar_of.iter().map(|&b| m.bar_rest[b as usize]).collect(),
+            bar_nodes: per_chunk(&bar_of, |b| m.bars[b]),
+            bar_rest: lanes_of(per_chunk(&bar_of, |b| [m.bar_rest[b]])),
             bar_of,
             bar_key,
-            creases: crease_of.iter().map(|&c| m.creases[c as usize]).collect(),
-            crease_normals: crease_of
-                .iter()
-                .map(|&c| m.crease_faces[c as usize].map(normal_at))
-                .collect(),
+            crease_nodes: per_chunk(&crease_of, |c| m.creases[c]),
+            crease_normals: per_chunk(&crease_of, |c| m.crease_faces[c].map(normal_at)),
             crease_of,
             crease_key,
-            gather_offsets: m.gather.offsets.clone(),
+            gather_rows,
             gather,
             crease_block,
             bar_block,
-            blocks,
+            pad,
+            blocks: pad + 1,
         }
     }
 
     /// The coefficients `c` (model order) in this plan's order.
     pub fn coefficients(&self, c: &Coefficients) -> PlanCoefficients {
-        let pick = |v: &[f32], order: &[u32]| order.iter().map(|&i| v[i as usize]).collect();
+        let pick = |v: &[f32], order: &[u32]| lanes_of(per_chunk(order, |i| [v[i]]));
         PlanCoefficients {
             bar_k: pick(&c.bar_k, &self.bar_of),
             bar_c: pick(&c.bar_c, &self.bar_of),
@@ -172,21 +221,25 @@ impl Plan {
         }
     }
 
-    /// Node `i`'s gather list.
-    #[inline(always)]
-    pub fn gather_of(&self, i: usize) -> &[u32] {
-        &self.gather[self.gather_offsets[i] as usize..self.gather_offsets[i + 1] as usize]
-    }
-
     /// Blocks for the normals.
     pub fn normal_blocks(&self) -> usize {
-        chunks(self.faces.len())
+        chunks(self.counts[0])
     }
 
-    /// An empty block array of `n` blocks.
-    pub fn zero_blocks(n: usize) -> Vec<V> {
-        vec![V::ZERO; n]
+    /// The force blocks, zero but for the −0.0 pad.
+    pub fn force_blocks(&self) -> Vec<V> {
+        let mut b = vec![V::ZERO; self.blocks];
+        let z = L::splat(-0.0);
+        b[self.pad] = V { x: z, y: z, z };
+        b
     }
+}
+
+/// Thread `t` of `threads`'s nodes: whole chunks of [`W`] (the last thread's may end short).
+pub fn node_range(nodes: usize, t: usize, threads: usize) -> std::ops::Range<usize> {
+    let c = chunks(nodes);
+    let at = |t: usize| (c * t / threads * W).min(nodes);
+    at(t)..at(t + 1)
 }
 
 /// Thread `t` of `threads`'s elements (sorted by smallest node, `keys`) for its nodes

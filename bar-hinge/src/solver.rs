@@ -1,10 +1,12 @@
 //! The CPU reference solver: the paper's explicit step, gather-only, multi-threaded over
 //! elements and nodes with rayon where the model is large enough to pay for it.
 
-use crate::lanes::{self, L, V, W};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::Avx2;
+use crate::lanes::{self, Loads, Scalar, L, V, W};
 use crate::math::f32x;
-use crate::plan::{chunks, element_range, Plan, PlanCoefficients, BLOCK};
 use crate::model::{CreaseKind, Model};
+use crate::plan::{chunks, element_range, node_range, Plan, PlanCoefficients, BLOCK};
 use crate::Params;
 use glam::Vec3;
 
@@ -224,6 +226,7 @@ pub struct CpuSolver {
     normals: Vec<V>,
     forces: Vec<V>,
     theta: Vec<f32>,
+    portable: bool,
     skipped_creases: u64,
 }
 
@@ -287,11 +290,6 @@ impl SpinBarrier {
     }
 }
 
-/// Thread `t` of `n`'s share of `0..len`.
-fn share(len: usize, t: usize, n: usize) -> std::ops::Range<usize> {
-    len * t / n..len * (t + 1) / n
-}
-
 /// One call of [`CpuSolver::steps_on`]: what every thread reads and writes.
 struct StepJob<'a> {
     plan: &'a Plan,
@@ -308,17 +306,7 @@ struct StepJob<'a> {
     skipped: std::sync::atomic::AtomicU64,
     threads: usize,
     n: u64,
-}
-
-/// The lane indices of the chunk at `start` of elements `0..len`: lanes past the end repeat
-/// the last element (computed, stored in the block's unused lanes, never gathered).
-#[inline(always)]
-fn chunk(start: usize, len: usize) -> [usize; W] {
-    let mut idx = [0usize; W];
-    for (l, x) in idx.iter_mut().enumerate() {
-        *x = (start + l).min(len - 1);
-    }
-    idx
+    portable: bool,
 }
 
 /// `blocks` as the flat floats they are (see [`BLOCK`]).
@@ -333,27 +321,36 @@ impl StepJob<'_> {
     /// arithmetic is the same IEEE operations on every path, so the results are too).
     fn run(&self, t: usize) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if !self.portable && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
             unsafe { self.run_avx2(t) };
             return;
         }
-        self.run_lanes(t);
+        // SAFETY: scalar loads are bounds-checked.
+        unsafe { self.run_lanes::<Scalar>(t) };
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn run_avx2(&self, t: usize) {
-        self.run_lanes(t);
+        // SAFETY: the CPU has AVX2 (the caller checked); the plan's indices are in bounds.
+        unsafe { self.run_lanes::<Avx2>(t) };
     }
 
+    /// # Safety
+    /// `G` may be used on this CPU.
     #[inline(always)]
-    fn run_lanes(&self, t: usize) {
+    unsafe fn run_lanes<G: Loads>(&self, t: usize) {
         let (pl, threads) = (self.plan, self.threads);
-        let nodes = share(self.fixed.len(), t, threads);
+        let nodes = node_range(self.fixed.len(), t, threads);
         let fr = element_range(&pl.face_key, nodes.clone(), t, threads);
         let cr = element_range(&pl.crease_key, nodes.clone(), t, threads);
         let br = element_range(&pl.bar_key, nodes.clone(), t, threads);
+        let (fr, cr, br) = (
+            fr.start / W..chunks(fr.end),
+            cr.start / W..chunks(cr.end),
+            br.start / W..chunks(br.end),
+        );
         let mut skip = 0u64;
         for _ in 0..self.n {
             // Pass 1: faces (normals, face-angle forces) and bars; reads pos and vel.
@@ -361,39 +358,30 @@ impl StepJob<'_> {
             // each thread writes only the blocks of its own chunks and its own nodes.
             unsafe {
                 let (p, v) = (self.pos.all(), self.vel.all());
-                let (q0, q1) = (fr.start / W, chunks(fr.end));
-                let out_n = self.normals.part(q0..q1);
-                let out_f = self.forces.part(3 * q0..3 * q1);
-                faces_pass(pl, self.face_k, p, fr.clone(), out_n, out_f);
-                let (q0, q1) = (br.start / W, chunks(br.end));
-                let out_b = self.forces.part(pl.bar_block + q0..pl.bar_block + q1);
-                bars_pass(pl, self.pc, p, v, br.clone(), out_b);
+                let out_n = self.normals.part(fr.clone());
+                let out_f = self.forces.part(3 * fr.start..3 * fr.end);
+                faces_pass::<G>(pl, self.face_k, p, fr.clone(), out_n, out_f);
+                let out_b = self
+                    .forces
+                    .part(pl.bar_block + br.start..pl.bar_block + br.end);
+                bars_pass::<G>(pl, self.pc, p, v, br.clone(), out_b);
             }
             self.barrier.wait();
             // Pass 2: creases; reads pos and normals.
             unsafe {
                 let (p, nrm) = (self.pos.all(), flat(self.normals.all()));
-                let (q0, q1) = (cr.start / W, chunks(cr.end));
-                let th = self.theta.part(q0 * W..q1 * W);
+                let th = self.theta.part(cr.start * W..cr.end * W);
                 let out = self
                     .forces
-                    .part(pl.crease_block + 4 * q0..pl.crease_block + 4 * q1);
-                skip += creases_pass(pl, self.pc, p, nrm, cr.clone(), th, out);
+                    .part(pl.crease_block + 4 * cr.start..pl.crease_block + 4 * cr.end);
+                skip += creases_pass::<G>(pl, self.pc, p, nrm, cr.clone(), th, out);
             }
             self.barrier.wait();
             // Pass 3: nodes gather and integrate their own range; reads the forces.
             unsafe {
                 let f = flat(self.forces.all());
                 let (p, v) = (self.pos.part(nodes.clone()), self.vel.part(nodes.clone()));
-                for (k, i) in nodes.clone().enumerate() {
-                    if self.fixed[i] {
-                        v[k] = Vec3::ZERO;
-                        continue;
-                    }
-                    let force = gather_force(pl.gather_of(i), f);
-                    v[k] += force * self.dt;
-                    p[k] += v[k] * self.dt;
-                }
+                nodes_pass::<G>(pl, f, self.fixed, self.dt, nodes.clone(), p, v);
             }
             self.barrier.wait();
         }
@@ -402,26 +390,58 @@ impl StepJob<'_> {
     }
 }
 
-/// The sum of the forces at `items` (float offsets of their x in `f`, [`Model::NEGATE`] to
-/// subtract), in list order.
+/// Nodes `nodes` (from a multiple of [`W`]): each sums its forces (gather rows, in list order)
+/// and integrates, `v += F Δt`, `p += v Δt`; fixed nodes get `v = 0`. `p` and `v` are the
+/// range's own.
+///
+/// # Safety
+/// `G` may be used on this CPU.
 #[inline(always)]
-fn gather_force(items: &[u32], f: &[f32]) -> Vec3 {
-    let mut sum = Vec3::ZERO;
-    for &item in items {
-        let o = (item & !Model::NEGATE) as usize;
-        // f − v as f + (−v), the sign flipped without a branch (the same IEEE result; the
-        // flag is data-dependent and would mispredict).
-        let sign = item & Model::NEGATE;
-        let flip = |x: f32| f32::from_bits(x.to_bits() ^ sign);
-        sum += Vec3::new(flip(f[o]), flip(f[o + W]), flip(f[o + 2 * W]));
+unsafe fn nodes_pass<G: Loads>(
+    pl: &Plan,
+    f: &[f32],
+    fixed: &[bool],
+    dt: f32,
+    nodes: std::ops::Range<usize>,
+    p: &mut [Vec3],
+    v: &mut [Vec3],
+) {
+    for start in nodes.clone().step_by(W) {
+        let (row0, depth) = pl.gather_rows[start / W];
+        let mut sum = V::ZERO;
+        for row in &pl.gather[row0 as usize..(row0 + depth) as usize] {
+            let mut at = [0u32; W];
+            for l in 0..W {
+                at[l] = row[l] & !Model::NEGATE;
+            }
+            // SAFETY: the plan's offsets are in bounds; `G` is usable (the caller's promise).
+            let g = unsafe { G::flat(f, &at) };
+            sum = sum
+                + V {
+                    x: g.x.flip_sign(row),
+                    y: g.y.flip_sign(row),
+                    z: g.z.flip_sign(row),
+                };
+        }
+        for l in 0..(nodes.end - start).min(W) {
+            let (i, k) = (start + l, start + l - nodes.start);
+            if fixed[i] {
+                v[k] = Vec3::ZERO;
+                continue;
+            }
+            v[k] += sum.lane(l) * dt;
+            p[k] += v[k] * dt;
+        }
     }
-    sum
 }
 
-/// Faces `fr` (whole chunks from a multiple of [`W`]): normals into `out_n`, face-angle forces
-/// into `out_f` (three blocks per chunk).
+/// Face chunks `fr`: normals into `out_n` (a block per chunk), face-angle forces into `out_f`
+/// (three blocks per chunk).
+///
+/// # Safety
+/// `G` may be used on this CPU.
 #[inline(always)]
-fn faces_pass(
+unsafe fn faces_pass<G: Loads>(
     pl: &Plan,
     face_k: f32,
     p: &[Vec3],
@@ -430,31 +450,30 @@ fn faces_pass(
     out_f: &mut [V],
 ) {
     let k = L::splat(face_k);
-    let len = pl.faces.len();
-    for (q, start) in fr.step_by(W).enumerate() {
-        let idx = chunk(start, len);
-        let (n, f) = lanes::face_angle_forces(
-            V::gather_of(p, &pl.faces, &idx, 0),
-            V::gather_of(p, &pl.faces, &idx, 1),
-            V::gather_of(p, &pl.faces, &idx, 2),
-            [
-                L::gather_of(&pl.face_rest, &idx, 0),
-                L::gather_of(&pl.face_rest, &idx, 1),
-                L::gather_of(&pl.face_rest, &idx, 2),
-            ],
-            k,
-            FACE_GUARD,
-        );
-        out_n[q] = n;
-        out_f[3 * q] = f[0];
-        out_f[3 * q + 1] = f[1];
-        out_f[3 * q + 2] = f[2];
+    for (o, q) in fr.enumerate() {
+        let at = &pl.face_nodes[q];
+        // SAFETY: node indices are in bounds; `G` is usable.
+        let (a, b, c) = unsafe {
+            (
+                G::vec3s(p, &at[0]),
+                G::vec3s(p, &at[1]),
+                G::vec3s(p, &at[2]),
+            )
+        };
+        let (n, f) = lanes::face_angle_forces(a, b, c, pl.face_rest[q], k, FACE_GUARD);
+        out_n[o] = n;
+        out_f[3 * o] = f[0];
+        out_f[3 * o + 1] = f[1];
+        out_f[3 * o + 2] = f[2];
     }
 }
 
-/// Bars `br`: the force on each bar's first node, one block per chunk.
+/// Bar chunks `br`: the force on each bar's first node, one block per chunk.
+///
+/// # Safety
+/// `G` may be used on this CPU.
 #[inline(always)]
-fn bars_pass(
+unsafe fn bars_pass<G: Loads>(
     pl: &Plan,
     pc: &PlanCoefficients,
     p: &[Vec3],
@@ -462,26 +481,28 @@ fn bars_pass(
     br: std::ops::Range<usize>,
     out: &mut [V],
 ) {
-    let len = pl.bars.len();
-    for (q, start) in br.step_by(W).enumerate() {
-        let idx = chunk(start, len);
-        out[q] = lanes::bar_force(
-            V::gather_of(p, &pl.bars, &idx, 0),
-            V::gather_of(p, &pl.bars, &idx, 1),
-            V::gather_of(v, &pl.bars, &idx, 0),
-            V::gather_of(v, &pl.bars, &idx, 1),
-            L::gather(&pl.bar_rest, &idx),
-            L::gather(&pc.bar_k, &idx),
-            L::gather(&pc.bar_c, &idx),
-        );
+    for (o, q) in br.enumerate() {
+        let [i, j] = &pl.bar_nodes[q];
+        // SAFETY: node indices are in bounds; `G` is usable.
+        let (pi, pj, vi, vj) = unsafe {
+            (
+                G::vec3s(p, i),
+                G::vec3s(p, j),
+                G::vec3s(v, i),
+                G::vec3s(v, j),
+            )
+        };
+        out[o] = lanes::bar_force(pi, pj, vi, vj, pl.bar_rest[q], pc.bar_k[q], pc.bar_c[q]);
     }
 }
 
-/// Creases `cr`: θ (internal order, padded to whole chunks) updated in `th`, the forces on
-/// their four nodes into `out` (four blocks per chunk). Returns how many were skipped by a
-/// guard.
+/// Crease chunks `cr`: θ (plan order, whole chunks) updated in `th`, the forces on their four
+/// nodes into `out` (four blocks per chunk). Returns how many were skipped by a guard.
+///
+/// # Safety
+/// `G` may be used on this CPU.
 #[inline(always)]
-fn creases_pass(
+unsafe fn creases_pass<G: Loads>(
     pl: &Plan,
     pc: &PlanCoefficients,
     p: &[Vec3],
@@ -490,31 +511,40 @@ fn creases_pass(
     th: &mut [f32],
     out: &mut [V],
 ) -> u64 {
-    let len = pl.creases.len();
+    let len = pl.counts[2];
     let mut skipped = 0;
-    for (q, start) in cr.step_by(W).enumerate() {
-        let idx = chunk(start, len);
+    for (o, q) in cr.enumerate() {
+        let at = &pl.crease_nodes[q];
+        let nr = &pl.crease_normals[q];
+        // SAFETY: node and normal offsets are in bounds; `G` is usable.
+        let (nodes, n1, n2) = unsafe {
+            (
+                [
+                    G::vec3s(p, &at[0]),
+                    G::vec3s(p, &at[1]),
+                    G::vec3s(p, &at[2]),
+                    G::vec3s(p, &at[3]),
+                ],
+                G::flat(normals, &nr[0]),
+                G::flat(normals, &nr[1]),
+            )
+        };
         let mut theta = L::splat(0.0);
-        theta.0.copy_from_slice(&th[q * W..q * W + W]);
+        theta.0.copy_from_slice(&th[o * W..o * W + W]);
         let (new_theta, f, ok) = lanes::crease_forces(
-            [
-                V::gather_of(p, &pl.creases, &idx, 0),
-                V::gather_of(p, &pl.creases, &idx, 1),
-                V::gather_of(p, &pl.creases, &idx, 2),
-                V::gather_of(p, &pl.creases, &idx, 3),
-            ],
-            V::gather_flat(normals, &pl.crease_normals, &idx, 0),
-            V::gather_flat(normals, &pl.crease_normals, &idx, 1),
-            L::gather(&pc.crease_k, &idx),
-            L::gather(&pc.crease_target, &idx),
+            nodes,
+            n1,
+            n2,
+            pc.crease_k[q],
+            pc.crease_target[q],
             theta,
             CREASE_GUARD,
         );
-        th[q * W..q * W + W].copy_from_slice(&new_theta.0);
+        th[o * W..o * W + W].copy_from_slice(&new_theta.0);
         for (j, fj) in f.into_iter().enumerate() {
-            out[4 * q + j] = fj;
+            out[4 * o + j] = fj;
         }
-        skipped += ok.count_false((len - start).min(W));
+        skipped += ok.count_false((len - q * W).min(W));
     }
     skipped
 }
@@ -535,10 +565,11 @@ impl CpuSolver {
         let plan = Plan::new(&model);
         Ok(CpuSolver {
             fixed: model.fixed.clone(),
-            normals: Plan::zero_blocks(plan.normal_blocks()),
-            forces: Plan::zero_blocks(plan.blocks),
+            normals: vec![V::ZERO; plan.normal_blocks()],
+            forces: plan.force_blocks(),
             theta: vec![0.0; chunks(model.creases.len()) * W],
             plan_coef: plan.coefficients(&coef),
+            portable: false,
             plan,
             model,
             params,
@@ -560,6 +591,14 @@ impl CpuSolver {
         {
             self.pool = pool;
         }
+        self
+    }
+
+    /// Steps with the portable lane code (scalar loads, the compiler's baseline vector unit)
+    /// even where the CPU has AVX2. Off by default. Both give the same bits; this is for
+    /// checking that, and for timing the two.
+    pub fn with_portable_kernels(mut self, portable: bool) -> Self {
+        self.portable = portable;
         self
     }
 
@@ -715,6 +754,7 @@ impl CpuSolver {
             skipped: std::sync::atomic::AtomicU64::new(0),
             threads,
             n,
+            portable: self.portable,
         };
         if threads <= 1 {
             job.run(0);
@@ -823,15 +863,16 @@ pub fn crease_forces(
     target: f32,
     theta: &mut f32,
 ) -> Option<[Vec3; 4]> {
-    let [p1, p2, p3, p4] = m.creases[i].map(|x| pos[x as usize]);
     let [f1, f2] = m.crease_faces[i];
-    let (n1, n2) = (normals[f1 as usize], normals[f2 as usize]);
-    let axis = f32x::crease_axis(p3, p4, CREASE_GUARD)?;
-    // θ follows the faces even when a lever arm is too short to push on.
-    *theta = f32x::unwrap(f32x::fold_angle(n1, n2, axis.0), *theta);
-    let g = f32x::fold_angle_gradient(n1, n2, f32x::lever_arms(p1, p2, p3, axis, CREASE_GUARD)?);
-    let mag = k * (target - *theta);
-    Some(g.map(|x| x * mag))
+    f32x::crease_step(
+        m.creases[i].map(|x| pos[x as usize]),
+        normals[f1 as usize],
+        normals[f2 as usize],
+        k,
+        target,
+        theta,
+        CREASE_GUARD,
+    )
 }
 
 /// Bar `b`'s axial plus damping force on its first node (the second takes the opposite).

@@ -29,6 +29,8 @@ fn main() {
                 }
             }
         }
-        println!("{nn} nodes: {foreign} of {all} gathered forces from the other thread ({total} slots)");
+        println!(
+            "{nn} nodes: {foreign} of {all} gathered forces from the other thread ({total} slots)"
+        );
     }
 }

@@ -1,0 +1,145 @@
+//! The solver's step (lane kernels, its own element order and force layout, threads, AVX2 or
+//! portable loads) against the plainest reading of the method: the scalar functions of this
+//! crate, one element at a time in mesh order, each node summing its forces in
+//! `Model::gather` order. They must agree bit for bit: the fast step reorders where results
+//! are stored, never the arithmetic.
+
+use bar_hinge::math::f32x;
+use bar_hinge::{
+    bar_force, crease_forces, node_force, Coefficients, CpuSolver, Model, ModelOptions, Params,
+    State, FACE_GUARD,
+};
+use crease_mesh::{build_mesh, MeshOptions};
+use fold_io::{read_fold, FoldReadOptions};
+use glam::Vec3;
+
+/// An n×n grid of squares: interior verticals valleys, horizontals mountains (not flat
+/// foldable: the step is pushed hard everywhere), quads split by the mesher into facet creases.
+fn grid(n: usize) -> Model {
+    let id = |i: usize, j: usize| i * (n + 1) + j;
+    let mut v = Vec::new();
+    for i in 0..=n {
+        for j in 0..=n {
+            v.push(format!("[{j}, {i}]"));
+        }
+    }
+    let (mut e, mut a) = (Vec::new(), Vec::new());
+    for i in 0..=n {
+        for j in 0..n {
+            e.push(format!("[{}, {}]", id(i, j), id(i, j + 1)));
+            a.push(if i == 0 || i == n { "\"B\"" } else { "\"M\"" });
+            e.push(format!("[{}, {}]", id(j, i), id(j + 1, i)));
+            a.push(if i == 0 || i == n { "\"B\"" } else { "\"V\"" });
+        }
+    }
+    let text = format!(
+        r#"{{"vertices_coords": [{}], "edges_vertices": [{}], "edges_assignment": [{}]}}"#,
+        v.join(","),
+        e.join(","),
+        a.join(",")
+    );
+    let cp = read_fold(&text, "grid.fold", &FoldReadOptions::DEFAULT).unwrap();
+    let mesh = build_mesh(&cp, &MeshOptions::for_fold(), "grid.fold").unwrap();
+    Model::new(&mesh, &ModelOptions::default()).unwrap()
+}
+
+/// `n` steps, element by element in mesh order.
+fn reference_steps(m: &Model, c: &Coefficients, fixed: &[bool], s: &mut State, n: u64) {
+    let (crease_base, bar_base, len) = m.element_layout();
+    let mut forces = vec![Vec3::ZERO; len];
+    let mut normals = vec![Vec3::ZERO; m.faces.len()];
+    for _ in 0..n {
+        for (f, idx) in m.faces.iter().enumerate() {
+            let [a, b, cc] = idx.map(|x| s.pos[x as usize]);
+            let (nf, ff) =
+                f32x::face_angle_forces(a, b, cc, m.face_rest_angles[f], c.face_k, FACE_GUARD);
+            normals[f] = nf;
+            forces[3 * f..3 * f + 3].copy_from_slice(&ff);
+        }
+        for b in 0..m.bars.len() {
+            forces[bar_base + b] = bar_force(m, &s.pos, &s.vel, b, c.bar_k[b], c.bar_c[b]);
+        }
+        for i in 0..m.creases.len() {
+            let (k, t) = (c.crease_k[i], c.crease_target[i]);
+            let f = crease_forces(m, &s.pos, &normals, i, k, t, &mut s.theta[i]);
+            let slot = crease_base + 4 * i;
+            forces[slot..slot + 4].copy_from_slice(&f.unwrap_or([Vec3::ZERO; 4]));
+        }
+        for (i, &held) in fixed.iter().enumerate() {
+            if held {
+                s.vel[i] = Vec3::ZERO;
+                continue;
+            }
+            let f = node_force(m, i, &forces);
+            s.vel[i] += f * c.dt;
+            s.pos[i] += s.vel[i] * c.dt;
+        }
+    }
+    s.steps += n;
+}
+
+fn bits(s: &State) -> (Vec<[u32; 3]>, Vec<[u32; 3]>, Vec<u32>) {
+    let v = |x: &[Vec3]| x.iter().map(|p| p.to_array().map(f32::to_bits)).collect();
+    (
+        v(&s.pos),
+        v(&s.vel),
+        s.theta.iter().map(|t| t.to_bits()).collect(),
+    )
+}
+
+/// A solver on `model` at 80 %, some nodes held, every node moving (so that damping, the
+/// fixed-node rule and every lane of every chunk are exercised), next to its reference.
+fn check(model: Model, threads: usize, portable: bool, steps: u64) {
+    let params = Params::DEFAULT.with_fold_percent(80.0);
+    let mut s = CpuSolver::new(model, params)
+        .unwrap()
+        .with_threads(threads)
+        .with_portable_kernels(portable);
+    let n = s.model().nodes();
+    let mut start = s.state().clone();
+    for (i, v) in start.vel.iter_mut().enumerate() {
+        let h = (i as f32 * 0.618_034).fract();
+        *v = Vec3::new(h - 0.5, (h * 7.0).fract() - 0.5, (h * 13.0).fract() - 0.5) * 0.1;
+    }
+    s.set_state(start.clone());
+    for i in (0..n).step_by(37) {
+        s.set_fixed(i, true).unwrap();
+    }
+    let mut want = s.state().clone();
+    let (model, coef, fixed) = (
+        s.model().clone(),
+        s.coefficients().clone(),
+        s.fixed().to_vec(),
+    );
+    // Two calls: the second starts from the state the first left (θ in and out of the
+    // solver's own order).
+    s.step(steps / 2).unwrap();
+    s.step(steps - steps / 2).unwrap();
+    reference_steps(&model, &coef, &fixed, &mut want, steps);
+    assert_eq!(
+        bits(s.state()),
+        bits(&want),
+        "{n} nodes, {threads} threads, portable {portable}"
+    );
+    assert_ne!(bits(&want), bits(&start), "the state moved");
+}
+
+#[test]
+fn the_step_is_the_reference_step_bit_for_bit() {
+    // 676 nodes: above the parallel threshold, so two and three threads really split it.
+    let big = grid(25);
+    assert!(big.nodes() >= bar_hinge::PARALLEL_THRESHOLD);
+    for threads in [1, 2, 3] {
+        check(big.clone(), threads, false, 300);
+    }
+    check(big, 2, true, 300);
+}
+
+#[test]
+fn tiny_models_fill_part_of_a_chunk() {
+    // One and two squares: fewer faces, bars and creases than a chunk has lanes.
+    for n in [1, 2] {
+        check(grid(n), 1, false, 500);
+        check(grid(n), 1, true, 500);
+    }
+}
