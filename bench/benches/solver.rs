@@ -65,6 +65,29 @@ fn cpu_steps(c: &mut Criterion) {
     }
 }
 
+/// Origami Simulator's mesh sizes from the side-by-side runs (8×8, 24×24 and 64×64
+/// Miura-ori: 81, 625 and 4,225 nodes), on one thread and on all: `report` sets them against
+/// the app's steps/s.
+fn vs_origami_simulator(c: &mut Criterion) {
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for threads in [1, all] {
+        let mut g = c.benchmark_group(format!("vs_origami_simulator/threads={threads}"));
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        for nodes in [81, 625, 4225] {
+            let model = model_of(&miura_with_nodes(nodes).pattern);
+            assert_eq!(model.nodes(), nodes, "the app's mesh size");
+            let mut s = warm_cpu(model, threads);
+            g.throughput(Throughput::Elements(nodes as u64 * 100));
+            g.bench_with_input(BenchmarkId::from_parameter(nodes), &nodes, |b, _| {
+                b.iter(|| s.step(100).unwrap())
+            });
+        }
+        g.finish();
+    }
+}
+
 fn gpu_steps(c: &mut Criterion) {
     let ctx = match gpu_solver::GpuContext::new() {
         Ok(ctx) => ctx,
@@ -249,6 +272,6 @@ criterion_group! {
     name = benches;
     // No plots: BENCHMARKS.md's report draws its own (and criterion's need system fonts).
     config = Criterion::default().without_plots();
-    targets = cpu_steps, gpu_steps, converge, import_and_mesh
+    targets = vs_origami_simulator, cpu_steps, gpu_steps, converge, import_and_mesh
 }
 criterion_main!(benches);

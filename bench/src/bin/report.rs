@@ -74,9 +74,17 @@ fn read_rows(root: &Path) -> Vec<Row> {
     rows
 }
 
+/// Origami Simulator's own solver on this kind of 2-core machine (headless Chromium, software
+/// WebGL, rendering off; the figures): nodes → steps/s range.
+const ORIGAMI_SIMULATOR: [(u64, (f64, f64)); 3] = [
+    (81, (2200.0, 2700.0)),
+    (625, (600.0, 840.0)),
+    (4225, (110.0, 160.0)),
+];
+
 fn steps_per_iter(row: &Row) -> f64 {
-    // gpu_step/K=k runs k steps per iteration; cpu_step runs 100.
-    if row.group.starts_with("cpu_step") {
+    // gpu_step/K=k runs k steps per iteration; cpu_step and vs_origami_simulator run 100.
+    if row.group.starts_with("cpu_step") || row.group.starts_with("vs_origami_simulator") {
         return 100.0;
     }
     row.group
@@ -131,6 +139,30 @@ fn main() {
         "Measured {date} on {label}; GPU adapter: {}.\n\n",
         adapter.trim()
     ));
+    let vs: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.group.starts_with("vs_origami_simulator"))
+        .collect();
+    if !vs.is_empty() {
+        md.push_str("### Against Origami Simulator (CPU solver, same Miura-ori meshes)\n\n| nodes | threads | steps / s | Origami Simulator steps / s | ratio | target (50×) |\n| ---: | ---: | ---: | ---: | ---: | ---: |\n");
+        for r in vs {
+            let Some(nodes) = r.nodes else { continue };
+            let Some(&(lo, hi)) = ORIGAMI_SIMULATOR.iter().find(|o| o.0 == nodes).map(|o| &o.1)
+            else {
+                continue;
+            };
+            let threads = r.group.split("threads=").nth(1).unwrap_or("?");
+            let rate = 1e9 * steps_per_iter(r) / r.mean_ns;
+            md.push_str(&format!(
+                "| {nodes} | {threads} | {rate:.0} | {lo:.0}–{hi:.0} | {:.0}–{:.0}× | {:.0} {} |\n",
+                rate / hi,
+                rate / lo,
+                50.0 * (lo + hi) / 2.0,
+                if rate >= 50.0 * hi { "met" } else if rate >= 50.0 * (lo + hi) / 2.0 { "met at the app's mean" } else { "not met" }
+            ));
+        }
+        md.push('\n');
+    }
     md.push_str("### Time per step\n\n| solver | pattern | nodes | µs / step | steps / s | ns / node-step |\n| --- | --- | ---: | ---: | ---: | ---: |\n");
     let mut series: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for r in rows
