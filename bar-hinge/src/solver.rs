@@ -1,5 +1,9 @@
-//! The CPU reference solver: the paper's explicit step, gather-only, multi-threaded over
-//! elements and nodes with rayon where the model is large enough to pay for it.
+//! The CPU reference solver: the paper's explicit step, gather-only, on eight-lane kernels
+//! ([`crate::lanes`]) in the solver's own element order (the private `plan` module),
+//! multi-threaded over nodes and their elements with rayon where the model is large enough to
+//! pay for it. The public per-element functions below ([`crease_forces`], [`bar_force`],
+//! [`face_forces`], [`node_force`]) are the scalar reference the step and the GPU kernels are
+//! tested against.
 
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::Avx2;
@@ -15,9 +19,9 @@ pub const CREASE_GUARD: f32 = 1e-6;
 /// Guard below which a face-angle term (a side at the corner) is skipped.
 pub const FACE_GUARD: f32 = 1e-7;
 /// Models with at least this many nodes run [`CpuSolver::step`] on every thread of the solver's
-/// rayon pool (each thread a fixed share of the faces, bars, creases and nodes, spin barriers
-/// between the passes); smaller ones on one thread, where the barriers would cost more than
-/// the work.
+/// rayon pool (each thread a range of whole eight-node chunks and the elements whose smallest
+/// node lies in it, spin barriers between the passes); smaller ones on one thread, where the
+/// barriers would cost more than the work.
 pub const PARALLEL_THRESHOLD: usize = 512;
 
 /// Divergence: a node farther than this from the centre (model radii; the model starts
