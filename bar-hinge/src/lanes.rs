@@ -15,17 +15,18 @@
 use glam::Vec3;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
-/// Lanes per chunk: eight `f32`, one AVX2 register (two SSE or NEON registers).
-pub const W: usize = 8;
+/// Lanes per chunk: sixteen `f32`, one AVX-512 register (two AVX2 registers, four SSE or NEON
+/// registers).
+pub const W: usize = 16;
 
 /// [`W`] lanes of `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub struct L(pub [f32; W]);
 
 /// [`W`] lanes of a condition: all bits set (true) or clear (false) per lane.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub struct M(pub [u32; W]);
 
 macro_rules! lanewise {
@@ -479,11 +480,13 @@ pub fn bar_force(pi: V, pj: V, vi: V, vj: V, rest: L, k: L, c: L) -> V {
 }
 
 /// How a chunk's lanes are loaded from the solver's arrays: [`Scalar`] loads on any CPU, or
-/// the AVX2 gather instructions ([`Avx2`]). Both load the same values.
+/// the gather instructions of AVX2 ([`Avx2`]) or AVX-512 ([`Avx512`]). All load the same
+/// values.
 ///
 /// # Safety
 /// Implementations may skip bounds checks: every index must be in bounds (the plan's indices
-/// are checked when it is built), and [`Avx2`] may only be used on a CPU with AVX2.
+/// are checked when it is built), and [`Avx2`] and [`Avx512`] may only be used on a CPU with
+/// AVX2 and AVX-512F.
 pub unsafe trait Loads {
     /// Lane `i` = `src[at[i]]` (x, y and z).
     ///
@@ -540,7 +543,14 @@ unsafe impl Loads for Scalar {
 pub struct Avx2;
 
 #[cfg(target_arch = "x86_64")]
-const _: () = assert!(W == 8, "the AVX2 loads are written for eight lanes");
+const _: () = assert!(
+    W == 16,
+    "the AVX2 and AVX-512 loads are written for sixteen lanes"
+);
+
+/// `L` ↔ two AVX registers.
+#[cfg(target_arch = "x86_64")]
+type Halves = [std::arch::x86_64::__m256; 2];
 
 #[cfg(target_arch = "x86_64")]
 unsafe impl Loads for Avx2 {
@@ -548,25 +558,79 @@ unsafe impl Loads for Avx2 {
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
-        let i = _mm256_loadu_si256(at.as_ptr().cast());
-        let i3 = _mm256_add_epi32(_mm256_add_epi32(i, i), i);
+        let base = src.as_ptr().cast::<f32>();
+        let i0 = _mm256_loadu_si256(at.as_ptr().cast());
+        let i1 = _mm256_loadu_si256(at.as_ptr().add(8).cast());
+        let (i0, i1) = (
+            _mm256_add_epi32(_mm256_add_epi32(i0, i0), i0),
+            _mm256_add_epi32(_mm256_add_epi32(i1, i1), i1),
+        );
+        let x = std::mem::transmute::<Halves, L>([
+            _mm256_i32gather_ps::<4>(base, i0),
+            _mm256_i32gather_ps::<4>(base, i1),
+        ]);
+        let y = std::mem::transmute::<Halves, L>([
+            _mm256_i32gather_ps::<4>(base.add(1), i0),
+            _mm256_i32gather_ps::<4>(base.add(1), i1),
+        ]);
+        let z = std::mem::transmute::<Halves, L>([
+            _mm256_i32gather_ps::<4>(base.add(2), i0),
+            _mm256_i32gather_ps::<4>(base.add(2), i1),
+        ]);
+        V { x, y, z }
+    }
+    #[inline(always)]
+    unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) + 2 * W < src.len()));
+        let base = src.as_ptr();
+        let i0 = _mm256_loadu_si256(at.as_ptr().cast());
+        let i1 = _mm256_loadu_si256(at.as_ptr().add(8).cast());
+        let x = std::mem::transmute::<Halves, L>([
+            _mm256_i32gather_ps::<4>(base, i0),
+            _mm256_i32gather_ps::<4>(base, i1),
+        ]);
+        let y = std::mem::transmute::<Halves, L>([
+            _mm256_i32gather_ps::<4>(base.add(W), i0),
+            _mm256_i32gather_ps::<4>(base.add(W), i1),
+        ]);
+        let z = std::mem::transmute::<Halves, L>([
+            _mm256_i32gather_ps::<4>(base.add(2 * W), i0),
+            _mm256_i32gather_ps::<4>(base.add(2 * W), i1),
+        ]);
+        V { x, y, z }
+    }
+}
+
+/// Loads with AVX-512's `vgatherdps`, sixteen lanes per instruction.
+#[cfg(target_arch = "x86_64")]
+pub struct Avx512;
+
+#[cfg(target_arch = "x86_64")]
+unsafe impl Loads for Avx512 {
+    #[inline(always)]
+    unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
+        let i = _mm512_loadu_si512(at.as_ptr().cast());
+        let i3 = _mm512_add_epi32(_mm512_add_epi32(i, i), i);
         let base = src.as_ptr().cast::<f32>();
         V {
-            x: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base, i3)),
-            y: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(1), i3)),
-            z: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(2), i3)),
+            x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base)),
+            y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(1))),
+            z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(2))),
         }
     }
     #[inline(always)]
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) + 2 * W < src.len()));
-        let i = _mm256_loadu_si256(at.as_ptr().cast());
+        let i = _mm512_loadu_si512(at.as_ptr().cast());
         let base = src.as_ptr();
         V {
-            x: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base, i)),
-            y: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(W), i)),
-            z: std::mem::transmute::<__m256, L>(_mm256_i32gather_ps::<4>(base.add(2 * W), i)),
+            x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base)),
+            y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(W))),
+            z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(2 * W))),
         }
     }
 }
@@ -791,8 +855,12 @@ mod tests {
             f32::MIN_POSITIVE,
         ];
         for round in 0..2000 {
-            let (y, x): ([f32; W], [f32; W]) = if round < special.len() {
-                (special.map(|s| s * special[round].signum()), special)
+            let (y, x): ([f32; W], [f32; W]) = if round < 64 {
+                // Every pair of special values, signed zeros included.
+                (
+                    std::array::from_fn(|i| special[(i + round) % 8]),
+                    std::array::from_fn(|i| special[(i + round / 8) % 8]),
+                )
             } else {
                 let e = |r: &mut Rng| r.f() * 10f32.powf(r.f() * 6.0);
                 (
@@ -834,7 +902,14 @@ mod tests {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2; every index is in bounds.
-                let (va, fa) = unsafe { (Avx2::vec3s(&pts, &at), Avx2::flat(&floats, &flat_at)) };
+                let (va, fa) = unsafe { avx2_loads(&pts, &floats, &at, &flat_at) };
+                assert_eq!(va, v);
+                assert_eq!(fa, f);
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F; every index is in bounds.
+                let (va, fa) = unsafe { avx512_loads(&pts, &floats, &at, &flat_at) };
                 assert_eq!(va, v);
                 assert_eq!(fa, f);
             }
@@ -842,6 +917,18 @@ mod tests {
     }
 
     const BLOCK_FLOATS: usize = 3 * W;
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn avx2_loads(p: &[Vec3], f: &[f32], at: &[u32; W], flat_at: &[u32; W]) -> (V, V) {
+        unsafe { (Avx2::vec3s(p, at), Avx2::flat(f, flat_at)) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn avx512_loads(p: &[Vec3], f: &[f32], at: &[u32; W], flat_at: &[u32; W]) -> (V, V) {
+        unsafe { (Avx512::vec3s(p, at), Avx512::flat(f, flat_at)) }
+    }
 
     #[test]
     fn sign_flips_only_where_asked() {

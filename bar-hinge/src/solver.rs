@@ -5,9 +5,9 @@
 //! [`face_forces`], [`node_force`]) are the scalar reference the step and the GPU kernels are
 //! tested against.
 
-#[cfg(target_arch = "x86_64")]
-use crate::lanes::Avx2;
 use crate::lanes::{self, Loads, Scalar, L, V, W};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::{Avx2, Avx512};
 use crate::math::f32x;
 use crate::model::{CreaseKind, Model};
 use crate::plan::{chunks, element_range, node_range, Plan, PlanCoefficients, BLOCK};
@@ -68,6 +68,41 @@ pub struct State {
     pub theta: Vec<f32>,
     /// Steps taken.
     pub steps: u64,
+}
+
+/// Which vector code runs the CPU step. Every choice computes the same IEEE operations, so
+/// they give the same bits; they differ only in speed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kernels {
+    /// The widest the CPU has (detected at run time): AVX-512, else AVX2, else portable.
+    #[default]
+    Auto,
+    /// AVX-512F: sixteen-lane gather instructions (x86-64 CPUs with AVX-512F).
+    Avx512,
+    /// AVX2: eight-lane gather instructions (x86-64 CPUs with AVX2).
+    Avx2,
+    /// Lane-by-lane loads and the compiler's baseline vector unit (SSE2 on x86-64, NEON on
+    /// aarch64): runs anywhere.
+    Portable,
+}
+
+impl Kernels {
+    /// What runs on this CPU when `self` is asked for: a choice the CPU lacks falls back to
+    /// the next narrower one, [`Kernels::Auto`] to the widest present.
+    pub fn resolve(self) -> Kernels {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let avx512 = std::arch::is_x86_feature_detected!("avx512f");
+            let avx2 = std::arch::is_x86_feature_detected!("avx2");
+            match self {
+                Kernels::Auto | Kernels::Avx512 if avx512 => Kernels::Avx512,
+                Kernels::Auto | Kernels::Avx512 | Kernels::Avx2 if avx2 => Kernels::Avx2,
+                _ => Kernels::Portable,
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Kernels::Portable
+    }
 }
 
 /// Why stepping stopped.
@@ -230,7 +265,7 @@ pub struct CpuSolver {
     normals: Vec<V>,
     forces: Vec<V>,
     theta: Vec<f32>,
-    portable: bool,
+    kernels: Kernels,
     skipped_creases: u64,
 }
 
@@ -310,7 +345,7 @@ struct StepJob<'a> {
     skipped: std::sync::atomic::AtomicU64,
     threads: usize,
     n: u64,
-    portable: bool,
+    kernels: Kernels,
 }
 
 /// `blocks` as the flat floats they are (see [`BLOCK`]).
@@ -321,23 +356,32 @@ fn flat(blocks: &[V]) -> &[f32] {
 }
 
 impl StepJob<'_> {
-    /// Thread `t`'s part of the `n` steps, on the widest vector unit the CPU has (the lanes'
-    /// arithmetic is the same IEEE operations on every path, so the results are too).
+    /// Thread `t`'s part of the `n` steps on the solver's [`Kernels`] (resolved: the CPU has
+    /// what they need).
     fn run(&self, t: usize) {
-        #[cfg(target_arch = "x86_64")]
-        if !self.portable && std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            unsafe { self.run_avx2(t) };
-            return;
+        match self.kernels {
+            // SAFETY: `Kernels::resolve` chose these only where the CPU has them.
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx512 => unsafe { self.run_avx512(t) },
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx2 => unsafe { self.run_avx2(t) },
+            // SAFETY: scalar loads are bounds-checked.
+            _ => unsafe { self.run_lanes::<Scalar>(t) },
         }
-        // SAFETY: scalar loads are bounds-checked.
-        unsafe { self.run_lanes::<Scalar>(t) };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(&self, t: usize) {
+        // SAFETY: the CPU has AVX-512F (the caller's promise); the plan's indices are in
+        // bounds.
+        unsafe { self.run_lanes::<Avx512>(t) };
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn run_avx2(&self, t: usize) {
-        // SAFETY: the CPU has AVX2 (the caller checked); the plan's indices are in bounds.
+        // SAFETY: the CPU has AVX2 (the caller's promise); the plan's indices are in bounds.
         unsafe { self.run_lanes::<Avx2>(t) };
     }
 
@@ -573,7 +617,7 @@ impl CpuSolver {
             forces: plan.force_blocks(),
             theta: vec![0.0; chunks(model.creases.len()) * W],
             plan_coef: plan.coefficients(&coef),
-            portable: false,
+            kernels: Kernels::Auto.resolve(),
             plan,
             model,
             params,
@@ -598,12 +642,17 @@ impl CpuSolver {
         self
     }
 
-    /// Steps with the portable lane code (scalar loads, the compiler's baseline vector unit)
-    /// even where the CPU has AVX2. Off by default. Both give the same bits; this is for
-    /// checking that, and for timing the two.
-    pub fn with_portable_kernels(mut self, portable: bool) -> Self {
-        self.portable = portable;
+    /// Runs the step on `kernels` (resolved for this CPU, see [`Kernels::resolve`]). Default
+    /// [`Kernels::Auto`]. All give the same bits; this is for checking that, and for timing
+    /// them.
+    pub fn with_kernels(mut self, kernels: Kernels) -> Self {
+        self.kernels = kernels.resolve();
         self
+    }
+
+    /// The vector code the step runs on.
+    pub fn kernels(&self) -> Kernels {
+        self.kernels
     }
 
     /// The model.
@@ -758,7 +807,7 @@ impl CpuSolver {
             skipped: std::sync::atomic::AtomicU64::new(0),
             threads,
             n,
-            portable: self.portable,
+            kernels: self.kernels,
         };
         if threads <= 1 {
             job.run(0);

@@ -6,8 +6,8 @@
 
 use bar_hinge::math::f32x;
 use bar_hinge::{
-    bar_force, crease_forces, node_force, Coefficients, CpuSolver, Model, ModelOptions, Params,
-    State, FACE_GUARD,
+    bar_force, crease_forces, node_force, Coefficients, CpuSolver, Kernels, Model, ModelOptions,
+    Params, State, FACE_GUARD,
 };
 use crease_mesh::{build_mesh, MeshOptions};
 use fold_io::{read_fold, FoldReadOptions};
@@ -89,12 +89,12 @@ fn bits(s: &State) -> (Vec<[u32; 3]>, Vec<[u32; 3]>, Vec<u32>) {
 
 /// A solver on `model` at 80 %, some nodes held, every node moving (so that damping, the
 /// fixed-node rule and every lane of every chunk are exercised), next to its reference.
-fn check(model: Model, threads: usize, portable: bool, steps: u64) {
+fn check(model: Model, threads: usize, kernels: Kernels, steps: u64) {
     let params = Params::DEFAULT.with_fold_percent(80.0);
     let mut s = CpuSolver::new(model, params)
         .unwrap()
         .with_threads(threads)
-        .with_portable_kernels(portable);
+        .with_kernels(kernels);
     let n = s.model().nodes();
     let mut start = s.state().clone();
     for (i, v) in start.vel.iter_mut().enumerate() {
@@ -119,7 +119,7 @@ fn check(model: Model, threads: usize, portable: bool, steps: u64) {
     assert_eq!(
         bits(s.state()),
         bits(&want),
-        "{n} nodes, {threads} threads, portable {portable}"
+        "{n} nodes, {threads} threads, {kernels:?} kernels"
     );
     assert_ne!(bits(&want), bits(&start), "the state moved");
 }
@@ -130,16 +130,30 @@ fn the_step_is_the_reference_step_bit_for_bit() {
     let big = grid(25);
     assert!(big.nodes() >= bar_hinge::PARALLEL_THRESHOLD);
     for threads in [1, 2, 3] {
-        check(big.clone(), threads, false, 300);
+        check(big.clone(), threads, Kernels::Auto, 300);
     }
-    check(big, 2, true, 300);
+    for kernels in every_kernel() {
+        check(big.clone(), 2, kernels, 300);
+    }
+}
+
+/// Every kernel set this CPU can run (the portable one always).
+fn every_kernel() -> Vec<Kernels> {
+    let mut k: Vec<Kernels> = [Kernels::Avx512, Kernels::Avx2, Kernels::Portable]
+        .iter()
+        .map(|k| k.resolve())
+        .collect();
+    k.dedup();
+    eprintln!("kernels on this CPU: {k:?}");
+    k
 }
 
 #[test]
 fn tiny_models_fill_part_of_a_chunk() {
     // One and two squares: fewer faces, bars and creases than a chunk has lanes.
     for n in [1, 2] {
-        check(grid(n), 1, false, 500);
-        check(grid(n), 1, true, 500);
+        for kernels in every_kernel() {
+            check(grid(n), 1, kernels, 500);
+        }
     }
 }

@@ -1,5 +1,6 @@
-//! Quick timing of the CPU step on Miura-ori of several sizes (one thread), for profiling;
-//! the recorded figures come from the criterion benchmarks.
+//! Quick timing of the CPU step on Miura-ori of several sizes, for profiling (`T` = threads,
+//! default 1; `KERNELS` = avx512, avx2 or portable, default the widest the CPU has); the
+//! recorded figures come from the criterion benchmarks.
 fn main() {
     for n in [81usize, 625, 4225] {
         let m = bench::patterns::miura_with_nodes(n);
@@ -14,7 +15,13 @@ fn main() {
                     .ok()
                     .and_then(|t| t.parse().ok())
                     .unwrap_or(1),
-            );
+            )
+            .with_kernels(match std::env::var("KERNELS").as_deref() {
+                Ok("avx512") => bar_hinge::Kernels::Avx512,
+                Ok("avx2") => bar_hinge::Kernels::Avx2,
+                Ok("portable") => bar_hinge::Kernels::Portable,
+                _ => bar_hinge::Kernels::Auto,
+            });
         s.step(200).unwrap();
         // The best of five runs: this machine's timings are noisy, and the best is the one
         // least disturbed.
@@ -27,7 +34,8 @@ fn main() {
             })
             .fold(f64::INFINITY, f64::min);
         println!(
-            "{nodes} nodes: {:.0} steps/s, {:.1} ns/node-step",
+            "{:?}, {nodes} nodes: {:.0} steps/s, {:.1} ns/node-step",
+            s.kernels(),
             steps as f64 / dt,
             dt * 1e9 / (steps as f64 * nodes as f64)
         );

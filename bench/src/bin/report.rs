@@ -147,7 +147,10 @@ fn main() {
         md.push_str("### Against Origami Simulator (CPU solver, same Miura-ori meshes)\n\n| nodes | threads | steps / s | Origami Simulator steps / s | ratio | target (50×) |\n| ---: | ---: | ---: | ---: | ---: | ---: |\n");
         for r in vs {
             let Some(nodes) = r.nodes else { continue };
-            let Some(&(lo, hi)) = ORIGAMI_SIMULATOR.iter().find(|o| o.0 == nodes).map(|o| &o.1)
+            let Some(&(lo, hi)) = ORIGAMI_SIMULATOR
+                .iter()
+                .find(|o| o.0 == nodes)
+                .map(|o| &o.1)
             else {
                 continue;
             };
@@ -158,7 +161,13 @@ fn main() {
                 rate / hi,
                 rate / lo,
                 50.0 * (lo + hi) / 2.0,
-                if rate >= 50.0 * hi { "met" } else if rate >= 50.0 * (lo + hi) / 2.0 { "met at the app's mean" } else { "not met" }
+                if rate >= 50.0 * hi {
+                    "met"
+                } else if rate >= 50.0 * (lo + hi) / 2.0 {
+                    "met at the app's mean"
+                } else {
+                    "not met"
+                }
             ));
         }
         md.push('\n');
