@@ -1,13 +1,20 @@
 //! The solver's kernels on [`W`] elements at once: the twins of [`crate::math::f32x`]'s face,
-//! crease and bar functions ([`face_angle_forces`], [`crease_forces`], [`bar_force`]), written on lane arrays ([`L`], [`V`]) so the compiler turns each
-//! operation into one vector instruction (SSE on any x86-64, AVX2 where the CPU has it, NEON on
-//! aarch64).
+//! crease and bar functions ([`face_angle_forces`], [`crease_forces`], [`bar_force`]), written
+//! on lane arrays ([`L`], [`V`]) so that the compiler turns each operation into vector
+//! instructions (AVX-512 or AVX2 in the solver's run-time-selected paths, SSE2 or NEON
+//! otherwise), and the ways of loading lanes from the solver's arrays ([`Loads`]).
 //!
 //! Every lane does exactly the IEEE operations of the scalar function, in the same order, and
 //! the scalar function's branches become selects ([`L::select`]): so a lane's result is
 //! bit-identical to the scalar function's, whatever the vector width (the tests check this on
-//! random and degenerate triangles and creases). Lanes past the end of a chunk are fed copies of
-//! a real element and their results dropped.
+//! random and degenerate triangles and creases). Rust never fuses a multiply and an add on its
+//! own, so enabling AVX-512 or FMA changes no result. Lanes past the end of a chunk are fed
+//! copies of a real element and their results dropped.
+//!
+//! The kernels rely on the optimiser keeping lane arrays in vector registers: it does when
+//! every helper is `#[inline(always)]` (a closure or an outlined call is compiled without the
+//! caller's target features) and results leave as whole lane vectors (stores that mix the
+//! lanes' x, y and z make it vectorise across coordinates instead: measured, half the speed).
 
 // Lane loops index several arrays by the lane number: the form the vectoriser reads best.
 #![allow(clippy::needless_range_loop)]

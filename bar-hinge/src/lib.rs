@@ -24,24 +24,24 @@
 //!
 //! ## How the CPU step is fast
 //!
-//! * [`lanes`]: the face, crease and bar kernels on eight elements at once, the scalar
+//! * [`lanes`]: the face, crease and bar kernels on sixteen elements at once, the scalar
 //!   functions of [`math::f32x`] rewritten on lane arrays with their branches as selects. The
-//!   compiler turns them into vector instructions: AVX2 where the CPU has it (detected at run
-//!   time; loads then use the gather instructions), SSE or NEON otherwise
-//!   ([`CpuSolver::with_portable_kernels`] forces that path).
+//!   compiler turns them into vector instructions; the loads use the gather instructions of
+//!   AVX-512 or AVX2 where the CPU has them (detected at run time, see [`Kernels`]), plain
+//!   loads on SSE2 or NEON otherwise.
 //! * The solver keeps its own element order: sorted by smallest node, so a thread that
 //!   integrates a range of nodes computes the elements those nodes mostly gather from, and
-//!   stores every force and normal in blocks of eight x's, y's and z's (one vector store each).
-//!   Each node's gather list, padded to the longest of eight nodes with −0.0 (the identity of
-//!   addition), is summed eight nodes at a time in the model's order.
-//! * Threads split the nodes (and with them the elements) into whole chunks of eight; the
-//!   passes of a step are separated by spin barriers, all `n` steps of a [`CpuSolver::step`]
-//!   call run in one parallel region, and models under [`PARALLEL_THRESHOLD`] nodes stay on one
-//!   thread.
+//!   stores every force and normal in blocks of sixteen x's, y's and z's (one vector store
+//!   each). Each node's gather list, padded to the longest of its chunk with −0.0 (the
+//!   identity of addition), is summed sixteen nodes at a time, in the model's order.
+//! * Threads split the nodes (and with them the elements) into whole chunks; the passes of a
+//!   step are separated by spin barriers, all `n` steps of a [`CpuSolver::step`] call run in
+//!   one parallel region, and each thread gets at least [`PARALLEL_THRESHOLD`] nodes (so small
+//!   models stay on one thread).
 //!
 //! None of this changes the arithmetic: `tests/step.rs` checks the step bit for bit against
 //! the plain scalar functions applied one element at a time in mesh order, on 1, 2 and 3
-//! threads and on both the AVX2 and the portable path.
+//! threads and on every kernel set the CPU can run (AVX-512, AVX2, portable).
 //!
 //! ## Example
 //!

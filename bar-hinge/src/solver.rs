@@ -1,4 +1,4 @@
-//! The CPU reference solver: the paper's explicit step, gather-only, on eight-lane kernels
+//! The CPU reference solver: the paper's explicit step, gather-only, on sixteen-lane kernels
 //! ([`crate::lanes`]) in the solver's own element order (the private `plan` module),
 //! multi-threaded over nodes and their elements with rayon where the model is large enough to
 //! pay for it. The public per-element functions below ([`crease_forces`], [`bar_force`],
@@ -18,11 +18,13 @@ use glam::Vec3;
 pub const CREASE_GUARD: f32 = 1e-6;
 /// Guard below which a face-angle term (a side at the corner) is skipped.
 pub const FACE_GUARD: f32 = 1e-7;
-/// Models with at least this many nodes run [`CpuSolver::step`] on every thread of the solver's
-/// rayon pool (each thread a range of whole eight-node chunks and the elements whose smallest
-/// node lies in it, spin barriers between the passes); smaller ones on one thread, where the
-/// barriers would cost more than the work.
-pub const PARALLEL_THRESHOLD: usize = 512;
+/// Nodes per thread of a parallel step: a model runs [`CpuSolver::step`] on
+/// `min(pool threads, nodes / PARALLEL_THRESHOLD)` threads of the solver's rayon pool (at least
+/// one), each a range of whole sixteen-node chunks and the elements whose smallest node lies
+/// in it, with spin barriers between the passes. Under twice this a model stays on one
+/// thread, where the barriers would cost more than the work shared (measured on two cores:
+/// two threads lose at 81 nodes, gain 1.2× at 144 and 1.4× at 256).
+pub const PARALLEL_THRESHOLD: usize = 128;
 
 /// Divergence: a node farther than this from the centre (model radii; the model starts
 /// within 1).
@@ -737,11 +739,8 @@ impl CpuSolver {
 
     /// `n` steps, on the pool when the model is large enough, unchecked.
     fn advance(&mut self, n: u64) {
-        let threads = if self.model.nodes() >= PARALLEL_THRESHOLD {
-            self.pool.current_num_threads()
-        } else {
-            1
-        };
+        let threads = (self.model.nodes() / PARALLEL_THRESHOLD)
+            .clamp(1, self.pool.current_num_threads().max(1));
         self.steps_on(n, threads);
     }
 

@@ -126,9 +126,10 @@ fn check(model: Model, threads: usize, kernels: Kernels, steps: u64) {
 
 #[test]
 fn the_step_is_the_reference_step_bit_for_bit() {
-    // 676 nodes: above the parallel threshold, so two and three threads really split it.
+    // 676 nodes: enough for three threads of the parallel step, so two and three threads
+    // really split it.
     let big = grid(25);
-    assert!(big.nodes() >= bar_hinge::PARALLEL_THRESHOLD);
+    assert!(big.nodes() >= 3 * bar_hinge::PARALLEL_THRESHOLD);
     for threads in [1, 2, 3] {
         check(big.clone(), threads, Kernels::Auto, 300);
     }

@@ -264,8 +264,8 @@ fn results_do_not_depend_on_the_thread_count() {
     let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
     let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
     assert!(
-        model.nodes() >= bar_hinge::PARALLEL_THRESHOLD,
-        "large enough to run in parallel"
+        model.nodes() >= 3 * bar_hinge::PARALLEL_THRESHOLD,
+        "large enough to run on three threads"
     );
     let mut one = CpuSolver::new(model.clone(), Params::DEFAULT)
         .unwrap()
