@@ -19,6 +19,14 @@ fn sizes() -> Vec<usize> {
         .unwrap_or_else(|| vec![100, 1000, 10_000, 100_000])
 }
 
+/// Where criterion writes its results (`CRITERION_HOME`, as criterion reads it, else the
+/// workspace's `target/criterion`): the notes beside them for `report` go there too.
+fn criterion_home() -> std::path::PathBuf {
+    std::env::var_os("CRITERION_HOME")
+        .map(Into::into)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/criterion"))
+}
+
 fn model_of(cp: &fold_io::CreasePattern) -> Model {
     let mesh = build_mesh(cp, &MeshOptions::for_fold(), "generated").unwrap();
     Model::new(&mesh, &ModelOptions::default()).unwrap()
@@ -100,7 +108,7 @@ fn gpu_steps(c: &mut Criterion) {
         "gpu benchmarks on {} ({:?})",
         ctx.info.name, ctx.info.backend
     );
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/criterion");
+    let dir = criterion_home();
     let _ = std::fs::create_dir_all(&dir);
     let _ = std::fs::write(
         dir.join("gpu-adapter.txt"),
@@ -176,7 +184,7 @@ fn converge(c: &mut Criterion) {
             "converge/miura10x10/{name}: {} steps, converged {}",
             r.steps, r.converged
         );
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/criterion");
+        let dir = criterion_home();
         let _ = std::fs::create_dir_all(&dir);
         let steps = if r.converged {
             r.steps.to_string()

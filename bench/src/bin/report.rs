@@ -3,7 +3,12 @@
 //! rest) and `docs/benchmarks.png`, a log–log plot of time per step against nodes like the
 //! paper's Figure 9.
 //!
-//! Usage: `cargo run -p bench --bin report [-- --label "machine description"]`.
+//! Usage: `cargo run -p bench --bin report [-- --label "machine description"]
+//! [--criterion DIR] [--section NAME]`: `--criterion` reads results from DIR instead of
+//! `target/criterion` (e.g. those a device run brought back, see `bench/device/`), and
+//! `--section NAME` writes between `<!-- report:NAME:start -->` and `<!-- report:NAME:end -->`
+//! (appended when absent) instead of the default section, and the plot to
+//! `docs/benchmarks-NAME.png`.
 
 use plotters::prelude::*;
 use serde_json::Value;
@@ -114,8 +119,16 @@ fn main() {
         .position(|a| a == "--label")
         .and_then(|i| args.get(i + 1).cloned())
         .unwrap_or_else(machine);
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let crit = root.join("target/criterion");
+    let crit = arg("--criterion")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target/criterion"));
+    let section = arg("--section");
     let rows = read_rows(&crit);
     if rows.is_empty() {
         eprintln!(
@@ -221,20 +234,34 @@ fn main() {
             md.push_str(&format!("| {} | {:.2} |\n", r.id, r.mean_ns / 1e6));
         }
     }
-    md.push_str("\n![time per step against nodes](docs/benchmarks.png)\n");
+    let png = match &section {
+        Some(name) => format!("docs/benchmarks-{name}.png"),
+        None => "docs/benchmarks.png".to_string(),
+    };
+    md.push_str(&format!("\n![time per step against nodes]({png})\n"));
 
     let bm = root.join("BENCHMARKS.md");
     let old = std::fs::read_to_string(&bm).unwrap_or_default();
-    let (start, end) = ("<!-- report:start -->", "<!-- report:end -->");
+    let (start, end) = match &section {
+        Some(name) => (
+            format!("<!-- report:{name}:start -->"),
+            format!("<!-- report:{name}:end -->"),
+        ),
+        None => (
+            "<!-- report:start -->".to_string(),
+            "<!-- report:end -->".to_string(),
+        ),
+    };
+    let (start, end) = (start.as_str(), end.as_str());
     let new = match (old.find(start), old.find(end)) {
         (Some(a), Some(b)) if a < b => format!("{}{start}\n{md}{}", &old[..a], &old[b..]),
         _ => format!("{old}\n{start}\n{md}{end}\n"),
     };
     std::fs::write(&bm, new).expect("write BENCHMARKS.md");
-    if let Err(e) = plot(&root.join("docs/benchmarks.png"), &series) {
+    if let Err(e) = plot(&root.join(&png), &series) {
         eprintln!("plot: {e}");
     }
-    println!("wrote {} and docs/benchmarks.png", bm.display());
+    println!("wrote {} and {png}", bm.display());
 }
 
 fn plot(
