@@ -660,14 +660,17 @@ mod tests {
     use crate::math::{atan2_f32, f32x};
     use crate::{CREASE_GUARD, FACE_GUARD};
 
-    /// A small deterministic generator (xorshift), so failures reproduce.
-    struct Rng(u64);
-    impl Rng {
+    use crate::test_rng::Rng;
+
+    trait Draw {
+        fn u(&mut self) -> f32;
+        fn f(&mut self) -> f32;
+        fn v(&mut self) -> Vec3;
+    }
+
+    impl Draw for Rng {
         fn u(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+            self.unit() as f32
         }
         fn f(&mut self) -> f32 {
             2.0 * self.u() - 1.0

@@ -71,6 +71,8 @@ mod model;
 mod params;
 mod plan;
 mod solver;
+#[cfg(test)]
+mod test_rng;
 
 pub use model::{CreaseKind, Csr, Model, ModelError, ModelOptions};
 pub use params::Params;

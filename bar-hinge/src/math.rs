@@ -331,14 +331,16 @@ mod tests {
     use super::f64x::*;
     use glam::DVec3;
 
-    /// A small deterministic generator (xorshift), so the tests need no extra crate.
-    struct Rng(u64);
-    impl Rng {
+    use crate::test_rng::Rng;
+
+    trait Draw {
+        fn f(&mut self) -> f64;
+        fn v(&mut self, s: f64) -> DVec3;
+    }
+
+    impl Draw for Rng {
         fn f(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+            self.unit()
         }
         fn v(&mut self, s: f64) -> DVec3 {
             DVec3::new(self.f() - 0.5, self.f() - 0.5, self.f() - 0.5) * s
