@@ -348,12 +348,7 @@ pub fn atan2(y: L, x: L) -> L {
     let num = L::select(big, lo - hi, lo);
     let den = L::select(big, lo + hi, hi);
     let base = L::select(big, L::splat(FRAC_PI_4), L::splat(0.0));
-    let t = num / den;
-    let z = t * t;
-    let p =
-        (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t
-            + t;
-    let r = base + p;
+    let r = base + crate::math::atan_poly(num / den);
     let r = L::select(swap, FRAC_PI_2 - r, r);
     let r = L::select(x.lt(L::splat(0.0)), PI - r, r);
     let general = r.copysign(y);

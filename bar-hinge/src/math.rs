@@ -275,6 +275,19 @@ fn atan2_f64(y: f64, x: f64) -> f64 {
     y.atan2(x)
 }
 
+/// atan t for |t| ≤ tan(π/8): the odd minimax polynomial of Cephes' `atanf`, for `f32` and for
+/// lanes of it ([`crate::lanes::L`]) with the same operations in the same order.
+#[inline(always)]
+pub fn atan_poly<T>(t: T) -> T
+where
+    T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output = T>,
+    T: std::ops::Sub<f32, Output = T> + std::ops::Add<f32, Output = T>,
+    f32: std::ops::Mul<T, Output = T>,
+{
+    let z = t * t;
+    (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t + t
+}
+
 /// atan2 in `f32` without a libm call: reduce to an argument in [0, tan(π/8)] (octant
 /// symmetries and `atan a = π/4 + atan((a − 1)/(a + 1))`), then the odd minimax polynomial of
 /// Cephes' `atanf` (relative error about 2e-7, the precision of `f32` itself). The solver
@@ -300,12 +313,7 @@ pub fn atan2_f32(y: f32, x: f32) -> f32 {
     let num = if big { lo - hi } else { lo };
     let den = if big { lo + hi } else { hi };
     let base = if big { FRAC_PI_4 } else { 0.0 };
-    let t = num / den;
-    let z = t * t;
-    let p =
-        (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t
-            + t;
-    let r = base + p;
+    let r = base + atan_poly(num / den);
     let r = if swap { FRAC_PI_2 - r } else { r };
     let r = if x < 0.0 { PI - r } else { r };
     r.copysign(y)
