@@ -10,11 +10,17 @@ fn main() {
         .with_fold_stiffness(0.1);
     let mut s = bar_hinge::CpuSolver::new(model, p).unwrap().with_threads(1);
     println!("dt {}", s.dt());
-    for k in 1..=30 {
-        s.step(10_000).unwrap();
+    // STEPS (default 300,000) steps, a line every tenth of them.
+    let total: u64 = std::env::var("STEPS")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(300_000);
+    let every = (total / 10).max(1);
+    for k in 1..=total / every {
+        s.step(every).unwrap();
         let vmax = s.state().vel.iter().map(|v| v.length()).fold(0.0, f32::max);
         let got = s.positions_in_input_units();
         let rms = bench::patterns::rms_after_alignment(&got, &m.folded);
-        println!("{:>7} steps: max speed {vmax:.2e}, error {:.4} %, rms to exact {rms:.2e}, angle err {:.3}°", k * 10_000, s.global_error_percent(), s.fold_angle_rms_error_deg());
+        println!("{:>7} steps: max speed {vmax:.2e}, error {:.4} %, rms to exact {rms:.2e}, angle err {:.3}°", k * every, s.global_error_percent(), s.fold_angle_rms_error_deg());
     }
 }
