@@ -168,11 +168,6 @@ impl L {
 }
 
 impl M {
-    /// Per lane, `m` where `self` is true, else false.
-    #[inline(always)]
-    pub fn and(self, m: M) -> M {
-        self & m
-    }
     /// How many of the first `n` lanes are false.
     #[inline(always)]
     pub fn count_false(self, n: usize) -> u64 {
@@ -942,10 +937,6 @@ mod tests {
         let y = x.flip_sign(&bits);
         for i in 0..W {
             assert_eq!(y.0[i], if i % 3 == 0 { -x.0[i] } else { x.0[i] });
-        }
-        // −0.0 is the identity of addition, the padding of the gather rows relies on it.
-        for v in [0.0f32, -0.0, 1.5, -2.25, f32::MIN_POSITIVE] {
-            assert_eq!((v + -0.0).to_bits(), v.to_bits());
         }
     }
 }

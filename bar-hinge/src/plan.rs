@@ -30,8 +30,6 @@ pub fn chunks(n: usize) -> usize {
 /// nodes' gather lists into the blocks.
 #[derive(Clone, Debug, Default)]
 pub struct Plan {
-    /// Faces, bars and creases.
-    pub counts: [usize; 3],
     /// Node indices of each chunk's faces, corner-major (tail lanes repeat the last face).
     pub face_nodes: Vec<[[u32; W]; 3]>,
     /// Rest angles of each chunk's faces.
@@ -186,7 +184,6 @@ impl Plan {
             }
         }
         Plan {
-            counts: [m.faces.len(), m.bars.len(), m.creases.len()],
             face_nodes: per_chunk(&face_of, |f| m.faces[f]),
             face_rest: per_chunk(&face_of, |f| m.face_rest_angles[f])
                 .into_iter()
@@ -221,9 +218,9 @@ impl Plan {
         }
     }
 
-    /// Blocks for the normals.
+    /// Blocks for the normals: one per face chunk.
     pub fn normal_blocks(&self) -> usize {
-        chunks(self.counts[0])
+        self.face_nodes.len()
     }
 
     /// The force blocks, zero but for the −0.0 pad.
@@ -261,5 +258,5 @@ pub fn element_range(
     } else {
         at(nodes.end)
     };
-    start..end.max(start)
+    start..end
 }

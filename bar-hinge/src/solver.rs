@@ -561,7 +561,7 @@ unsafe fn creases_pass<G: Loads>(
     th: &mut [f32],
     out: &mut [V],
 ) -> u64 {
-    let len = pl.counts[2];
+    let len = pl.crease_of.len();
     let mut skipped = 0;
     for (o, q) in cr.enumerate() {
         let at = &pl.crease_nodes[q];
@@ -600,8 +600,8 @@ unsafe fn creases_pass<G: Loads>(
 }
 
 impl CpuSolver {
-    /// A solver at the model's starting state (velocities 0, θ as measured), on rayon's
-    /// global pool.
+    /// A solver at the model's starting state (velocities 0, θ as measured), on a rayon pool
+    /// of its own with one thread per core (see [`CpuSolver::with_threads`]).
     pub fn new(model: Model, params: Params) -> Result<CpuSolver, SolverError> {
         params.validate().map_err(SolverError::BadParams)?;
         let coef = Coefficients::new(&model, &params);
@@ -784,12 +784,10 @@ impl CpuSolver {
     /// element and node exactly as the sequential step does, so the result does not depend
     /// on `threads`.
     fn steps_on(&mut self, n: u64, threads: usize) {
-        // θ into plan order (the tail lanes repeat the last crease, as the chunks do).
-        let order = &self.plan.crease_of;
-        for (k, t) in self.theta.iter_mut().enumerate() {
-            if let Some(&i) = order.get(k.min(order.len().saturating_sub(1))) {
-                *t = self.state.theta[i as usize];
-            }
+        // θ into plan order (the padding lanes past the last crease are computed and dropped:
+        // whatever they hold).
+        for (t, &i) in self.theta.iter_mut().zip(&self.plan.crease_of) {
+            *t = self.state.theta[i as usize];
         }
         let job = StepJob {
             plan: &self.plan,
