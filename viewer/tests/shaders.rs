@@ -36,30 +36,37 @@ fn lines_wgsl_validates() {
     );
 }
 
-/// The camera uniform's Rust layout matches the shaders' `Camera`.
+/// The camera uniform's Rust layout matches the `Camera` of both shaders (each declares its
+/// own copy: WGSL has no includes).
 #[test]
 fn camera_uniform_matches_the_shader() {
-    let src = include_str!("../src/render.wgsl");
-    let module = naga::front::wgsl::parse_str(src).unwrap();
-    let (_, ty) = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("Camera"))
-        .unwrap();
-    let naga::TypeInner::Struct { members, span } = &ty.inner else {
-        panic!("Camera is not a struct")
-    };
-    assert_eq!(
-        *span as usize,
-        std::mem::size_of::<viewer::render::CameraUniform>()
-    );
-    let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
-    assert_eq!(
-        offsets,
-        vec![
-            std::mem::offset_of!(viewer::render::CameraUniform, view_proj) as u32,
-            std::mem::offset_of!(viewer::render::CameraUniform, light) as u32,
-            std::mem::offset_of!(viewer::render::CameraUniform, mode) as u32,
-        ]
-    );
+    for (name, src) in [
+        ("render.wgsl", include_str!("../src/render.wgsl")),
+        ("lines.wgsl", include_str!("../src/lines.wgsl")),
+    ] {
+        let module = naga::front::wgsl::parse_str(src).unwrap();
+        let (_, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some("Camera"))
+            .unwrap_or_else(|| panic!("{name} has no Camera"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{name}: Camera is not a struct")
+        };
+        assert_eq!(
+            *span as usize,
+            std::mem::size_of::<viewer::render::CameraUniform>(),
+            "{name}"
+        );
+        let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
+        assert_eq!(
+            offsets,
+            vec![
+                std::mem::offset_of!(viewer::render::CameraUniform, view_proj) as u32,
+                std::mem::offset_of!(viewer::render::CameraUniform, light) as u32,
+                std::mem::offset_of!(viewer::render::CameraUniform, mode) as u32,
+            ],
+            "{name}"
+        );
+    }
 }
