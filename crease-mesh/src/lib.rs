@@ -780,25 +780,26 @@ fn assemble(
             EdgeOrigin::Input(i) => i,
             EdgeOrigin::Added => usize::MAX,
         };
+        let mut push = |[a, b]: [usize; 2], assignment, left, right| {
+            let edge = MeshEdge {
+                vertices: [a, b],
+                assignment,
+                target,
+                left,
+                right,
+                origin,
+            };
+            edges.push((order, edges.len(), edge));
+        };
         if assignment == Assignment::Cut || list.len() == 1 {
+            // A cut opens into two border edges, one per side.
+            let assignment = if assignment == Assignment::Cut {
+                Assignment::Border
+            } else {
+                assignment
+            };
             for &(t, a, b) in list {
-                let assignment = if assignment == Assignment::Cut {
-                    Assignment::Border
-                } else {
-                    assignment
-                };
-                edges.push((
-                    order,
-                    edges.len(),
-                    MeshEdge {
-                        vertices: [a, b],
-                        assignment,
-                        target,
-                        left: t,
-                        right: None,
-                        origin,
-                    },
-                ));
+                push([a, b], assignment, t, None);
             }
             continue;
         }
@@ -810,18 +811,7 @@ fn assemble(
         if c == a {
             flipped_pairs += 1;
         }
-        edges.push((
-            order,
-            edges.len(),
-            MeshEdge {
-                vertices: [a, b],
-                assignment,
-                target,
-                left: t1,
-                right: Some(t2),
-                origin,
-            },
-        ));
+        push([a, b], assignment, t1, Some(t2));
     }
     if nonmanifold > 0 {
         report.warnings.push(format!(
