@@ -11,11 +11,17 @@
 //!   forces and normals are stored as blocks of [`W`] x's, [`W`] y's and [`W`] z's, one vector
 //!   store per coordinate instead of one scalar store per lane and coordinate.
 //!
+//! * **Nodes in fronts.** Where the input listed its vertices in no local order, the nodes
+//!   themselves are renumbered in breadth-first fronts ([`crate::order::solver_order`]), so
+//!   the step's speed does not depend on the order the input came in. Positions and
+//!   velocities are copied into this order when a run of steps starts and back when it ends.
+//!
 //! Each node still sums its forces in [`Model::gather`]'s order, only read from where this
 //! layout put them, so the step's results are the same bits as in mesh order.
 
 use crate::lanes::{L, V, W};
 use crate::model::Model;
+use crate::order::{inverse, solver_order};
 use crate::solver::Coefficients;
 
 /// Floats per block: [`W`] x's, then [`W`] y's, then [`W`] z's.
@@ -30,6 +36,10 @@ pub fn chunks(n: usize) -> usize {
 /// nodes' gather lists into the blocks.
 #[derive(Clone, Debug, Default)]
 pub struct Plan {
+    /// Internal node k is model node `node_of[k]`; every node index below is internal.
+    pub node_of: Vec<u32>,
+    /// Model node i is internal node `node_at[i]`.
+    pub node_at: Vec<u32>,
     /// Node indices of each chunk's faces, corner-major (tail lanes repeat the last face).
     pub face_nodes: Vec<[[u32; W]; 3]>,
     /// Rest angles of each chunk's faces.
@@ -91,14 +101,6 @@ fn order_by(n: usize, key: impl Fn(usize) -> u32) -> (Vec<u32>, Vec<u32>) {
     (order, keys)
 }
 
-fn inverse(order: &[u32]) -> Vec<u32> {
-    let mut inv = vec![0u32; order.len()];
-    for (k, &i) in order.iter().enumerate() {
-        inv[i as usize] = k as u32;
-    }
-    inv
-}
-
 /// Float offset of lane `k % W`'s x in block `block`.
 fn offset(block: usize, k: usize) -> u32 {
     (block * BLOCK + k % W) as u32
@@ -131,7 +133,10 @@ fn lanes_of(v: Vec<[[f32; W]; 1]>) -> Vec<L> {
 impl Plan {
     /// The plan of `m`.
     pub fn new(m: &Model) -> Plan {
-        let min = |s: &[u32]| s.iter().copied().min().unwrap_or(0);
+        let node_of = solver_order(m.nodes(), &m.bars);
+        let node_at = inverse(&node_of);
+        let at = |i: u32| node_at[i as usize];
+        let min = |s: &[u32]| s.iter().map(|&i| at(i)).min().unwrap_or(0);
         let (face_of, face_key) = order_by(m.faces.len(), |f| min(&m.faces[f]));
         let (bar_of, bar_key) = order_by(m.bars.len(), |b| min(&m.bars[b]));
         let (crease_of, crease_key) = order_by(m.creases.len(), |c| min(&m.creases[c]));
@@ -166,7 +171,7 @@ impl Plan {
             let list = |l: usize| {
                 let i = q * W + l;
                 if i < nodes {
-                    m.gather.of(i)
+                    m.gather.of(node_of[i] as usize)
                 } else {
                     &[]
                 }
@@ -184,17 +189,17 @@ impl Plan {
             }
         }
         Plan {
-            face_nodes: per_chunk(&face_of, |f| m.faces[f]),
+            face_nodes: per_chunk(&face_of, |f| m.faces[f].map(at)),
             face_rest: per_chunk(&face_of, |f| m.face_rest_angles[f])
                 .into_iter()
                 .map(|c| c.map(L))
                 .collect(),
             face_key,
-            bar_nodes: per_chunk(&bar_of, |b| m.bars[b]),
+            bar_nodes: per_chunk(&bar_of, |b| m.bars[b].map(at)),
             bar_rest: lanes_of(per_chunk(&bar_of, |b| [m.bar_rest[b]])),
             bar_of,
             bar_key,
-            crease_nodes: per_chunk(&crease_of, |c| m.creases[c]),
+            crease_nodes: per_chunk(&crease_of, |c| m.creases[c].map(at)),
             crease_normals: per_chunk(&crease_of, |c| m.crease_faces[c].map(normal_at)),
             crease_of,
             crease_key,
@@ -204,6 +209,8 @@ impl Plan {
             bar_block,
             pad,
             blocks: pad + 1,
+            node_of,
+            node_at,
         }
     }
 

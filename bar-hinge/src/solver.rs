@@ -263,10 +263,14 @@ pub struct CpuSolver {
     /// The step's own element order and layout, and the coefficients in that order.
     plan: Plan,
     plan_coef: PlanCoefficients,
-    // Per-step scratch: normal and force blocks, θ in plan order (padded to whole chunks).
+    // Per-step scratch: normal and force blocks, θ in plan order (padded to whole chunks),
+    // positions, velocities and fixed flags in the plan's node order.
     normals: Vec<V>,
     forces: Vec<V>,
     theta: Vec<f32>,
+    pos: Vec<Vec3>,
+    vel: Vec<Vec3>,
+    fixed_plan: Vec<bool>,
     kernels: Kernels,
     skipped_creases: u64,
 }
@@ -618,6 +622,13 @@ impl CpuSolver {
             normals: vec![V::ZERO; plan.normal_blocks()],
             forces: plan.force_blocks(),
             theta: vec![0.0; chunks(model.creases.len()) * W],
+            pos: vec![Vec3::ZERO; n],
+            vel: vec![Vec3::ZERO; n],
+            fixed_plan: plan
+                .node_of
+                .iter()
+                .map(|&i| model.fixed[i as usize])
+                .collect(),
             plan_coef: plan.coefficients(&coef),
             kernels: Kernels::Auto.resolve(),
             plan,
@@ -718,6 +729,7 @@ impl CpuSolver {
             return Err(SolverError::BadNode(node));
         }
         self.fixed[node] = fixed || self.model.fixed[node];
+        self.fixed_plan[self.plan.node_at[node] as usize] = self.fixed[node];
         if self.fixed[node] {
             self.state.vel[node] = Vec3::ZERO;
         }
@@ -789,17 +801,26 @@ impl CpuSolver {
         for (t, &i) in self.theta.iter_mut().zip(&self.plan.crease_of) {
             *t = self.state.theta[i as usize];
         }
+        for ((p, v), &i) in self
+            .pos
+            .iter_mut()
+            .zip(&mut self.vel)
+            .zip(&self.plan.node_of)
+        {
+            *p = self.state.pos[i as usize];
+            *v = self.state.vel[i as usize];
+        }
         let job = StepJob {
             plan: &self.plan,
             pc: &self.plan_coef,
             dt: self.coef.dt,
             face_k: self.coef.face_k,
-            pos: Shared::new(&mut self.state.pos),
-            vel: Shared::new(&mut self.state.vel),
+            pos: Shared::new(&mut self.pos),
+            vel: Shared::new(&mut self.vel),
             theta: Shared::new(&mut self.theta),
             normals: Shared::new(&mut self.normals),
             forces: Shared::new(&mut self.forces),
-            fixed: &self.fixed,
+            fixed: &self.fixed_plan,
             barrier: SpinBarrier::new(threads),
             skipped: std::sync::atomic::AtomicU64::new(0),
             threads,
@@ -814,6 +835,10 @@ impl CpuSolver {
         self.skipped_creases += job.skipped.into_inner();
         for (k, &i) in self.plan.crease_of.iter().enumerate() {
             self.state.theta[i as usize] = self.theta[k];
+        }
+        for ((p, v), &i) in self.pos.iter().zip(&self.vel).zip(&self.plan.node_of) {
+            self.state.pos[i as usize] = *p;
+            self.state.vel[i as usize] = *v;
         }
         self.state.steps += n;
     }

@@ -16,11 +16,28 @@ use glam::Vec3;
 /// An n×n grid of squares: interior verticals valleys, horizontals mountains (not flat
 /// foldable: the step is pushed hard everywhere), quads split by the mesher into facet creases.
 fn grid(n: usize) -> Model {
-    let id = |i: usize, j: usize| i * (n + 1) + j;
-    let mut v = Vec::new();
+    grid_listed(n, 0)
+}
+
+/// The grid with its vertices listed in a scrambled order (`seed` 0: row by row).
+fn grid_listed(n: usize, seed: u64) -> Model {
+    let count = (n + 1) * (n + 1);
+    let mut label: Vec<usize> = (0..count).collect();
+    let mut x = seed;
+    for i in (1..count).rev() {
+        if seed == 0 {
+            break;
+        }
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        label.swap(i, (x % (i as u64 + 1)) as usize);
+    }
+    let id = |i: usize, j: usize| label[i * (n + 1) + j];
+    let mut v = vec![String::new(); count];
     for i in 0..=n {
         for j in 0..=n {
-            v.push(format!("[{j}, {i}]"));
+            v[id(i, j)] = format!("[{j}, {i}]");
         }
     }
     let (mut e, mut a) = (Vec::new(), Vec::new());
@@ -147,6 +164,22 @@ fn every_kernel() -> Vec<Kernels> {
     k.dedup();
     eprintln!("kernels on this CPU: {k:?}");
     k
+}
+
+#[test]
+fn a_scrambled_input_is_renumbered_inside_and_steps_the_same() {
+    // The grid with its vertices shuffled: the solver numbers the nodes in fronts of its own
+    // (bar_hinge::order), and every index in and out stays the model's.
+    let m = grid_listed(25, 0x9e37_79b9);
+    let order = bar_hinge::order::solver_order(m.nodes(), &m.bars);
+    assert!(
+        order.iter().enumerate().any(|(k, &i)| k != i as usize),
+        "the scrambled grid must take the renumbered path"
+    );
+    for threads in [1, 2] {
+        check(m.clone(), threads, Kernels::Auto, 300);
+    }
+    check(m, 1, Kernels::Portable, 300);
 }
 
 #[test]

@@ -1,0 +1,73 @@
+//! CPU step speed on a Miura-ori in grid order and with its vertices (and edges) shuffled:
+//! the solver's own node order (`bar_hinge::order`) should make the two alike (`T` = threads).
+fn shuffle(cp: &mut fold_io::CreasePattern, seed: u64) {
+    let n = cp.vertices.len();
+    let mut perm: Vec<usize> = (0..n).collect();
+    let mut s = seed;
+    for i in (1..n).rev() {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let j = (s >> 33) as usize % (i + 1);
+        perm.swap(i, j);
+    }
+    // perm[new] = old
+    let mut inv = vec![0; n];
+    for (new, &old) in perm.iter().enumerate() {
+        inv[old] = new;
+    }
+    cp.vertices = perm.iter().map(|&o| cp.vertices[o]).collect();
+    for e in &mut cp.edges {
+        e.vertices = [inv[e.vertices[0]], inv[e.vertices[1]]];
+    }
+    for f in &mut cp.faces {
+        for v in f {
+            *v = inv[*v];
+        }
+    }
+    // Shuffle the edge order too.
+    let m = cp.edges.len();
+    for i in (1..m).rev() {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let j = (s >> 33) as usize % (i + 1);
+        cp.edges.swap(i, j);
+    }
+}
+fn main() {
+    let threads: usize = std::env::var("T")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(1);
+    for n in [4225usize, 16641, 66049, 263169] {
+        for shuffled in [false, true] {
+            let mut m = bench::patterns::miura_with_nodes(n);
+            if shuffled {
+                shuffle(&mut m.pattern, 7);
+            }
+            let mesh =
+                crease_mesh::build_mesh(&m.pattern, &crease_mesh::MeshOptions::for_fold(), "m")
+                    .unwrap();
+            let model = bar_hinge::Model::new(&mesh, &Default::default()).unwrap();
+            let nodes = model.nodes();
+            let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT)
+                .unwrap()
+                .with_threads(threads);
+            s.step(20).unwrap();
+            let steps = (4_000_000 / nodes).max(10) as u64;
+            let dt = (0..3)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    s.step(steps).unwrap();
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min);
+            println!(
+                "{nodes} nodes, shuffled {shuffled}: {:.0} steps/s, {:.1} ns/node-step",
+                steps as f64 / dt,
+                dt * 1e9 / (steps as f64 * nodes as f64)
+            );
+        }
+    }
+}
