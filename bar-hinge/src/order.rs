@@ -11,7 +11,8 @@
 //! [`solver_order`] keeps the input's order where it is already local and otherwise numbers
 //! the nodes in breadth-first fronts ([`front_order`]), so that every run of consecutive
 //! nodes is a strip of the sheet whatever the input's order. The solvers apply it inside their
-//! own layouts only: every index they take and return is the model's.
+//! own layouts only (the CPU solver's private plan, the GPU solver's buffers): every index
+//! they take and return is the model's.
 
 /// The node order the solvers use for a model with `nodes` nodes and `bars`: `order[k]` is
 /// the node that comes k-th. The input's own order unless [`front_order`] at least halves
@@ -133,6 +134,28 @@ impl Search<'_> {
         }
         (last, levels)
     }
+}
+
+/// Elements (each a list of model nodes) sorted by their smallest node in the order
+/// `node_at` gives (model node → place), ties in model order: returns the element order
+/// (`order[k]` is the model element that comes k-th) and each one's smallest place (sorted).
+/// Both solvers lay their elements out this way, so the elements a run of nodes gathers from
+/// are stored together.
+pub fn elements_by_node<const K: usize>(
+    elements: &[[u32; K]],
+    node_at: &[u32],
+) -> (Vec<u32>, Vec<u32>) {
+    let key = |e: usize| {
+        elements[e]
+            .iter()
+            .map(|&i| node_at[i as usize])
+            .min()
+            .unwrap_or(0)
+    };
+    let mut order: Vec<u32> = (0..elements.len() as u32).collect();
+    order.sort_by_key(|&e| (key(e as usize), e));
+    let keys = order.iter().map(|&e| key(e as usize)).collect();
+    (order, keys)
 }
 
 /// The inverse of a permutation: `inverse(order)[order[k]] == k`.
@@ -276,6 +299,16 @@ mod tests {
         // Fronts of a 40 × 30 grid are at most 2 × 30 nodes long (the diagonal bars make the
         // fronts L-shaped), so neighbours are at most about two fronts apart.
         assert!(gap < 2.0 * 60.0, "{gap}");
+    }
+
+    #[test]
+    fn elements_sorted_by_their_smallest_place() {
+        let node_at = [3, 0, 2, 1];
+        let bars = [[0, 2], [1, 3], [0, 3], [2, 0]];
+        // Smallest places: min(3, 2) = 2, min(0, 1) = 0, min(3, 1) = 1, 2 (tie with bar 0).
+        let (order, keys) = elements_by_node(&bars, &node_at);
+        assert_eq!(order, [1, 2, 0, 3]);
+        assert_eq!(keys, [0, 1, 2, 2]);
     }
 
     #[test]

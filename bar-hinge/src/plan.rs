@@ -21,7 +21,7 @@
 
 use crate::lanes::{L, V, W};
 use crate::model::Model;
-use crate::order::{inverse, solver_order};
+use crate::order::{elements_by_node, inverse, solver_order};
 use crate::solver::Coefficients;
 
 /// Floats per block: [`W`] x's, then [`W`] y's, then [`W`] z's.
@@ -93,14 +93,6 @@ pub struct PlanCoefficients {
     pub crease_target: Vec<L>,
 }
 
-/// Sorts `0..n` by `key`, ties in model order; returns the order and the sorted keys.
-fn order_by(n: usize, key: impl Fn(usize) -> u32) -> (Vec<u32>, Vec<u32>) {
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    order.sort_by_key(|&i| (key(i as usize), i));
-    let keys = order.iter().map(|&i| key(i as usize)).collect();
-    (order, keys)
-}
-
 /// Float offset of lane `k % W`'s x in block `block`.
 fn offset(block: usize, k: usize) -> u32 {
     (block * BLOCK + k % W) as u32
@@ -136,10 +128,9 @@ impl Plan {
         let node_of = solver_order(m.nodes(), &m.bars);
         let node_at = inverse(&node_of);
         let at = |i: u32| node_at[i as usize];
-        let min = |s: &[u32]| s.iter().map(|&i| at(i)).min().unwrap_or(0);
-        let (face_of, face_key) = order_by(m.faces.len(), |f| min(&m.faces[f]));
-        let (bar_of, bar_key) = order_by(m.bars.len(), |b| min(&m.bars[b]));
-        let (crease_of, crease_key) = order_by(m.creases.len(), |c| min(&m.creases[c]));
+        let (face_of, face_key) = elements_by_node(&m.faces, &node_at);
+        let (bar_of, bar_key) = elements_by_node(&m.bars, &node_at);
+        let (crease_of, crease_key) = elements_by_node(&m.creases, &node_at);
         let (face_at, bar_at, crease_at) =
             (inverse(&face_of), inverse(&bar_of), inverse(&crease_of));
         let crease_block = 3 * chunks(m.faces.len());

@@ -1,5 +1,6 @@
 //! CPU step speed on a Miura-ori in grid order and with its vertices (and edges) shuffled:
-//! the solver's own node order (`bar_hinge::order`) should make the two alike (`T` = threads).
+//! the solvers' own node order (`bar_hinge::order`) should make the two alike (`T` = threads,
+//! `GPU=1` for the GPU solver).
 fn shuffle(cp: &mut fold_io::CreasePattern, seed: u64) {
     let n = cp.vertices.len();
     let mut perm: Vec<usize> = (0..n).collect();
@@ -40,6 +41,12 @@ fn main() {
         .ok()
         .and_then(|t| t.parse().ok())
         .unwrap_or(1);
+    // GPU=1: the GPU solver on the first adapter instead (batches of 100 steps).
+    let gpu = std::env::var("GPU").is_ok_and(|v| v == "1");
+    let ctx = gpu.then(|| gpu_solver::GpuContext::new().expect("a GPU adapter"));
+    if let Some(c) = &ctx {
+        println!("adapter: {}", c.info.name);
+    }
     for n in [4225usize, 16641, 66049, 263169] {
         for shuffled in [false, true] {
             let mut m = bench::patterns::miura_with_nodes(n);
@@ -51,15 +58,27 @@ fn main() {
                     .unwrap();
             let model = bar_hinge::Model::new(&mesh, &Default::default()).unwrap();
             let nodes = model.nodes();
-            let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT)
-                .unwrap()
-                .with_threads(threads);
-            s.step(20).unwrap();
+            let params = bar_hinge::Params::DEFAULT;
+            let mut step: Box<dyn FnMut(u64)> = match &ctx {
+                Some(c) => {
+                    let mut g =
+                        gpu_solver::GpuSolver::new(&c.device, &c.queue, model, params).unwrap();
+                    g.set_batch(100);
+                    Box::new(move |k| g.step(k).unwrap())
+                }
+                None => {
+                    let mut s = bar_hinge::CpuSolver::new(model, params)
+                        .unwrap()
+                        .with_threads(threads);
+                    Box::new(move |k| s.step(k).unwrap())
+                }
+            };
+            step(20);
             let steps = (4_000_000 / nodes).max(10) as u64;
             let dt = (0..3)
                 .map(|_| {
                     let t = std::time::Instant::now();
-                    s.step(steps).unwrap();
+                    step(steps);
                     t.elapsed().as_secs_f64()
                 })
                 .fold(f64::INFINITY, f64::min);

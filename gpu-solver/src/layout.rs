@@ -74,7 +74,12 @@ pub struct GpuNodeRange {
 /// Bit 31 of a node item: subtract the force (a bar's second node).
 pub const NEGATE: u32 = Model::NEGATE;
 
-/// Everything the kernels read, packed.
+/// Everything the kernels read, packed, in the solver's own order: nodes renumbered as the
+/// CPU solver does ([`bar_hinge::order::solver_order`]: the input's order where it is local,
+/// breadth-first fronts where it is scattered), each kind of element sorted by its smallest
+/// node, so that a warp's nodes and elements sit together in memory. Every buffer indexed by
+/// node (`pos`, `vel`, `node_range`, `strain`) is in this node order, `theta` in this crease
+/// order; the solver translates at its edges, so its callers only ever see model indices.
 pub struct Packed {
     pub bars: Vec<GpuBar>,
     pub creases: Vec<GpuCrease>,
@@ -84,70 +89,130 @@ pub struct Packed {
     pub crease_base: u32,
     pub bar_base: u32,
     pub n_elements: u32,
+    /// GPU node k is model node `node_of[k]`.
+    pub node_of: Vec<u32>,
+    /// Model node i is GPU node `node_at[i]`.
+    pub node_at: Vec<u32>,
+    /// GPU face k is model face `face_of[k]`.
+    pub face_of: Vec<u32>,
+    /// GPU crease k is model crease `crease_of[k]`.
+    pub crease_of: Vec<u32>,
+    /// GPU bar k is model bar `bar_of[k]`.
+    pub bar_of: Vec<u32>,
 }
 
-/// Packs the model: element forces live at `[3F faces | 4C creases | B bars]`
-/// ([`Model::element_layout`]), and each node gathers the CPU solver's own list
-/// ([`Model::gather`]).
+impl Packed {
+    /// Whether the GPU's node order is the model's.
+    pub fn keeps_node_order(&self) -> bool {
+        self.node_of
+            .iter()
+            .enumerate()
+            .all(|(k, &i)| k == i as usize)
+    }
+
+    /// Where model slot `s` of the element-force array ([`Model::element_layout`]) is in the
+    /// GPU's.
+    pub fn slot(&self, s: usize, face_at: &[u32], crease_at: &[u32], bar_at: &[u32]) -> u32 {
+        let (cb, bb) = (self.crease_base as usize, self.bar_base as usize);
+        if s < cb {
+            3 * face_at[s / 3] + (s % 3) as u32
+        } else if s < bb {
+            self.crease_base + 4 * crease_at[(s - cb) / 4] + ((s - cb) % 4) as u32
+        } else {
+            self.bar_base + bar_at[s - bb]
+        }
+    }
+}
+
+/// Packs the model: element forces live at `[3F faces | 4C creases | B bars]` (the layout of
+/// [`Model::element_layout`], in the GPU's element order), and each node gathers the CPU
+/// solver's own list ([`Model::gather`], same order, items pointing into the GPU's layout).
 pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
+    use bar_hinge::order::{elements_by_node, inverse, solver_order};
     let (crease_base, bar_base, _) = model.element_layout();
     let (crease_base, bar_base) = (crease_base as u32, bar_base as u32);
-    let bars = model
-        .bars
+    let node_of = solver_order(model.nodes(), &model.bars);
+    let node_at = inverse(&node_of);
+    let at = |i: u32| node_at[i as usize];
+    let (face_of, _) = elements_by_node(&model.faces, &node_at);
+    let (crease_of, _) = elements_by_node(&model.creases, &node_at);
+    let (bar_of, _) = elements_by_node(&model.bars, &node_at);
+    let (face_at, crease_at, bar_at) = (inverse(&face_of), inverse(&crease_of), inverse(&bar_of));
+    let bars = bar_of
         .iter()
-        .zip(&model.bar_rest)
-        .map(|(b, &rest)| GpuBar {
-            a: b[0],
-            b: b[1],
-            rest,
-            _pad: 0,
+        .map(|&b| {
+            let b = b as usize;
+            GpuBar {
+                a: at(model.bars[b][0]),
+                b: at(model.bars[b][1]),
+                rest: model.bar_rest[b],
+                _pad: 0,
+            }
         })
         .collect();
-    let creases = (0..model.creases.len())
-        .map(|i| GpuCrease {
-            nodes: model.creases[i],
-            face1: model.crease_faces[i][0],
-            face2: model.crease_faces[i][1],
-            rest: model.crease_rest[i],
-            stiffness: model.crease_stiffness[i].unwrap_or(-1.0),
-            goal: model.crease_target[i],
-            kind: match model.crease_kind[i] {
-                CreaseKind::Fold => 0,
-                CreaseKind::Facet => 1,
-            },
-            _pad0: 0,
-            _pad1: 0,
-        })
-        .collect();
-    let faces = model
-        .faces
+    let creases = crease_of
         .iter()
-        .zip(&model.face_rest_angles)
-        .map(|(f, r)| GpuFace {
-            nodes: [f[0], f[1], f[2], 0],
-            rest: [r[0], r[1], r[2], 0.0],
+        .map(|&c| {
+            let i = c as usize;
+            GpuCrease {
+                nodes: model.creases[i].map(at),
+                face1: face_at[model.crease_faces[i][0] as usize],
+                face2: face_at[model.crease_faces[i][1] as usize],
+                rest: model.crease_rest[i],
+                stiffness: model.crease_stiffness[i].unwrap_or(-1.0),
+                goal: model.crease_target[i],
+                kind: match model.crease_kind[i] {
+                    CreaseKind::Fold => 0,
+                    CreaseKind::Facet => 1,
+                },
+                _pad0: 0,
+                _pad1: 0,
+            }
         })
         .collect();
-    // The CPU solver's own gather lists: the same element-force layout on both.
-    let node_range = (0..model.nodes())
-        .map(|i| GpuNodeRange {
-            begin: model.gather.offsets[i],
-            end: model.gather.offsets[i + 1],
-            fixed: fixed[i] as u32,
-            _pad: 0,
+    let faces = face_of
+        .iter()
+        .map(|&f| {
+            let (n, r) = (model.faces[f as usize], model.face_rest_angles[f as usize]);
+            GpuFace {
+                nodes: [at(n[0]), at(n[1]), at(n[2]), 0],
+                rest: [r[0], r[1], r[2], 0.0],
+            }
         })
         .collect();
-    let node_items = model.gather.items.clone();
-    Packed {
+    let mut packed = Packed {
         bars,
         creases,
         faces,
-        node_range,
-        node_items,
+        node_range: Vec::with_capacity(model.nodes()),
+        node_items: Vec::with_capacity(model.gather.items.len()),
         crease_base,
         bar_base,
         n_elements: bar_base + model.bars.len() as u32,
+        node_of,
+        node_at: Vec::new(),
+        face_of,
+        crease_of,
+        bar_of,
+    };
+    // The CPU solver's own gather lists, in its order: the same sums on both.
+    for k in 0..model.nodes() {
+        let i = packed.node_of[k] as usize;
+        let begin = packed.node_items.len() as u32;
+        for &item in model.gather.of(i) {
+            let s = (item & !NEGATE) as usize;
+            let slot = packed.slot(s, &face_at, &crease_at, &bar_at);
+            packed.node_items.push(slot | (item & NEGATE));
+        }
+        packed.node_range.push(GpuNodeRange {
+            begin,
+            end: packed.node_items.len() as u32,
+            fixed: fixed[i] as u32,
+            _pad: 0,
+        });
     }
+    packed.node_at = node_at;
+    packed
 }
 
 /// The uniform block for `params`.

@@ -11,6 +11,16 @@
 //! [`bar_hinge::crease_forces`], [`bar_hinge::bar_force`], [`bar_hinge::node_force`]); the tests
 //! compare each kernel with its twin and whole runs with the CPU solver.
 //!
+//! ## Order
+//!
+//! The buffers hold the model in the solver's own order ([`layout::Packed`]): nodes
+//! renumbered as the CPU solver does where the input listed them scattered
+//! ([`bar_hinge::order`]), elements sorted by their smallest node, so that neighbouring
+//! threads read neighbouring memory. Every index the solver takes or returns is the model's;
+//! [`GpuSolver::position_buffer`] is in model order too (a small `publish` kernel copies the
+//! positions there after each batch, only where the order changed). On lavapipe a shuffled
+//! 263,169-node Miura-ori went from 1,380 to 732 ns per node-step (grid order: 710).
+//!
 //! ## Adapters
 //!
 //! [`GpuContext::new`] honours `WGPU_BACKEND` (e.g. `vulkan`, `gl`) and `WGPU_ADAPTER_NAME`
@@ -186,6 +196,23 @@ pub struct GpuSolver {
     elements: (wgpu::ComputePipeline, wgpu::BindGroup),
     nodes: (wgpu::ComputePipeline, wgpu::BindGroup),
     reduce: (wgpu::ComputePipeline, wgpu::BindGroup),
+    /// Where the GPU renumbered the nodes: the positions in model order (for renderers) and
+    /// the kernel that copies them there after every batch.
+    published: Option<(wgpu::Buffer, wgpu::ComputePipeline, wgpu::BindGroup)>,
+}
+
+/// `gpu` (in the GPU's order, `of[k]` the model index of entry k) in model order.
+fn to_model<T: Copy + Default>(gpu: &[T], of: &[u32]) -> Vec<T> {
+    let mut out = vec![T::default(); of.len()];
+    for (&i, &v) in of.iter().zip(gpu) {
+        out[i as usize] = v;
+    }
+    out
+}
+
+/// `model` (in model order) in the GPU's order.
+fn to_gpu<T: Copy>(model: &[T], of: &[u32]) -> Vec<T> {
+    of.iter().map(|&i| model[i as usize]).collect()
 }
 
 fn storage(
@@ -257,7 +284,7 @@ impl GpuSolver {
         let pos = storage(
             device,
             "pos",
-            bytemuck::cast_slice(&vec4s(&model.rest)),
+            bytemuck::cast_slice(&vec4s(&to_gpu(&model.rest, &packed.node_of))),
             none,
         );
         let vel = storage(
@@ -269,7 +296,10 @@ impl GpuSolver {
         let theta = storage(
             device,
             "theta",
-            bytemuck::cast_slice(&model.initial_theta(params.fold_percent)),
+            bytemuck::cast_slice(&to_gpu(
+                &model.initial_theta(params.fold_percent),
+                &packed.crease_of,
+            )),
             none,
         );
         let bars = storage(device, "bars", bytemuck::cast_slice(&packed.bars), none);
@@ -373,6 +403,27 @@ impl GpuSolver {
                 (11, &strain),
             ],
         );
+        let published = if packed.keeps_node_order() {
+            None
+        } else {
+            let model_pos = storage(
+                device,
+                "model_pos",
+                bytemuck::cast_slice(&vec4s(&model.rest)),
+                none,
+            );
+            let node_at = storage(
+                device,
+                "node_at",
+                bytemuck::cast_slice(&packed.node_at),
+                none,
+            );
+            let (p, bg) = make(
+                "publish",
+                &[(0, &uniform), (1, &pos), (12, &model_pos), (13, &node_at)],
+            );
+            Some((model_pos, p, bg))
+        };
         Ok(GpuSolver {
             device: device.clone(),
             queue: queue.clone(),
@@ -393,6 +444,7 @@ impl GpuSolver {
             elements,
             nodes,
             reduce,
+            published,
         })
     }
 
@@ -421,9 +473,38 @@ impl GpuSolver {
         self.batch = steps.max(1);
     }
 
-    /// The node positions as `vec4<f32>` (w = 0), model units: a renderer can draw from it.
+    /// The node positions as `vec4<f32>` (w = 0), model units, in model order: a renderer
+    /// can draw from it with the mesh's own indices. Up to date after every batch of steps and
+    /// every [`Self::write_state`] or [`Self::drag_node`].
     pub fn position_buffer(&self) -> &wgpu::Buffer {
-        &self.pos
+        self.published.as_ref().map_or(&self.pos, |p| &p.0)
+    }
+
+    /// The GPU's node order: its node k is model node `node_order()[k]` (the identity where
+    /// the model's order was kept; see [`layout::Packed`]).
+    pub fn node_order(&self) -> &[u32] {
+        &self.packed.node_of
+    }
+
+    /// Records the copy of the positions into model order, where there is one.
+    fn encode_publish(&self, pass: &mut wgpu::ComputePass<'_>) {
+        if let Some((_, pipeline, bind)) = &self.published {
+            let (nx, ny) = groups(self.model.nodes() as u32);
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(nx, ny, 1);
+        }
+    }
+
+    fn publish(&self) {
+        if self.published.is_some() {
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                self.encode_publish(&mut pass);
+            }
+            self.queue.submit([enc.finish()]);
+        }
     }
 
     /// Changes the parameters (one uniform upload).
@@ -447,27 +528,27 @@ impl GpuSolver {
             return Err(SolverError::BadNode(node).into());
         }
         self.fixed[node] = fixed || self.model.fixed[node];
-        let mut r = self.packed.node_range[node];
+        let k = self.packed.node_at[node] as usize;
+        let mut r = self.packed.node_range[k];
         r.fixed = self.fixed[node] as u32;
-        self.packed.node_range[node] = r;
+        self.packed.node_range[k] = r;
         self.queue
-            .write_buffer(&self.node_range, (node * 16) as u64, bytemuck::bytes_of(&r));
+            .write_buffer(&self.node_range, (k * 16) as u64, bytemuck::bytes_of(&r));
         Ok(())
     }
 
     /// Moves a node and holds it there (dragging) until [`Self::set_fixed`] releases it.
     pub fn drag_node(&mut self, node: usize, to: Vec3) -> Result<(), GpuError> {
         self.set_fixed(node, true)?;
+        let k = self.packed.node_at[node] as usize;
         self.queue.write_buffer(
             &self.pos,
-            (node * 16) as u64,
+            (k * 16) as u64,
             bytemuck::cast_slice(&[to.x, to.y, to.z, 0.0]),
         );
-        self.queue.write_buffer(
-            &self.vel,
-            (node * 16) as u64,
-            bytemuck::cast_slice(&[0f32; 4]),
-        );
+        self.queue
+            .write_buffer(&self.vel, (k * 16) as u64, bytemuck::cast_slice(&[0f32; 4]));
+        self.publish();
         Ok(())
     }
 
@@ -501,6 +582,7 @@ impl GpuSolver {
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 self.encode_steps(&mut pass, k);
+                self.encode_publish(&mut pass);
             }
             self.queue.submit([enc.finish()]);
             left -= k;
@@ -561,32 +643,51 @@ impl GpuSolver {
         Ok(f.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect())
     }
 
+    /// A per-node buffer of `vec4`s, in model order.
+    fn read_nodes(&self, buf: &wgpu::Buffer) -> Result<Vec<Vec3>, GpuError> {
+        let gpu = self.read_vec3(buf, self.model.nodes())?;
+        Ok(to_model(&gpu, &self.packed.node_of))
+    }
+
+    /// θ, in model order.
+    fn read_theta(&self) -> Result<Vec<f32>, GpuError> {
+        let raw = self.read(&self.theta, (self.model.creases.len() * 4) as u64)?;
+        Ok(to_model(
+            bytemuck::cast_slice::<u8, f32>(&raw),
+            &self.packed.crease_of,
+        ))
+    }
+
     /// Reads positions, velocities and θ back.
     pub fn read_state(&self) -> Result<State, GpuError> {
-        let n = self.model.nodes();
-        let pos = self.read_vec3(&self.pos, n)?;
-        let vel = self.read_vec3(&self.vel, n)?;
-        let raw = self.read(&self.theta, (self.model.creases.len() * 4) as u64)?;
-        let theta = bytemuck::cast_slice::<u8, f32>(&raw).to_vec();
         Ok(State {
-            pos,
-            vel,
-            theta,
+            pos: self.read_nodes(&self.pos)?,
+            vel: self.read_nodes(&self.vel)?,
+            theta: self.read_theta()?,
             steps: self.steps,
         })
     }
 
     /// Replaces the state on the GPU.
     pub fn write_state(&mut self, state: &State) {
-        self.queue
-            .write_buffer(&self.pos, 0, bytemuck::cast_slice(&vec4s(&state.pos)));
-        self.queue
-            .write_buffer(&self.vel, 0, bytemuck::cast_slice(&vec4s(&state.vel)));
+        let of = &self.packed.node_of;
+        self.queue.write_buffer(
+            &self.pos,
+            0,
+            bytemuck::cast_slice(&vec4s(&to_gpu(&state.pos, of))),
+        );
+        self.queue.write_buffer(
+            &self.vel,
+            0,
+            bytemuck::cast_slice(&vec4s(&to_gpu(&state.vel, of))),
+        );
         if !state.theta.is_empty() {
+            let theta = to_gpu(&state.theta, &self.packed.crease_of);
             self.queue
-                .write_buffer(&self.theta, 0, bytemuck::cast_slice(&state.theta));
+                .write_buffer(&self.theta, 0, bytemuck::cast_slice(&theta));
         }
         self.steps = state.steps;
+        self.publish();
     }
 
     fn run_reduce(&self) {
@@ -627,7 +728,10 @@ impl GpuSolver {
     pub fn node_strain(&self) -> Result<Vec<f32>, GpuError> {
         self.run_reduce();
         let raw = self.read(&self.strain, (self.model.nodes() * 4) as u64)?;
-        Ok(bytemuck::cast_slice::<u8, f32>(&raw).to_vec())
+        Ok(to_model(
+            bytemuck::cast_slice::<u8, f32>(&raw),
+            &self.packed.node_of,
+        ))
     }
 
     /// Steps until the CPU solver's criterion holds (checked on GPU reductions every
@@ -678,12 +782,25 @@ impl GpuSolver {
             pass.dispatch_workgroups(ex, ey, 1);
         }
         self.queue.submit([enc.finish()]);
-        let all = self.read_vec3(&self.element_force, self.packed.n_elements as usize)?;
-        let nf = self.model.faces.len();
-        let nc = self.model.creases.len();
-        let cb = self.packed.crease_base as usize;
-        let bb = self.packed.bar_base as usize;
-        let raw = self.read(&self.theta, (nc * 4) as u64)?;
+        let gpu = self.read_vec3(&self.element_force, self.packed.n_elements as usize)?;
+        let (nf, nc) = (self.model.faces.len(), self.model.creases.len());
+        let (cb, bb) = (
+            self.packed.crease_base as usize,
+            self.packed.bar_base as usize,
+        );
+        // Back to the model's element order and layout.
+        let mut all = vec![Vec3::ZERO; gpu.len()];
+        for (k, &f) in self.packed.face_of.iter().enumerate() {
+            let f = f as usize;
+            all[3 * f..3 * f + 3].copy_from_slice(&gpu[3 * k..3 * k + 3]);
+        }
+        for (k, &c) in self.packed.crease_of.iter().enumerate() {
+            let (m, g) = (cb + 4 * c as usize, cb + 4 * k);
+            all[m..m + 4].copy_from_slice(&gpu[g..g + 4]);
+        }
+        for (k, &b) in self.packed.bar_of.iter().enumerate() {
+            all[bb + b as usize] = gpu[bb + k];
+        }
         Ok(ElementForces {
             face: (0..nf)
                 .map(|f| [all[3 * f], all[3 * f + 1], all[3 * f + 2]])
@@ -699,7 +816,7 @@ impl GpuSolver {
                 })
                 .collect(),
             bar: all[bb..bb + self.model.bars.len()].to_vec(),
-            theta: bytemuck::cast_slice::<u8, f32>(&raw).to_vec(),
+            theta: self.read_theta()?,
             all,
         })
     }
@@ -716,7 +833,6 @@ impl GpuSolver {
             pass.dispatch_workgroups(nx, ny, 1);
         }
         self.queue.submit([enc.finish()]);
-        let n = self.model.nodes();
-        Ok((self.read_vec3(&self.pos, n)?, self.read_vec3(&self.vel, n)?))
+        Ok((self.read_nodes(&self.pos)?, self.read_nodes(&self.vel)?))
     }
 }

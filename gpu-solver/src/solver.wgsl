@@ -7,6 +7,9 @@
 //   nodes:    one thread per node: gather its slots (CSR), v += F dt, p += v dt.
 // `reduce` sums |v|², max |v|, the mean bar strain and max |p| per workgroup.
 //
+// Every index here is in the solver's own order (layout::Packed: nodes renumbered where the
+// input's order is scattered, elements sorted by their smallest node).
+//
 // Layout of element_force: [0, 3F) face forces (face f, corner k at 3f + k), [3F, 3F + 4C)
 // crease forces (crease c, role r at 3F + 4c + r), [3F + 4C, 3F + 4C + B) bar forces on the
 // bar's first node. Node items are indices into it; bit 31 set means "subtract" (a bar's
@@ -337,5 +340,18 @@ fn reduce(
     }
     if (lid == 0u) {
         partials[wid.x + wid.y * nwg.x] = scratch[0];
+    }
+}
+
+@group(0) @binding(12) var<storage, read_write> model_pos: array<vec4<f32>>;
+@group(0) @binding(13) var<storage, read> node_at: array<u32>;
+
+// Where the solver renumbered the nodes (layout::Packed): the positions copied into model
+// order, for renderers that draw with the mesh's own indices.
+@compute @workgroup_size(256)
+fn publish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = index(gid, nwg);
+    if (i < params.n_nodes) {
+        model_pos[i] = pos[node_at[i]];
     }
 }

@@ -206,3 +206,63 @@ fn fixed_and_dragged_nodes_hold() {
     );
     assert!(g.set_fixed(10_000, true).is_err());
 }
+
+/// The contents of a GPU buffer of `vec4<f32>`s.
+fn read_vec4s(ctx: &GpuContext, buf: &wgpu::Buffer, n: usize) -> Vec<Vec3> {
+    let size = (n * 16) as u64;
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    enc.copy_buffer_to_buffer(buf, 0, &staging, 0, size);
+    ctx.queue.submit([enc.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+    let data = staging.get_mapped_range(..).unwrap().to_vec();
+    bytemuck::cast_slice::<u8, [f32; 4]>(&data)
+        .iter()
+        .map(|v| Vec3::new(v[0], v[1], v[2]))
+        .collect()
+}
+
+#[test]
+fn a_renumbered_solver_speaks_model_indices() {
+    let Some(ctx) = context() else { return };
+    // Drawn in an order the solver renumbers (bar_hinge::order), so that every model index
+    // in and out goes through the permutation: the kernel tests above cover this pattern
+    // too.
+    let m = model("Tessellations/huffmanWaterbomb.svg");
+    let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), Params::DEFAULT).unwrap();
+    let order = g.node_order().to_vec();
+    assert!(
+        order.iter().enumerate().any(|(k, &i)| k != i as usize),
+        "huffmanWaterbomb.svg is expected to be renumbered"
+    );
+    let n = m.nodes();
+    // The position buffer is in model order from the start, after steps and after a drag.
+    assert_eq!(read_vec4s(&ctx, g.position_buffer(), n), m.rest);
+    g.step(300).unwrap();
+    let s = g.read_state().unwrap();
+    assert_eq!(read_vec4s(&ctx, g.position_buffer(), n), s.pos);
+    let node = order[n / 2] as usize;
+    let to = s.pos[node] + Vec3::new(0.0, 0.0, 0.05);
+    g.drag_node(node, to).unwrap();
+    assert_eq!(read_vec4s(&ctx, g.position_buffer(), n)[node], to);
+    g.step(100).unwrap();
+    let s = g.read_state().unwrap();
+    assert_eq!(s.pos[node], to, "the dragged node holds");
+    assert_eq!(s.vel[node], Vec3::ZERO);
+    // write_state takes model order: a state written and read back is the same state.
+    let mut st = s.clone();
+    st.pos.reverse();
+    st.theta.reverse();
+    g.write_state(&st);
+    let back = g.read_state().unwrap();
+    assert_eq!((back.pos, back.theta), (st.pos.clone(), st.theta.clone()));
+    assert_eq!(read_vec4s(&ctx, g.position_buffer(), n), st.pos);
+}

@@ -21,7 +21,7 @@ fn solver_wgsl_validates() {
     v.validate(&m)
         .unwrap_or_else(|e| panic!("solver.wgsl: {}", e.emit_to_string(SOURCE)));
     let entries: Vec<&str> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
-    assert_eq!(entries, ["elements", "nodes", "reduce"]);
+    assert_eq!(entries, ["elements", "nodes", "reduce", "publish"]);
 }
 
 /// (member name, offset) and span of a WGSL struct.
