@@ -8,7 +8,10 @@ use gpu_solver::{GpuContext, GpuError, GpuSolver};
 /// Which solver to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SolverChoice {
-    /// The GPU when an adapter exists, else the CPU (and say so).
+    /// A hardware GPU when there is one, else the CPU (and say why). A software adapter
+    /// (Mesa's lavapipe) is passed over: on the same two cores the CPU solver takes 17 to 30
+    /// times as many steps per second (100 to 100,000 nodes, BENCHMARKS.md). Where
+    /// `WGPU_ADAPTER_NAME` names an adapter, that one is taken, software or not.
     Auto,
     /// The GPU, or an error when there is no adapter.
     Gpu,
@@ -39,28 +42,41 @@ fn gpu_error(name: &str, e: GpuError) -> AppError {
 }
 
 impl Backend {
-    /// Makes the solver `choice` asks for.
+    /// Makes the solver `choice` asks for; with [`SolverChoice::Auto`], also why it took the
+    /// CPU where it did (for a note on stderr).
     pub fn new(
         choice: SolverChoice,
         model: Model,
         params: Params,
         name: &str,
-    ) -> Result<Backend, AppError> {
+    ) -> Result<(Backend, Option<String>), AppError> {
         let cpu = |model: Model| -> Result<Backend, AppError> {
             Ok(Backend::Cpu(Box::new(
                 CpuSolver::new(model, params).map_err(|e| solver_error(name, e))?,
             )))
         };
+        let named = std::env::var_os("WGPU_ADAPTER_NAME").is_some();
         match choice {
-            SolverChoice::Cpu => cpu(model),
+            SolverChoice::Cpu => Ok((cpu(model)?, None)),
             SolverChoice::Gpu | SolverChoice::Auto => match GpuContext::new() {
+                Ok(ctx)
+                    if choice == SolverChoice::Auto
+                        && ctx.info.device_type == wgpu::DeviceType::Cpu
+                        && !named =>
+                {
+                    let why = format!(
+                        "the only GPU adapter, {}, is a software one, slower than the CPU solver: using the CPU solver (--solver gpu takes it anyway)",
+                        ctx.info.name
+                    );
+                    Ok((cpu(model)?, Some(why)))
+                }
                 Ok(ctx) => {
                     let g = GpuSolver::new(&ctx.device, &ctx.queue, model, params)
                         .map_err(|e| gpu_error(name, e))?;
-                    Ok(Backend::Gpu(Box::new(g), ctx.info.name))
+                    Ok((Backend::Gpu(Box::new(g), ctx.info.name), None))
                 }
                 Err(e) if choice == SolverChoice::Gpu => Err(gpu_error(name, e)),
-                Err(_) => cpu(model),
+                Err(e) => Ok((cpu(model)?, Some(format!("{e}; using the CPU solver")))),
             },
         }
     }

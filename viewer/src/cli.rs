@@ -67,6 +67,10 @@ pub enum Command {
         /// Run this many frames, save the window's contents as a PNG and exit.
         #[arg(long, num_args = 2, value_names = ["N", "FILE"])]
         screenshot_after: Vec<String>,
+        /// auto: the GPU solver on the window's adapter unless that is a software one
+        /// (lavapipe), where the CPU solver is faster; gpu / cpu: that one.
+        #[arg(long, value_enum, default_value_t = SolverChoice::Auto)]
+        solver: SolverChoice,
     },
 }
 
@@ -85,7 +89,8 @@ pub struct FoldArgs {
     /// Step budget for --until-converged.
     #[arg(long, default_value_t = 200_000)]
     pub max_steps: u64,
-    /// auto: the GPU when an adapter exists, else the CPU.
+    /// auto: a hardware GPU when there is one, else the CPU (a software adapter such as
+    /// lavapipe is slower than the CPU solver; --solver gpu takes it anyway).
     #[arg(long, value_enum, default_value_t = SolverChoice::Auto)]
     pub solver: SolverChoice,
     /// Axial stiffness EA (default 20).
@@ -219,6 +224,7 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
         Command::View {
             input,
             screenshot_after,
+            solver,
         } => {
             let shot = match screenshot_after.as_slice() {
                 [] => None,
@@ -230,7 +236,7 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
                 )),
                 _ => return Err(AppError::input("--screenshot-after takes N FILE")),
             };
-            crate::window::run(input, shot)
+            crate::window::run(input, shot, solver)
         }
     }
 }
@@ -342,11 +348,9 @@ fn fold_cmd(
         .map_err(|e| AppError::input(format!("invalid parameter: {e}")))?;
     let l = app::load(input, args.frame)?;
     let model = l.model()?;
-    let mut backend = Backend::new(args.solver, model, params, &l.name)?;
-    if let Backend::Cpu(_) = backend {
-        if args.solver == SolverChoice::Auto {
-            eprintln!("origami: no GPU adapter found; using the CPU solver");
-        }
+    let (mut backend, note) = Backend::new(args.solver, model, params, &l.name)?;
+    if let Some(note) = note {
+        eprintln!("origami: {note}");
     }
     let bar = progress_bar(&args.run());
     let report = backend.run(args.run(), &l.name, &mut |done, total| {

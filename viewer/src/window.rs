@@ -22,9 +22,14 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::ModifiersState;
 use winit::window::{Window, WindowId};
 
-/// Opens the window on `input` (the embedded Miura-ori when `None`). With `screenshot`
-/// `(n, file)` it runs `n` frames, saves the window's contents as a PNG and exits.
-pub fn run(input: Option<PathBuf>, screenshot: Option<(u64, PathBuf)>) -> Result<(), AppError> {
+/// Opens the window on `input` (the embedded Miura-ori when `None`), stepping with `solver`
+/// (see [`SolverChoice::Auto`]). With `screenshot` `(n, file)` it runs `n` frames, saves the
+/// window's contents as a PNG and exits.
+pub fn run(
+    input: Option<PathBuf>,
+    screenshot: Option<(u64, PathBuf)>,
+    solver: SolverChoice,
+) -> Result<(), AppError> {
     #[cfg(all(unix, not(target_os = "macos")))]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
         return Err(AppError::input(
@@ -40,6 +45,7 @@ pub fn run(input: Option<PathBuf>, screenshot: Option<(u64, PathBuf)>) -> Result
     let mut handler = Handler {
         loaded: Some(loaded),
         screenshot,
+        solver,
         gfx: None,
         error: None,
     };
@@ -55,6 +61,7 @@ pub fn run(input: Option<PathBuf>, screenshot: Option<(u64, PathBuf)>) -> Result
 struct Handler {
     loaded: Option<Loaded>,
     screenshot: Option<(u64, PathBuf)>,
+    solver: SolverChoice,
     gfx: Option<Gfx>,
     error: Option<AppError>,
 }
@@ -78,6 +85,8 @@ struct Gfx {
     device: wgpu::Device,
     queue: wgpu::Queue,
     adapter: String,
+    /// Which solver steps: `Gpu` (must work), `Cpu`, or `Auto` (the GPU's, else the CPU's).
+    solver: SolverChoice,
     renderer: Renderer,
     lines: wgpu::RenderPipeline,
     egui_ctx: egui::Context,
@@ -129,9 +138,23 @@ fn edge_kind(a: fold_io::Assignment) -> usize {
 impl Model3d {
     fn new(g: &GfxCore, loaded: Loaded, params: Params) -> Result<Model3d, AppError> {
         let model = loaded.model()?;
-        let backend = match gpu_solver::GpuSolver::new(g.device, g.queue, model.clone(), params) {
-            Ok(s) => Backend::Gpu(Box::new(s), g.adapter.clone()),
-            Err(_) => Backend::new(SolverChoice::Cpu, model, params, &loaded.name)?,
+        let gpu = match g.solver {
+            SolverChoice::Cpu => None,
+            SolverChoice::Auto => {
+                gpu_solver::GpuSolver::new(g.device, g.queue, model.clone(), params).ok()
+            }
+            SolverChoice::Gpu => Some(
+                gpu_solver::GpuSolver::new(g.device, g.queue, model.clone(), params).map_err(
+                    |e| AppError {
+                        message: format!("{}: {e}", loaded.name),
+                        code: 4,
+                    },
+                )?,
+            ),
+        };
+        let backend = match gpu {
+            Some(s) => Backend::Gpu(Box::new(s), g.adapter.clone()),
+            None => Backend::new(SolverChoice::Cpu, model, params, &loaded.name)?.0,
         };
         let n = backend.model().nodes();
         let mesh = MeshBuffers::new(g.device, &loaded.mesh.triangles, n, None);
@@ -187,6 +210,8 @@ struct GfxCore<'a> {
     device: &'a wgpu::Device,
     queue: &'a wgpu::Queue,
     adapter: &'a String,
+    /// Which solver steps (resolved for the adapter: `Auto` only on a hardware one).
+    solver: SolverChoice,
     renderer: &'a Renderer,
     camera_buf: &'a wgpu::Buffer,
 }
@@ -208,7 +233,11 @@ fn line_pipeline(
 }
 
 impl Gfx {
-    fn new(event_loop: &ActiveEventLoop, loaded: Loaded) -> Result<Gfx, AppError> {
+    fn new(
+        event_loop: &ActiveEventLoop,
+        loaded: Loaded,
+        solver: SolverChoice,
+    ) -> Result<Gfx, AppError> {
         let attrs = Window::default_attributes()
             .with_title(format!("origami — {}", loaded.name))
             .with_inner_size(winit::dpi::LogicalSize::new(1200.0, 800.0));
@@ -286,11 +315,22 @@ impl Gfx {
             egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
         let params = Params::DEFAULT;
         let adapter_name = ctx.info.name.clone();
+        // On a software adapter the CPU solver is the faster one (see SolverChoice::Auto).
+        let solver = match solver {
+            SolverChoice::Auto
+                if ctx.info.device_type == wgpu::DeviceType::Cpu
+                    && std::env::var_os("WGPU_ADAPTER_NAME").is_none() =>
+            {
+                SolverChoice::Cpu
+            }
+            other => other,
+        };
         let model = Model3d::new(
             &GfxCore {
                 device: &ctx.device,
                 queue: &ctx.queue,
                 adapter: &adapter_name,
+                solver,
                 renderer: &renderer,
                 camera_buf: &camera_buf,
             },
@@ -308,6 +348,7 @@ impl Gfx {
             device: ctx.device,
             queue: ctx.queue,
             adapter: adapter_name,
+            solver,
             renderer,
             lines,
             egui_ctx,
@@ -348,6 +389,7 @@ impl Gfx {
             device: &self.device,
             queue: &self.queue,
             adapter: &self.adapter,
+            solver: self.solver,
             renderer: &self.renderer,
             camera_buf: &self.camera_buf,
         };
@@ -829,7 +871,7 @@ impl ApplicationHandler for Handler {
         let Some(loaded) = self.loaded.take() else {
             return;
         };
-        match Gfx::new(event_loop, loaded) {
+        match Gfx::new(event_loop, loaded, self.solver) {
             Ok(g) => {
                 g.window.request_redraw();
                 self.gfx = Some(g);

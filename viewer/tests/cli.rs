@@ -78,6 +78,38 @@ fn info_json_has_the_documented_fields() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("minimum triangle angle"));
 }
 
+/// `--solver auto` takes a hardware GPU, passes over a software one (lavapipe: the CPU solver
+/// is faster on the same cores) and says so, and falls back to the CPU without an adapter.
+#[test]
+fn auto_solver_takes_a_hardware_gpu_only() {
+    let adapter = gpu_solver::GpuContext::new().ok().map(|c| c.info);
+    let out = origami()
+        .args(["fold", "--json", "--steps", "50"])
+        .env_remove("WGPU_ADAPTER_NAME")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let solver = json_of(&out.stdout)["solver"].as_str().unwrap().to_string();
+    let err = String::from_utf8_lossy(&out.stderr);
+    match adapter {
+        Some(a) if a.device_type != wgpu::DeviceType::Cpu => {
+            assert_eq!(solver, format!("gpu:{}", a.name));
+        }
+        Some(a) => {
+            assert_eq!(solver, "cpu");
+            assert!(err.contains("software") && err.contains(&a.name), "{err}");
+        }
+        None => {
+            assert_eq!(solver, "cpu");
+            assert!(err.contains("no GPU adapter"), "{err}");
+        }
+    }
+}
+
 #[test]
 fn fold_writes_every_format_and_they_read_back() {
     let dir = tempfile::tempdir().unwrap();
@@ -449,7 +481,9 @@ fn fold_png_output_and_view_without_display() {
 }
 
 /// The window, for real: under Xvfb with Mesa's software Vulkan (CI runs the tests under
-/// `xvfb-run`), `view --screenshot-after N FILE` saves the window's contents and exits.
+/// `xvfb-run`), `view --screenshot-after N FILE` saves the window's contents and exits; with
+/// `--solver gpu` the mesh is drawn from the GPU solver's own position buffer, with `cpu` from
+/// positions uploaded each frame, and the two pictures agree.
 #[test]
 fn window_screenshot_shows_the_model() {
     let has_display =
@@ -470,40 +504,67 @@ fn window_screenshot_shows_the_model() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let shot = dir.path().join("window.png");
-    let mut cmd = if xvfb {
-        let mut c = Command::new("xvfb-run");
-        c.args(["-a", "-s", "-screen 0 1280x1024x24"])
-            .arg(assert_cmd::cargo::cargo_bin("origami"))
-            .env("XDG_RUNTIME_DIR", xdg());
-        c
-    } else {
-        origami()
+    let shoot = |solver: &str| {
+        let shot = dir.path().join(format!("window-{solver}.png"));
+        let mut cmd = if xvfb {
+            let mut c = Command::new("xvfb-run");
+            c.args(["-a", "-s", "-screen 0 1280x1024x24"])
+                .arg(assert_cmd::cargo::cargo_bin("origami"))
+                .env("XDG_RUNTIME_DIR", xdg());
+            c
+        } else {
+            origami()
+        };
+        // The bird base's vertices are listed in an order the solvers renumber
+        // (bar_hinge::order), so the GPU's position buffer goes through its model-order copy.
+        let o = cmd
+            .arg("view")
+            .arg(shared("origami-simulator/Bases/birdBase.svg"))
+            .args(["--solver", solver, "--screenshot-after", "20"])
+            .arg(&shot)
+            .timeout(std::time::Duration::from_secs(120))
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{solver}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let (w, h, px) = png_pixels(&shot);
+        assert!(w > 100 && h > 100);
+        let first = px[0];
+        assert!(px.iter().any(|p| *p != first), "{solver}: blank screenshot");
+        let magenta = px
+            .iter()
+            .filter(|p| p[0] > 120 && p[1] < 40 && p[2] > 60 && p[2] < p[0])
+            .count();
+        let grey = px
+            .iter()
+            .filter(|p| p[0] > 150 && p[0] == p[1] && p[1] == p[2] && p[0] < 235)
+            .count();
+        assert!(
+            magenta + grey > 500,
+            "{solver}: no model colour in the screenshot ({magenta} front, {grey} back pixels)"
+        );
+        (w, h, px)
     };
-    let o = cmd
-        .arg("view")
-        .arg(shared("origami-simulator/Bases/waterbombBase.svg"))
-        .arg("--screenshot-after")
-        .arg("20")
-        .arg(&shot)
-        .timeout(std::time::Duration::from_secs(120))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (w, h, px) = png_pixels(&shot);
-    assert!(w > 100 && h > 100);
-    let first = px[0];
-    assert!(px.iter().any(|p| *p != first), "blank screenshot");
-    let magenta = px
+    let gpu = shoot("gpu");
+    let cpu = shoot("cpu");
+    assert_eq!((gpu.0, gpu.1), (cpu.0, cpu.1));
+    // Same steps on both (the frames step a fixed count), positions within f32 rounding of
+    // each other: only pixels on an edge may differ (measured: 0.12 % of them). A position
+    // buffer in the wrong order draws other triangles (measured: 1.8 % of the picture, the
+    // model covering a part of it); the bound, 0.5 %, is 4× from both.
+    let differ = gpu
+        .2
         .iter()
-        .filter(|p| p[0] > 120 && p[1] < 40 && p[2] > 60 && p[2] < p[0])
+        .zip(&cpu.2)
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 24))
         .count();
-    let grey = px
-        .iter()
-        .filter(|p| p[0] > 150 && p[0] == p[1] && p[1] == p[2] && p[0] < 235)
-        .count();
+    eprintln!("{differ} of {} pixels differ", gpu.2.len());
     assert!(
-        magenta + grey > 500,
-        "no model colour in the screenshot ({magenta} front, {grey} back pixels)"
+        differ * 200 < gpu.2.len(),
+        "{differ} of {} pixels differ between the GPU and the CPU solver's pictures",
+        gpu.2.len()
     );
 }
