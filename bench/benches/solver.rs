@@ -117,16 +117,28 @@ fn gpu_steps(c: &mut Criterion) {
             ctx.info.name, ctx.info.backend, ctx.info.device_type
         ),
     );
+    // Built once for all K (a million-node mesh takes seconds).
+    let models: Vec<Model> = sizes()
+        .iter()
+        .map(|&n| model_of(&miura_with_nodes(n).pattern))
+        .collect();
     for k in [1u64, 100, 1000] {
         let mut g = c.benchmark_group(format!("gpu_step/K={k}"));
         g.sample_size(10)
             .warm_up_time(Duration::from_millis(300))
             .measurement_time(Duration::from_secs(2));
-        for &n in &sizes() {
-            let model = model_of(&miura_with_nodes(n).pattern);
+        for model in &models {
+            let model = model.clone();
             let nodes = model.nodes();
-            let mut s = gpu_solver::GpuSolver::new(&ctx.device, &ctx.queue, model, Params::DEFAULT)
-                .unwrap();
+            let mut s =
+                match gpu_solver::GpuSolver::new(&ctx.device, &ctx.queue, model, Params::DEFAULT) {
+                    Ok(s) => s,
+                    // Too large for this adapter's buffer limits: say so and go on.
+                    Err(e) => {
+                        eprintln!("gpu_step/K={k}/{nodes}: skipped ({e})");
+                        continue;
+                    }
+                };
             s.set_batch(k);
             s.step(200).unwrap();
             // Skip a combination whose one iteration would take over 3 s (a software adapter

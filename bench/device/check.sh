@@ -36,5 +36,7 @@ echo "== benchmarks"
 export CRITERION_HOME="$OUT/criterion" ORIGAMI_BENCH_SIZES="${SIZES:-100,1000,10000,100000,1000000}"
 timeout "${BENCH_TIMEOUT:-420}" "$B/bin/bench-solver" --bench gpu_step || { echo "benchmarks stopped: $?"; status=1; }
 tar -C "$OUT" -czf "$OUT/criterion.tgz" criterion && rm -rf "$OUT/criterion"
+echo "== grid against shuffled input order (bench/examples/shuffled.rs)"
+GPU=1 timeout 90 "$B/bin/example-shuffled" || echo "shuffled example stopped: $?"
 echo "device check done, status $status"
 exit $status

@@ -21,9 +21,9 @@ pub struct GpuParams {
     pub n_faces: u32,
     pub n_creases: u32,
     pub n_bars: u32,
-    pub crease_base: u32,
-    pub bar_base: u32,
-    pub n_elements: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// A bar (`Bar`).
@@ -36,11 +36,16 @@ pub struct GpuBar {
     pub _pad: u32,
 }
 
-/// A crease (`Crease`).
+/// A crease (`Crease`): scalar members only, 40 bytes (no `vec4` that would align it to 48),
+/// so that three million of them (a million-node sheet) fit a 128 MiB binding.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuCrease {
-    pub nodes: [u32; 4],
+    /// `p1, p2` (the wings), `p3 → p4` (the crease).
+    pub p1: u32,
+    pub p2: u32,
+    pub p3: u32,
+    pub p4: u32,
     pub face1: u32,
     pub face2: u32,
     pub rest: f32,
@@ -49,8 +54,6 @@ pub struct GpuCrease {
     pub goal: f32,
     /// 0 fold, 1 facet.
     pub kind: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
 }
 
 /// A triangle (`Face`): nodes (w unused) and rest angles (w unused).
@@ -73,8 +76,25 @@ pub struct GpuNodeRange {
 
 /// Bit 31 of a node item: subtract the force (a bar's second node).
 pub const NEGATE: u32 = Model::NEGATE;
+/// Bits 29–30 of a node item: which force array it reads.
+pub const KIND_SHIFT: u32 = 29;
+/// Node item kind: `face_force[index]` (index `3 f + corner`).
+pub const FACE_ITEM: u32 = 0;
+/// Node item kind: crease `index / 4`, role `index % 4` (p1, p2, p3, p4), from the crease's
+/// two entries of `crease_force`.
+pub const CREASE_ITEM: u32 = 1;
+/// Node item kind: `bar_force[index]`.
+pub const BAR_ITEM: u32 = 2;
+/// Bits 0–28 of a node item: the index.
+pub const INDEX_MASK: u32 = (1 << KIND_SHIFT) - 1;
 
-/// Everything the kernels read, packed, in the solver's own order: nodes renumbered as the
+/// Everything the kernels read, packed, in the solver's own order. Element forces live in three
+/// arrays of `vec4<f32>`, none over a tenth of a gigabyte at a million nodes: `face_force` (3
+/// per face, one per corner), `crease_force` (2 per crease: `(k (θ* − θ) ∂θ/∂p1, t1)` and
+/// `(… ∂θ/∂p2, t2)`, from which a node at p3 or p4 forms its own force, as
+/// `bar_hinge::math::f32x::fold_angle_gradient` does), `bar_force` (one per bar, on its first
+/// node). Node items are `kind << 29 | index` with [`NEGATE`] on top, items of one node in
+/// [`Model::gather`]'s order. Nodes are renumbered as the
 /// CPU solver does ([`bar_hinge::order::solver_order`]: the input's order where it is local,
 /// breadth-first fronts where it is scattered), each kind of element sorted by its smallest
 /// node, so that a warp's nodes and elements sit together in memory. Every buffer indexed by
@@ -86,9 +106,6 @@ pub struct Packed {
     pub faces: Vec<GpuFace>,
     pub node_range: Vec<GpuNodeRange>,
     pub node_items: Vec<u32>,
-    pub crease_base: u32,
-    pub bar_base: u32,
-    pub n_elements: u32,
     /// GPU node k is model node `node_of[k]`.
     pub node_of: Vec<u32>,
     /// Model node i is GPU node `node_at[i]`.
@@ -110,27 +127,33 @@ impl Packed {
             .all(|(k, &i)| k == i as usize)
     }
 
-    /// Where model slot `s` of the element-force array ([`Model::element_layout`]) is in the
-    /// GPU's.
-    pub fn slot(&self, s: usize, face_at: &[u32], crease_at: &[u32], bar_at: &[u32]) -> u32 {
-        let (cb, bb) = (self.crease_base as usize, self.bar_base as usize);
-        if s < cb {
-            3 * face_at[s / 3] + (s % 3) as u32
-        } else if s < bb {
-            self.crease_base + 4 * crease_at[(s - cb) / 4] + ((s - cb) % 4) as u32
+    /// The node item for model slot `s` of the element-force array
+    /// ([`Model::element_layout`]: `crease_base`, `bar_base`), without [`NEGATE`].
+    pub fn item(
+        s: usize,
+        (crease_base, bar_base): (usize, usize),
+        face_at: &[u32],
+        crease_at: &[u32],
+        bar_at: &[u32],
+    ) -> u32 {
+        let (kind, index) = if s < crease_base {
+            (FACE_ITEM, 3 * face_at[s / 3] + (s % 3) as u32)
+        } else if s < bar_base {
+            let s = s - crease_base;
+            (CREASE_ITEM, 4 * crease_at[s / 4] + (s % 4) as u32)
         } else {
-            self.bar_base + bar_at[s - bb]
-        }
+            (BAR_ITEM, bar_at[s - bar_base])
+        };
+        debug_assert!(index <= INDEX_MASK);
+        kind << KIND_SHIFT | index
     }
 }
 
-/// Packs the model: element forces live at `[3F faces | 4C creases | B bars]` (the layout of
-/// [`Model::element_layout`], in the GPU's element order), and each node gathers the CPU
-/// solver's own list ([`Model::gather`], same order, items pointing into the GPU's layout).
+/// Packs the model (see [`Packed`]); each node gathers the CPU solver's own list
+/// ([`Model::gather`], same order, items pointing into the GPU's arrays).
 pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
     use bar_hinge::order::{elements_by_node, inverse, solver_order};
     let (crease_base, bar_base, _) = model.element_layout();
-    let (crease_base, bar_base) = (crease_base as u32, bar_base as u32);
     let node_of = solver_order(model.nodes(), &model.bars);
     let node_at = inverse(&node_of);
     let at = |i: u32| node_at[i as usize];
@@ -154,8 +177,12 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
         .iter()
         .map(|&c| {
             let i = c as usize;
+            let [p1, p2, p3, p4] = model.creases[i].map(at);
             GpuCrease {
-                nodes: model.creases[i].map(at),
+                p1,
+                p2,
+                p3,
+                p4,
                 face1: face_at[model.crease_faces[i][0] as usize],
                 face2: face_at[model.crease_faces[i][1] as usize],
                 rest: model.crease_rest[i],
@@ -165,8 +192,6 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
                     CreaseKind::Fold => 0,
                     CreaseKind::Facet => 1,
                 },
-                _pad0: 0,
-                _pad1: 0,
             }
         })
         .collect();
@@ -186,9 +211,6 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
         faces,
         node_range: Vec::with_capacity(model.nodes()),
         node_items: Vec::with_capacity(model.gather.items.len()),
-        crease_base,
-        bar_base,
-        n_elements: bar_base + model.bars.len() as u32,
         node_of,
         node_at: Vec::new(),
         face_of,
@@ -201,8 +223,8 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
         let begin = packed.node_items.len() as u32;
         for &item in model.gather.of(i) {
             let s = (item & !NEGATE) as usize;
-            let slot = packed.slot(s, &face_at, &crease_at, &bar_at);
-            packed.node_items.push(slot | (item & NEGATE));
+            let it = Packed::item(s, (crease_base, bar_base), &face_at, &crease_at, &bar_at);
+            packed.node_items.push(it | (item & NEGATE));
         }
         packed.node_range.push(GpuNodeRange {
             begin,
@@ -216,7 +238,7 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
 }
 
 /// The uniform block for `params`.
-pub fn gpu_params(model: &Model, packed: &Packed, params: &Params) -> GpuParams {
+pub fn gpu_params(model: &Model, params: &Params) -> GpuParams {
     GpuParams {
         dt: model.dt(params),
         axial_stiffness: params.axial_stiffness,
@@ -231,8 +253,8 @@ pub fn gpu_params(model: &Model, packed: &Packed, params: &Params) -> GpuParams 
         n_faces: model.faces.len() as u32,
         n_creases: model.creases.len() as u32,
         n_bars: model.bars.len() as u32,
-        crease_base: packed.crease_base,
-        bar_base: packed.bar_base,
-        n_elements: packed.n_elements,
+        _pad0: 0,
+        _pad1: 0,
+        _pad2: 0,
     }
 }

@@ -189,7 +189,9 @@ pub struct GpuSolver {
     pos: wgpu::Buffer,
     vel: wgpu::Buffer,
     theta: wgpu::Buffer,
-    element_force: wgpu::Buffer,
+    face_force: wgpu::Buffer,
+    crease_force: wgpu::Buffer,
+    bar_force: wgpu::Buffer,
     node_range: wgpu::Buffer,
     partials: wgpu::Buffer,
     strain: wgpu::Buffer,
@@ -260,21 +262,32 @@ impl GpuSolver {
         let fixed = model.fixed.clone();
         let packed = pack(&model, &fixed);
         let limits = device.limits();
-        let biggest = [
-            packed.n_elements as u64 * 16,
-            packed.node_items.len() as u64 * 4,
-            model.nodes() as u64 * 16,
-        ]
-        .into_iter()
-        .max()
-        .unwrap_or(0);
-        if biggest > limits.max_storage_buffer_binding_size || biggest > limits.max_buffer_size {
+        let (nf, nc, nb) = (model.faces.len(), model.creases.len(), model.bars.len());
+        let sizes = [
+            ("face forces", nf as u64 * 48),
+            ("crease forces", nc as u64 * 32),
+            ("creases", nc as u64 * 40),
+            ("bars", nb as u64 * 16),
+            ("node items", packed.node_items.len() as u64 * 4),
+            ("positions", model.nodes() as u64 * 16),
+        ];
+        let cap = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        if let Some((what, bytes)) = sizes.iter().find(|(_, b)| *b > cap) {
             return Err(GpuError::TooLarge(format!(
-                "a buffer of {biggest} bytes exceeds the device's storage binding limit of {} bytes",
-                limits.max_storage_buffer_binding_size
+                "its {what} take {bytes} bytes, over the device's limit of {cap} bytes for one storage buffer (use the CPU solver, or a GPU with larger limits)"
             )));
         }
-        let gp = gpu_params(&model, &packed, &params);
+        // The elements kernel binds 9 storage buffers (WebGPU's default limit is 8; Vulkan,
+        // Metal and D3D12 adapters allow more, and GpuContext asks for the adapter's limits).
+        if limits.max_storage_buffers_per_shader_stage < 9 {
+            return Err(GpuError::TooLarge(format!(
+                "the device allows {} storage buffers per shader stage and the solver needs 9: open it with the adapter's limits (GpuContext does)",
+                limits.max_storage_buffers_per_shader_stage
+            )));
+        }
+        let gp = gpu_params(&model, &params);
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&gp),
@@ -310,12 +323,20 @@ impl GpuSolver {
             none,
         );
         let faces = storage(device, "faces", bytemuck::cast_slice(&packed.faces), none);
-        let element_force = storage(
+        let zeros = |n: usize| vec![[0f32; 4]; n];
+        let face_force = storage(
             device,
-            "element_force",
-            bytemuck::cast_slice(&vec![[0f32; 4]; packed.n_elements as usize]),
+            "face_force",
+            bytemuck::cast_slice(&zeros(3 * nf)),
             none,
         );
+        let crease_force = storage(
+            device,
+            "crease_force",
+            bytemuck::cast_slice(&zeros(2 * nc)),
+            none,
+        );
+        let bar_force = storage(device, "bar_force", bytemuck::cast_slice(&zeros(nb)), none);
         let node_range = storage(
             device,
             "node_range",
@@ -376,7 +397,9 @@ impl GpuSolver {
                 (4, &bars),
                 (5, &creases),
                 (6, &faces),
-                (7, &element_force),
+                (7, &face_force),
+                (14, &crease_force),
+                (15, &bar_force),
             ],
         );
         let nodes = make(
@@ -385,9 +408,11 @@ impl GpuSolver {
                 (0, &uniform),
                 (1, &pos),
                 (2, &vel),
-                (7, &element_force),
+                (7, &face_force),
                 (8, &node_range),
                 (9, &node_items),
+                (14, &crease_force),
+                (15, &bar_force),
             ],
         );
         let reduce = make(
@@ -437,7 +462,9 @@ impl GpuSolver {
             pos,
             vel,
             theta,
-            element_force,
+            face_force,
+            crease_force,
+            bar_force,
             node_range,
             partials,
             strain,
@@ -511,7 +538,7 @@ impl GpuSolver {
     pub fn set_params(&mut self, params: Params) -> Result<(), GpuError> {
         params.validate().map_err(SolverError::BadParams)?;
         self.params = params;
-        let gp = gpu_params(&self.model, &self.packed, &params);
+        let gp = gpu_params(&self.model, &params);
         self.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&gp));
         Ok(())
@@ -552,8 +579,14 @@ impl GpuSolver {
         Ok(())
     }
 
+    /// Workgroups of the `elements` kernel: a thread per face, crease and bar index.
+    fn element_groups(&self) -> (u32, u32) {
+        let m = &self.model;
+        groups(m.faces.len().max(m.creases.len()).max(m.bars.len()) as u32)
+    }
+
     fn encode_steps(&self, pass: &mut wgpu::ComputePass<'_>, n: u64) {
-        let (ex, ey) = groups(self.packed.n_elements.max(self.model.faces.len() as u32));
+        let (ex, ey) = self.element_groups();
         let (nx, ny) = groups(self.model.nodes() as u32);
         for _ in 0..n {
             pass.set_pipeline(&self.elements.0);
@@ -773,7 +806,7 @@ impl GpuSolver {
     /// Runs the `elements` kernel alone once and reads its output back (for checking it
     /// against its CPU twins). θ on the GPU is updated as in a step; nothing moves.
     pub fn kernel_elements(&mut self) -> Result<ElementForces, GpuError> {
-        let (ex, ey) = groups(self.packed.n_elements.max(self.model.faces.len() as u32));
+        let (ex, ey) = self.element_groups();
         let mut enc = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -782,40 +815,50 @@ impl GpuSolver {
             pass.dispatch_workgroups(ex, ey, 1);
         }
         self.queue.submit([enc.finish()]);
-        let gpu = self.read_vec3(&self.element_force, self.packed.n_elements as usize)?;
-        let (nf, nc) = (self.model.faces.len(), self.model.creases.len());
-        let (cb, bb) = (
-            self.packed.crease_base as usize,
-            self.packed.bar_base as usize,
+        let (nf, nc, nb) = (
+            self.model.faces.len(),
+            self.model.creases.len(),
+            self.model.bars.len(),
         );
-        // Back to the model's element order and layout.
-        let mut all = vec![Vec3::ZERO; gpu.len()];
+        let faces = self.read_vec3(&self.face_force, 3 * nf)?;
+        let raw = self.read(&self.crease_force, (2 * nc * 16) as u64)?;
+        let creases: &[[f32; 4]] = bytemuck::cast_slice(&raw);
+        let bars = self.read_vec3(&self.bar_force, nb)?;
+        // Back to the model's element order, the forces on p3 and p4 formed as the nodes
+        // kernel forms them.
+        let mut face = vec![[Vec3::ZERO; 3]; nf];
         for (k, &f) in self.packed.face_of.iter().enumerate() {
-            let f = f as usize;
-            all[3 * f..3 * f + 3].copy_from_slice(&gpu[3 * k..3 * k + 3]);
+            face[f as usize] = [faces[3 * k], faces[3 * k + 1], faces[3 * k + 2]];
         }
+        let mut crease = vec![[Vec3::ZERO; 4]; nc];
         for (k, &c) in self.packed.crease_of.iter().enumerate() {
-            let (m, g) = (cb + 4 * c as usize, cb + 4 * k);
-            all[m..m + 4].copy_from_slice(&gpu[g..g + 4]);
+            let (a, b) = (creases[2 * k], creases[2 * k + 1]);
+            let (fa, fb) = (Vec3::from_slice(&a[..3]), Vec3::from_slice(&b[..3]));
+            let (t1, t2) = (a[3], b[3]);
+            crease[c as usize] = [
+                fa,
+                fb,
+                -(fa * (1.0 - t1) + fb * (1.0 - t2)),
+                -(fa * t1 + fb * t2),
+            ];
         }
+        let mut bar = vec![Vec3::ZERO; nb];
         for (k, &b) in self.packed.bar_of.iter().enumerate() {
-            all[bb + b as usize] = gpu[bb + k];
+            bar[b as usize] = bars[k];
         }
+        let (cb, bb, len) = self.model.element_layout();
+        let mut all = vec![Vec3::ZERO; len];
+        for (f, c) in face.iter().enumerate() {
+            all[3 * f..3 * f + 3].copy_from_slice(c);
+        }
+        for (c, r) in crease.iter().enumerate() {
+            all[cb + 4 * c..cb + 4 * c + 4].copy_from_slice(r);
+        }
+        all[bb..].copy_from_slice(&bar);
         Ok(ElementForces {
-            face: (0..nf)
-                .map(|f| [all[3 * f], all[3 * f + 1], all[3 * f + 2]])
-                .collect(),
-            crease: (0..nc)
-                .map(|c| {
-                    [
-                        all[cb + 4 * c],
-                        all[cb + 4 * c + 1],
-                        all[cb + 4 * c + 2],
-                        all[cb + 4 * c + 3],
-                    ]
-                })
-                .collect(),
-            bar: all[bb..bb + self.model.bars.len()].to_vec(),
+            face,
+            crease,
+            bar,
             theta: self.read_theta()?,
             all,
         })

@@ -3,16 +3,18 @@
 // Per step, two dispatches:
 //   elements: one thread per index i < max(F, C, B): face i's face-angle forces, crease i's
 //             fold angle (unwrapped) and forces, bar i's axial + damping force, each written to
-//             its own slots of `element_force`;
-//   nodes:    one thread per node: gather its slots (CSR), v += F dt, p += v dt.
-// `reduce` sums |v|², max |v|, the mean bar strain and max |p| per workgroup.
+//             its own slots of face_force, crease_force, bar_force;
+//   nodes:    one thread per node: gather its items (CSR), v += F dt, p += v dt.
+// `reduce` sums |v|², max |v|, the mean bar strain and max |p| per workgroup; `publish` copies
+// the positions into model order where the solver renumbered the nodes.
 //
 // Every index here is in the solver's own order (layout::Packed: nodes renumbered where the
 // input's order is scattered, elements sorted by their smallest node).
 //
-// Layout of element_force: [0, 3F) face forces (face f, corner k at 3f + k), [3F, 3F + 4C)
-// crease forces (crease c, role r at 3F + 4c + r), [3F + 4C, 3F + 4C + B) bar forces on the
-// bar's first node. Node items are indices into it; bit 31 set means "subtract" (a bar's
+// face_force[3f + k]: face f's force on corner k. crease_force[2c], [2c + 1]: crease c's force
+// on p1 and on p2, with t1 and t2 in w; the forces on p3 and p4 follow from them. bar_force[b]:
+// the force on bar b's first node. A node item is kind << 29 | index (kind 0 face, index
+// 3f + k; 1 crease, index 4c + role; 2 bar, index b), bit 31 set meaning "subtract" (a bar's
 // second node).
 
 struct Params {
@@ -29,9 +31,9 @@ struct Params {
     n_faces: u32,
     n_creases: u32,
     n_bars: u32,
-    crease_base: u32,
-    bar_base: u32,
-    n_elements: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct Bar {
@@ -41,8 +43,12 @@ struct Bar {
     _pad: u32,
 }
 
+// Scalars only: 40 bytes a crease (a vec4 member would align it to 48).
 struct Crease {
-    nodes: vec4<u32>,
+    p1: u32,
+    p2: u32,
+    p3: u32,
+    p4: u32,
     face1: u32,
     face2: u32,
     rest: f32,
@@ -51,8 +57,6 @@ struct Crease {
     goal: f32,
     // 0: fold (mountain/valley), 1: facet.
     kind: u32,
-    _pad0: u32,
-    _pad1: u32,
 }
 
 struct Face {
@@ -74,11 +78,13 @@ struct NodeRange {
 @group(0) @binding(4) var<storage, read> bars: array<Bar>;
 @group(0) @binding(5) var<storage, read> creases: array<Crease>;
 @group(0) @binding(6) var<storage, read> faces: array<Face>;
-@group(0) @binding(7) var<storage, read_write> element_force: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> face_force: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read> node_range: array<NodeRange>;
 @group(0) @binding(9) var<storage, read> node_items: array<u32>;
 @group(0) @binding(10) var<storage, read_write> partials: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> strain_out: array<f32>;
+@group(0) @binding(14) var<storage, read_write> crease_force: array<vec4<f32>>;
+@group(0) @binding(15) var<storage, read_write> bar_force: array<vec4<f32>>;
 
 const WG: u32 = 256u;
 
@@ -159,9 +165,9 @@ fn face_work(f: u32) {
         out[k1] = out[k1] + gb * s;
         out[k2] = out[k2] + gc * s;
     }
-    element_force[3u * f] = vec4<f32>(out[0], 0.0);
-    element_force[3u * f + 1u] = vec4<f32>(out[1], 0.0);
-    element_force[3u * f + 2u] = vec4<f32>(out[2], 0.0);
+    face_force[3u * f] = vec4<f32>(out[0], 0.0);
+    face_force[3u * f + 1u] = vec4<f32>(out[1], 0.0);
+    face_force[3u * f + 2u] = vec4<f32>(out[2], 0.0);
 }
 
 fn unwrap(raw: f32, previous: f32) -> f32 {
@@ -175,26 +181,24 @@ fn unwrap(raw: f32, previous: f32) -> f32 {
     return previous + diff;
 }
 
-// A crease skipped by a guard this step exerts nothing.
-fn skip_crease(base: u32) {
-    for (var r = 0u; r < 4u; r = r + 1u) {
-        element_force[base + r] = vec4<f32>(0.0);
-    }
+// A crease skipped by a guard this step exerts nothing (t = 0 makes p3's and p4's 0 too).
+fn skip_crease(c: u32) {
+    crease_force[2u * c] = vec4<f32>(0.0);
+    crease_force[2u * c + 1u] = vec4<f32>(0.0);
 }
 
 fn crease_work(c: u32) {
     let cr = creases[c];
-    let base = params.crease_base + 4u * c;
-    let q1 = p3(cr.nodes.x);
-    let q2 = p3(cr.nodes.y);
-    let q3 = p3(cr.nodes.z);
-    let q4 = p3(cr.nodes.w);
+    let q1 = p3(cr.p1);
+    let q2 = p3(cr.p2);
+    let q3 = p3(cr.p3);
+    let q4 = p3(cr.p4);
     let n1 = face_normal(cr.face1);
     let n2 = face_normal(cr.face2);
     let e = q4 - q3;
     let len = length(e);
     if (len < params.crease_guard) {
-        skip_crease(base);
+        skip_crease(c);
         return;
     }
     let eh = e / len;
@@ -209,7 +213,7 @@ fn crease_work(c: u32) {
     let h1 = length(cross(eh, v1));
     let h2 = length(cross(eh, v2));
     if (h1 < params.crease_guard || h2 < params.crease_guard) {
-        skip_crease(base);
+        skip_crease(c);
         return;
     }
     let t1 = proj1 / len;
@@ -225,10 +229,8 @@ fn crease_work(c: u32) {
     let mag = cr.rest * k * (cr.goal * params.fold_factor - th);
     let g1 = n1 / h1;
     let g2 = n2 / h2;
-    element_force[base] = vec4<f32>(g1 * mag, 0.0);
-    element_force[base + 1u] = vec4<f32>(g2 * mag, 0.0);
-    element_force[base + 2u] = vec4<f32>(-(g1 * (1.0 - t1) + g2 * (1.0 - t2)) * mag, 0.0);
-    element_force[base + 3u] = vec4<f32>(-(g1 * t1 + g2 * t2) * mag, 0.0);
+    crease_force[2u * c] = vec4<f32>(g1 * mag, t1);
+    crease_force[2u * c + 1u] = vec4<f32>(g2 * mag, t2);
 }
 
 fn bar_work(b: u32) {
@@ -242,7 +244,7 @@ fn bar_work(b: u32) {
         f = d * (k * (l - bar.rest) / l);
     }
     f = f + (vel[bar.b].xyz - vel[bar.a].xyz) * c;
-    element_force[params.bar_base + b] = vec4<f32>(f, 0.0);
+    bar_force[b] = vec4<f32>(f, 0.0);
 }
 
 fn index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
@@ -263,6 +265,34 @@ fn elements(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
     }
 }
 
+// The force a node item stands for (see the top of the file).
+fn item_force(item: u32) -> vec3<f32> {
+    let kind = (item >> 29u) & 3u;
+    let i = item & 0x1fffffffu;
+    if (kind == 0u) {
+        return face_force[i].xyz;
+    }
+    if (kind == 2u) {
+        return bar_force[i].xyz;
+    }
+    let a = crease_force[2u * (i >> 2u)];
+    let b = crease_force[2u * (i >> 2u) + 1u];
+    switch (i & 3u) {
+        case 0u: {
+            return a.xyz;
+        }
+        case 1u: {
+            return b.xyz;
+        }
+        case 2u: {
+            return -(a.xyz * (1.0 - a.w) + b.xyz * (1.0 - b.w));
+        }
+        default: {
+            return -(a.xyz * a.w + b.xyz * b.w);
+        }
+    }
+}
+
 @compute @workgroup_size(256)
 fn nodes(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = index(gid, nwg);
@@ -277,7 +307,7 @@ fn nodes(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     var f = vec3<f32>(0.0);
     for (var k = r.begin; k < r.end; k = k + 1u) {
         let item = node_items[k];
-        let v = element_force[item & 0x7fffffffu].xyz;
+        let v = item_force(item);
         if ((item & 0x80000000u) != 0u) {
             f = f - v;
         } else {
@@ -310,9 +340,9 @@ fn reduce(
         var n = 0u;
         let r = node_range[i];
         for (var k = r.begin; k < r.end; k = k + 1u) {
-            let e = node_items[k] & 0x7fffffffu;
-            if (e >= params.bar_base) {
-                let bar = bars[e - params.bar_base];
+            let item = node_items[k];
+            if (((item >> 29u) & 3u) == 2u) {
+                let bar = bars[item & 0x1fffffffu];
                 let l = length(p3(bar.b) - p3(bar.a));
                 strain = strain + abs((l - bar.rest) / bar.rest);
                 n = n + 1u;

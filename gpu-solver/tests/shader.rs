@@ -72,9 +72,9 @@ fn rust_structs_match_their_wgsl_twins() {
             n_faces,
             n_creases,
             n_bars,
-            crease_base,
-            bar_base,
-            n_elements
+            _pad0,
+            _pad1,
+            _pad2
         ]
     );
     check!(m, "Bar", GpuBar, [a, b, rest, _pad]);
@@ -82,7 +82,7 @@ fn rust_structs_match_their_wgsl_twins() {
         m,
         "Crease",
         GpuCrease,
-        [nodes, face1, face2, rest, stiffness, goal, kind, _pad0, _pad1]
+        [p1, p2, p3, p4, face1, face2, rest, stiffness, goal, kind]
     );
     check!(m, "Face", GpuFace, [nodes, rest]);
     check!(m, "NodeRange", GpuNodeRange, [begin, end, fixed, _pad]);
