@@ -266,3 +266,54 @@ fn a_renumbered_solver_speaks_model_indices() {
     assert_eq!((back.pos, back.theta), (st.pos.clone(), st.theta.clone()));
     assert_eq!(read_vec4s(&ctx, g.position_buffer(), n), st.pos);
 }
+
+/// A device on the first adapter with `limits` (None where there is no adapter).
+fn device_with(
+    limits: impl Fn(wgpu::Limits) -> wgpu::Limits,
+) -> Option<(wgpu::Device, wgpu::Queue)> {
+    context()?;
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+        .into_iter()
+        .next()?;
+    let wanted = limits(adapter.limits());
+    pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: wanted,
+        ..Default::default()
+    }))
+    .ok()
+}
+
+#[test]
+fn too_small_a_device_is_refused_with_the_reason() {
+    let m = model("Tessellations/huffmanWaterbomb.svg");
+    // Storage bindings of 16 KiB: its 800-odd triangles' forces (48 bytes each) do not fit.
+    let Some((device, queue)) = device_with(|l| wgpu::Limits {
+        max_storage_buffer_binding_size: 16 << 10,
+        ..l
+    }) else {
+        return;
+    };
+    let e = GpuSolver::new(&device, &queue, m.clone(), Params::DEFAULT)
+        .err()
+        .expect("refused");
+    let msg = e.to_string();
+    assert!(matches!(e, gpu_solver::GpuError::TooLarge(_)), "{msg}");
+    assert!(
+        msg.contains("16384 bytes") && msg.contains("CPU solver"),
+        "{msg}"
+    );
+    // WebGPU's default of 8 storage buffers per stage is one short.
+    let Some((device, queue)) = device_with(|l| wgpu::Limits {
+        max_storage_buffers_per_shader_stage: 8,
+        ..l
+    }) else {
+        return;
+    };
+    let msg = GpuSolver::new(&device, &queue, m, Params::DEFAULT)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(msg.contains("needs 9"), "{msg}");
+}
