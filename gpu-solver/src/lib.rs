@@ -21,6 +21,16 @@
 //! positions there after each batch, only where the order changed). On lavapipe a shuffled
 //! 263,169-node Miura-ori went from 1,380 to 732 ns per node-step (grid order: 710).
 //!
+//! ## Limits
+//!
+//! The element forces live in three arrays (faces, creases, bars) and a crease takes 40
+//! bytes, so that a million-node sheet fits storage bindings of 128 MiB (lavapipe's and
+//! WebGPU's default limit). The `elements` kernel binds nine storage buffers, one over
+//! WebGPU's default of eight: [`GpuContext`] opens its device with the adapter's own limits
+//! (Vulkan, Metal and D3D12 adapters allow more), and [`GpuSolver::new`] refuses a device
+//! that allows fewer, or a model that does not fit, with [`GpuError::TooLarge`] naming the
+//! buffer.
+//!
 //! ## Adapters
 //!
 //! [`GpuContext::new`] honours `WGPU_BACKEND` (e.g. `vulkan`, `gl`) and `WGPU_ADAPTER_NAME`
