@@ -136,6 +136,50 @@ impl Search<'_> {
     }
 }
 
+/// The order both solvers lay a model out in: nodes by [`solver_order`], each kind of element
+/// by [`elements_by_node`]. `*_of[k]` is the model index of the k-th; `*_key[k]` its smallest
+/// node's place.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelOrder {
+    /// Nodes: `node_of[k]` is the model node at place k.
+    pub node_of: Vec<u32>,
+    /// Model node i's place: the inverse of `node_of`.
+    pub node_at: Vec<u32>,
+    /// Triangles.
+    pub face_of: Vec<u32>,
+    /// Smallest node place of each triangle, in `face_of` order (sorted).
+    pub face_key: Vec<u32>,
+    /// Creases.
+    pub crease_of: Vec<u32>,
+    /// Smallest node place of each crease (sorted).
+    pub crease_key: Vec<u32>,
+    /// Bars.
+    pub bar_of: Vec<u32>,
+    /// Smallest node place of each bar (sorted).
+    pub bar_key: Vec<u32>,
+}
+
+impl ModelOrder {
+    /// The order of `m`.
+    pub fn of(m: &crate::Model) -> ModelOrder {
+        let node_of = solver_order(m.nodes(), &m.bars);
+        let node_at = inverse(&node_of);
+        let (face_of, face_key) = elements_by_node(&m.faces, &node_at);
+        let (crease_of, crease_key) = elements_by_node(&m.creases, &node_at);
+        let (bar_of, bar_key) = elements_by_node(&m.bars, &node_at);
+        ModelOrder {
+            node_of,
+            node_at,
+            face_of,
+            face_key,
+            crease_of,
+            crease_key,
+            bar_of,
+            bar_key,
+        }
+    }
+}
+
 /// Elements (each a list of model nodes) sorted by their smallest node in the order
 /// `node_at` gives (model node → place), ties in model order: returns the element order
 /// (`order[k]` is the model element that comes k-th) and each one's smallest place (sorted).

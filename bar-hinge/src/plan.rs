@@ -21,7 +21,7 @@
 
 use crate::lanes::{L, V, W};
 use crate::model::Model;
-use crate::order::{elements_by_node, inverse, solver_order};
+use crate::order::{inverse, ModelOrder};
 use crate::solver::Coefficients;
 
 /// Floats per block: [`W`] x's, then [`W`] y's, then [`W`] z's.
@@ -125,12 +125,17 @@ fn lanes_of(v: Vec<[[f32; W]; 1]>) -> Vec<L> {
 impl Plan {
     /// The plan of `m`.
     pub fn new(m: &Model) -> Plan {
-        let node_of = solver_order(m.nodes(), &m.bars);
-        let node_at = inverse(&node_of);
+        let ModelOrder {
+            node_of,
+            node_at,
+            face_of,
+            face_key,
+            crease_of,
+            crease_key,
+            bar_of,
+            bar_key,
+        } = ModelOrder::of(m);
         let at = |i: u32| node_at[i as usize];
-        let (face_of, face_key) = elements_by_node(&m.faces, &node_at);
-        let (bar_of, bar_key) = elements_by_node(&m.bars, &node_at);
-        let (crease_of, crease_key) = elements_by_node(&m.creases, &node_at);
         let (face_at, bar_at, crease_at) =
             (inverse(&face_of), inverse(&bar_of), inverse(&crease_of));
         let crease_block = 3 * chunks(m.faces.len());

@@ -152,14 +152,18 @@ impl Packed {
 /// Packs the model (see [`Packed`]); each node gathers the CPU solver's own list
 /// ([`Model::gather`], same order, items pointing into the GPU's arrays).
 pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
-    use bar_hinge::order::{elements_by_node, inverse, solver_order};
+    use bar_hinge::order::{inverse, ModelOrder};
     let (crease_base, bar_base, _) = model.element_layout();
-    let node_of = solver_order(model.nodes(), &model.bars);
-    let node_at = inverse(&node_of);
+    // The CPU solver's own order (its plan uses the same function).
+    let ModelOrder {
+        node_of,
+        node_at,
+        face_of,
+        crease_of,
+        bar_of,
+        ..
+    } = ModelOrder::of(model);
     let at = |i: u32| node_at[i as usize];
-    let (face_of, _) = elements_by_node(&model.faces, &node_at);
-    let (crease_of, _) = elements_by_node(&model.creases, &node_at);
-    let (bar_of, _) = elements_by_node(&model.bars, &node_at);
     let (face_at, crease_at, bar_at) = (inverse(&face_of), inverse(&crease_of), inverse(&bar_of));
     let bars = bar_of
         .iter()
