@@ -11,7 +11,8 @@ pub enum SolverChoice {
     /// A hardware GPU when there is one, else the CPU (and say why). A software adapter
     /// (Mesa's lavapipe) is passed over: on the same two cores the CPU solver takes 17 to 30
     /// times as many steps per second (100 to 100,000 nodes, BENCHMARKS.md). Where
-    /// `WGPU_ADAPTER_NAME` names an adapter, that one is taken, software or not.
+    /// `WGPU_ADAPTER_NAME` names an adapter, that one is taken, software or not. A model too
+    /// large for the GPU's buffers folds on the CPU.
     Auto,
     /// The GPU, or an error when there is no adapter.
     Gpu,
@@ -70,11 +71,15 @@ impl Backend {
                     );
                     Ok((cpu(model)?, Some(why)))
                 }
-                Ok(ctx) => {
-                    let g = GpuSolver::new(&ctx.device, &ctx.queue, model, params)
-                        .map_err(|e| gpu_error(name, e))?;
-                    Ok((Backend::Gpu(Box::new(g), ctx.info.name), None))
-                }
+                Ok(ctx) => match GpuSolver::new(&ctx.device, &ctx.queue, model.clone(), params) {
+                    Ok(g) => Ok((Backend::Gpu(Box::new(g), ctx.info.name), None)),
+                    // Too large for this GPU's buffers: auto still folds, on the CPU.
+                    Err(e @ GpuError::TooLarge(_)) if choice == SolverChoice::Auto => Ok((
+                        cpu(model)?,
+                        Some(format!("{name}: {e}; using the CPU solver")),
+                    )),
+                    Err(e) => Err(gpu_error(name, e)),
+                },
                 Err(e) if choice == SolverChoice::Gpu => Err(gpu_error(name, e)),
                 Err(e) => Ok((cpu(model)?, Some(format!("{e}; using the CPU solver")))),
             },
