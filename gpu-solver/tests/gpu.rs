@@ -84,7 +84,7 @@ fn kernels_match_their_cpu_twins() {
         let params = Params::DEFAULT.with_fold_percent(70.0);
         let st = perturbed(&m, params);
         let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), params).unwrap();
-        g.write_state(&st);
+        g.write_state(&st).unwrap();
         let coef = Coefficients::new(&m, &params);
 
         // elements: faces, creases (θ too), bars.
@@ -157,7 +157,7 @@ fn reductions_match_the_cpu() {
     let params = Params::DEFAULT;
     let st = perturbed(&m, params);
     let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), params).unwrap();
-    g.write_state(&st);
+    g.write_state(&st).unwrap();
     let s = g.stats().unwrap();
     let strain = bar_hinge::node_strain(&m, &st.pos);
     let err = 100.0 * strain.iter().sum::<f32>() / strain.len() as f32;
@@ -261,10 +261,14 @@ fn a_renumbered_solver_speaks_model_indices() {
     let mut st = s.clone();
     st.pos.reverse();
     st.theta.reverse();
-    g.write_state(&st);
+    g.write_state(&st).unwrap();
     let back = g.read_state().unwrap();
     assert_eq!((back.pos, back.theta), (st.pos.clone(), st.theta.clone()));
     assert_eq!(read_vec4s(&ctx, g.position_buffer(), n), st.pos);
+    // A state of another model is refused, not half written.
+    st.pos.pop();
+    let e = g.write_state(&st).unwrap_err().to_string();
+    assert!(e.contains(&format!("{} positions", n - 1)), "{e}");
 }
 
 /// A device on the first adapter with `limits` (None where there is no adapter).
