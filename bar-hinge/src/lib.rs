@@ -84,8 +84,8 @@ mod test_rng;
 pub use model::{CreaseKind, Csr, Model, ModelError, ModelOptions};
 pub use params::Params;
 pub use solver::{
-    bar_force, crease_forces, divergence, energy, face_forces, face_normal, node_force,
-    node_strain, Coefficients, Convergence, ConvergenceReport, CpuSolver, Energy, Kernels,
-    SolverError, State, CREASE_GUARD, FACE_GUARD, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS,
+    bar_force, check_state, crease_forces, divergence, energy, face_forces, face_normal,
+    node_force, node_strain, Coefficients, Convergence, ConvergenceReport, CpuSolver, Energy,
+    Kernels, SolverError, State, CREASE_GUARD, FACE_GUARD, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS,
     PARALLEL_THRESHOLD,
 };

@@ -128,6 +128,23 @@ pub enum SolverError {
     /// A node index is out of range.
     #[error("node {0} does not exist")]
     BadNode(usize),
+    /// A state given to [`CpuSolver::set_state`] has other counts than the model.
+    #[error("the state does not fit the model: {0}")]
+    BadState(String),
+}
+
+/// Checks that `state` has one position and velocity per node and one θ per crease.
+pub fn check_state(model: &Model, state: &State) -> Result<(), SolverError> {
+    let (n, c) = (model.nodes(), model.creases.len());
+    if state.pos.len() == n && state.vel.len() == n && state.theta.len() == c {
+        return Ok(());
+    }
+    Err(SolverError::BadState(format!(
+        "{} positions, {} velocities and {} fold angles for a model of {n} nodes and {c} creases",
+        state.pos.len(),
+        state.vel.len(),
+        state.theta.len()
+    )))
 }
 
 /// When [`CpuSolver::until_converged`] stops.
@@ -683,9 +700,13 @@ impl CpuSolver {
         &self.state
     }
 
-    /// Replaces the state (e.g. to continue from a saved or GPU state).
-    pub fn set_state(&mut self, state: State) {
+    /// Replaces the state (e.g. to continue from a saved or GPU state); refused
+    /// ([`SolverError::BadState`]) unless it has one position and velocity per node and one
+    /// θ per crease.
+    pub fn set_state(&mut self, state: State) -> Result<(), SolverError> {
+        check_state(&self.model, &state)?;
         self.state = state;
+        Ok(())
     }
 
     /// The coefficients in force.

@@ -75,9 +75,6 @@ pub enum GpuError {
     /// The model needs more than the device allows.
     #[error("the model is too large for this GPU: {0}")]
     TooLarge(String),
-    /// A state given to [`GpuSolver::write_state`] has other counts than the model.
-    #[error("the state does not fit the model: {0}")]
-    BadState(String),
     /// Reading back a buffer failed.
     #[error("reading back from the GPU failed: {0}")]
     Readback(String),
@@ -714,21 +711,11 @@ impl GpuSolver {
         })
     }
 
-    /// Replaces the state on the GPU (model order, as [`Self::read_state`] gives it). θ may
-    /// be left empty to keep the GPU's.
+    /// Replaces the state on the GPU (model order, as [`Self::read_state`] gives it);
+    /// refused ([`SolverError::BadState`]) unless it has one position and velocity per node
+    /// and one θ per crease.
     pub fn write_state(&mut self, state: &State) -> Result<(), GpuError> {
-        let (n, c) = (self.model.nodes(), self.model.creases.len());
-        if state.pos.len() != n
-            || state.vel.len() != n
-            || !(state.theta.is_empty() || state.theta.len() == c)
-        {
-            return Err(GpuError::BadState(format!(
-                "{} positions, {} velocities and {} fold angles for a model of {n} nodes and {c} creases",
-                state.pos.len(),
-                state.vel.len(),
-                state.theta.len()
-            )));
-        }
+        bar_hinge::check_state(&self.model, state)?;
         let of = &self.packed.node_of;
         self.queue.write_buffer(
             &self.pos,
@@ -741,6 +728,7 @@ impl GpuSolver {
             bytemuck::cast_slice(&vec4s(&to_gpu(&state.vel, of))),
         );
         if !state.theta.is_empty() {
+            // (Zero-length writes are not allowed.)
             let theta = to_gpu(&state.theta, &self.packed.crease_of);
             self.queue
                 .write_buffer(&self.theta, 0, bytemuck::cast_slice(&theta));

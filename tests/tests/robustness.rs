@@ -170,7 +170,7 @@ fn a_crease_collapsed_during_a_run_is_skipped_and_counted() {
     let mut st = s.state().clone();
     let _ = p4;
     st.pos[wing] = st.pos[p3];
-    s.set_state(st);
+    s.set_state(st).unwrap();
     let before = s.skipped_creases();
     s.step_once();
     assert_eq!(s.skipped_creases(), before + 1);
