@@ -24,7 +24,8 @@ cargo test --release --locked -p gpu-solver -p tests --no-run --message-format=j
   executables gpu,gpu_runs,shader | while read -r name exe; do cp "$exe" "$out/bin/test-$name"; done
 cargo bench --locked -p bench --no-run --message-format=json 2>/dev/null |
   executables solver | while read -r name exe; do cp "$exe" "$out/bin/bench-$name"; done
-cargo build --release --locked -p bench --example shuffled 2>/dev/null && cp target/release/examples/shuffled "$out/bin/example-shuffled"
+cargo build --release --locked -p bench --example shuffled --example kernels 2>/dev/null
+for e in shuffled kernels; do cp "target/release/examples/$e" "$out/bin/example-$e"; done
 ls "$out/bin"
 test -x "$out/bin/bench-solver" && test -x "$out/bin/test-gpu" || { echo "build failed" >&2; exit 1; }
 

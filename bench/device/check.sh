@@ -38,5 +38,7 @@ timeout "${BENCH_TIMEOUT:-420}" "$B/bin/bench-solver" --bench gpu_step || { echo
 tar -C "$OUT" -czf "$OUT/criterion.tgz" criterion && rm -rf "$OUT/criterion"
 echo "== grid against shuffled input order (bench/examples/shuffled.rs)"
 GPU=1 timeout 90 "$B/bin/example-shuffled" || echo "shuffled example stopped: $?"
+echo "== time per kernel (bench/examples/kernels.rs, timestamp queries)"
+SIZES="${KERNEL_SIZES:-1000,10000,100000,1000000}" timeout 90 "$B/bin/example-kernels" || echo "kernels example stopped: $?"
 echo "device check done, status $status"
 exit $status

@@ -139,6 +139,8 @@ impl GpuContext {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("origami"),
             required_limits: limits,
+            // Timestamps, where the adapter has them, for GpuSolver::kernel_times.
+            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device {
@@ -169,6 +171,31 @@ pub struct Stats {
 }
 
 const WG: u32 = 256;
+
+/// GPU time of each kernel, from timestamp queries ([`GpuSolver::kernel_times`]), with the
+/// bytes each must move (every buffer it touches counted once, as in BENCHMARKS.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KernelTimes {
+    /// Nanoseconds per `elements` dispatch.
+    pub elements_ns: f64,
+    /// Nanoseconds per `nodes` dispatch.
+    pub nodes_ns: f64,
+    /// Bytes an `elements` dispatch reads and writes.
+    pub elements_bytes: u64,
+    /// Bytes a `nodes` dispatch reads and writes.
+    pub nodes_bytes: u64,
+}
+
+impl KernelTimes {
+    /// Achieved bandwidth of the `elements` kernel, GB/s.
+    pub fn elements_gb_per_s(&self) -> f64 {
+        self.elements_bytes as f64 / self.elements_ns
+    }
+    /// Achieved bandwidth of the `nodes` kernel, GB/s.
+    pub fn nodes_gb_per_s(&self) -> f64 {
+        self.nodes_bytes as f64 / self.nodes_ns
+    }
+}
 
 /// The element forces of one `elements` dispatch, read back (see [`GpuSolver::kernel_elements`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -877,6 +904,76 @@ impl GpuSolver {
             theta: self.read_theta()?,
             all,
         })
+    }
+
+    /// Times each kernel on the GPU: `dispatches` `elements` dispatches in one timed pass,
+    /// then as many `nodes` dispatches in another, with timestamp queries. `None` where the
+    /// device has no `TIMESTAMP_QUERY` ([`GpuContext`] asks for it where the adapter has it).
+    /// The state is saved before and written back after, so a run goes on as if this had not
+    /// happened.
+    pub fn kernel_times(&mut self, dispatches: u32) -> Result<Option<KernelTimes>, GpuError> {
+        if !self
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        {
+            return Ok(None);
+        }
+        let saved = self.read_state()?;
+        let n = dispatches.max(1);
+        let queries = self.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("kernel times"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 4,
+        });
+        let resolved = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("kernel times"),
+            size: 32,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        for (k, (kernel, (x, y))) in [
+            (&self.elements, self.element_groups()),
+            (&self.nodes, groups(self.model.nodes() as u32)),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("timed"),
+                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                    query_set: &queries,
+                    beginning_of_pass_write_index: Some(2 * k as u32),
+                    end_of_pass_write_index: Some(2 * k as u32 + 1),
+                }),
+            });
+            pass.set_pipeline(&kernel.0);
+            pass.set_bind_group(0, &kernel.1, &[]);
+            for _ in 0..n {
+                pass.dispatch_workgroups(x, y, 1);
+            }
+        }
+        enc.resolve_query_set(&queries, 0..4, &resolved, 0);
+        self.queue.submit([enc.finish()]);
+        let raw = self.read(&resolved, 32)?;
+        let t: &[u64] = bytemuck::cast_slice(&raw);
+        let tick = self.queue.get_timestamp_period() as f64;
+        let per = |a: u64, b: u64| b.saturating_sub(a) as f64 * tick / n as f64;
+        self.write_state(&saved)?;
+        let m = &self.model;
+        let (nn, nf, nc, nb) = (m.nodes(), m.faces.len(), m.creases.len(), m.bars.len());
+        let (nn, nf, nc, nb) = (nn as u64, nf as u64, nc as u64, nb as u64);
+        let forces = 48 * nf + 32 * nc + 16 * nb;
+        Ok(Some(KernelTimes {
+            elements_ns: per(t[0], t[1]),
+            nodes_ns: per(t[2], t[3]),
+            // Faces, creases (θ read and written), bars, positions and velocities read;
+            // the forces written.
+            elements_bytes: 32 * nf + 48 * nc + 16 * nb + 32 * nn + forces,
+            // Ranges, items and forces read; positions and velocities read and written.
+            nodes_bytes: 16 * nn + 4 * self.packed.node_items.len() as u64 + forces + 64 * nn,
+        }))
     }
 
     /// Runs the `nodes` kernel alone once (gather the element forces in the buffer, integrate)

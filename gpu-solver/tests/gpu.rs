@@ -321,3 +321,37 @@ fn too_small_a_device_is_refused_with_the_reason() {
         .to_string();
     assert!(msg.contains("needs 9"), "{msg}");
 }
+
+#[test]
+fn kernel_times_are_measured_and_leave_the_run_alone() {
+    let Some(ctx) = context() else { return };
+    let m = model("Tessellations/huffmanWaterbomb.svg");
+    let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m, Params::DEFAULT).unwrap();
+    g.step(50).unwrap();
+    let before = g.read_state().unwrap();
+    let Some(t) = g.kernel_times(20).unwrap() else {
+        assert!(
+            !ctx.device
+                .features()
+                .contains(wgpu::Features::TIMESTAMP_QUERY),
+            "a device with timestamps must time its kernels"
+        );
+        eprintln!("skipped: {} has no timestamp queries", ctx.info.name);
+        return;
+    };
+    eprintln!("{t:?}");
+    assert!(t.elements_ns > 0.0 && t.elements_ns.is_finite(), "{t:?}");
+    assert!(t.nodes_ns > 0.0 && t.nodes_ns.is_finite(), "{t:?}");
+    // 440 nodes: well over 100 kB each way, under 10 MB.
+    for b in [t.elements_bytes, t.nodes_bytes] {
+        assert!((100_000..10_000_000).contains(&b), "{t:?}");
+    }
+    assert_eq!(g.read_state().unwrap(), before, "the state is as it was");
+    // And the run goes on exactly as an untimed one.
+    let mut h =
+        GpuSolver::new(&ctx.device, &ctx.queue, g.model().clone(), Params::DEFAULT).unwrap();
+    h.step(50).unwrap();
+    g.step(30).unwrap();
+    h.step(30).unwrap();
+    assert_eq!(g.read_state().unwrap(), h.read_state().unwrap());
+}
