@@ -6,6 +6,8 @@
 //! bars, creases or faces meet at a node. Many steps are recorded into one command encoder and
 //! submitted together ([`GpuSolver::set_batch`]); parameters live in a uniform buffer, so
 //! changing them rebuilds nothing. State comes back only when asked for.
+//! [`GpuSolver::kernel_times`] times each kernel on the GPU with timestamp queries (where the
+//! device has them), for finding which one falls short of the memory bandwidth.
 //!
 //! The kernels are twins of bar-hinge's CPU functions ([`bar_hinge::face_forces`],
 //! [`bar_hinge::crease_forces`], [`bar_hinge::bar_force`], [`bar_hinge::node_force`]); the tests
