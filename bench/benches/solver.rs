@@ -6,7 +6,7 @@
 //! `cargo run -p bench --bin report` turns the results into BENCHMARKS.md.
 
 use bar_hinge::{Convergence, CpuSolver, Model, ModelOptions, Params};
-use bench::patterns::{miura, miura_with_nodes, waterbomb};
+use bench::patterns::{miura, miura_with_nodes, shuffle, waterbomb};
 use crease_mesh::{build_mesh, MeshOptions};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::path::Path;
@@ -91,6 +91,35 @@ fn vs_origami_simulator(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::from_parameter(nodes), &nodes, |b, _| {
                 b.iter(|| s.step(100).unwrap())
             });
+        }
+        g.finish();
+    }
+}
+
+/// The same Miura-ori in grid order and with its vertices and edges shuffled
+/// (`patterns::shuffle`), CPU solver on one thread and on all: the solvers renumber a
+/// scattered input (`bar_hinge::order`), so the two should run alike.
+fn input_order(c: &mut Criterion) {
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for threads in [1, all] {
+        let mut g = c.benchmark_group(format!("input_order/threads={threads}"));
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        for nodes in [4225, 66049] {
+            for order in ["grid", "shuffled"] {
+                let mut m = miura_with_nodes(nodes);
+                if order == "shuffled" {
+                    shuffle(&mut m.pattern, 7);
+                }
+                let model = model_of(&m.pattern);
+                assert_eq!(model.nodes(), nodes);
+                let mut s = warm_cpu(model, threads);
+                g.throughput(Throughput::Elements(nodes as u64 * 100));
+                g.bench_with_input(BenchmarkId::new(order, nodes), &nodes, |b, _| {
+                    b.iter(|| s.step(100).unwrap())
+                });
+            }
         }
         g.finish();
     }
@@ -292,6 +321,6 @@ criterion_group! {
     name = benches;
     // No plots: BENCHMARKS.md's report draws its own (and criterion's need system fonts).
     config = Criterion::default().without_plots();
-    targets = vs_origami_simulator, cpu_steps, gpu_steps, converge, import_and_mesh
+    targets = vs_origami_simulator, input_order, cpu_steps, gpu_steps, converge, import_and_mesh
 }
 criterion_main!(benches);

@@ -1,41 +1,6 @@
 //! CPU step speed on a Miura-ori in grid order and with its vertices (and edges) shuffled:
 //! the solvers' own node order (`bar_hinge::order`) should make the two alike (`T` = threads,
 //! `GPU=1` for the GPU solver).
-fn shuffle(cp: &mut fold_io::CreasePattern, seed: u64) {
-    let n = cp.vertices.len();
-    let mut perm: Vec<usize> = (0..n).collect();
-    let mut s = seed;
-    for i in (1..n).rev() {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let j = (s >> 33) as usize % (i + 1);
-        perm.swap(i, j);
-    }
-    // perm[new] = old
-    let mut inv = vec![0; n];
-    for (new, &old) in perm.iter().enumerate() {
-        inv[old] = new;
-    }
-    cp.vertices = perm.iter().map(|&o| cp.vertices[o]).collect();
-    for e in &mut cp.edges {
-        e.vertices = [inv[e.vertices[0]], inv[e.vertices[1]]];
-    }
-    for f in &mut cp.faces {
-        for v in f {
-            *v = inv[*v];
-        }
-    }
-    // Shuffle the edge order too.
-    let m = cp.edges.len();
-    for i in (1..m).rev() {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let j = (s >> 33) as usize % (i + 1);
-        cp.edges.swap(i, j);
-    }
-}
 fn main() {
     let threads: usize = std::env::var("T")
         .ok()
@@ -51,7 +16,7 @@ fn main() {
         for shuffled in [false, true] {
             let mut m = bench::patterns::miura_with_nodes(n);
             if shuffled {
-                shuffle(&mut m.pattern, 7);
+                bench::patterns::shuffle(&mut m.pattern, 7);
             }
             let mesh =
                 crease_mesh::build_mesh(&m.pattern, &crease_mesh::MeshOptions::for_fold(), "m")

@@ -133,6 +133,43 @@ pub fn miura_with_nodes(nodes: usize) -> Miura {
     miura(n, n, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians())
 }
 
+/// Lists the pattern's vertices, and its edges, in a shuffled order (a fixed permutation per
+/// `seed`): the same sheet as an input in no useful order (for the input-order benchmarks).
+pub fn shuffle(cp: &mut CreasePattern, seed: u64) {
+    let n = cp.vertices.len();
+    let mut perm: Vec<usize> = (0..n).collect();
+    let mut s = seed;
+    for i in (1..n).rev() {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let j = (s >> 33) as usize % (i + 1);
+        perm.swap(i, j);
+    }
+    // perm[new] = old
+    let mut inv = vec![0; n];
+    for (new, &old) in perm.iter().enumerate() {
+        inv[old] = new;
+    }
+    cp.vertices = perm.iter().map(|&o| cp.vertices[o]).collect();
+    for e in &mut cp.edges {
+        e.vertices = [inv[e.vertices[0]], inv[e.vertices[1]]];
+    }
+    for f in &mut cp.faces {
+        for v in f {
+            *v = inv[*v];
+        }
+    }
+    // Shuffle the edge order too.
+    let m = cp.edges.len();
+    for i in (1..m).rev() {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let j = (s >> 33) as usize % (i + 1);
+        cp.edges.swap(i, j);
+    }
+}
 /// A grid of `n × n` waterbomb bases: in each unit cell the two diagonals are valleys and
 /// the vertical midline a mountain; horizontal cell sides inside the sheet are mountains,
 /// vertical ones facet creases. It cannot fold rigidly (the bases fight each other over the

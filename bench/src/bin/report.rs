@@ -17,6 +17,8 @@ use std::path::{Path, PathBuf};
 
 struct Row {
     group: String,
+    /// criterion's function id where the benchmark has one (e.g. `grid` in `grid/4225`).
+    function: String,
     id: String,
     nodes: Option<u64>,
     mean_ns: f64,
@@ -63,10 +65,12 @@ fn read_rows(root: &Path) -> Vec<Row> {
             .unwrap_or("")
             .to_string();
         let nodes = id.parse().ok();
+        let function = b["function_id"].as_str().unwrap_or("").to_string();
         let elements = b["throughput"]["Elements"].as_u64();
         let mean_ns = e["mean"]["point_estimate"].as_f64().unwrap_or(f64::NAN);
         rows.push(Row {
             group,
+            function,
             id,
             nodes,
             mean_ns,
@@ -88,8 +92,12 @@ const ORIGAMI_SIMULATOR: [(u64, (f64, f64)); 3] = [
 ];
 
 fn steps_per_iter(row: &Row) -> f64 {
-    // gpu_step/K=k runs k steps per iteration; cpu_step and vs_origami_simulator run 100.
-    if row.group.starts_with("cpu_step") || row.group.starts_with("vs_origami_simulator") {
+    // gpu_step/K=k runs k steps per iteration; cpu_step, vs_origami_simulator and
+    // input_order run 100.
+    if ["cpu_step", "vs_origami_simulator", "input_order"]
+        .iter()
+        .any(|g| row.group.starts_with(g))
+    {
         return 100.0;
     }
     row.group
@@ -181,6 +189,29 @@ fn main() {
                 } else {
                     "not met"
                 }
+            ));
+        }
+        md.push('\n');
+    }
+    let order: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.group.starts_with("input_order") && r.function == "grid")
+        .collect();
+    if !order.is_empty() {
+        md.push_str("### Input order (CPU solver, Miura-ori listed in grid order and shuffled)\n\n| nodes | threads | grid steps / s | shuffled steps / s | shuffled ÷ grid |\n| ---: | ---: | ---: | ---: | ---: |\n");
+        for g in order {
+            let Some(s) = rows
+                .iter()
+                .find(|r| r.group == g.group && r.function == "shuffled" && r.id == g.id)
+            else {
+                continue;
+            };
+            let threads = g.group.split("threads=").nth(1).unwrap_or("?");
+            let (rg, rs) = (1e11 / g.mean_ns, 1e11 / s.mean_ns);
+            md.push_str(&format!(
+                "| {} | {threads} | {rg:.0} | {rs:.0} | {:.2} |\n",
+                g.id,
+                rs / rg
             ));
         }
         md.push('\n');
