@@ -6,10 +6,12 @@
 //! * `origami info [INPUT] [--json]`: counts, bounding box, minimum triangle angle, warnings.
 //! * `origami fold [INPUT] [--percent P] [--steps N | --until-converged [--max-steps N]]
 //!   [--solver auto|gpu|cpu] [stiffness and damping flags] [--frame K] [--out FILE]... [--json]`:
-//!   fold and write `.fold`, `.svg`, `.obj`, `.stl` or `.png` by extension.
+//!   fold and write `.fold`, `.svg`, `.obj`, `.stl` or `.png` by extension. `auto` takes a
+//!   hardware GPU, and the CPU solver where the only adapter is a software one, where there
+//!   is none, or where the model does not fit the GPU's buffers ([`backend::SolverChoice`]).
 //! * `origami render [INPUT] --out image.png [fold flags] [--strain] [--size WxH]
 //!   [--view front|back|iso|top]`: an offscreen wgpu render, no window needed.
-//! * `origami view [INPUT] [--screenshot-after N FILE]`: the window.
+//! * `origami view [INPUT] [--solver auto|gpu|cpu] [--screenshot-after N FILE]`: the window.
 //!
 //! With no INPUT, every subcommand uses the embedded 6×6 Miura-ori. Errors are one line on
 //! stderr and a non-zero exit: 1 bad input, 2 bad usage, 3 the simulation diverged, 4 no GPU
