@@ -19,13 +19,7 @@ fn main() {
         }
         s.step(100).unwrap();
         let steps = (2_000_000 / nodes).max(20) as u64;
-        let dt = (0..3)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                s.step(steps).unwrap();
-                t.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min);
+        let dt = bench::best_of(3, || s.step(steps).unwrap());
         println!(
             "{}: {nodes} nodes, {:.0} steps/s, {:.1} ns/node-step",
             path.file_name().unwrap().to_string_lossy(),

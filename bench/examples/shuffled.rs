@@ -40,13 +40,7 @@ fn main() {
             };
             step(20);
             let steps = (4_000_000 / nodes).max(10) as u64;
-            let dt = (0..3)
-                .map(|_| {
-                    let t = std::time::Instant::now();
-                    step(steps);
-                    t.elapsed().as_secs_f64()
-                })
-                .fold(f64::INFINITY, f64::min);
+            let dt = bench::best_of(3, || step(steps));
             println!(
                 "{nodes} nodes, shuffled {shuffled}: {:.0} steps/s, {:.1} ns/node-step",
                 steps as f64 / dt,

@@ -23,16 +23,8 @@ fn main() {
                 _ => bar_hinge::Kernels::Auto,
             });
         s.step(200).unwrap();
-        // The best of five runs: this machine's timings are noisy, and the best is the one
-        // least disturbed.
         let steps = (1_000_000 / nodes).max(100) as u64;
-        let dt = (0..5)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                s.step(steps).unwrap();
-                t.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min);
+        let dt = bench::best_of(5, || s.step(steps).unwrap());
         println!(
             "{:?}, {nodes} nodes: {:.0} steps/s, {:.1} ns/node-step",
             s.kernels(),
