@@ -290,24 +290,18 @@ fn groups(n: u32) -> (u32, u32) {
 }
 
 impl GpuSolver {
-    /// Uploads the model at its starting state (velocities 0, θ as measured).
-    pub fn new(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        model: Model,
-        params: Params,
-    ) -> Result<GpuSolver, GpuError> {
-        params.validate().map_err(SolverError::BadParams)?;
-        let fixed = model.fixed.clone();
-        let packed = pack(&model, &fixed);
-        let limits = device.limits();
+    /// Whether `model` fits a device with `limits` ([`GpuError::TooLarge`] naming the buffer
+    /// that does not): checked by [`Self::new`] before anything is packed or uploaded, and
+    /// callable first by a caller that would rather keep the model for the CPU solver.
+    pub fn check_fits(limits: &wgpu::Limits, model: &Model) -> Result<(), GpuError> {
         let (nf, nc, nb) = (model.faces.len(), model.creases.len(), model.bars.len());
         let sizes = [
             ("face forces", nf as u64 * 48),
             ("crease forces", nc as u64 * 32),
             ("creases", nc as u64 * 40),
             ("bars", nb as u64 * 16),
-            ("node items", packed.node_items.len() as u64 * 4),
+            // The GPU's gather lists are the model's, item for item.
+            ("node items", model.gather.items.len() as u64 * 4),
             ("positions", model.nodes() as u64 * 16),
         ];
         let cap = limits
@@ -326,6 +320,21 @@ impl GpuSolver {
                 limits.max_storage_buffers_per_shader_stage
             )));
         }
+        Ok(())
+    }
+
+    /// Uploads the model at its starting state (velocities 0, θ as measured).
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        model: Model,
+        params: Params,
+    ) -> Result<GpuSolver, GpuError> {
+        params.validate().map_err(SolverError::BadParams)?;
+        Self::check_fits(&device.limits(), &model)?;
+        let fixed = model.fixed.clone();
+        let packed = pack(&model, &fixed);
+        let (nf, nc, nb) = (model.faces.len(), model.creases.len(), model.bars.len());
         let gp = gpu_params(&model, &params);
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
