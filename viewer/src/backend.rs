@@ -42,6 +42,18 @@ fn gpu_error(name: &str, e: GpuError) -> AppError {
     }
 }
 
+/// The CPU solver on `model`.
+fn cpu(model: Model, params: Params, name: &str) -> Result<Backend, AppError> {
+    let s = CpuSolver::new(model, params).map_err(|e| solver_error(name, e))?;
+    Ok(Backend::Cpu(Box::new(s)))
+}
+
+/// Whether [`SolverChoice::Auto`] passes over this adapter: a software one, unless
+/// `WGPU_ADAPTER_NAME` chose it.
+fn auto_passes_over(info: &wgpu::AdapterInfo) -> bool {
+    info.device_type == wgpu::DeviceType::Cpu && std::env::var_os("WGPU_ADAPTER_NAME").is_none()
+}
+
 impl Backend {
     /// Makes the solver `choice` asks for; with [`SolverChoice::Auto`], also why it took the
     /// CPU where it did (for a note on stderr).
@@ -51,39 +63,54 @@ impl Backend {
         params: Params,
         name: &str,
     ) -> Result<(Backend, Option<String>), AppError> {
-        let cpu = |model: Model| -> Result<Backend, AppError> {
-            Ok(Backend::Cpu(Box::new(
-                CpuSolver::new(model, params).map_err(|e| solver_error(name, e))?,
-            )))
-        };
-        let named = std::env::var_os("WGPU_ADAPTER_NAME").is_some();
-        match choice {
-            SolverChoice::Cpu => Ok((cpu(model)?, None)),
-            SolverChoice::Gpu | SolverChoice::Auto => match GpuContext::new() {
-                Ok(ctx)
-                    if choice == SolverChoice::Auto
-                        && ctx.info.device_type == wgpu::DeviceType::Cpu
-                        && !named =>
-                {
-                    let why = format!(
-                        "the only GPU adapter, {}, is a software one, slower than the CPU solver: using the CPU solver (--solver gpu takes it anyway)",
-                        ctx.info.name
-                    );
-                    Ok((cpu(model)?, Some(why)))
-                }
-                Ok(ctx) => match GpuSolver::new(&ctx.device, &ctx.queue, model.clone(), params) {
-                    Ok(g) => Ok((Backend::Gpu(Box::new(g), ctx.info.name), None)),
-                    // Too large for this GPU's buffers: auto still folds, on the CPU.
-                    Err(e @ GpuError::TooLarge(_)) if choice == SolverChoice::Auto => Ok((
-                        cpu(model)?,
-                        Some(format!("{name}: {e}; using the CPU solver")),
-                    )),
-                    Err(e) => Err(gpu_error(name, e)),
-                },
-                Err(e) if choice == SolverChoice::Gpu => Err(gpu_error(name, e)),
-                Err(e) => Ok((cpu(model)?, Some(format!("{e}; using the CPU solver")))),
-            },
+        if choice == SolverChoice::Cpu {
+            return Ok((cpu(model, params, name)?, None));
         }
+        match GpuContext::new() {
+            Ok(ctx) => Self::on_device(
+                choice,
+                &ctx.device,
+                &ctx.queue,
+                &ctx.info,
+                model,
+                params,
+                name,
+            ),
+            Err(e) if choice == SolverChoice::Gpu => Err(gpu_error(name, e)),
+            Err(e) => Ok((
+                cpu(model, params, name)?,
+                Some(format!("{e}; using the CPU solver")),
+            )),
+        }
+    }
+
+    /// As [`Backend::new`], on a device already open (the window's) from the adapter `info`.
+    pub fn on_device(
+        choice: SolverChoice,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        info: &wgpu::AdapterInfo,
+        model: Model,
+        params: Params,
+        name: &str,
+    ) -> Result<(Backend, Option<String>), AppError> {
+        let why_cpu = match choice {
+            SolverChoice::Cpu => return Ok((cpu(model, params, name)?, None)),
+            SolverChoice::Auto if auto_passes_over(info) => Some(format!(
+                "the only GPU adapter, {}, is a software one, slower than the CPU solver: using the CPU solver (--solver gpu takes it anyway)",
+                info.name
+            )),
+            // Too large for this GPU's buffers: auto still folds, on the CPU.
+            SolverChoice::Auto => GpuSolver::check_fits(&device.limits(), &model)
+                .err()
+                .map(|e| format!("{name}: {e}; using the CPU solver")),
+            SolverChoice::Gpu => None,
+        };
+        if let Some(why) = why_cpu {
+            return Ok((cpu(model, params, name)?, Some(why)));
+        }
+        let g = GpuSolver::new(device, queue, model, params).map_err(|e| gpu_error(name, e))?;
+        Ok((Backend::Gpu(Box::new(g), info.name.clone()), None))
     }
 
     /// `"cpu"` or `"gpu:<adapter name>"`.

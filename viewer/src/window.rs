@@ -84,8 +84,9 @@ struct Gfx {
     config: wgpu::SurfaceConfiguration,
     device: wgpu::Device,
     queue: wgpu::Queue,
-    adapter: String,
-    /// Which solver steps: `Gpu` (must work), `Cpu`, or `Auto` (the GPU's, else the CPU's).
+    /// The adapter the window draws with (and the GPU solver runs on).
+    info: wgpu::AdapterInfo,
+    /// Which solver steps ([`Backend::on_device`] decides).
     solver: SolverChoice,
     renderer: Renderer,
     lines: wgpu::RenderPipeline,
@@ -138,24 +139,18 @@ fn edge_kind(a: fold_io::Assignment) -> usize {
 impl Model3d {
     fn new(g: &GfxCore, loaded: Loaded, params: Params) -> Result<Model3d, AppError> {
         let model = loaded.model()?;
-        let gpu = match g.solver {
-            SolverChoice::Cpu => None,
-            SolverChoice::Auto => {
-                gpu_solver::GpuSolver::new(g.device, g.queue, model.clone(), params).ok()
-            }
-            SolverChoice::Gpu => Some(
-                gpu_solver::GpuSolver::new(g.device, g.queue, model.clone(), params).map_err(
-                    |e| AppError {
-                        message: format!("{}: {e}", loaded.name),
-                        code: 4,
-                    },
-                )?,
-            ),
-        };
-        let backend = match gpu {
-            Some(s) => Backend::Gpu(Box::new(s), g.adapter.clone()),
-            None => Backend::new(SolverChoice::Cpu, model, params, &loaded.name)?.0,
-        };
+        let (backend, note) = Backend::on_device(
+            g.solver,
+            g.device,
+            g.queue,
+            g.info,
+            model,
+            params,
+            &loaded.name,
+        )?;
+        if let Some(note) = note {
+            eprintln!("origami: {note}");
+        }
         let n = backend.model().nodes();
         let mesh = MeshBuffers::new(g.device, &loaded.mesh.triangles, n, None);
         let upload = match &backend {
@@ -209,8 +204,7 @@ impl Model3d {
 struct GfxCore<'a> {
     device: &'a wgpu::Device,
     queue: &'a wgpu::Queue,
-    adapter: &'a String,
-    /// Which solver steps (resolved for the adapter: `Auto` only on a hardware one).
+    info: &'a wgpu::AdapterInfo,
     solver: SolverChoice,
     renderer: &'a Renderer,
     camera_buf: &'a wgpu::Buffer,
@@ -314,22 +308,11 @@ impl Gfx {
         let egui_renderer =
             egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
         let params = Params::DEFAULT;
-        let adapter_name = ctx.info.name.clone();
-        // On a software adapter the CPU solver is the faster one (see SolverChoice::Auto).
-        let solver = match solver {
-            SolverChoice::Auto
-                if ctx.info.device_type == wgpu::DeviceType::Cpu
-                    && std::env::var_os("WGPU_ADAPTER_NAME").is_none() =>
-            {
-                SolverChoice::Cpu
-            }
-            other => other,
-        };
         let model = Model3d::new(
             &GfxCore {
                 device: &ctx.device,
                 queue: &ctx.queue,
-                adapter: &adapter_name,
+                info: &ctx.info,
                 solver,
                 renderer: &renderer,
                 camera_buf: &camera_buf,
@@ -347,7 +330,7 @@ impl Gfx {
             config,
             device: ctx.device,
             queue: ctx.queue,
-            adapter: adapter_name,
+            info: ctx.info,
             solver,
             renderer,
             lines,
@@ -388,7 +371,7 @@ impl Gfx {
         let core = GfxCore {
             device: &self.device,
             queue: &self.queue,
-            adapter: &self.adapter,
+            info: &self.info,
             solver: self.solver,
             renderer: &self.renderer,
             camera_buf: &self.camera_buf,
