@@ -94,10 +94,10 @@ pub const INDEX_MASK: u32 = (1 << KIND_SHIFT) - 1;
 /// `(… ∂θ/∂p2, t2)`, from which a node at p3 or p4 forms its own force, as
 /// `bar_hinge::math::f32x::fold_angle_gradient` does), `bar_force` (one per bar, on its first
 /// node). Node items are `kind << 29 | index` with [`NEGATE`] on top, items of one node in
-/// [`Model::gather`]'s order. Nodes are renumbered as the
-/// CPU solver does ([`bar_hinge::order::solver_order`]: the input's order where it is local,
-/// breadth-first fronts where it is scattered), each kind of element sorted by its smallest
-/// node, so that a warp's nodes and elements sit together in memory. Every buffer indexed by
+/// [`Model::gather`]'s order. Nodes are renumbered as the CPU solver does
+/// ([`bar_hinge::order::ModelOrder`]: the input's order where it is local, breadth-first
+/// fronts where it is scattered), each kind of element sorted by its smallest node, so that a
+/// warp's nodes and elements sit together in memory. Every buffer indexed by
 /// node (`pos`, `vel`, `node_range`, `strain`) is in this node order, `theta` in this crease
 /// order; the solver translates at its edges, so its callers only ever see model indices.
 pub struct Packed {
@@ -216,7 +216,7 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
         node_range: Vec::with_capacity(model.nodes()),
         node_items: Vec::with_capacity(model.gather.items.len()),
         node_of,
-        node_at: Vec::new(),
+        node_at,
         face_of,
         crease_of,
         bar_of,
@@ -237,7 +237,6 @@ pub fn pack(model: &Model, fixed: &[bool]) -> Packed {
             _pad: 0,
         });
     }
-    packed.node_at = node_at;
     packed
 }
 
