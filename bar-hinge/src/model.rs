@@ -328,9 +328,10 @@ impl Model {
     /// Bit 31 of a [`Model::gather`] item: subtract the force.
     pub const NEGATE: u32 = 0x8000_0000;
 
-    /// Where each element's forces live in the one element-force array both solvers fill:
-    /// `(crease_base, bar_base, len)`: face f's corner k at `3f + k`, crease c's role r at
-    /// `crease_base + 4c + r`, bar b's force on its first node at `bar_base + b`.
+    /// The model's element-force layout, which [`Model::gather`] items index: `(crease_base,
+    /// bar_base, len)`: face f's corner k at `3f + k`, crease c's role r at `crease_base + 4c +
+    /// r`, bar b's force on its first node at `bar_base + b`. Each solver maps it onto its own
+    /// arrays (the CPU solver's force blocks, the GPU solver's three force buffers).
     pub fn element_layout(&self) -> (usize, usize, usize) {
         let crease_base = 3 * self.faces.len();
         let bar_base = crease_base + 4 * self.creases.len();
