@@ -280,6 +280,7 @@ pub fn read_fold(text: &str, file: &str, options: &FoldReadOptions) -> Result<Cr
             cp.faces.push(face);
         }
     }
+    crate::origami_fields::take(&mut cp, file)?;
     cp.warnings = warnings;
     Ok(cp)
 }
@@ -547,6 +548,7 @@ pub fn write_fold(cp: &CreasePattern, options: &FoldWriteOptions) -> String {
     for (k, v) in &cp.custom {
         m.insert(k.clone(), v.clone());
     }
+    crate::origami_fields::put(cp, &mut m);
     format_object(&m)
 }
 

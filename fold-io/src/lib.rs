@@ -12,7 +12,9 @@
 //! * FOLD: missing fields are filled in with one warning each (no `edges_assignment`: all `U`,
 //!   or inferred from the angles' signs when angles are given; no `edges_foldAngle`: M −180,
 //!   V +180, F/J 0, B/C/U free; the pre-1.1 names `edges_foldAngles`/`edges_lengths`; edges
-//!   from `vertices_vertices`). Custom fields (keys with a colon) are kept and written back.
+//!   from `vertices_vertices`). Custom fields (keys with a colon) are kept and written back;
+//!   this project's own (`origami:edges_foldStiffness`, `origami:vertices_fixed`) are read into
+//!   typed fields of the pattern ([`origami_fields`]).
 //! * SVG: stroke colour gives the type and `opacity × stroke-opacity × 180°` the angle, as
 //!   Origami Simulator reads them (see [`color`]). The result is 2D, in user units, with
 //!   **SVG's y axis flipped**: an SVG point (x, y) becomes (x, −y), so faces read
@@ -47,6 +49,7 @@ pub mod color;
 mod error;
 mod export;
 mod fold;
+pub mod origami_fields;
 mod path_data;
 mod pattern;
 mod svg;

@@ -109,8 +109,15 @@ pub struct CreasePattern {
     /// File metadata: the `file_*` keys other than `file_frames` (`file_spec`, `file_creator`,
     /// `file_author`, `file_title`, `file_description`, `file_classes`), as in the file.
     pub file_meta: Map<String, Value>,
-    /// Custom fields (keys with a colon), kept in file order and written back unchanged.
+    /// Custom fields (keys with a colon), kept in file order and written back unchanged,
+    /// except this project's own, read into the typed fields below ([`crate::origami_fields`]).
     pub custom: Map<String, Value>,
+    /// `origami:edges_foldStiffness`: per edge, that crease's stiffness (replacing `k_fold`
+    /// or `k_facet`) or `None` for the global value. Empty when the file has none.
+    pub edge_fold_stiffness: Vec<Option<f64>>,
+    /// `origami:vertices_fixed`: per vertex, whether it is held fixed. Empty when the file
+    /// has none.
+    pub vertex_fixed: Vec<bool>,
     /// SVG `viewBox` (min x, min y, width, height) in SVG coordinates, when read from SVG.
     pub view_box: Option<[f64; 4]>,
     /// What was filled in or ignored while reading, one message each, naming the file.

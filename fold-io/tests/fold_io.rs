@@ -370,6 +370,25 @@ fn svg_transforms_compose_through_groups() {
 }
 
 #[test]
+fn svg_nested_twenty_thousand_groups_deep_reads_like_flat() {
+    // Each level translates by 0.001 and the outermost sets the stroke opacity: the walk must
+    // carry transforms and inherited properties through every level, without recursion (a
+    // recursive reader overflowed the test thread's stack at this depth).
+    let depth = 20_000;
+    let body = format!(
+        "<g stroke-opacity=\"0.5\">{}<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"10\" stroke=\"#00f\"/>{}</g>",
+        "<g transform=\"translate(0.001 0)\">".repeat(depth),
+        "</g>".repeat(depth)
+    );
+    let cp = svg(&body);
+    assert_eq!(cp.edges.len(), 1);
+    assert_eq!(cp.edges[0].fold_angle, Some(90.0));
+    // 20,000 × 0.001 = 20, to within the rounding of 20,000 additions.
+    let x = cp.vertices[cp.edges[0].vertices[0]][0];
+    assert!((x - 20.0).abs() < 1e-9, "{x}");
+}
+
+#[test]
 fn svg_css_and_inheritance() {
     let cp = svg(
         r##"<style>/* illustrator */ .st0{fill:none;stroke:#FF0000;} #v {stroke: #00f} line.y {stroke:yellow}</style>

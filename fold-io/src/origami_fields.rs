@@ -1,0 +1,93 @@
+//! This project's own FOLD fields (custom keys with the `origami:` prefix), read into typed
+//! fields of [`CreasePattern`] and written back from them:
+//!
+//! * `origami:edges_foldStiffness`: one entry per edge, a number ≥ 0 (that crease's stiffness,
+//!   replacing `k_fold` or `k_facet`) or `null` (the global value) →
+//!   [`CreasePattern::edge_fold_stiffness`];
+//! * `origami:vertices_fixed`: one entry per vertex, `true`/`false` (or 1/0) →
+//!   [`CreasePattern::vertex_fixed`].
+//!
+//! Errors name the file, the field and the index.
+
+use crate::error::{Error, Result};
+use crate::pattern::CreasePattern;
+use serde_json::{Map, Value};
+
+/// The key of [`CreasePattern::edge_fold_stiffness`].
+pub const EDGES_FOLD_STIFFNESS: &str = "origami:edges_foldStiffness";
+/// The key of [`CreasePattern::vertex_fixed`].
+pub const VERTICES_FIXED: &str = "origami:vertices_fixed";
+
+fn list<'a>(v: &'a Value, field: &str, want: usize, what: &str, file: &str) -> Result<&'a [Value]> {
+    let list = v
+        .as_array()
+        .ok_or_else(|| Error::invalid(file, format!("{field} is not an array")))?;
+    if list.len() != want {
+        return Err(Error::invalid(
+            file,
+            format!(
+                "{field} has {} entries but there are {want} {what}",
+                list.len()
+            ),
+        ));
+    }
+    Ok(list)
+}
+
+/// Moves the project's fields out of `cp.custom` into their typed fields, checked against
+/// the pattern's edge and vertex counts.
+pub(crate) fn take(cp: &mut CreasePattern, file: &str) -> Result<()> {
+    if let Some(v) = cp.custom.shift_remove(EDGES_FOLD_STIFFNESS) {
+        let items = list(&v, EDGES_FOLD_STIFFNESS, cp.edges.len(), "edges", file)?;
+        cp.edge_fold_stiffness = items
+            .iter()
+            .enumerate()
+            .map(|(i, x)| match x {
+                Value::Null => Ok(None),
+                Value::Number(n) => match n.as_f64() {
+                    Some(k) if k.is_finite() && k >= 0.0 => Ok(Some(k)),
+                    _ => Err(Error::invalid(
+                        file,
+                        format!("{EDGES_FOLD_STIFFNESS}[{i}] = {n} must be a number >= 0"),
+                    )),
+                },
+                _ => Err(Error::invalid(
+                    file,
+                    format!("{EDGES_FOLD_STIFFNESS}[{i}] is not a number or null"),
+                )),
+            })
+            .collect::<Result<_>>()?;
+    }
+    if let Some(v) = cp.custom.shift_remove(VERTICES_FIXED) {
+        let items = list(&v, VERTICES_FIXED, cp.vertices.len(), "vertices", file)?;
+        cp.vertex_fixed = items
+            .iter()
+            .enumerate()
+            .map(|(i, x)| match x {
+                Value::Bool(b) => Ok(*b),
+                Value::Number(n) if n.as_f64() == Some(1.0) => Ok(true),
+                Value::Number(n) if n.as_f64() == Some(0.0) => Ok(false),
+                _ => Err(Error::invalid(
+                    file,
+                    format!("{VERTICES_FIXED}[{i}] is not true/false (or 1/0)"),
+                )),
+            })
+            .collect::<Result<_>>()?;
+    }
+    Ok(())
+}
+
+/// Writes the typed fields that are set into the FOLD object `m`.
+pub(crate) fn put(cp: &CreasePattern, m: &mut Map<String, Value>) {
+    if !cp.edge_fold_stiffness.is_empty() {
+        let v = cp
+            .edge_fold_stiffness
+            .iter()
+            .map(|k| k.map_or(Value::Null, Value::from))
+            .collect();
+        m.insert(EDGES_FOLD_STIFFNESS.into(), Value::Array(v));
+    }
+    if !cp.vertex_fixed.is_empty() {
+        m.insert(VERTICES_FIXED.into(), Value::from(cp.vertex_fixed.clone()));
+    }
+}
