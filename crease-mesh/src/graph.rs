@@ -1,0 +1,152 @@
+//! The planar-graph path (every SVG, and FOLD files without faces): cleanup, face tracing,
+//! holes and nested sheets, triangulation.
+
+use crate::assemble::{assemble, Triangulated};
+use crate::types::*;
+use crate::{cleanup, faces, triangulate};
+use fold_io::CreasePattern;
+
+/// The input's edges as graph edges, each remembering its input index.
+pub(crate) fn graph_edges(cp: &CreasePattern) -> Vec<GraphEdge> {
+    cp.edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| GraphEdge {
+            a: e.vertices[0],
+            b: e.vertices[1],
+            assignment: e.assignment,
+            angle: e.fold_angle,
+            origin: i,
+        })
+        .collect()
+}
+
+pub(crate) fn pattern_size(pts: &[[f64; 3]]) -> f64 {
+    fold_io::bounding_box(pts)
+        .map(|(lo, hi)| (hi[0] - lo[0]).max(hi[1] - lo[1]).max(hi[2] - lo[2]))
+        .unwrap_or(0.0)
+}
+
+pub(crate) fn from_graph(
+    cp: &CreasePattern,
+    options: &MeshOptions,
+    file: &str,
+) -> Result<Mesh, MeshError> {
+    let mut report = CleanupReport::default();
+    if cp.dimension == 3 && cp.vertices.iter().any(|p| p[2] != 0.0) {
+        report.warnings.push(format!(
+            "{file}: 3D coordinates without faces_vertices: faces traced from the x, y projection"
+        ));
+    }
+    let size = pattern_size(&cp.vertices);
+    let tol = match options.merge_tolerance {
+        Tolerance::Absolute(t) => t,
+        Tolerance::Relative(r) => r * size,
+    }
+    .max(0.0);
+    let pts: Vec<[f64; 2]> = cp.vertices.iter().map(|p| [p[0], p[1]]).collect();
+    let n_in = pts.len();
+    let edges = graph_edges(cp);
+    let map = cleanup::merge_map(&pts, tol, 0);
+    report.vertices_merged = map.iter().enumerate().filter(|(i, m)| *i != **m).count();
+    let edges = cleanup::remap_edges(&edges, &map, &mut report, file);
+    let mut g = cleanup::Graph { pts, edges };
+    cleanup::split_crossings(&mut g, tol, &mut report);
+    // Crossing points of three or more lines land near each other: merge the new ones.
+    let mut chain: Vec<usize> = map.clone();
+    if g.pts.len() > n_in {
+        let m2 = cleanup::merge_map(&g.pts, tol, n_in);
+        let extra = m2.iter().enumerate().filter(|(i, m)| *i != **m).count();
+        report.vertices_merged += extra;
+        g.edges = cleanup::remap_edges(&g.edges, &m2, &mut report, file);
+        for c in chain.iter_mut() {
+            *c = m2[*c];
+        }
+    }
+    if options.merge_collinear {
+        report.collinear_vertices_merged = cleanup::merge_collinear(&mut g, tol.max(1e-12 * size));
+    }
+    // Drop vertices on no edge; keep order.
+    let mut used = vec![false; g.pts.len()];
+    for e in &g.edges {
+        used[e.a] = true;
+        used[e.b] = true;
+    }
+    let mut compact = vec![usize::MAX; g.pts.len()];
+    let mut pts = Vec::new();
+    for (i, p) in g.pts.iter().enumerate() {
+        if used[i] {
+            compact[i] = pts.len();
+            pts.push(*p);
+        }
+    }
+    report.isolated_vertices_dropped = (0..n_in).filter(|&i| chain[i] == i && !used[i]).count();
+    for e in g.edges.iter_mut() {
+        e.a = compact[e.a];
+        e.b = compact[e.b];
+    }
+    let vertex_map: Vec<Option<usize>> = (0..n_in)
+        .map(|i| Some(compact[chain[i]]).filter(|&v| v != usize::MAX))
+        .collect();
+
+    let traced = faces::trace(&pts, &g.edges);
+    report.holes = traced.holes;
+    report.components = traced.components;
+    if traced.dangling_edges > 0 {
+        report.warnings.push(format!(
+            "{file}: {} edge(s) end inside a face without closing it (dangling); the face is triangulated around them",
+            traced.dangling_edges
+        ));
+    }
+    let mut tris = Vec::new();
+    let mut tri_face = Vec::new();
+    let mut nfaces = 0;
+    let mut nbrs: Vec<Vec<usize>> = vec![Vec::new(); pts.len()];
+    for e in &g.edges {
+        nbrs[e.a].push(e.b);
+        nbrs[e.b].push(e.a);
+    }
+    let continues =
+        |a: usize, b: usize| continues_edge(&pts, &nbrs, a, b) || continues_edge(&pts, &nbrs, b, a);
+    for f in &traced.faces {
+        match triangulate::triangulate(&pts, f, &continues) {
+            Ok(t) => {
+                tri_face.extend(std::iter::repeat_n(nfaces, t.len()));
+                tris.extend(t);
+                nfaces += 1;
+            }
+            Err(why) => report.warnings.push(format!(
+                "{file}: a face with {} vertices (first vertex {}) could not be triangulated and is left out: {why}",
+                f.outer.len(),
+                f.outer[0]
+            )),
+        }
+    }
+    report.faces = nfaces;
+    let rest: Vec<[f64; 3]> = pts.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    assemble(
+        Triangulated {
+            rest,
+            tris,
+            tri_face,
+            edges: &g.edges,
+            vertex_map,
+            n_input_edges: cp.edges.len(),
+            from_3d: false,
+            report,
+        },
+        file,
+    )
+}
+
+/// Whether segment a→b continues, straight through a, an edge (w, a) that arrives at a
+/// from the other side (within 1e-6 rad).
+fn continues_edge(pts: &[[f64; 2]], nbrs: &[Vec<usize>], a: usize, b: usize) -> bool {
+    let d = [pts[b][0] - pts[a][0], pts[b][1] - pts[a][1]];
+    nbrs[a].iter().any(|&w| {
+        let u = [pts[a][0] - pts[w][0], pts[a][1] - pts[w][1]];
+        let cr = u[0] * d[1] - u[1] * d[0];
+        let dt = u[0] * d[0] + u[1] * d[1];
+        dt > 0.0 && cr.abs() <= 1e-6 * dt
+    })
+}
