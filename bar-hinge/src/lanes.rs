@@ -501,6 +501,7 @@ pub unsafe trait Loads {
 /// Loads one lane at a time, bounds-checked.
 pub struct Scalar;
 
+// SAFETY: every load is a bounds-checked slice index.
 unsafe impl Loads for Scalar {
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
@@ -550,52 +551,66 @@ const _: () = assert!(
 type Halves = [std::arch::x86_64::__m256; 2];
 
 #[cfg(target_arch = "x86_64")]
+// SAFETY: the gathers read only `src[at[i]]` (and the two floats after it, or the blocks W
+// and 2W on), in bounds by the trait's contract, on a CPU with AVX2 by the same contract.
 unsafe impl Loads for Avx2 {
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
-        let base = src.as_ptr().cast::<f32>();
-        let i0 = _mm256_loadu_si256(at.as_ptr().cast());
-        let i1 = _mm256_loadu_si256(at.as_ptr().add(8).cast());
-        let (i0, i1) = (
-            _mm256_add_epi32(_mm256_add_epi32(i0, i0), i0),
-            _mm256_add_epi32(_mm256_add_epi32(i1, i1), i1),
-        );
-        let x = std::mem::transmute::<Halves, L>([
-            _mm256_i32gather_ps::<4>(base, i0),
-            _mm256_i32gather_ps::<4>(base, i1),
-        ]);
-        let y = std::mem::transmute::<Halves, L>([
-            _mm256_i32gather_ps::<4>(base.add(1), i0),
-            _mm256_i32gather_ps::<4>(base.add(1), i1),
-        ]);
-        let z = std::mem::transmute::<Halves, L>([
-            _mm256_i32gather_ps::<4>(base.add(2), i0),
-            _mm256_i32gather_ps::<4>(base.add(2), i1),
-        ]);
-        V { x, y, z }
+        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        // builds), so each gathered address lies inside `src`; the caller has the CPU
+        // feature these instructions need (the trait's contract); the transmutes are between
+        // types of the same size and layout (sixteen `f32`s).
+        unsafe {
+            let base = src.as_ptr().cast::<f32>();
+            let i0 = _mm256_loadu_si256(at.as_ptr().cast());
+            let i1 = _mm256_loadu_si256(at.as_ptr().add(8).cast());
+            let (i0, i1) = (
+                _mm256_add_epi32(_mm256_add_epi32(i0, i0), i0),
+                _mm256_add_epi32(_mm256_add_epi32(i1, i1), i1),
+            );
+            let x = std::mem::transmute::<Halves, L>([
+                _mm256_i32gather_ps::<4>(base, i0),
+                _mm256_i32gather_ps::<4>(base, i1),
+            ]);
+            let y = std::mem::transmute::<Halves, L>([
+                _mm256_i32gather_ps::<4>(base.add(1), i0),
+                _mm256_i32gather_ps::<4>(base.add(1), i1),
+            ]);
+            let z = std::mem::transmute::<Halves, L>([
+                _mm256_i32gather_ps::<4>(base.add(2), i0),
+                _mm256_i32gather_ps::<4>(base.add(2), i1),
+            ]);
+            V { x, y, z }
+        }
     }
     #[inline(always)]
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) + 2 * W < src.len()));
-        let base = src.as_ptr();
-        let i0 = _mm256_loadu_si256(at.as_ptr().cast());
-        let i1 = _mm256_loadu_si256(at.as_ptr().add(8).cast());
-        let x = std::mem::transmute::<Halves, L>([
-            _mm256_i32gather_ps::<4>(base, i0),
-            _mm256_i32gather_ps::<4>(base, i1),
-        ]);
-        let y = std::mem::transmute::<Halves, L>([
-            _mm256_i32gather_ps::<4>(base.add(W), i0),
-            _mm256_i32gather_ps::<4>(base.add(W), i1),
-        ]);
-        let z = std::mem::transmute::<Halves, L>([
-            _mm256_i32gather_ps::<4>(base.add(2 * W), i0),
-            _mm256_i32gather_ps::<4>(base.add(2 * W), i1),
-        ]);
-        V { x, y, z }
+        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        // builds), so each gathered address lies inside `src`; the caller has the CPU
+        // feature these instructions need (the trait's contract); the transmutes are between
+        // types of the same size and layout (sixteen `f32`s).
+        unsafe {
+            let base = src.as_ptr();
+            let i0 = _mm256_loadu_si256(at.as_ptr().cast());
+            let i1 = _mm256_loadu_si256(at.as_ptr().add(8).cast());
+            let x = std::mem::transmute::<Halves, L>([
+                _mm256_i32gather_ps::<4>(base, i0),
+                _mm256_i32gather_ps::<4>(base, i1),
+            ]);
+            let y = std::mem::transmute::<Halves, L>([
+                _mm256_i32gather_ps::<4>(base.add(W), i0),
+                _mm256_i32gather_ps::<4>(base.add(W), i1),
+            ]);
+            let z = std::mem::transmute::<Halves, L>([
+                _mm256_i32gather_ps::<4>(base.add(2 * W), i0),
+                _mm256_i32gather_ps::<4>(base.add(2 * W), i1),
+            ]);
+            V { x, y, z }
+        }
     }
 }
 
@@ -604,30 +619,43 @@ unsafe impl Loads for Avx2 {
 pub struct Avx512;
 
 #[cfg(target_arch = "x86_64")]
+// SAFETY: as for `Avx2`, on a CPU with AVX-512F.
 unsafe impl Loads for Avx512 {
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
-        let i = _mm512_loadu_si512(at.as_ptr().cast());
-        let i3 = _mm512_add_epi32(_mm512_add_epi32(i, i), i);
-        let base = src.as_ptr().cast::<f32>();
-        V {
-            x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base)),
-            y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(1))),
-            z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(2))),
+        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        // builds), so each gathered address lies inside `src`; the caller has the CPU
+        // feature these instructions need (the trait's contract); the transmutes are between
+        // types of the same size and layout (sixteen `f32`s).
+        unsafe {
+            let i = _mm512_loadu_si512(at.as_ptr().cast());
+            let i3 = _mm512_add_epi32(_mm512_add_epi32(i, i), i);
+            let base = src.as_ptr().cast::<f32>();
+            V {
+                x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base)),
+                y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(1))),
+                z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(2))),
+            }
         }
     }
     #[inline(always)]
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) + 2 * W < src.len()));
-        let i = _mm512_loadu_si512(at.as_ptr().cast());
-        let base = src.as_ptr();
-        V {
-            x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base)),
-            y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(W))),
-            z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(2 * W))),
+        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        // builds), so each gathered address lies inside `src`; the caller has the CPU
+        // feature these instructions need (the trait's contract); the transmutes are between
+        // types of the same size and layout (sixteen `f32`s).
+        unsafe {
+            let i = _mm512_loadu_si512(at.as_ptr().cast());
+            let base = src.as_ptr();
+            V {
+                x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base)),
+                y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(W))),
+                z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(2 * W))),
+            }
         }
     }
 }
@@ -921,12 +949,14 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn avx2_loads(p: &[Vec3], f: &[f32], at: &[u32; W], flat_at: &[u32; W]) -> (V, V) {
+        // SAFETY: the test's indices are in bounds; the caller checked for AVX2.
         unsafe { (Avx2::vec3s(p, at), Avx2::flat(f, flat_at)) }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     unsafe fn avx512_loads(p: &[Vec3], f: &[f32], at: &[u32; W], flat_at: &[u32; W]) -> (V, V) {
+        // SAFETY: the test's indices are in bounds; the caller checked for AVX-512F.
         unsafe { (Avx512::vec3s(p, at), Avx512::flat(f, flat_at)) }
     }
 

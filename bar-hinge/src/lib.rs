@@ -54,7 +54,7 @@
 //! ```
 //! use fold_io::{read_svg, SvgReadOptions};
 //! use crease_mesh::{build_mesh, MeshOptions};
-//! use bar_hinge::{CpuSolver, Model, ModelOptions, Params};
+//! use bar_hinge::{CpuSolver, Model, ModelOptions, Params, Solver};
 //!
 //! let svg = r##"<svg xmlns="http://www.w3.org/2000/svg">
 //!   <rect x="0" y="0" width="100" height="100" stroke="#000"/>
@@ -71,21 +71,40 @@
 //! assert!((theta - 90.0).abs() < 1.0, "{theta}");
 //! ```
 
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
+
+mod coefficients;
+pub mod convergence;
+mod cpu;
+mod divergence;
+mod error;
+mod kernels;
 pub mod lanes;
 pub mod math;
+pub mod metrics;
 mod model;
 pub mod order;
+mod parallel;
 mod params;
 mod plan;
+pub mod reference;
 mod solver;
+mod state;
+mod step;
 #[cfg(test)]
 mod test_rng;
 
+pub use coefficients::Coefficients;
+pub use convergence::{Convergence, ConvergenceReport, StopReason};
+pub use cpu::{CpuSolver, PARALLEL_THRESHOLD};
+pub use divergence::{divergence, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS};
+pub use error::SolverError;
+pub use kernels::Kernels;
+pub use metrics::{energy, node_strain, Energy};
 pub use model::{CreaseKind, Csr, Model, ModelError, ModelOptions};
-pub use params::Params;
-pub use solver::{
-    bar_force, check_state, crease_forces, divergence, energy, face_forces, face_normal,
-    node_force, node_strain, Coefficients, Convergence, ConvergenceReport, CpuSolver, Energy,
-    Kernels, SolverError, State, CREASE_GUARD, FACE_GUARD, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS,
-    PARALLEL_THRESHOLD,
+pub use params::{ParamError, ParamRange, Params, Rule};
+pub use reference::{
+    bar_force, crease_forces, face_forces, face_normal, node_force, CREASE_GUARD, FACE_GUARD,
 };
+pub use solver::{Probe, Solver};
+pub use state::{check_state, State};

@@ -2,9 +2,8 @@
 //! per-node incidence lists (CSR) that both solvers gather from.
 
 use crate::math::f64x;
-use crease_mesh::{Assignment, CreasePattern, Mesh};
+use crease_mesh::{Assignment, Mesh};
 use glam::{DVec3, Vec3};
-use serde_json::Value;
 
 /// Compressed per-node lists: node `i`'s items are `items[offsets[i]..offsets[i + 1]]`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -57,96 +56,13 @@ pub enum CreaseKind {
 /// Per-model options beyond the global parameters.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ModelOptions {
-    /// Crease stiffness (replacing `k_fold` or `k_facet`) per mesh edge; `None` = the global
+    /// Crease stiffness (replacing `k_fold` or `k_facet`) per mesh edge, over the mesh's own
+    /// ([`Mesh::edge_fold_stiffness`], from the file); `None` = the mesh's or the global
     /// value. Empty = none.
     pub edge_stiffness: Vec<Option<f32>>,
-    /// Mesh vertices held fixed.
+    /// Mesh vertices held fixed, besides those the mesh fixes ([`Mesh::vertex_fixed`], from
+    /// the file).
     pub fixed: Vec<usize>,
-}
-
-impl ModelOptions {
-    /// Reads the custom FOLD fields this project defines:
-    ///
-    /// * `origami:edges_foldStiffness`: one entry per input edge, a number (that crease's
-    ///   stiffness, replacing `k_fold` or `k_facet`) or `null` (the global value);
-    /// * `origami:vertices_fixed`: one entry per input vertex, `true`/`false` (or 1/0): fixed
-    ///   vertices never move.
-    ///
-    /// Errors name the field and the index.
-    pub fn from_pattern(cp: &CreasePattern, mesh: &Mesh) -> Result<ModelOptions, String> {
-        let mut o = ModelOptions::default();
-        if let Some(v) = cp.custom.get("origami:edges_foldStiffness") {
-            let list = v
-                .as_array()
-                .ok_or("origami:edges_foldStiffness is not an array")?;
-            if list.len() != cp.edges.len() {
-                return Err(format!(
-                    "origami:edges_foldStiffness has {} entries but there are {} edges",
-                    list.len(),
-                    cp.edges.len()
-                ));
-            }
-            o.edge_stiffness = vec![None; mesh.edges.len()];
-            for (i, x) in list.iter().enumerate() {
-                let k = match x {
-                    Value::Null => None,
-                    Value::Number(n) => {
-                        let k = n.as_f64().unwrap_or(f64::NAN);
-                        if !k.is_finite() || k < 0.0 {
-                            return Err(format!(
-                                "origami:edges_foldStiffness[{i}] = {k} must be a number >= 0"
-                            ));
-                        }
-                        Some(k as f32)
-                    }
-                    _ => {
-                        return Err(format!(
-                            "origami:edges_foldStiffness[{i}] is not a number or null"
-                        ))
-                    }
-                };
-                for &m in &mesh.edge_map[i] {
-                    o.edge_stiffness[m] = k;
-                }
-            }
-        }
-        if let Some(v) = cp.custom.get("origami:vertices_fixed") {
-            let list = v
-                .as_array()
-                .ok_or("origami:vertices_fixed is not an array")?;
-            if list.len() != cp.vertices.len() {
-                return Err(format!(
-                    "origami:vertices_fixed has {} entries but there are {} vertices",
-                    list.len(),
-                    cp.vertices.len()
-                ));
-            }
-            for (i, x) in list.iter().enumerate() {
-                let fixed = match x {
-                    Value::Bool(b) => *b,
-                    Value::Number(n) if n.as_f64() == Some(1.0) => true,
-                    Value::Number(n) if n.as_f64() == Some(0.0) => false,
-                    _ => {
-                        return Err(format!(
-                            "origami:vertices_fixed[{i}] is not true/false (or 1/0)"
-                        ))
-                    }
-                };
-                if fixed {
-                    if let Some(m) = mesh.vertex_map[i] {
-                        o.fixed.push(m);
-                        // Copies made to open a cut move with their original.
-                        for (k, &p) in mesh.vertex_parent.iter().enumerate() {
-                            if p == m && k != m {
-                                o.fixed.push(k);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        Ok(o)
-    }
 }
 
 /// The bar-and-hinge model: struct-of-arrays `f32` data with precomputed indices, the same
@@ -252,6 +168,9 @@ impl Model {
             scale,
             ..Default::default()
         };
+        for (f, &fixed) in mesh.vertex_fixed.iter().enumerate().take(n) {
+            m.fixed[f] = fixed;
+        }
         for &f in &options.fixed {
             if f >= n {
                 return Err(ModelError::BadFixed(f));
@@ -290,8 +209,15 @@ impl Model {
             m.crease_target.push(target);
             m.crease_kind.push(kind);
             m.crease_rest.push(len as f32);
-            m.crease_stiffness
-                .push(options.edge_stiffness.get(i).copied().flatten());
+            let own = mesh.edge_fold_stiffness.get(i).copied().flatten();
+            m.crease_stiffness.push(
+                options
+                    .edge_stiffness
+                    .get(i)
+                    .copied()
+                    .flatten()
+                    .or(own.map(|k| k as f32)),
+            );
             m.crease_edge.push(i as u32);
             m.crease_theta0.push(theta0 as f32);
         }

@@ -29,16 +29,29 @@ impl Params {
         fold_percent: 100.0,
     };
 
-    /// Origami Simulator's slider ranges `(min, max)`, in field order. Values outside them
-    /// are allowed (stiff materials need EA ≫ 100) but may need smaller steps.
-    pub const RANGES: [(&'static str, f32, f32); 6] = [
-        ("axial_stiffness", 10.0, 100.0),
-        ("face_stiffness", 0.0, 5.0),
-        ("fold_stiffness", 0.0, 3.0),
-        ("facet_stiffness", 0.0, 3.0),
-        ("damping", 0.01, 0.5),
-        ("fold_percent", -100.0, 100.0),
+    /// Origami Simulator's slider ranges, in field order (the order of [`Self::values_mut`]).
+    /// Values outside them are allowed (stiff materials need EA ≫ 100) but may need smaller
+    /// steps.
+    pub const RANGES: [ParamRange; 6] = [
+        ParamRange::new("axial_stiffness", "axial EA", 10.0, 100.0),
+        ParamRange::new("face_stiffness", "face", 0.0, 5.0),
+        ParamRange::new("fold_stiffness", "fold", 0.0, 3.0),
+        ParamRange::new("facet_stiffness", "facet", 0.0, 3.0),
+        ParamRange::new("damping", "damping ζ", 0.01, 0.5),
+        ParamRange::new("fold_percent", "fold %", -100.0, 100.0),
     ];
+
+    /// Every field, in the order of [`Self::RANGES`] (for sliders and scripts).
+    pub fn values_mut(&mut self) -> [&mut f32; 6] {
+        [
+            &mut self.axial_stiffness,
+            &mut self.face_stiffness,
+            &mut self.fold_stiffness,
+            &mut self.facet_stiffness,
+            &mut self.damping,
+            &mut self.fold_percent,
+        ]
+    }
 
     /// Sets the fold percent.
     pub fn with_fold_percent(mut self, p: f32) -> Self {
@@ -77,31 +90,80 @@ impl Params {
     }
 
     /// Checks that every value is finite and physically meaningful (stiffnesses ≥ 0, EA > 0,
-    /// damping ≥ 0). Returns the name of the first bad field.
-    pub fn validate(&self) -> Result<(), String> {
+    /// damping ≥ 0, a finite fold percent); the error names the first bad field.
+    pub fn validate(&self) -> Result<(), ParamError> {
         let fields = [
-            ("axial_stiffness", self.axial_stiffness, true),
-            ("face_stiffness", self.face_stiffness, false),
-            ("fold_stiffness", self.fold_stiffness, false),
-            ("facet_stiffness", self.facet_stiffness, false),
-            ("damping", self.damping, false),
+            ("axial_stiffness", self.axial_stiffness, Rule::Positive),
+            ("face_stiffness", self.face_stiffness, Rule::NonNegative),
+            ("fold_stiffness", self.fold_stiffness, Rule::NonNegative),
+            ("facet_stiffness", self.facet_stiffness, Rule::NonNegative),
+            ("damping", self.damping, Rule::NonNegative),
+            ("fold_percent", self.fold_percent, Rule::Finite),
         ];
-        for (name, v, strictly) in fields {
-            if !v.is_finite() || v < 0.0 || (strictly && v == 0.0) {
-                return Err(format!(
-                    "{name} = {v} is invalid: it must be a finite number {} 0",
-                    if strictly { ">" } else { ">=" }
-                ));
+        for (field, value, rule) in fields {
+            let ok = value.is_finite()
+                && match rule {
+                    Rule::Positive => value > 0.0,
+                    Rule::NonNegative => value >= 0.0,
+                    Rule::Finite => true,
+                };
+            if !ok {
+                return Err(ParamError { field, value, rule });
             }
-        }
-        if !self.fold_percent.is_finite() {
-            return Err(format!(
-                "fold_percent = {} is not finite",
-                self.fold_percent
-            ));
         }
         Ok(())
     }
+}
+
+/// One parameter's slider range (Origami Simulator's): [`Params::RANGES`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamRange {
+    /// The field's name, as in [`Params`] (and, with `-` for `_`, the CLI's option).
+    pub name: &'static str,
+    /// A short label for a slider.
+    pub label: &'static str,
+    /// The slider's minimum.
+    pub min: f32,
+    /// The slider's maximum.
+    pub max: f32,
+}
+
+impl ParamRange {
+    const fn new(name: &'static str, label: &'static str, min: f32, max: f32) -> Self {
+        ParamRange {
+            name,
+            label,
+            min,
+            max,
+        }
+    }
+}
+
+/// What a parameter must be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// A finite number > 0.
+    Positive,
+    /// A finite number ≥ 0.
+    NonNegative,
+    /// A finite number.
+    Finite,
+}
+
+/// A parameter out of its domain ([`Params::validate`]): fix the named field.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("{field} = {value} is invalid: it must be {}", match rule {
+    Rule::Positive => "a finite number > 0",
+    Rule::NonNegative => "a finite number >= 0",
+    Rule::Finite => "a finite number",
+})]
+pub struct ParamError {
+    /// The field, as named in [`Params`].
+    pub field: &'static str,
+    /// The value given.
+    pub value: f32,
+    /// What it must be.
+    pub rule: Rule,
 }
 
 impl Default for Params {

@@ -19,10 +19,10 @@
 //! Each node still sums its forces in [`Model::gather`]'s order, only read from where this
 //! layout put them, so the step's results are the same bits as in mesh order.
 
+use crate::coefficients::Coefficients;
 use crate::lanes::{L, V, W};
 use crate::model::Model;
 use crate::order::{inverse, ModelOrder};
-use crate::solver::Coefficients;
 
 /// Floats per block: [`W`] x's, then [`W`] y's, then [`W`] z's.
 pub const BLOCK: usize = 3 * W;

@@ -1,6 +1,7 @@
 //! The sharpest check: Origami Simulator's own mesh and its node positions after 1 … 20,000
 //! steps (`../shared/patterns/oracle`), against this solver from the same mesh.
 
+use bar_hinge::Solver;
 use bar_hinge::{CpuSolver, Model, ModelOptions, Params};
 use crease_mesh::{build_mesh, MeshOptions};
 use fold_io::{read_file, ReadOptions};

@@ -5,6 +5,7 @@
 //! are stored, never the arithmetic.
 
 use bar_hinge::math::f32x;
+use bar_hinge::Solver;
 use bar_hinge::{
     bar_force, crease_forces, node_force, Coefficients, CpuSolver, Kernels, Model, ModelOptions,
     Params, State, FACE_GUARD,
@@ -118,7 +119,7 @@ fn check(model: Model, threads: usize, kernels: Kernels, steps: u64) {
         let h = (i as f32 * 0.618_034).fract();
         *v = Vec3::new(h - 0.5, (h * 7.0).fract() - 0.5, (h * 13.0).fract() - 0.5) * 0.1;
     }
-    s.set_state(start.clone()).unwrap();
+    s.write_state(&start.clone()).unwrap();
     for i in (0..n).step_by(37) {
         s.set_fixed(i, true).unwrap();
     }
@@ -198,14 +199,14 @@ fn a_state_of_another_model_is_refused() {
     let good = s.state().clone();
     let mut bad = good.clone();
     bad.vel.pop();
-    let e = s.set_state(bad).unwrap_err().to_string();
+    let e = s.write_state(&bad).unwrap_err().to_string();
     assert!(
         e.contains(&format!("{} velocities", good.vel.len() - 1)),
         "{e}"
     );
     let mut bad = good.clone();
     bad.theta.push(0.0);
-    assert!(s.set_state(bad).is_err());
+    assert!(s.write_state(&bad).is_err());
     assert_eq!(s.state(), &good, "a refused state changes nothing");
-    s.set_state(good).unwrap();
+    s.write_state(&good).unwrap();
 }

@@ -1,0 +1,318 @@
+//! The CPU solver: the paper's explicit step, gather-only, on sixteen-lane kernels
+//! ([`crate::lanes`]) in the solver's own element order (the private `plan` module),
+//! multi-threaded over nodes and their elements (the private `step` module) where the model
+//! is large enough to pay for it.
+
+use crate::coefficients::Coefficients;
+use crate::divergence::divergence;
+use crate::error::SolverError;
+use crate::kernels::Kernels;
+use crate::lanes::{V, W};
+use crate::metrics::{self, Energy};
+use crate::model::Model;
+use crate::parallel::{Shared, SpinBarrier};
+use crate::plan::{chunks, Plan, PlanCoefficients};
+use crate::solver::{Probe, Solver};
+use crate::state::{check_state, State};
+use crate::step::StepJob;
+use crate::Params;
+use glam::Vec3;
+
+/// Nodes per thread of a parallel step: a model runs [`CpuSolver::step`] on
+/// `min(pool threads, nodes / PARALLEL_THRESHOLD)` threads of the solver's rayon pool (at least
+/// one), each a range of whole sixteen-node chunks and the elements whose smallest node lies
+/// in it, with spin barriers between the passes. Under twice this a model stays on one
+/// thread, where the barriers would cost more than the work shared (measured on two cores:
+/// two threads lose at 81 nodes, gain 1.2× at 144 and 1.4× at 256).
+pub const PARALLEL_THRESHOLD: usize = 128;
+
+/// The CPU solver.
+pub struct CpuSolver {
+    model: Model,
+    params: Params,
+    coef: Coefficients,
+    state: State,
+    fixed: Vec<bool>,
+    pool: rayon::ThreadPool,
+    /// The step's own element order and layout, and the coefficients in that order.
+    plan: Plan,
+    plan_coef: PlanCoefficients,
+    // Per-step scratch: normal and force blocks, θ in plan order (padded to whole chunks),
+    // positions, velocities and fixed flags in the plan's node order.
+    normals: Vec<V>,
+    forces: Vec<V>,
+    theta: Vec<f32>,
+    pos: Vec<Vec3>,
+    vel: Vec<Vec3>,
+    fixed_plan: Vec<bool>,
+    kernels: Kernels,
+    skipped_creases: u64,
+}
+
+impl CpuSolver {
+    /// A solver at the model's starting state (velocities 0, θ as measured), on a rayon pool
+    /// of its own with one thread per core (see [`CpuSolver::with_threads`]).
+    pub fn new(model: Model, params: Params) -> Result<CpuSolver, SolverError> {
+        params.validate()?;
+        let coef = Coefficients::new(&model, &params);
+        let n = model.nodes();
+        let state = State {
+            pos: model.rest.clone(),
+            vel: vec![Vec3::ZERO; n],
+            theta: model.initial_theta(params.fold_percent),
+            steps: 0,
+        };
+        let plan = Plan::new(&model);
+        Ok(CpuSolver {
+            fixed: model.fixed.clone(),
+            normals: vec![V::ZERO; plan.normal_blocks()],
+            forces: plan.force_blocks(),
+            theta: vec![0.0; chunks(model.creases.len()) * W],
+            pos: vec![Vec3::ZERO; n],
+            vel: vec![Vec3::ZERO; n],
+            fixed_plan: plan
+                .node_of
+                .iter()
+                .map(|&i| model.fixed[i as usize])
+                .collect(),
+            plan_coef: plan.coefficients(&coef),
+            kernels: Kernels::Auto.resolve(),
+            plan,
+            model,
+            params,
+            coef,
+            state,
+            pool: rayon::ThreadPoolBuilder::new()
+                .build()
+                .map_err(|e| SolverError::Threads(e.to_string()))?,
+            skipped_creases: 0,
+        })
+    }
+
+    /// Runs on a dedicated pool of `threads` threads (results are bit-identical for any
+    /// count: every sum is gathered in the same order).
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        if let Ok(pool) = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build()
+        {
+            self.pool = pool;
+        }
+        self
+    }
+
+    /// Runs the step on `kernels` (resolved for this CPU, see [`Kernels::resolve`]). Default
+    /// [`Kernels::Auto`]. All give the same bits; this is for checking that, and for timing
+    /// them.
+    pub fn with_kernels(mut self, kernels: Kernels) -> Self {
+        self.kernels = kernels.resolve();
+        self
+    }
+
+    /// The vector code the step runs on.
+    pub fn kernels(&self) -> Kernels {
+        self.kernels
+    }
+
+    /// The state (without a copy; [`Solver::read_state`] gives one).
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The coefficients in force.
+    pub fn coefficients(&self) -> &Coefficients {
+        &self.coef
+    }
+
+    /// The nodes held fixed now (the model's, plus any held or dragged).
+    pub fn fixed(&self) -> &[bool] {
+        &self.fixed
+    }
+
+    /// Crease-steps skipped by the guards (a collapsed crease is skipped for that step).
+    pub fn skipped_creases(&self) -> u64 {
+        self.skipped_creases
+    }
+
+    /// One explicit step: normals and face-angle forces per face → fold angles, crease
+    /// geometry and crease forces per crease → bar forces per bar → per node, gather the
+    /// forces, then `v += F Δt / m`, `p += v Δt`.
+    pub fn step_once(&mut self) {
+        self.steps_on(1, 1);
+    }
+
+    /// `n` steps on `threads` threads (1: the calling thread). Every pass computes each
+    /// element and node exactly as the sequential step does, so the result does not depend
+    /// on `threads`.
+    fn steps_on(&mut self, n: u64, threads: usize) {
+        // θ into plan order (the padding lanes past the last crease are computed and dropped:
+        // whatever they hold).
+        for (t, &i) in self.theta.iter_mut().zip(&self.plan.crease_of) {
+            *t = self.state.theta[i as usize];
+        }
+        for ((p, v), &i) in self
+            .pos
+            .iter_mut()
+            .zip(&mut self.vel)
+            .zip(&self.plan.node_of)
+        {
+            *p = self.state.pos[i as usize];
+            *v = self.state.vel[i as usize];
+        }
+        let job = StepJob {
+            plan: &self.plan,
+            pc: &self.plan_coef,
+            dt: self.coef.dt,
+            face_k: self.coef.face_k,
+            pos: Shared::new(&mut self.pos),
+            vel: Shared::new(&mut self.vel),
+            theta: Shared::new(&mut self.theta),
+            normals: Shared::new(&mut self.normals),
+            forces: Shared::new(&mut self.forces),
+            fixed: &self.fixed_plan,
+            barrier: SpinBarrier::new(threads),
+            skipped: std::sync::atomic::AtomicU64::new(0),
+            threads,
+            n,
+            kernels: self.kernels,
+        };
+        if threads <= 1 {
+            job.run(0);
+        } else {
+            self.pool.broadcast(|ctx| job.run(ctx.index()));
+        }
+        self.skipped_creases += job.skipped.into_inner();
+        for (k, &i) in self.plan.crease_of.iter().enumerate() {
+            self.state.theta[i as usize] = self.theta[k];
+        }
+        for ((p, v), &i) in self.pos.iter().zip(&self.vel).zip(&self.plan.node_of) {
+            self.state.pos[i as usize] = *p;
+            self.state.vel[i as usize] = *v;
+        }
+        self.state.steps += n;
+    }
+
+    /// Energies of the current state (f64 sums).
+    pub fn energy(&self) -> Energy {
+        metrics::energy(&self.model, &self.coef, &self.state)
+    }
+
+    /// The divergence rule on the current state; returns the probe it measured on the way.
+    fn check(&self) -> Result<Probe, SolverError> {
+        let s = &self.state;
+        let finite = s
+            .pos
+            .iter()
+            .zip(&s.vel)
+            .all(|(p, v)| p.is_finite() && v.is_finite());
+        let radius = s.pos.iter().map(|p| p.length()).fold(0.0, f32::max);
+        let probe = if finite {
+            self.measure()
+        } else {
+            Probe::default()
+        };
+        divergence(
+            s.steps,
+            finite,
+            radius,
+            probe.global_error_percent,
+            self.model.min_bar(),
+        )
+        .map(|()| probe)
+    }
+
+    fn measure(&self) -> Probe {
+        let s = &self.state;
+        Probe {
+            global_error_percent: metrics::global_error_percent(&self.model, &s.pos),
+            max_speed: metrics::max_speed(&s.vel),
+            kinetic_energy: metrics::kinetic_energy(&s.vel),
+        }
+    }
+
+    /// Positions in the input's units and frame.
+    pub fn positions_in_input_units(&self) -> Vec<[f64; 3]> {
+        self.state
+            .pos
+            .iter()
+            .map(|p| self.model.to_input(*p))
+            .collect()
+    }
+}
+
+impl Solver for CpuSolver {
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
+    fn params(&self) -> &Params {
+        &self.params
+    }
+
+    fn set_params(&mut self, params: Params) -> Result<(), SolverError> {
+        params.validate()?;
+        self.params = params;
+        self.coef = Coefficients::new(&self.model, &params);
+        self.plan_coef = self.plan.coefficients(&self.coef);
+        Ok(())
+    }
+
+    fn dt(&self) -> f32 {
+        self.coef.dt
+    }
+
+    fn steps(&self) -> u64 {
+        self.state.steps
+    }
+
+    fn advance(&mut self, n: u64) -> Result<Probe, SolverError> {
+        let threads = (self.model.nodes() / PARALLEL_THRESHOLD)
+            .clamp(1, self.pool.current_num_threads().max(1));
+        self.steps_on(n, threads);
+        self.check()
+    }
+
+    fn probe(&self) -> Result<Probe, SolverError> {
+        Ok(self.measure())
+    }
+
+    fn read_state(&self) -> Result<State, SolverError> {
+        Ok(self.state.clone())
+    }
+
+    fn write_state(&mut self, state: &State) -> Result<(), SolverError> {
+        check_state(&self.model, state)?;
+        self.state = state.clone();
+        Ok(())
+    }
+
+    fn node_strain(&self) -> Result<Vec<f32>, SolverError> {
+        Ok(metrics::node_strain(&self.model, &self.state.pos))
+    }
+
+    fn fold_angle_rms_error_deg(&self) -> Result<f64, SolverError> {
+        Ok(metrics::fold_angle_rms_error_deg(
+            &self.model,
+            &self.state.theta,
+            self.params.fold_percent,
+        ))
+    }
+
+    fn set_fixed(&mut self, node: usize, fixed: bool) -> Result<(), SolverError> {
+        if node >= self.fixed.len() {
+            return Err(SolverError::BadNode(node));
+        }
+        self.fixed[node] = fixed || self.model.fixed[node];
+        self.fixed_plan[self.plan.node_at[node] as usize] = self.fixed[node];
+        if self.fixed[node] {
+            self.state.vel[node] = Vec3::ZERO;
+        }
+        Ok(())
+    }
+
+    fn drag_node(&mut self, node: usize, to: Vec3) -> Result<(), SolverError> {
+        self.set_fixed(node, true)?;
+        self.state.pos[node] = to;
+        Ok(())
+    }
+}

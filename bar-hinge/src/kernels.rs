@@ -1,0 +1,36 @@
+//! Which vector code runs the CPU step, chosen at run time from the CPU's features.
+
+/// Which vector code runs the CPU step. Every choice computes the same IEEE operations, so
+/// they give the same bits; they differ only in speed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kernels {
+    /// The widest the CPU has (detected at run time): AVX-512, else AVX2, else portable.
+    #[default]
+    Auto,
+    /// AVX-512F: sixteen-lane gather instructions (x86-64 CPUs with AVX-512F).
+    Avx512,
+    /// AVX2: eight-lane gather instructions (x86-64 CPUs with AVX2).
+    Avx2,
+    /// Lane-by-lane loads and the compiler's baseline vector unit (SSE2 on x86-64, NEON on
+    /// aarch64): runs anywhere.
+    Portable,
+}
+
+impl Kernels {
+    /// What runs on this CPU when `self` is asked for: a choice the CPU lacks falls back to
+    /// the next narrower one, [`Kernels::Auto`] to the widest present.
+    pub fn resolve(self) -> Kernels {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let avx512 = std::arch::is_x86_feature_detected!("avx512f");
+            let avx2 = std::arch::is_x86_feature_detected!("avx2");
+            match self {
+                Kernels::Auto | Kernels::Avx512 if avx512 => Kernels::Avx512,
+                Kernels::Auto | Kernels::Avx512 | Kernels::Avx2 if avx2 => Kernels::Avx2,
+                _ => Kernels::Portable,
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Kernels::Portable
+    }
+}

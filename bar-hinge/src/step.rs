@@ -1,0 +1,288 @@
+//! The parallel explicit step: the passes one thread runs over its share of the elements and
+//! nodes (faces and bars, creases, gather and integrate), on the lane kernels of [`crate::lanes`],
+//! separated by barriers.
+
+use crate::lanes::{self, Loads, Scalar, L, V, W};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::{Avx2, Avx512};
+use crate::model::Model;
+use crate::parallel::{Shared, SpinBarrier};
+use crate::plan::{chunks, element_range, node_range, Plan, PlanCoefficients, BLOCK};
+use crate::reference::{CREASE_GUARD, FACE_GUARD};
+use crate::Kernels;
+use glam::Vec3;
+
+/// One call of `CpuSolver::steps_on`: what every thread reads and writes.
+pub(crate) struct StepJob<'a> {
+    pub plan: &'a Plan,
+    pub pc: &'a PlanCoefficients,
+    pub dt: f32,
+    pub face_k: f32,
+    pub pos: Shared<Vec3>,
+    pub vel: Shared<Vec3>,
+    pub theta: Shared<f32>,
+    pub normals: Shared<V>,
+    pub forces: Shared<V>,
+    pub fixed: &'a [bool],
+    pub barrier: SpinBarrier,
+    pub skipped: std::sync::atomic::AtomicU64,
+    pub threads: usize,
+    pub n: u64,
+    pub kernels: Kernels,
+}
+
+/// `blocks` as the flat floats they are (see [`BLOCK`]).
+#[inline(always)]
+fn flat(blocks: &[V]) -> &[f32] {
+    // SAFETY: `V` is `repr(C)`, three `L`s of `W` `f32` each with no padding.
+    unsafe { std::slice::from_raw_parts(blocks.as_ptr().cast::<f32>(), blocks.len() * BLOCK) }
+}
+
+impl StepJob<'_> {
+    /// Thread `t`'s part of the `n` steps on the solver's [`Kernels`] (resolved: the CPU has
+    /// what they need).
+    pub fn run(&self, t: usize) {
+        match self.kernels {
+            // SAFETY: `Kernels::resolve` chose these only where the CPU has them.
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx512 => unsafe { self.run_avx512(t) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            Kernels::Avx2 => unsafe { self.run_avx2(t) },
+            // SAFETY: scalar loads are bounds-checked.
+            _ => unsafe { self.run_lanes::<Scalar>(t) },
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(&self, t: usize) {
+        // SAFETY: the CPU has AVX-512F (the caller's promise); the plan's indices are in
+        // bounds.
+        unsafe { self.run_lanes::<Avx512>(t) };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&self, t: usize) {
+        // SAFETY: the CPU has AVX2 (the caller's promise); the plan's indices are in bounds.
+        unsafe { self.run_lanes::<Avx2>(t) };
+    }
+
+    /// # Safety
+    /// `G` may be used on this CPU.
+    #[inline(always)]
+    unsafe fn run_lanes<G: Loads>(&self, t: usize) {
+        let (pl, threads) = (self.plan, self.threads);
+        let nodes = node_range(self.fixed.len(), t, threads);
+        let fr = element_range(&pl.face_key, nodes.clone(), t, threads);
+        let cr = element_range(&pl.crease_key, nodes.clone(), t, threads);
+        let br = element_range(&pl.bar_key, nodes.clone(), t, threads);
+        let (fr, cr, br) = (
+            fr.start / W..chunks(fr.end),
+            cr.start / W..chunks(cr.end),
+            br.start / W..chunks(br.end),
+        );
+        let mut skip = 0u64;
+        for _ in 0..self.n {
+            // Pass 1: faces (normals, face-angle forces) and bars; reads pos and vel.
+            // SAFETY: see `Shared`: pos and vel are not written in this pass; the normal and
+            // force blocks of this thread's face and bar chunks are its own (the ranges of
+            // different threads are disjoint); `G` is usable (the caller's promise).
+            unsafe {
+                let (p, v) = (self.pos.all(), self.vel.all());
+                let out_n = self.normals.part(fr.clone());
+                let out_f = self.forces.part(3 * fr.start..3 * fr.end);
+                faces_pass::<G>(pl, self.face_k, p, fr.clone(), out_n, out_f);
+                let out_b = self
+                    .forces
+                    .part(pl.bar_block + br.start..pl.bar_block + br.end);
+                bars_pass::<G>(pl, self.pc, p, v, br.clone(), out_b);
+            }
+            self.barrier.wait();
+            // Pass 2: creases; reads pos and normals.
+            // SAFETY: pos and the normals are not written in this pass (the barrier above
+            // ended pass 1); θ and the force blocks of this thread's crease chunks are its own.
+            unsafe {
+                let (p, nrm) = (self.pos.all(), flat(self.normals.all()));
+                let th = self.theta.part(cr.start * W..cr.end * W);
+                let out = self
+                    .forces
+                    .part(pl.crease_block + 4 * cr.start..pl.crease_block + 4 * cr.end);
+                skip += creases_pass::<G>(pl, self.pc, p, nrm, cr.clone(), th, out);
+            }
+            self.barrier.wait();
+            // Pass 3: nodes gather and integrate their own range; reads the forces.
+            // SAFETY: the forces are not written in this pass (the barrier above ended pass
+            // 2); this thread writes only the positions and velocities of its own nodes, and
+            // nobody reads those until the barrier below.
+            unsafe {
+                let f = flat(self.forces.all());
+                let (p, v) = (self.pos.part(nodes.clone()), self.vel.part(nodes.clone()));
+                nodes_pass::<G>(pl, f, self.fixed, self.dt, nodes.clone(), p, v);
+            }
+            self.barrier.wait();
+        }
+        self.skipped
+            .fetch_add(skip, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// Nodes `nodes` (from a multiple of [`W`]): each sums its forces (gather rows, in list order)
+/// and integrates, `v += F Δt`, `p += v Δt`; fixed nodes get `v = 0`. `p` and `v` are the
+/// range's own.
+///
+/// # Safety
+/// `G` may be used on this CPU.
+#[inline(always)]
+unsafe fn nodes_pass<G: Loads>(
+    pl: &Plan,
+    f: &[f32],
+    fixed: &[bool],
+    dt: f32,
+    nodes: std::ops::Range<usize>,
+    p: &mut [Vec3],
+    v: &mut [Vec3],
+) {
+    for start in nodes.clone().step_by(W) {
+        let (row0, depth) = pl.gather_rows[start / W];
+        let mut sum = V::ZERO;
+        for row in &pl.gather[row0 as usize..(row0 + depth) as usize] {
+            let mut at = [0u32; W];
+            for l in 0..W {
+                at[l] = row[l] & !Model::NEGATE;
+            }
+            // SAFETY: the plan's offsets are in bounds; `G` is usable (the caller's promise).
+            let g = unsafe { G::flat(f, &at) };
+            sum = sum
+                + V {
+                    x: g.x.flip_sign(row),
+                    y: g.y.flip_sign(row),
+                    z: g.z.flip_sign(row),
+                };
+        }
+        for l in 0..(nodes.end - start).min(W) {
+            let (i, k) = (start + l, start + l - nodes.start);
+            if fixed[i] {
+                v[k] = Vec3::ZERO;
+                continue;
+            }
+            v[k] += sum.lane(l) * dt;
+            p[k] += v[k] * dt;
+        }
+    }
+}
+
+/// Face chunks `fr`: normals into `out_n` (a block per chunk), face-angle forces into `out_f`
+/// (three blocks per chunk).
+///
+/// # Safety
+/// `G` may be used on this CPU.
+#[inline(always)]
+unsafe fn faces_pass<G: Loads>(
+    pl: &Plan,
+    face_k: f32,
+    p: &[Vec3],
+    fr: std::ops::Range<usize>,
+    out_n: &mut [V],
+    out_f: &mut [V],
+) {
+    let k = L::splat(face_k);
+    for (o, q) in fr.enumerate() {
+        let at = &pl.face_nodes[q];
+        // SAFETY: node indices are in bounds; `G` is usable.
+        let (a, b, c) = unsafe {
+            (
+                G::vec3s(p, &at[0]),
+                G::vec3s(p, &at[1]),
+                G::vec3s(p, &at[2]),
+            )
+        };
+        let (n, f) = lanes::face_angle_forces(a, b, c, pl.face_rest[q], k, FACE_GUARD);
+        out_n[o] = n;
+        out_f[3 * o] = f[0];
+        out_f[3 * o + 1] = f[1];
+        out_f[3 * o + 2] = f[2];
+    }
+}
+
+/// Bar chunks `br`: the force on each bar's first node, one block per chunk.
+///
+/// # Safety
+/// `G` may be used on this CPU.
+#[inline(always)]
+unsafe fn bars_pass<G: Loads>(
+    pl: &Plan,
+    pc: &PlanCoefficients,
+    p: &[Vec3],
+    v: &[Vec3],
+    br: std::ops::Range<usize>,
+    out: &mut [V],
+) {
+    for (o, q) in br.enumerate() {
+        let [i, j] = &pl.bar_nodes[q];
+        // SAFETY: node indices are in bounds; `G` is usable.
+        let (pi, pj, vi, vj) = unsafe {
+            (
+                G::vec3s(p, i),
+                G::vec3s(p, j),
+                G::vec3s(v, i),
+                G::vec3s(v, j),
+            )
+        };
+        out[o] = lanes::bar_force(pi, pj, vi, vj, pl.bar_rest[q], pc.bar_k[q], pc.bar_c[q]);
+    }
+}
+
+/// Crease chunks `cr`: θ (plan order, whole chunks) updated in `th`, the forces on their four
+/// nodes into `out` (four blocks per chunk). Returns how many were skipped by a guard.
+///
+/// # Safety
+/// `G` may be used on this CPU.
+#[inline(always)]
+unsafe fn creases_pass<G: Loads>(
+    pl: &Plan,
+    pc: &PlanCoefficients,
+    p: &[Vec3],
+    normals: &[f32],
+    cr: std::ops::Range<usize>,
+    th: &mut [f32],
+    out: &mut [V],
+) -> u64 {
+    let len = pl.crease_of.len();
+    let mut skipped = 0;
+    for (o, q) in cr.enumerate() {
+        let at = &pl.crease_nodes[q];
+        let nr = &pl.crease_normals[q];
+        // SAFETY: node and normal offsets are in bounds; `G` is usable.
+        let (nodes, n1, n2) = unsafe {
+            (
+                [
+                    G::vec3s(p, &at[0]),
+                    G::vec3s(p, &at[1]),
+                    G::vec3s(p, &at[2]),
+                    G::vec3s(p, &at[3]),
+                ],
+                G::flat(normals, &nr[0]),
+                G::flat(normals, &nr[1]),
+            )
+        };
+        let mut theta = L::splat(0.0);
+        theta.0.copy_from_slice(&th[o * W..o * W + W]);
+        let (new_theta, f, ok) = lanes::crease_forces(
+            nodes,
+            n1,
+            n2,
+            pc.crease_k[q],
+            pc.crease_target[q],
+            theta,
+            CREASE_GUARD,
+        );
+        th[o * W..o * W + W].copy_from_slice(&new_theta.0);
+        for (j, fj) in f.into_iter().enumerate() {
+            out[4 * o + j] = fj;
+        }
+        skipped += ok.count_false((len - q * W).min(W));
+    }
+    skipped
+}
