@@ -88,6 +88,99 @@ pub const BAR_ITEM: u32 = 2;
 /// Bits 0–28 of a node item: the index.
 pub const INDEX_MASK: u32 = (1 << KIND_SHIFT) - 1;
 
+/// Threads per workgroup of every kernel (`WG` in the shader).
+pub const WORKGROUP_SIZE: u32 = 256;
+
+/// Bytes per element of the arrays whose size the device limits: [`crate::GpuSolver::check_fits`]
+/// checks each against `max_storage_buffer_binding_size`.
+pub mod bytes {
+    use super::{GpuBar, GpuCrease, GpuFace, GpuNodeRange};
+    use std::mem::size_of;
+    /// A `vec4<f32>` (positions, velocities, forces).
+    pub const VEC4: u64 = 16;
+    /// `face_force` per face: one `vec4` per corner.
+    pub const FACE_FORCE: u64 = 3 * VEC4;
+    /// `crease_force` per crease: two `vec4`s.
+    pub const CREASE_FORCE: u64 = 2 * VEC4;
+    /// `creases` per crease.
+    pub const CREASE: u64 = size_of::<GpuCrease>() as u64;
+    /// `faces` per face.
+    pub const FACE: u64 = size_of::<GpuFace>() as u64;
+    /// `bars` per bar.
+    pub const BAR: u64 = size_of::<GpuBar>() as u64;
+    /// `node_range` per node.
+    pub const NODE_RANGE: u64 = size_of::<GpuNodeRange>() as u64;
+    /// `node_items` per item.
+    pub const NODE_ITEM: u64 = 4;
+}
+
+/// The `@binding` index of each buffer in group 0 of `solver.wgsl` (a naga test checks
+/// every one against the shader).
+pub mod binding {
+    /// `params`, the uniform block.
+    pub const PARAMS: u32 = 0;
+    /// `pos`, positions in the GPU's order.
+    pub const POS: u32 = 1;
+    /// `vel`, velocities.
+    pub const VEL: u32 = 2;
+    /// `theta`, unwrapped fold angles.
+    pub const THETA: u32 = 3;
+    /// `bars`.
+    pub const BARS: u32 = 4;
+    /// `creases`.
+    pub const CREASES: u32 = 5;
+    /// `faces`.
+    pub const FACES: u32 = 6;
+    /// `face_force`.
+    pub const FACE_FORCE: u32 = 7;
+    /// `node_range`.
+    pub const NODE_RANGE: u32 = 8;
+    /// `node_items`.
+    pub const NODE_ITEMS: u32 = 9;
+    /// `partials`, the reduction's per-workgroup sums.
+    pub const PARTIALS: u32 = 10;
+    /// `strain_out`, per-node strain.
+    pub const STRAIN: u32 = 11;
+    /// `model_pos`, positions in model order (where the GPU renumbered).
+    pub const MODEL_POS: u32 = 12;
+    /// `node_at`, model node → GPU node.
+    pub const NODE_AT: u32 = 13;
+    /// `crease_force`.
+    pub const CREASE_FORCE: u32 = 14;
+    /// `bar_force`.
+    pub const BAR_FORCE: u32 = 15;
+    /// Every binding by its name in the shader.
+    pub const ALL: [(&str, u32); 16] = [
+        ("params", PARAMS),
+        ("pos", POS),
+        ("vel", VEL),
+        ("theta", THETA),
+        ("bars", BARS),
+        ("creases", CREASES),
+        ("faces", FACES),
+        ("face_force", FACE_FORCE),
+        ("node_range", NODE_RANGE),
+        ("node_items", NODE_ITEMS),
+        ("partials", PARTIALS),
+        ("strain_out", STRAIN),
+        ("model_pos", MODEL_POS),
+        ("node_at", NODE_AT),
+        ("crease_force", CREASE_FORCE),
+        ("bar_force", BAR_FORCE),
+    ];
+}
+
+/// The constants the shader declares with the same name and value (a naga test checks them).
+pub const SHADER_CONSTANTS: [(&str, u32); 7] = [
+    ("WG", WORKGROUP_SIZE),
+    ("KIND_SHIFT", KIND_SHIFT),
+    ("INDEX_MASK", INDEX_MASK),
+    ("NEGATE", NEGATE),
+    ("FACE_ITEM", FACE_ITEM),
+    ("CREASE_ITEM", CREASE_ITEM),
+    ("BAR_ITEM", BAR_ITEM),
+];
+
 /// Everything the kernels read, packed, in the solver's own order. Element forces live in three
 /// arrays of `vec4<f32>`, none over a tenth of a gigabyte at a million nodes: `face_force` (3
 /// per face, one per corner), `crease_force` (2 per crease: `(k (θ* − θ) ∂θ/∂p1, t1)` and

@@ -87,6 +87,13 @@ struct NodeRange {
 @group(0) @binding(15) var<storage, read_write> bar_force: array<vec4<f32>>;
 
 const WG: u32 = 256u;
+// Node items: kind << KIND_SHIFT | index, NEGATE on top (layout.rs names the same values).
+const KIND_SHIFT: u32 = 29u;
+const INDEX_MASK: u32 = 0x1fffffffu;
+const NEGATE: u32 = 0x80000000u;
+const FACE_ITEM: u32 = 0u;
+const CREASE_ITEM: u32 = 1u;
+const BAR_ITEM: u32 = 2u;
 
 fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
     let l = length(v);
@@ -251,7 +258,7 @@ fn index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG;
 }
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn elements(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = index(gid, nwg);
     if (i < params.n_faces) {
@@ -267,14 +274,15 @@ fn elements(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
 
 // The force a node item stands for (see the top of the file).
 fn item_force(item: u32) -> vec3<f32> {
-    let kind = (item >> 29u) & 3u;
-    let i = item & 0x1fffffffu;
-    if (kind == 0u) {
+    let kind = (item >> KIND_SHIFT) & 3u;
+    let i = item & INDEX_MASK;
+    if (kind == FACE_ITEM) {
         return face_force[i].xyz;
     }
-    if (kind == 2u) {
+    if (kind == BAR_ITEM) {
         return bar_force[i].xyz;
     }
+    // kind == CREASE_ITEM
     let a = crease_force[2u * (i >> 2u)];
     let b = crease_force[2u * (i >> 2u) + 1u];
     switch (i & 3u) {
@@ -293,7 +301,7 @@ fn item_force(item: u32) -> vec3<f32> {
     }
 }
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn nodes(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = index(gid, nwg);
     if (i >= params.n_nodes) {
@@ -308,7 +316,7 @@ fn nodes(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     for (var k = r.begin; k < r.end; k = k + 1u) {
         let item = node_items[k];
         let v = item_force(item);
-        if ((item & 0x80000000u) != 0u) {
+        if ((item & NEGATE) != 0u) {
             f = f - v;
         } else {
             f = f + v;
@@ -324,7 +332,7 @@ var<workgroup> scratch: array<vec4<f32>, 256>;
 // Per node: (|v|², |v|, mean |strain| of its bars, |p|), the strain also to strain_out;
 // per workgroup: sums of x and z, max of
 // y and w, into partials[workgroup]. A non-finite value propagates into the sums.
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn reduce(
     @builtin(global_invocation_id) gid: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
@@ -341,8 +349,8 @@ fn reduce(
         let r = node_range[i];
         for (var k = r.begin; k < r.end; k = k + 1u) {
             let item = node_items[k];
-            if (((item >> 29u) & 3u) == 2u) {
-                let bar = bars[item & 0x1fffffffu];
+            if (((item >> KIND_SHIFT) & 3u) == BAR_ITEM) {
+                let bar = bars[item & INDEX_MASK];
                 let l = length(p3(bar.b) - p3(bar.a));
                 strain = strain + abs((l - bar.rest) / bar.rest);
                 n = n + 1u;
@@ -360,7 +368,7 @@ fn reduce(
     }
     scratch[lid] = s;
     workgroupBarrier();
-    for (var step = 128u; step > 0u; step = step >> 1u) {
+    for (var step = WG / 2u; step > 0u; step = step >> 1u) {
         if (lid < step) {
             let a = scratch[lid];
             let b = scratch[lid + step];
@@ -378,7 +386,7 @@ fn reduce(
 
 // Where the solver renumbered the nodes (layout::Packed): the positions copied into model
 // order, for renderers that draw with the mesh's own indices.
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn publish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = index(gid, nwg);
     if (i < params.n_nodes) {

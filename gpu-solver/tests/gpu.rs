@@ -2,6 +2,7 @@
 //! With no adapter these tests print why and pass, unless `ORIGAMI_REQUIRE_GPU=1`, where they
 //! fail.
 
+use bar_hinge::Solver;
 use bar_hinge::{Coefficients, CpuSolver, Model, ModelOptions, Params, State};
 use crease_mesh::{build_mesh, MeshOptions};
 use glam::Vec3;

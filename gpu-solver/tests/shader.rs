@@ -87,3 +87,64 @@ fn rust_structs_match_their_wgsl_twins() {
     check!(m, "Face", GpuFace, [nodes, rest]);
     check!(m, "NodeRange", GpuNodeRange, [begin, end, fixed, _pad]);
 }
+
+/// The value of a `u32` constant of the shader.
+fn wgsl_u32(m: &naga::Module, name: &str) -> u32 {
+    let (_, c) = m
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no constant {name} in solver.wgsl"));
+    match m.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => v,
+        ref other => panic!("{name} is not a u32 literal: {other:?}"),
+    }
+}
+
+#[test]
+fn shared_constants_match_the_shader() {
+    let m = module();
+    for (name, value) in SHADER_CONSTANTS {
+        assert_eq!(wgsl_u32(&m, name), value, "{name}");
+    }
+    // Every kernel runs WORKGROUP_SIZE threads a workgroup.
+    for e in &m.entry_points {
+        assert_eq!(
+            e.workgroup_size,
+            [WORKGROUP_SIZE, 1, 1],
+            "{}'s workgroup size",
+            e.name
+        );
+    }
+    // The element byte counts the limit check uses are the shader structs' spans.
+    for (wgsl, bytes) in [
+        ("Crease", bytes::CREASE),
+        ("Face", bytes::FACE),
+        ("Bar", bytes::BAR),
+        ("NodeRange", bytes::NODE_RANGE),
+    ] {
+        assert_eq!(wgsl_struct(&m, wgsl).1 as u64, bytes, "{wgsl}");
+    }
+}
+
+#[test]
+fn binding_indices_match_the_shader() {
+    let m = module();
+    let mut seen = Vec::new();
+    for (_, g) in m.global_variables.iter() {
+        let (Some(name), Some(b)) = (g.name.as_deref(), g.binding.as_ref()) else {
+            continue;
+        };
+        let rust = binding::ALL
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap_or_else(|| panic!("{name} has no constant in layout::binding"));
+        assert_eq!((b.group, b.binding), (0, rust.1), "{name}");
+        seen.push(name.to_string());
+    }
+    assert_eq!(
+        seen.len(),
+        binding::ALL.len(),
+        "every binding is in the shader"
+    );
+}

@@ -1,0 +1,53 @@
+//! Small helpers for the solver's buffers: creating storage buffers, converting between the
+//! model's order and the GPU's, and workgroup counts.
+
+use crate::layout::WORKGROUP_SIZE;
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+/// `gpu` (in the GPU's order, `of[k]` the model index of entry k) in model order.
+pub(crate) fn to_model<T: Copy + Default>(gpu: &[T], of: &[u32]) -> Vec<T> {
+    let mut out = vec![T::default(); of.len()];
+    for (&i, &v) in of.iter().zip(gpu) {
+        out[i as usize] = v;
+    }
+    out
+}
+
+/// `model` (in model order) in the GPU's order.
+pub(crate) fn to_gpu<T: Copy>(model: &[T], of: &[u32]) -> Vec<T> {
+    of.iter().map(|&i| model[i as usize]).collect()
+}
+
+pub(crate) fn storage(
+    device: &wgpu::Device,
+    label: &str,
+    bytes: &[u8],
+    extra: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    // Zero-length bindings are invalid: pad empty arrays to one element of 16 bytes.
+    let zero = [0u8; 16];
+    let contents = if bytes.is_empty() { &zero[..] } else { bytes };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC
+            | extra,
+    })
+}
+
+pub(crate) fn vec4s(v: &[Vec3]) -> Vec<[f32; 4]> {
+    v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect()
+}
+
+/// Workgroup counts covering `n` threads, folded into y past the 65,535 limit of x.
+pub(crate) fn groups(n: u32) -> (u32, u32) {
+    let g = n.div_ceil(WORKGROUP_SIZE).max(1);
+    if g <= 65_535 {
+        (g, 1)
+    } else {
+        (65_535, g.div_ceil(65_535))
+    }
+}
