@@ -5,6 +5,7 @@
 //! (`bench::patterns::miura_with_nodes`), plus the waterbomb grid for the CPU.
 //! `cargo run -p bench --bin report` turns the results into BENCHMARKS.md.
 
+use bar_hinge::Solver;
 use bar_hinge::{Convergence, CpuSolver, Model, ModelOptions, Params};
 use bench::patterns::{miura, miura_with_nodes, shuffle, waterbomb};
 use crease_mesh::{build_mesh, MeshOptions};

@@ -1,5 +1,6 @@
 //! CPU steps/s on crease pattern files given on the command line (`T` = threads, default
 //! all): `cargo run --release -p bench --example files -- a.svg b.fold`.
+use bar_hinge::Solver;
 fn main() {
     let threads: Option<usize> = std::env::var("T").ok().and_then(|t| t.parse().ok());
     for f in std::env::args().skip(1) {
@@ -10,7 +11,7 @@ fn main() {
             _ => crease_mesh::MeshOptions::for_fold(),
         };
         let mesh = crease_mesh::build_mesh(&cp, &options, &f).unwrap();
-        let opts = bar_hinge::ModelOptions::from_pattern(&cp, &mesh).unwrap();
+        let opts = bar_hinge::ModelOptions::default();
         let model = bar_hinge::Model::new(&mesh, &opts).unwrap();
         let nodes = model.nodes();
         let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT).unwrap();

@@ -1,6 +1,7 @@
 //! GPU time of each kernel (timestamp queries, `GpuSolver::kernel_times`) on Miura-ori of
 //! several sizes, with the bytes each moves and the bandwidth that makes: where a step's time
 //! goes on a card. `SIZES` = node counts (default 1000,10000,100000,1000000).
+use bar_hinge::Solver;
 fn main() {
     let ctx = gpu_solver::GpuContext::new().expect("a GPU adapter");
     println!("adapter: {} ({:?})", ctx.info.name, ctx.info.backend);

@@ -1,6 +1,7 @@
 //! CPU step speed on a Miura-ori in grid order and with its vertices (and edges) shuffled:
 //! the solvers' own node order (`bar_hinge::order`) should make the two alike (`T` = threads,
 //! `GPU=1` for the GPU solver).
+use bar_hinge::Solver;
 fn main() {
     let threads: usize = std::env::var("T")
         .ok()

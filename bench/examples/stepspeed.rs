@@ -1,6 +1,7 @@
 //! Quick timing of the CPU step on Miura-ori of several sizes, for profiling (`T` = threads,
 //! default 1; `KERNELS` = avx512, avx2 or portable, default the widest the CPU has); the
 //! recorded figures come from the criterion benchmarks.
+use bar_hinge::Solver;
 fn main() {
     for n in [81usize, 625, 4225] {
         let m = bench::patterns::miura_with_nodes(n);

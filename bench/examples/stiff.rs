@@ -1,4 +1,5 @@
 //! Watch the stiff MERLIN-comparison Miura (EA = 1e5, k_facet = 1e4, k_fold = 0.1) converge.
+use bar_hinge::Solver;
 fn main() {
     let m = bench::patterns::miura(10, 10, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
     let mesh =
@@ -21,6 +22,6 @@ fn main() {
         let vmax = s.state().vel.iter().map(|v| v.length()).fold(0.0, f32::max);
         let got = s.positions_in_input_units();
         let rms = bench::patterns::rms_after_alignment(&got, &m.folded);
-        println!("{:>7} steps: max speed {vmax:.2e}, error {:.4} %, rms to exact {rms:.2e}, angle err {:.3}°", k * every, s.global_error_percent(), s.fold_angle_rms_error_deg());
+        println!("{:>7} steps: max speed {vmax:.2e}, error {:.4} %, rms to exact {rms:.2e}, angle err {:.3}°", k * every, s.probe().unwrap().global_error_percent, s.fold_angle_rms_error_deg().unwrap());
     }
 }

@@ -3,6 +3,7 @@
 //! Simulator's exported states and goldens, exact rigid foldings). This library holds the
 //! helpers they share.
 
+use bar_hinge::Solver;
 use bar_hinge::{CpuSolver, Model, ModelOptions, Params};
 use crease_mesh::{build_mesh, Mesh, MeshOptions};
 use fold_io::{read_file, CreasePattern, ReadOptions};
@@ -36,10 +37,10 @@ pub fn load(path: &Path) -> (CreasePattern, Mesh) {
     (cp, mesh)
 }
 
-/// A CPU solver for a mesh at `params`, with the pattern's custom fields applied.
-pub fn solver(cp: &CreasePattern, mesh: &Mesh, params: Params) -> CpuSolver {
-    let opts = ModelOptions::from_pattern(cp, mesh).unwrap();
-    CpuSolver::new(Model::new(mesh, &opts).unwrap(), params).unwrap()
+/// A CPU solver for a mesh at `params` (the pattern's fixed vertices and crease stiffnesses
+/// come with the mesh).
+pub fn solver(_cp: &CreasePattern, mesh: &Mesh, params: Params) -> CpuSolver {
+    CpuSolver::new(Model::new(mesh, &ModelOptions::default()).unwrap(), params).unwrap()
 }
 
 /// Every `.svg` and `.fold` file under `dir`, sorted.

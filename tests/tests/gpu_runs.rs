@@ -1,6 +1,7 @@
 //! Whole runs on the GPU against the CPU solver (Mesa lavapipe in CI). With no adapter these
 //! print why and pass, unless `ORIGAMI_REQUIRE_GPU=1`, where they fail.
 
+use bar_hinge::Solver;
 use bar_hinge::{CpuSolver, Model, ModelOptions, Params};
 use bench::patterns::{miura, rms_after_alignment};
 use crease_mesh::{build_mesh, MeshOptions};
@@ -21,8 +22,8 @@ fn context() -> Option<GpuContext> {
 }
 
 fn shared_model(rel: &str) -> Model {
-    let (cp, mesh) = load(&patterns().join("origami-simulator").join(rel));
-    Model::new(&mesh, &ModelOptions::from_pattern(&cp, &mesh).unwrap()).unwrap()
+    let (_, mesh) = load(&patterns().join("origami-simulator").join(rel));
+    Model::new(&mesh, &ModelOptions::default()).unwrap()
 }
 
 /// Largest node distance between the two solvers after `steps` steps, model units (radius 1).

@@ -1,6 +1,7 @@
 //! Robustness: the whole pattern corpus folds (or stops with the divergence error), and
 //! degenerate inputs give results or clear errors, never a panic, a hang or a NaN.
 
+use bar_hinge::Solver;
 use bar_hinge::{CpuSolver, Model, ModelOptions, Params, SolverError};
 use crease_mesh::{build_mesh, MeshOptions, Tolerance};
 use fold_io::{
@@ -62,8 +63,8 @@ fn the_whole_corpus_folds_on_the_gpu() {
     let files = all_patterns(&patterns());
     let mut folded = 0;
     for f in &files {
-        let (cp, mesh) = load(f);
-        let model = Model::new(&mesh, &ModelOptions::from_pattern(&cp, &mesh).unwrap()).unwrap();
+        let (_, mesh) = load(f);
+        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
         let mut g =
             gpu_solver::GpuSolver::new(&ctx.device, &ctx.queue, model, Params::DEFAULT).unwrap();
         match g.step(2000) {
@@ -170,7 +171,7 @@ fn a_crease_collapsed_during_a_run_is_skipped_and_counted() {
     let mut st = s.state().clone();
     let _ = p4;
     st.pos[wing] = st.pos[p3];
-    s.set_state(st).unwrap();
+    s.write_state(&st).unwrap();
     let before = s.skipped_creases();
     s.step_once();
     assert_eq!(s.skipped_creases(), before + 1);

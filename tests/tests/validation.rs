@@ -1,6 +1,7 @@
 //! The project's proof of correctness for the CPU solver: exact rigid foldings, single creases,
 //! free hinges, Origami Simulator's exported states and goldens, and energy decay.
 
+use bar_hinge::Solver;
 use bar_hinge::{Convergence, CpuSolver, Model, ModelOptions, Params};
 use bench::patterns::{miura, rms_after_alignment};
 use crease_mesh::{build_mesh, MeshOptions};
@@ -253,9 +254,22 @@ fn fixed_vertices_from_the_fold_custom_field() {
     assert!((s.state().theta[0].to_degrees() - 90.0).abs() < 1.0);
     // A malformed field is an error naming it.
     let bad = text.replace("[true, true, false, false]", "[true, 7, false, false]");
-    let cp = read_fold(&bad, "bad.fold", &FoldReadOptions::DEFAULT).unwrap();
-    let e = ModelOptions::from_pattern(&cp, &mesh).unwrap_err();
-    assert!(e.contains("origami:vertices_fixed[1]"), "{e}");
+    let e = read_fold(&bad, "bad.fold", &FoldReadOptions::DEFAULT)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("bad.fold") && e.contains("origami:vertices_fixed[1]"),
+        "{e}"
+    );
+    // Written back from the typed fields, they read the same.
+    let again = read_fold(
+        &fold_io::write_fold(&cp, &fold_io::FoldWriteOptions::DEFAULT),
+        "again.fold",
+        &FoldReadOptions::DEFAULT,
+    )
+    .unwrap();
+    assert_eq!(again.vertex_fixed, vec![true, true, false, false]);
+    assert_eq!(again.edge_fold_stiffness, cp.edge_fold_stiffness);
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! The pipeline the CLI and the window share: load (a file or the embedded Miura-ori), mesh,
 //! model, solve, and turn the result into what the writers take.
 
-use bar_hinge::{Convergence, CpuSolver, Model, ModelOptions, Params, SolverError, State};
+use bar_hinge::{Convergence, Model, ModelOptions, Solver, SolverError, State, StopReason};
 use crease_mesh::{build_mesh, EdgeOrigin, Mesh, MeshOptions};
 use fold_io::{Assignment, CreasePattern, Edge, FoldReadOptions, FoldedState, ReadOptions};
 use std::path::Path;
@@ -11,22 +11,51 @@ pub const DEFAULT_PATTERN: &str = include_str!("../assets/miura.fold");
 /// The name the embedded pattern goes by in messages.
 pub const DEFAULT_NAME: &str = "<embedded miura.fold>";
 
+/// The process's exit codes (scripts rely on them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Exit {
+    /// 0: done.
+    Ok = 0,
+    /// 1: bad input or output (a file, a parameter, a state).
+    BadInput = 1,
+    /// 2: bad usage (the arguments).
+    Usage = 2,
+    /// 3: the simulation diverged.
+    Diverged = 3,
+    /// 4: no GPU adapter, or a GPU failure.
+    Gpu = 4,
+    /// 101: an internal error (a panic caught at the top).
+    Internal = 101,
+}
+
+impl Exit {
+    /// The number the process exits with.
+    pub fn code(self) -> i32 {
+        self as i32
+    }
+}
+
 /// An error for the user: one line, and the exit code it maps to.
 #[derive(Debug)]
 pub struct AppError {
     /// The line to print.
     pub message: String,
-    /// 1: bad input or output; 3: the simulation diverged; 4: no GPU adapter.
-    pub code: i32,
+    /// How the process exits.
+    pub code: Exit,
 }
 
 impl AppError {
-    /// A bad-input error (exit 1).
-    pub fn input(message: impl Into<String>) -> AppError {
+    /// An error with exit code `code`.
+    pub fn new(code: Exit, message: impl Into<String>) -> AppError {
         AppError {
             message: message.into(),
-            code: 1,
+            code,
         }
+    }
+
+    /// A bad-input error (exit 1).
+    pub fn input(message: impl Into<String>) -> AppError {
+        AppError::new(Exit::BadInput, message)
     }
 }
 
@@ -36,7 +65,8 @@ impl From<fold_io::Error> for AppError {
     }
 }
 
-/// A loaded pattern: the file, its mesh and the model options its custom fields ask for.
+/// A loaded pattern: the file and its mesh (which carries the pattern's fixed vertices and
+/// crease stiffnesses).
 pub struct Loaded {
     /// Name for messages.
     pub name: String,
@@ -44,8 +74,6 @@ pub struct Loaded {
     pub pattern: CreasePattern,
     /// Its mesh.
     pub mesh: Mesh,
-    /// Options from the FOLD custom fields.
-    pub options: ModelOptions,
 }
 
 /// Reads and meshes `input` (the embedded Miura-ori when `None`), reading FOLD frame `frame`.
@@ -72,13 +100,10 @@ pub fn load(input: Option<&Path>, frame: usize) -> Result<Loaded, AppError> {
         MeshOptions::for_fold()
     };
     let mesh = build_mesh(&pattern, &mopts, &name).map_err(|e| AppError::input(e.to_string()))?;
-    let options = ModelOptions::from_pattern(&pattern, &mesh)
-        .map_err(|e| AppError::input(format!("{name}: {e}")))?;
     Ok(Loaded {
         name,
         pattern,
         mesh,
-        options,
     })
 }
 
@@ -92,22 +117,20 @@ impl Loaded {
 
     /// The bar-and-hinge model.
     pub fn model(&self) -> Result<Model, AppError> {
-        Model::new(&self.mesh, &self.options)
+        Model::new(&self.mesh, &ModelOptions::default())
             .map_err(|e| AppError::input(format!("{}: {e}", self.name)))
     }
 }
 
-/// Maps a solver error to the user's line.
+/// Maps a solver error to the user's line: exit 3 for divergence, 4 for a device failure,
+/// 1 otherwise.
 pub fn solver_error(name: &str, e: SolverError) -> AppError {
-    let code = if matches!(e, SolverError::Diverged { .. }) {
-        3
-    } else {
-        1
+    let code = match e {
+        SolverError::Diverged { .. } => Exit::Diverged,
+        SolverError::Device(_) => Exit::Gpu,
+        _ => Exit::BadInput,
     };
-    AppError {
-        message: format!("{name}: {e}"),
-        code,
-    }
+    AppError::new(code, format!("{name}: {e}"))
 }
 
 /// How long to run.
@@ -115,8 +138,13 @@ pub fn solver_error(name: &str, e: SolverError) -> AppError {
 pub enum Run {
     /// Exactly this many steps (0: the starting state).
     Steps(u64),
-    /// Until converged, at most this many steps.
-    UntilConverged(u64),
+    /// Until converged or stagnated, at most `max_steps` steps and `max_seconds` seconds.
+    UntilConverged {
+        /// The step budget.
+        max_steps: u64,
+        /// The time budget, if any.
+        max_seconds: Option<f64>,
+    },
 }
 
 /// What a run did.
@@ -124,72 +152,52 @@ pub enum Run {
 pub struct RunReport {
     /// Steps taken.
     pub steps: u64,
-    /// Converged (always true for a fixed step count that finished).
+    /// Converged; for a fixed step count, true once the steps are taken (as before
+    /// `stop_reason` existed: scripts read it as "finished").
     pub converged: bool,
+    /// Why it stopped.
+    pub stop_reason: StopReason,
     /// Seconds spent stepping.
     pub seconds: f64,
 }
 
-/// Drives a solver through a [`Run`] in chunks of `chunk` steps, calling
-/// `progress(steps_done, steps_planned)` between them: `step(n)` takes n steps,
-/// `converge(n)` steps until converged or n steps ran.
-pub fn drive<E>(
+/// Drives `solver` through a [`Run`], calling `progress(steps_done, steps_planned)` between
+/// batches (every `chunk` steps for a fixed count, every convergence check otherwise).
+pub fn drive(
+    solver: &mut dyn Solver,
     run: Run,
     chunk: u64,
-    step: &mut dyn FnMut(u64) -> Result<(), E>,
-    converge: &mut dyn FnMut(u64) -> Result<bar_hinge::ConvergenceReport, E>,
     progress: &mut dyn FnMut(u64, u64),
-) -> Result<RunReport, E> {
+) -> Result<RunReport, SolverError> {
     let t0 = std::time::Instant::now();
-    let (steps, converged) = match run {
+    let (steps, stop_reason) = match run {
         Run::Steps(n) => {
             let mut done = 0;
             while done < n {
-                let k = (n - done).min(chunk);
-                step(k)?;
+                let k = (n - done).min(chunk.max(1));
+                solver.step(k)?;
                 done += k;
                 progress(done, n);
             }
-            (n, true)
+            (n, StopReason::Steps)
         }
-        Run::UntilConverged(max) => {
-            let mut done = 0;
-            let mut converged = false;
-            while done < max && !converged {
-                let r = converge((max - done).min(chunk))?;
-                done += r.steps;
-                converged = r.converged;
-                progress(done, max);
-            }
-            (done, converged)
+        Run::UntilConverged {
+            max_steps,
+            max_seconds,
+        } => {
+            let crit = Convergence::DEFAULT
+                .with_max_steps(max_steps)
+                .with_max_seconds(max_seconds);
+            let r = solver.until_converged_with(&crit, &mut |done| progress(done, max_steps))?;
+            (r.steps, r.stop_reason)
         }
     };
     Ok(RunReport {
         steps,
-        converged,
+        converged: matches!(stop_reason, StopReason::Converged | StopReason::Steps),
+        stop_reason,
         seconds: t0.elapsed().as_secs_f64(),
     })
-}
-
-/// Runs the CPU solver (1,000 steps between divergence checks and progress reports).
-pub fn run_cpu(
-    solver: &mut CpuSolver,
-    run: Run,
-    name: &str,
-    progress: &mut dyn FnMut(u64, u64),
-) -> Result<RunReport, AppError> {
-    let cell = std::cell::RefCell::new(solver);
-    drive(
-        run,
-        1000,
-        &mut |n| cell.borrow_mut().step(n),
-        &mut |n| {
-            cell.borrow_mut()
-                .until_converged(&Convergence::DEFAULT.with_max_steps(n))
-        },
-        progress,
-    )
-    .map_err(|e| solver_error(name, e))
 }
 
 /// The folded result in the input's units, with each edge's current fold angle: the
@@ -259,6 +267,9 @@ pub fn folded_pattern(loaded: &Loaded, state: &FoldedState, facets_as_join: bool
         })
         .collect();
     cp.faces = state.triangles.iter().map(|t| t.to_vec()).collect();
+    // Per mesh vertex and edge now, as the vertices and edges written are the mesh's.
+    cp.vertex_fixed = loaded.mesh.vertex_fixed.clone();
+    cp.edge_fold_stiffness = loaded.mesh.edge_fold_stiffness.clone();
     cp.frame_classes = vec!["foldedForm".into()];
     cp.frame_attributes = vec!["3D".into()];
     cp.file_meta.insert(
@@ -266,24 +277,4 @@ pub fn folded_pattern(loaded: &Loaded, state: &FoldedState, facets_as_join: bool
         serde_json::Value::from(format!("origami-rs {}", env!("CARGO_PKG_VERSION"))),
     );
     cp
-}
-
-/// Parameters named on the command line or in the window.
-pub fn params_with(
-    base: Params,
-    percent: Option<f32>,
-    axial: Option<f32>,
-    face: Option<f32>,
-    fold: Option<f32>,
-    facet: Option<f32>,
-    damping: Option<f32>,
-) -> Params {
-    Params {
-        axial_stiffness: axial.unwrap_or(base.axial_stiffness),
-        face_stiffness: face.unwrap_or(base.face_stiffness),
-        fold_stiffness: fold.unwrap_or(base.fold_stiffness),
-        facet_stiffness: facet.unwrap_or(base.facet_stiffness),
-        damping: damping.unwrap_or(base.damping),
-        fold_percent: percent.unwrap_or(base.fold_percent),
-    }
 }

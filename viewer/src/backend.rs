@@ -1,7 +1,8 @@
-//! One interface over the CPU and GPU solvers for the CLI and the window.
+//! Which solver runs (CPU or GPU, [`SolverChoice`]) and the one handle the CLI and the window
+//! drive it through ([`Backend::solver_mut`], bar-hinge's [`Solver`] interface).
 
-use crate::app::{run_cpu, solver_error, AppError, Run, RunReport};
-use bar_hinge::{Convergence, CpuSolver, Model, Params, State};
+use crate::app::{solver_error, AppError, Exit};
+use bar_hinge::{CpuSolver, Model, Params, Solver};
 use clap::ValueEnum;
 use gpu_solver::{GpuContext, GpuError, GpuSolver};
 
@@ -31,14 +32,8 @@ pub enum Backend {
 fn gpu_error(name: &str, e: GpuError) -> AppError {
     match e {
         GpuError::Solver(s) => solver_error(name, s),
-        GpuError::NoAdapter(_) => AppError {
-            message: e.to_string(),
-            code: 4,
-        },
-        other => AppError {
-            message: format!("{name}: {other}"),
-            code: 4,
-        },
+        GpuError::NoAdapter(_) => AppError::new(Exit::Gpu, e.to_string()),
+        other => AppError::new(Exit::Gpu, format!("{name}: {other}")),
     }
 }
 
@@ -121,90 +116,27 @@ impl Backend {
         }
     }
 
-    /// The model.
-    pub fn model(&self) -> &Model {
+    /// The solver, to drive.
+    pub fn solver(&self) -> &dyn Solver {
         match self {
-            Backend::Cpu(s) => s.model(),
-            Backend::Gpu(s, _) => s.model(),
+            Backend::Cpu(s) => s.as_ref(),
+            Backend::Gpu(s, _) => s.as_ref(),
         }
     }
 
-    /// The time step.
-    pub fn dt(&self) -> f32 {
+    /// The solver, to drive and change.
+    pub fn solver_mut(&mut self) -> &mut dyn Solver {
         match self {
-            Backend::Cpu(s) => s.dt(),
-            Backend::Gpu(s, _) => s.dt(),
+            Backend::Cpu(s) => s.as_mut(),
+            Backend::Gpu(s, _) => s.as_mut(),
         }
     }
 
-    /// Runs, reporting progress between batches.
-    pub fn run(
-        &mut self,
-        run: Run,
-        name: &str,
-        progress: &mut dyn FnMut(u64, u64),
-    ) -> Result<RunReport, AppError> {
+    /// The GPU solver, where that is the one running (its position buffer draws the mesh).
+    pub fn gpu(&self) -> Option<&GpuSolver> {
         match self {
-            Backend::Cpu(s) => run_cpu(s, run, name, progress),
-            Backend::Gpu(s, _) => {
-                let cell = std::cell::RefCell::new(s);
-                crate::app::drive(
-                    run,
-                    10_000,
-                    &mut |n| cell.borrow_mut().step(n),
-                    &mut |n| {
-                        cell.borrow_mut()
-                            .until_converged(&Convergence::DEFAULT.with_max_steps(n))
-                    },
-                    progress,
-                )
-                .map_err(|e| gpu_error(name, e))
-            }
-        }
-    }
-
-    /// Steps `n` times (for the window).
-    pub fn step(&mut self, n: u64, name: &str) -> Result<(), AppError> {
-        match self {
-            Backend::Cpu(s) => s.step(n).map_err(|e| solver_error(name, e)),
-            Backend::Gpu(s, _) => s.step(n).map_err(|e| gpu_error(name, e)),
-        }
-    }
-
-    /// The current state (read back from the GPU).
-    pub fn state(&self) -> Result<State, AppError> {
-        match self {
-            Backend::Cpu(s) => Ok(s.state().clone()),
-            Backend::Gpu(s, _) => s.read_state().map_err(|e| gpu_error("GPU", e)),
-        }
-    }
-
-    /// Per-node strain of a state.
-    pub fn strain(&self, state: &State) -> Vec<f32> {
-        bar_hinge::node_strain(self.model(), &state.pos)
-    }
-
-    /// Changes the parameters.
-    pub fn set_params(&mut self, p: Params, name: &str) -> Result<(), AppError> {
-        match self {
-            Backend::Cpu(s) => s.set_params(p).map_err(|e| solver_error(name, e)),
-            Backend::Gpu(s, _) => s.set_params(p).map_err(|e| gpu_error(name, e)),
-        }
-    }
-
-    /// Holds or releases a node.
-    pub fn set_fixed(&mut self, node: usize, fixed: bool, name: &str) -> Result<(), AppError> {
-        match self {
-            Backend::Cpu(s) => s.set_fixed(node, fixed).map_err(|e| solver_error(name, e)),
-            Backend::Gpu(s, _) => s.set_fixed(node, fixed).map_err(|e| gpu_error(name, e)),
-        }
-    }
-
-    /// Drags a node to a position (model units), holding it there.
-    pub fn drag_node(&mut self, node: usize, to: glam::Vec3, name: &str) -> Result<(), AppError> {
-        match self {
-            Backend::Cpu(s) => s.drag_node(node, to).map_err(|e| solver_error(name, e)),
-            Backend::Gpu(s, _) => s.drag_node(node, to).map_err(|e| gpu_error(name, e)),
+            Backend::Gpu(s, _) => Some(s),
+            Backend::Cpu(_) => None,
         }
     }
 }

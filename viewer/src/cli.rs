@@ -1,9 +1,11 @@
 //! The `origami` command line: `info`, `fold`, `render`, `view`.
 
-use crate::app::{self, AppError, Loaded, Run};
+use crate::app::{self, AppError, Exit, Run};
 use crate::backend::{Backend, SolverChoice};
-use bar_hinge::Params;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use crate::export::{self, ExportOptions};
+pub use crate::render::View;
+use bar_hinge::{metrics, Params, StopReason};
+use clap::{Args, Parser, Subcommand};
 use serde_json::{json, Value};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -89,6 +91,10 @@ pub struct FoldArgs {
     /// Step budget for --until-converged.
     #[arg(long, default_value_t = 200_000)]
     pub max_steps: u64,
+    /// Time budget for --until-converged, seconds of stepping (a warning, not an error, when
+    /// it runs out).
+    #[arg(long, conflicts_with = "steps")]
+    pub max_seconds: Option<f64>,
     /// auto: a hardware GPU when there is one, else the CPU (a software adapter such as
     /// lavapipe is slower than the CPU solver; --solver gpu takes it anyway).
     #[arg(long, value_enum, default_value_t = SolverChoice::Auto)]
@@ -115,36 +121,40 @@ pub struct FoldArgs {
 
 impl FoldArgs {
     fn params(&self) -> Params {
-        app::params_with(
-            Params::DEFAULT,
-            Some(self.percent),
+        let mut p = Params::DEFAULT.with_fold_percent(self.percent);
+        let given = [
             self.axial_stiffness,
             self.face_stiffness,
             self.fold_stiffness,
             self.facet_stiffness,
             self.damping,
-        )
-    }
-
-    fn run(&self) -> Run {
-        match self.steps {
-            Some(n) => Run::Steps(n),
-            None => Run::UntilConverged(self.max_steps),
+        ];
+        // In the order of Params::RANGES (fold percent last, set above).
+        for (v, x) in p.values_mut().into_iter().zip(given) {
+            if let Some(x) = x {
+                *v = x;
+            }
         }
+        p
     }
-}
 
-/// Camera placement for renders (CAD convention, z up; the paper's front is its +z side).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum View {
-    /// From −y, looking along +y.
-    Front,
-    /// From +y, looking along −y.
-    Back,
-    /// From (1, −1, 1), looking at the centre.
-    Iso,
-    /// From +z, looking down at the paper's front.
-    Top,
+    fn run(&self) -> Result<Run, AppError> {
+        if let Some(s) = self.max_seconds {
+            if !(s.is_finite() && s >= 0.0) {
+                return Err(AppError::new(
+                    Exit::Usage,
+                    format!("--max-seconds {s}: give a number of seconds >= 0"),
+                ));
+            }
+        }
+        Ok(match self.steps {
+            Some(n) => Run::Steps(n),
+            None => Run::UntilConverged {
+                max_steps: self.max_steps,
+                max_seconds: self.max_seconds,
+            },
+        })
+    }
 }
 
 /// How a render looks.
@@ -194,18 +204,12 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             facets_as_join,
             stl_double_sided,
         } => {
-            let outputs = Outputs {
-                files: out,
+            let options = ExportOptions {
                 facets_as_join,
                 stl_double_sided,
-                look: RenderArgs {
-                    strain: false,
-                    strain_clip: 5.0,
-                    size: (1024, 768),
-                    view: View::Iso,
-                },
+                ..ExportOptions::DEFAULT
             };
-            fold_cmd(input.as_deref(), &fold, &outputs, json)
+            fold_cmd(input.as_deref(), &fold, &out, &options, json)
         }
         Command::Render {
             input,
@@ -213,13 +217,14 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             out,
             look,
         } => {
-            let outputs = Outputs {
-                files: vec![out],
-                facets_as_join: false,
-                stl_double_sided: false,
-                look,
+            let options = ExportOptions {
+                strain: look.strain,
+                strain_clip: look.strain_clip / 100.0,
+                size: look.size,
+                view: look.view,
+                ..ExportOptions::DEFAULT
             };
-            fold_cmd(input.as_deref(), &fold, &outputs, false)
+            fold_cmd(input.as_deref(), &fold, &[out], &options, false)
         }
         Command::View {
             input,
@@ -316,32 +321,18 @@ fn info(input: Option<&Path>, json: bool, frame: usize) -> Result<(), AppError> 
     Ok(())
 }
 
-/// What to write.
-pub struct Outputs {
-    pub files: Vec<PathBuf>,
-    pub facets_as_join: bool,
-    pub stl_double_sided: bool,
-    pub look: RenderArgs,
-}
-
 fn fold_cmd(
     input: Option<&Path>,
     args: &FoldArgs,
-    outputs: &Outputs,
+    outputs: &[PathBuf],
+    options: &ExportOptions,
     json: bool,
 ) -> Result<(), AppError> {
-    // Check the outputs' formats before any work.
-    for f in &outputs.files {
-        match ext(f).as_str() {
-            "fold" | "svg" | "obj" | "stl" | "png" => {}
-            _ => {
-                return Err(AppError::input(format!(
-                    "{}: unknown output format: use .fold, .svg, .obj, .stl or .png",
-                    f.display()
-                )))
-            }
-        }
+    // Check the outputs' formats and the arguments before any work.
+    for f in outputs {
+        export::check_format(f)?;
     }
+    let run = args.run()?;
     let params = args.params();
     params
         .validate()
@@ -352,40 +343,43 @@ fn fold_cmd(
     if let Some(note) = note {
         eprintln!("origami: {note}");
     }
-    let bar = progress_bar(&args.run());
-    let report = backend.run(args.run(), &l.name, &mut |done, total| {
+    let bar = progress_bar(&run);
+    let report = app::drive(backend.solver_mut(), run, 1000, &mut |done, total| {
         if let Some(b) = &bar {
             b.set_length(total);
             b.set_position(done);
         }
-    })?;
+    })
+    .map_err(|e| app::solver_error(&l.name, e))?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     let mut warnings = l.warnings();
-    if !report.converged {
+    let why = match report.stop_reason {
+        StopReason::Stagnated => Some("stopped improving (stagnated)".to_string()),
+        StopReason::MaxSteps => {
+            Some("ran out of steps (raise --max-steps, or raise the damping)".to_string())
+        }
+        StopReason::MaxSeconds => Some("ran out of time (raise --max-seconds)".to_string()),
+        StopReason::Converged | StopReason::Steps => None,
+    };
+    if let Some(why) = why {
         let w = format!(
-            "{}: not converged after {} steps (raise --max-steps, or raise the damping)",
+            "{}: not converged after {} steps: {why}",
             l.name, report.steps
         );
         eprintln!("origami: warning: {w}");
         warnings.push(w);
     }
-    let state = backend.state()?;
-    let model = backend.model();
-    let folded = app::folded_state(&l, model, &state);
-    let strain = backend.strain(&state);
-    for f in &outputs.files {
-        write_output(f, &l, &folded, outputs, &strain, model)?;
+    let solver = backend.solver();
+    let err = |e| app::solver_error(&l.name, e);
+    let state = solver.read_state().map_err(err)?;
+    let model = solver.model();
+    let strain = metrics::node_strain(model, &state.pos);
+    for f in outputs {
+        export::write(f, &l, model, &state, &strain, options)?;
     }
     if json {
-        let max_strain = strain.iter().copied().fold(0.0f32, f32::max);
-        let err = 100.0 * strain.iter().sum::<f32>() / strain.len().max(1) as f32;
-        let ke: f64 = state
-            .vel
-            .iter()
-            .map(|v| 0.5 * v.length_squared() as f64)
-            .sum();
         let v = json!({
             "file": l.name,
             "vertices": l.mesh.vertices.len(),
@@ -396,106 +390,20 @@ fn fold_cmd(
             "creases": model.creases.len(),
             "steps": report.steps,
             "converged": report.converged,
+            "stop_reason": report.stop_reason.as_str(),
             "solver": backend.name(),
-            "dt": backend.dt(),
+            "dt": solver.dt(),
             "seconds": report.seconds,
             "steps_per_second": if report.seconds > 0.0 { report.steps as f64 / report.seconds } else { 0.0 },
-            "global_error_percent": err,
-            "max_strain": max_strain,
-            "fold_angle_rms_error_deg": fold_angle_rms_error_deg(model, &state, params.fold_percent),
-            "kinetic_energy": ke,
+            "global_error_percent": metrics::mean_percent(&strain),
+            "max_strain": strain.iter().copied().fold(0.0f32, f32::max),
+            "fold_angle_rms_error_deg": metrics::fold_angle_rms_error_deg(model, &state.theta, params.fold_percent),
+            "kinetic_energy": metrics::kinetic_energy(&state.vel),
             "warnings": warnings,
         });
         println!("{v}");
     }
     Ok(())
-}
-
-fn fold_angle_rms_error_deg(
-    model: &bar_hinge::Model,
-    state: &bar_hinge::State,
-    percent: f32,
-) -> f64 {
-    let n = state.theta.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let s: f64 = state
-        .theta
-        .iter()
-        .zip(&model.crease_target)
-        .map(|(t, g)| ((*t - *g * percent / 100.0) as f64).powi(2))
-        .sum();
-    (s / n as f64).sqrt().to_degrees()
-}
-
-fn ext(p: &Path) -> String {
-    p.extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase()
-}
-
-fn write_file(path: &Path, bytes: &[u8]) -> Result<(), AppError> {
-    std::fs::write(path, bytes)
-        .map_err(|e| AppError::input(format!("{}: cannot write: {e}", path.display())))
-}
-
-fn write_output(
-    path: &Path,
-    l: &Loaded,
-    folded: &fold_io::FoldedState,
-    outputs: &Outputs,
-    strain: &[f32],
-    model: &bar_hinge::Model,
-) -> Result<(), AppError> {
-    match ext(path).as_str() {
-        "fold" => {
-            let cp = app::folded_pattern(l, folded, outputs.facets_as_join);
-            write_file(
-                path,
-                fold_io::write_fold(&cp, &fold_io::FoldWriteOptions::DEFAULT).as_bytes(),
-            )
-        }
-        "svg" => write_file(
-            path,
-            fold_io::write_svg(&l.pattern, &fold_io::SvgWriteOptions::DEFAULT).as_bytes(),
-        ),
-        "obj" => write_file(path, fold_io::write_obj(folded).as_bytes()),
-        "stl" => write_file(path, &fold_io::write_stl(folded, outputs.stl_double_sided)),
-        "png" => {
-            let look = &outputs.look;
-            let positions: Vec<[f32; 3]> = folded
-                .positions
-                .iter()
-                .map(|p| {
-                    let q = (glam::DVec3::from_array(*p) - model.center) * model.scale;
-                    q.as_vec3().to_array()
-                })
-                .collect();
-            let colors =
-                crate::render::vertex_colors(look.strain, strain, look.strain_clip / 100.0);
-            let img = crate::render::render_offscreen(&crate::render::Scene {
-                positions: &positions,
-                triangles: &folded.triangles,
-                colors: colors.as_deref(),
-                view: look.view,
-                size: look.size,
-            })
-            .map_err(|e| AppError {
-                message: format!("{}: cannot render: {e}", path.display()),
-                code: 4,
-            })?;
-            let png = crate::render::encode_png(&img, look.size).map_err(|e| {
-                AppError::input(format!("{}: cannot encode PNG: {e}", path.display()))
-            })?;
-            write_file(path, &png)
-        }
-        other => Err(AppError::input(format!(
-            "{}: unknown output format {other:?}",
-            path.display()
-        ))),
-    }
 }
 
 fn progress_bar(run: &Run) -> Option<indicatif::ProgressBar> {
@@ -504,7 +412,7 @@ fn progress_bar(run: &Run) -> Option<indicatif::ProgressBar> {
     }
     let total = match run {
         Run::Steps(n) => *n,
-        Run::UntilConverged(m) => *m,
+        Run::UntilConverged { max_steps, .. } => *max_steps,
     };
     let b = indicatif::ProgressBar::new(total);
     b.set_style(

@@ -14,12 +14,17 @@
 //! * `origami view [INPUT] [--solver auto|gpu|cpu] [--screenshot-after N FILE]`: the window.
 //!
 //! With no INPUT, every subcommand uses the embedded 6×6 Miura-ori. Errors are one line on
-//! stderr and a non-zero exit: 1 bad input, 2 bad usage, 3 the simulation diverged, 4 no GPU
-//! adapter (or a GPU failure); never a panic.
+//! stderr and a non-zero exit ([`app::Exit`]): 1 bad input, 2 bad usage, 3 the simulation
+//! diverged, 4 no GPU adapter (or a GPU failure); never a panic.
+//!
+//! Modules: [`app`] (loading, driving a run, the folded result), [`backend`] (which solver),
+//! [`export`] (writing results by extension, for the CLI and the window), [`render`] (camera
+//! and drawing), [`cli`], [`window`].
 
 pub mod app;
 pub mod backend;
 pub mod cli;
+pub mod export;
 pub mod render;
 pub mod window;
 
@@ -50,18 +55,22 @@ where
     let cli = match cli::Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+            let code = if e.use_stderr() {
+                app::Exit::Usage
+            } else {
+                app::Exit::Ok
+            };
             let _ = e.print();
-            return code;
+            return code.code();
         }
     };
     match std::panic::catch_unwind(|| cli::run(cli)) {
-        Ok(Ok(())) => 0,
+        Ok(Ok(())) => app::Exit::Ok.code(),
         Ok(Err(e)) => {
             eprintln!("origami: error: {}", e.message);
-            e.code
+            e.code.code()
         }
-        Err(_) => 101,
+        Err(_) => app::Exit::Internal.code(),
     }
 }
 

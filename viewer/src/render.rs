@@ -2,9 +2,36 @@
 //! `.png` outputs) and into the window, pulling node positions from a storage buffer so the
 //! window can draw from the GPU solver's own buffer without reading it back.
 
-use crate::cli::View;
+use clap::ValueEnum;
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
+
+/// Camera placement for renders (CAD convention, z up; the paper's front is its +z side).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum View {
+    /// From −y, looking along +y.
+    Front,
+    /// From +y, looking along −y.
+    Back,
+    /// From (1, −1, 1), looking at the centre.
+    Iso,
+    /// From +z, looking down at the paper's front.
+    Top,
+}
+
+/// Why a render could not be made or encoded.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No GPU adapter (or device) to draw with.
+    #[error("no GPU to render with: {0}")]
+    Gpu(#[from] gpu_solver::GpuError),
+    /// Reading the image back from the GPU failed.
+    #[error("reading the image back from the GPU failed: {0}")]
+    Readback(String),
+    /// PNG encoding failed.
+    #[error("PNG encoding failed: {0}")]
+    Png(#[from] png::EncodingError),
+}
 
 /// MSAA samples for every render.
 pub const SAMPLES: u32 = 4;
@@ -387,8 +414,8 @@ pub fn targets(
 }
 
 /// Renders a scene headless and returns RGBA8 pixels, rows top to bottom.
-pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, String> {
-    let ctx = gpu_solver::GpuContext::new().map_err(|e| e.to_string())?;
+pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, RenderError> {
+    let ctx = gpu_solver::GpuContext::new()?;
     let device = &ctx.device;
     let format = wgpu::TextureFormat::Rgba8Unorm;
     let (w, h) = scene.size;
@@ -490,7 +517,8 @@ pub fn copy_to_readback(
     tex: &wgpu::Texture,
     (w, h): (u32, u32),
 ) -> (wgpu::Buffer, u32) {
-    let row = (w * 4).div_ceil(256) * 256;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let row = (w * 4).div_ceil(align) * align;
     let buf = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size: (row * h) as u64,
@@ -528,18 +556,20 @@ pub fn read_rows(
     w: u32,
     h: u32,
     row: u32,
-) -> Result<Vec<u8>, String> {
+) -> Result<Vec<u8>, RenderError> {
     let (tx, rx) = std::sync::mpsc::channel();
     buf.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
     device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
     rx.recv()
-        .map_err(|e| e.to_string())?
-        .map_err(|e| e.to_string())?;
-    let data = buf.get_mapped_range(..).map_err(|e| e.to_string())?;
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let data = buf
+        .get_mapped_range(..)
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
     let mut out = Vec::with_capacity((w * h * 4) as usize);
     for y in 0..h as usize {
         let start = y * row as usize;
@@ -551,14 +581,14 @@ pub fn read_rows(
 }
 
 /// Encodes RGBA8 pixels as a PNG.
-pub fn encode_png(rgba: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, String> {
+pub fn encode_png(rgba: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, RenderError> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-        writer.write_image_data(rgba).map_err(|e| e.to_string())?;
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(rgba)?;
     }
     Ok(out)
 }

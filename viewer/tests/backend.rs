@@ -74,7 +74,7 @@ fn auto_folds_on_the_cpu_what_does_not_fit_the_gpu() {
     )
     .err()
     .expect("gpu refuses");
-    assert_eq!(e.code, 4);
+    assert_eq!(e.code, viewer::app::Exit::Gpu);
     assert!(e.message.contains("16384 bytes"), "{}", e.message);
 
     // With the adapter's own limits the same model runs on the GPU, unless the adapter is a

@@ -1,0 +1,132 @@
+//! The window's controls: what they edit ([`Controls`]), the panels that draw them, and the
+//! [`Action`]s a frame's clicks ask for (carried out by the window after the UI pass).
+
+use bar_hinge::Params;
+use std::path::PathBuf;
+
+/// The kinds of edge the window can show or hide, in the order of [`Controls::show_edges`].
+pub const EDGE_KINDS: [&str; 4] = ["mountain", "valley", "facet", "border"];
+
+/// What the controls edit.
+pub struct Controls {
+    pub params: Params,
+    pub steps_per_frame: u32,
+    pub playing: bool,
+    pub strain: bool,
+    pub strain_clip: f32,
+    pub show_edges: [bool; 4],
+    pub open_path: String,
+    pub status: String,
+}
+
+impl Controls {
+    /// The controls a window starts with.
+    pub fn new(params: Params) -> Controls {
+        Controls {
+            params,
+            steps_per_frame: 100,
+            playing: true,
+            strain: false,
+            strain_clip: 5.0,
+            show_edges: [true, true, false, true],
+            open_path: String::new(),
+            status: String::new(),
+        }
+    }
+}
+
+/// What a click asks for.
+pub enum Action {
+    /// The desktop's file dialog (through the XDG portal).
+    Dialog,
+    Step,
+    Reset,
+    Params,
+    Open(PathBuf),
+    Export(&'static str),
+}
+
+/// Draws the side and status panels into `ui`, editing `c`; returns the actions asked for.
+/// The sliders are [`Params::RANGES`]'s, fold percent first as in Origami Simulator.
+pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<Action> {
+    let mut actions = Vec::new();
+    egui::Panel::left("controls").show(ui, |ui| {
+        ui.heading("origami");
+        ui.horizontal(|ui| {
+            if ui
+                .button(if c.playing { "Pause" } else { "Play" })
+                .clicked()
+            {
+                c.playing = !c.playing;
+            }
+            if ui.button("Step").clicked() {
+                actions.push(Action::Step);
+            }
+            if ui.button("Reset").clicked() {
+                actions.push(Action::Reset);
+            }
+        });
+        let before = c.params;
+        // Origami Simulator's sliders: fold percent first, then the material.
+        let mut sliders: Vec<_> = Params::RANGES.iter().zip(c.params.values_mut()).collect();
+        sliders.rotate_right(1);
+        for (k, (r, v)) in sliders.into_iter().enumerate() {
+            ui.add(egui::Slider::new(v, r.min..=r.max).text(r.label));
+            if k == 0 {
+                ui.separator();
+            }
+        }
+        ui.add(
+            egui::Slider::new(&mut c.steps_per_frame, 1..=2000)
+                .logarithmic(true)
+                .text("steps/frame"),
+        );
+        if c.params != before {
+            actions.push(Action::Params);
+        }
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut c.strain, false, "material");
+            ui.radio_value(&mut c.strain, true, "strain");
+        });
+        if c.strain {
+            ui.add(egui::Slider::new(&mut c.strain_clip, 0.1..=20.0).text("clip %"));
+        }
+        ui.label("edges");
+        ui.horizontal_wrapped(|ui| {
+            for (k, name) in EDGE_KINDS.iter().enumerate() {
+                ui.checkbox(&mut c.show_edges[k], *name);
+            }
+        });
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.text_edit_singleline(&mut c.open_path);
+            if ui.button("Open").clicked() && !c.open_path.trim().is_empty() {
+                actions.push(Action::Open(PathBuf::from(c.open_path.trim())));
+            }
+        });
+        if ui.button("Open…").clicked() {
+            actions.push(Action::Dialog);
+        }
+        ui.label("or drop a .fold / .svg file on the window");
+        ui.horizontal(|ui| {
+            for ext in ["fold", "obj", "stl", "png"] {
+                if ui
+                    .button(format!("Export {}", ext.to_uppercase()))
+                    .clicked()
+                {
+                    actions.push(Action::Export(ext));
+                }
+            }
+        });
+        ui.separator();
+        ui.label("drag: orbit · right-drag: pan · wheel: zoom · ctrl-drag: pull a vertex");
+        if !c.status.is_empty() {
+            ui.colored_label(egui::Color32::from_rgb(160, 40, 40), &c.status);
+        }
+    });
+    egui::Panel::bottom("status").show(ui, |ui| {
+        ui.label(status_line);
+    });
+    actions
+}

@@ -1,0 +1,590 @@
+//! The window's graphics and state: surface, egui, camera, the loaded model, controls and
+//! input; each frame steps the solver, runs the UI, carries out its actions and draws.
+
+use super::controls::{self, Action, Controls};
+use super::scene::{line_pipeline, GfxCore, Model3d};
+use crate::app::{self, AppError, Exit, Loaded};
+use crate::backend::SolverChoice;
+use crate::export::{self, ExportOptions};
+use crate::render::{self, Camera, Renderer};
+use bar_hinge::{metrics, Params};
+use glam::{Vec2, Vec3};
+use std::path::PathBuf;
+use std::sync::Arc;
+use winit::event::MouseButton;
+use winit::event_loop::ActiveEventLoop;
+use winit::keyboard::ModifiersState;
+use winit::window::Window;
+
+/// The mouse and keyboard state between events.
+#[derive(Default)]
+pub(super) struct Input {
+    pub mouse: Vec2,
+    pub dragging: Option<MouseButton>,
+    /// The vertex being pulled (ctrl-drag).
+    pub grabbed: Option<usize>,
+    pub modifiers: ModifiersState,
+}
+
+/// What the status line shows, measured over about half a second.
+pub(super) struct FrameStats {
+    pub last_tick: std::time::Instant,
+    pub steps_since: u64,
+    pub steps_per_second: f64,
+    pub global_error: f32,
+}
+
+pub(super) struct Gfx {
+    pub window: Arc<Window>,
+    pub surface: wgpu::Surface<'static>,
+    pub config: wgpu::SurfaceConfiguration,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// The adapter the window draws with (and the GPU solver runs on).
+    pub info: wgpu::AdapterInfo,
+    /// Which solver steps ([`Backend::on_device`] decides).
+    pub solver: SolverChoice,
+    pub renderer: Renderer,
+    pub lines: wgpu::RenderPipeline,
+    pub egui_ctx: egui::Context,
+    pub egui_state: egui_winit::State,
+    pub egui_renderer: egui_wgpu::Renderer,
+    pub msaa: (wgpu::TextureView, wgpu::TextureView),
+    pub camera: Camera,
+    pub camera_buf: wgpu::Buffer,
+    pub model: Model3d,
+    pub controls: Controls,
+    pub frames: u64,
+    pub input: Input,
+    pub stats: FrameStats,
+    pub shot_requested: bool,
+    /// The 3D view's area in pixels (x, y, width, height): the window minus the panels.
+    pub view_rect: [f32; 4],
+}
+
+impl Gfx {
+    pub fn new(
+        event_loop: &ActiveEventLoop,
+        loaded: Loaded,
+        solver: SolverChoice,
+    ) -> Result<Gfx, AppError> {
+        let attrs = Window::default_attributes()
+            .with_title(format!("origami — {}", loaded.name))
+            .with_inner_size(winit::dpi::LogicalSize::new(1200.0, 800.0));
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| AppError::input(format!("cannot create a window: {e}")))?,
+        );
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| AppError::new(Exit::Gpu, format!("cannot draw in the window: {e}")))?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: Some(&surface),
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| AppError::new(Exit::Gpu, format!("no GPU adapter can draw in the window ({e}): install a Vulkan driver (mesa-vulkan-drivers) or use `origami render`")))?;
+        let ctx = gpu_solver::GpuContext::from_adapter(adapter.clone())
+            .map_err(|e| AppError::new(Exit::Gpu, e.to_string()))?;
+        let caps = surface.get_capabilities(&adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| !f.is_srgb())
+            .or(caps.formats.first().copied())
+            .ok_or_else(|| AppError::new(Exit::Gpu, "the window surface offers no format"))?;
+        let size = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&ctx.device, &config);
+        let renderer = Renderer::new(&ctx.device, format);
+        let lines = line_pipeline(&ctx.device, format, renderer.layout());
+        let camera_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("camera"),
+            size: std::mem::size_of::<render::CameraUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let egui_ctx = egui::Context::default();
+        egui_ctx.set_fonts(fonts());
+        let egui_state = egui_winit::State::new(
+            egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            None,
+        );
+        let egui_renderer =
+            egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
+        let params = Params::DEFAULT;
+        let model = Model3d::new(
+            &GfxCore {
+                device: &ctx.device,
+                queue: &ctx.queue,
+                info: &ctx.info,
+                solver,
+                renderer: &renderer,
+                camera_buf: &camera_buf,
+            },
+            loaded,
+            params,
+        )?;
+        let mut camera = Camera::for_view(render::View::Iso, &model.positions);
+        camera.fit(&model.positions, config.width as f32 / config.height as f32);
+        let msaa = render::targets(&ctx.device, format, (config.width, config.height));
+        let view_rect = [0.0, 0.0, config.width as f32, config.height as f32];
+        Ok(Gfx {
+            window,
+            surface,
+            config,
+            device: ctx.device,
+            queue: ctx.queue,
+            info: ctx.info,
+            solver,
+            renderer,
+            lines,
+            egui_ctx,
+            egui_state,
+            egui_renderer,
+            msaa,
+            camera,
+            camera_buf,
+            model,
+            controls: Controls::new(params),
+            frames: 0,
+            input: Input::default(),
+            stats: FrameStats {
+                last_tick: std::time::Instant::now(),
+                steps_since: 0,
+                steps_per_second: 0.0,
+                global_error: 0.0,
+            },
+            shot_requested: false,
+            view_rect,
+        })
+    }
+
+    /// Loads a pattern (the embedded one for `None`) onto this window's device.
+    fn load_model(&self, path: Option<&std::path::Path>) -> Result<Model3d, AppError> {
+        let l = app::load(path, 0)?;
+        let core = GfxCore {
+            device: &self.device,
+            queue: &self.queue,
+            info: &self.info,
+            solver: self.solver,
+            renderer: &self.renderer,
+            camera_buf: &self.camera_buf,
+        };
+        Model3d::new(&core, l, self.controls.params)
+    }
+
+    pub fn open(&mut self, path: PathBuf) {
+        match self.load_model(Some(&path)) {
+            Ok(m) => {
+                self.window
+                    .set_title(&format!("origami — {}", m.loaded.name));
+                self.camera.fit(&m.positions, self.aspect());
+                self.model = m;
+                self.controls.status = format!("opened {}", path.display());
+            }
+            Err(e) => self.controls.status = e.message,
+        }
+    }
+
+    fn aspect(&self) -> f32 {
+        self.view_rect[2] / self.view_rect[3].max(1.0)
+    }
+
+    pub fn resize(&mut self, w: u32, h: u32) {
+        if w == 0 || h == 0 {
+            return;
+        }
+        self.config.width = w;
+        self.config.height = h;
+        self.surface.configure(&self.device, &self.config);
+        self.msaa = render::targets(&self.device, self.config.format, (w, h));
+    }
+
+    fn reset(&mut self) {
+        let name = self.model.loaded.name.clone();
+        let path = (name != app::DEFAULT_NAME).then(|| PathBuf::from(name));
+        match self.load_model(path.as_deref()) {
+            Ok(m) => self.model = m,
+            Err(e) => self.controls.status = e.message,
+        }
+    }
+
+    fn step(&mut self, n: u64) {
+        if let Err(e) = self.model.backend.solver_mut().step(n) {
+            self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
+            self.controls.playing = false;
+            return;
+        }
+        self.stats.steps_since += n;
+    }
+
+    /// Brings the CPU-side copy of the positions (picking, CPU drawing, strain) up to date.
+    fn sync_positions(&mut self, need_strain: bool) {
+        let cpu = self.model.backend.gpu().is_none();
+        if !(cpu || need_strain || self.input.grabbed.is_some() || self.frames.is_multiple_of(30)) {
+            return;
+        }
+        if let Ok(state) = self.model.backend.solver().read_state() {
+            self.model.positions = state.pos.iter().map(|p| p.to_array()).collect();
+            let strain = metrics::node_strain(self.model.backend.solver().model(), &state.pos);
+            self.stats.global_error = metrics::mean_percent(&strain);
+            if let Some(buf) = &self.model.upload {
+                let v: Vec<[f32; 4]> = state.pos.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+                self.queue.write_buffer(buf, 0, bytemuck::cast_slice(&v));
+            }
+            if need_strain {
+                if let Some(c) =
+                    render::vertex_colors(true, &strain, self.controls.strain_clip / 100.0)
+                {
+                    let v: Vec<[f32; 4]> = c.iter().map(|c| [c[0], c[1], c[2], 1.0]).collect();
+                    self.queue
+                        .write_buffer(&self.model.mesh.colors, 0, bytemuck::cast_slice(&v));
+                }
+            }
+        }
+    }
+
+    fn screen_of(&self, p: Vec3) -> Option<Vec2> {
+        let clip = self.camera.view_proj(self.aspect()) * p.extend(1.0);
+        if clip.w <= 0.0 {
+            return None;
+        }
+        let ndc = clip.truncate() / clip.w;
+        let [x, y, w, h] = self.view_rect;
+        Some(Vec2::new(
+            x + (ndc.x + 1.0) / 2.0 * w,
+            y + (1.0 - ndc.y) / 2.0 * h,
+        ))
+    }
+
+    pub fn pick(&self, at: Vec2) -> Option<usize> {
+        self.model
+            .positions
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| {
+                self.screen_of(Vec3::from(*p))
+                    .map(|s| (i, (s - at).length()))
+            })
+            .filter(|(_, d)| *d < 15.0)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+
+    /// Moves the grabbed vertex in the plane through it that faces the camera.
+    pub fn drag_to(&mut self, at: Vec2) {
+        let Some(node) = self.input.grabbed else {
+            return;
+        };
+        let p = Vec3::from(self.model.positions[node]);
+        let Some(s) = self.screen_of(p) else { return };
+        let d = at - s;
+        let right = self.camera.up().cross(self.camera.dir).normalize_or_zero();
+        let up = self.camera.dir.cross(right).normalize_or_zero();
+        let world_per_px = 2.0 * self.camera.distance * (self.camera.fovy / 2.0).tan()
+            / self.view_rect[3].max(1.0);
+        let to = p + (right * d.x - up * d.y) * world_per_px;
+        if self.model.backend.solver_mut().drag_node(node, to).is_ok() {
+            self.model.positions[node] = to.to_array();
+        }
+    }
+
+    fn export(&mut self, ext: &str) {
+        let base = if self.model.loaded.name == app::DEFAULT_NAME {
+            PathBuf::from("miura")
+        } else {
+            PathBuf::from(&self.model.loaded.name).with_extension("")
+        };
+        let path = PathBuf::from(format!("{}-folded.{ext}", base.display()));
+        let options = ExportOptions {
+            strain: self.controls.strain,
+            strain_clip: self.controls.strain_clip / 100.0,
+            size: (self.config.width, self.config.height),
+            ..ExportOptions::DEFAULT
+        };
+        let solver = self.model.backend.solver();
+        let result = solver
+            .read_state()
+            .map_err(|e| app::solver_error(&self.model.loaded.name, e))
+            .and_then(|state| {
+                let strain = metrics::node_strain(solver.model(), &state.pos);
+                export::write(
+                    &path,
+                    &self.model.loaded,
+                    solver.model(),
+                    &state,
+                    &strain,
+                    &options,
+                )
+            });
+        self.controls.status = match result {
+            Ok(()) => format!("wrote {}", path.display()),
+            Err(e) => e.message,
+        };
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui) -> Vec<Action> {
+        let status_line = format!(
+            "{} nodes · {:.0} steps/s · global error {:.3} % · {}",
+            self.model.backend.solver().model().nodes(),
+            self.stats.steps_per_second,
+            self.stats.global_error,
+            self.model.backend.name()
+        );
+        let actions = controls::panels(ui, &mut self.controls, status_line);
+        let r = ui.available_rect_before_wrap();
+        let ppp = ui.ctx().pixels_per_point();
+        let rect = [
+            r.min.x * ppp,
+            r.min.y * ppp,
+            (r.width() * ppp).max(1.0),
+            (r.height() * ppp).max(1.0),
+        ];
+        if rect != self.view_rect {
+            let first = self.frames <= 1;
+            self.view_rect = rect;
+            if first {
+                let aspect = self.aspect();
+                self.camera.fit(&self.model.positions, aspect);
+            }
+        }
+        actions
+    }
+
+    /// One frame: steps the solver, runs the UI, carries out what it asked for, draws; returns
+    /// the window's pixels when a screenshot was requested.
+    fn frame(&mut self) -> Result<Option<Vec<u8>>, AppError> {
+        self.advance();
+        let raw = self.egui_state.take_egui_input(&self.window);
+        let mut actions = Vec::new();
+        let egui_ctx = self.egui_ctx.clone();
+        let out = egui_ctx.run_ui(raw, |ui| actions = self.ui(ui));
+        self.egui_state
+            .handle_platform_output(&self.window, out.platform_output.clone());
+        self.apply(actions);
+        self.draw(out)
+    }
+
+    /// The simulation's part of a frame: steps, positions for picking and drawing, stats.
+    fn advance(&mut self) {
+        if self.controls.playing {
+            self.step(self.controls.steps_per_frame as u64);
+        }
+        self.sync_positions(self.controls.strain);
+        self.frames += 1;
+        let dt = self.stats.last_tick.elapsed().as_secs_f64();
+        if dt > 0.5 {
+            self.stats.steps_per_second = self.stats.steps_since as f64 / dt;
+            self.stats.steps_since = 0;
+            self.stats.last_tick = std::time::Instant::now();
+        }
+    }
+
+    /// Carries out the UI's actions.
+    fn apply(&mut self, actions: Vec<Action>) {
+        for a in actions {
+            match a {
+                Action::Step => self.step(1),
+                Action::Reset => self.reset(),
+                Action::Params => {
+                    let p = self.controls.params;
+                    if let Err(e) = self.model.backend.solver_mut().set_params(p) {
+                        self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
+                    }
+                }
+                Action::Open(p) => self.open(p),
+                Action::Dialog => match rfd::FileDialog::new()
+                    .add_filter("crease pattern", &["fold", "svg"])
+                    .pick_file()
+                {
+                    Some(p) => self.open(p),
+                    None => {
+                        self.controls.status =
+                            "no file chosen (the dialog needs a desktop portal; type a path or drop a file instead)".into()
+                    }
+                },
+                Action::Export(ext) => self.export(ext),
+            }
+        }
+    }
+
+    /// Draws the scene and the UI (and into a capture texture for a screenshot).
+    fn draw(&mut self, mut out: egui::FullOutput) -> Result<Option<Vec<u8>>, AppError> {
+        let want_shot = self.shot_requested;
+        let cam = self.camera.uniform(self.aspect(), self.controls.strain);
+        self.queue
+            .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&cam));
+        let ppp = out.pixels_per_point;
+        let jobs = self.egui_ctx.tessellate(out.shapes, ppp);
+        for (id, deltas) in out.textures_delta.set.drain() {
+            for delta in deltas.iter() {
+                self.egui_renderer
+                    .update_texture(&self.device, &self.queue, id, delta);
+            }
+        }
+        let to_free: Vec<egui::TextureId> = out.textures_delta.free.drain().collect();
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.config.width, self.config.height],
+            pixels_per_point: ppp,
+        };
+
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            other => {
+                self.surface.configure(&self.device, &self.config);
+                if want_shot {
+                    return Err(AppError::new(
+                        Exit::Gpu,
+                        format!("the window surface is unavailable ({other:?})"),
+                    ));
+                }
+                return Ok(None);
+            }
+        };
+        let view = frame.texture.create_view(&Default::default());
+        let shot_tex = want_shot.then(|| {
+            render::capture_target(
+                &self.device,
+                self.config.format,
+                (self.config.width, self.config.height),
+            )
+        });
+        let shot_view = shot_tex
+            .as_ref()
+            .map(|t| t.create_view(&Default::default()));
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        self.egui_renderer
+            .update_buffers(&self.device, &self.queue, &mut enc, &jobs, &screen);
+        let targets: Vec<&wgpu::TextureView> =
+            std::iter::once(&view).chain(shot_view.as_ref()).collect();
+        for target in targets {
+            {
+                let mut pass = render::scene_pass(&mut enc, &self.msaa.0, &self.msaa.1, target);
+                let [vx, vy, vw, vh] = self.view_rect;
+                let (fw, fh) = (self.config.width as f32, self.config.height as f32);
+                let (vx, vy) = (vx.clamp(0.0, fw - 1.0), vy.clamp(0.0, fh - 1.0));
+                pass.set_viewport(vx, vy, vw.min(fw - vx), vh.min(fh - vy), 0.0, 1.0);
+                self.renderer.draw(
+                    &mut pass,
+                    &self.model.bind,
+                    &self.model.mesh.indices,
+                    self.model.mesh.count,
+                );
+                pass.set_pipeline(&self.lines);
+                pass.set_bind_group(0, &self.model.bind, &[]);
+                for (k, (buf, count)) in self.model.edge_lines.iter().enumerate() {
+                    if self.controls.show_edges[k] && *count > 0 {
+                        pass.set_index_buffer(buf.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.draw_indexed(0..*count, 0, (k as u32)..(k as u32 + 1));
+                    }
+                }
+            }
+            let mut pass = enc
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Load,
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            self.egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        let (w, h) = (self.config.width, self.config.height);
+        let readback = shot_tex
+            .as_ref()
+            .map(|tex| render::copy_to_readback(&self.device, &mut enc, tex, (w, h)));
+        self.queue.submit([enc.finish()]);
+        self.queue.present(frame);
+        for id in &to_free {
+            self.egui_renderer.free_texture(id);
+        }
+        match readback {
+            None => Ok(None),
+            Some((buf, row)) => {
+                let mut px = render::read_rows(&self.device, &buf, w, h, row)
+                    .map_err(|e| AppError::new(Exit::Gpu, e.to_string()))?;
+                if matches!(
+                    self.config.format,
+                    wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+                ) {
+                    for p in px.chunks_mut(4) {
+                        p.swap(0, 2);
+                    }
+                }
+                for p in px.chunks_mut(4) {
+                    p[3] = 255;
+                }
+                Ok(Some(px))
+            }
+        }
+    }
+}
+
+/// egui's usual fonts (Ubuntu Light for text, Hack for code), taken from the font crate
+/// directly: the registry lacks the 0.38 release of egui's default-fonts feature.
+pub(super) fn fonts() -> egui::FontDefinitions {
+    let mut f = egui::FontDefinitions::empty();
+    f.font_data.insert(
+        "ubuntu".into(),
+        Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::UBUNTU_LIGHT,
+        )),
+    );
+    f.font_data.insert(
+        "hack".into(),
+        Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::HACK_REGULAR,
+        )),
+    );
+    f.families.insert(
+        egui::FontFamily::Proportional,
+        vec!["ubuntu".into(), "hack".into()],
+    );
+    f.families.insert(
+        egui::FontFamily::Monospace,
+        vec!["hack".into(), "ubuntu".into()],
+    );
+    f
+}
+
+impl Gfx {
+    pub fn frame_with(&mut self, screenshot: bool) -> Result<Option<Vec<u8>>, AppError> {
+        self.shot_requested = screenshot;
+        self.frame()
+    }
+}

@@ -1,0 +1,127 @@
+//! The loaded pattern on the window's device: its solver, the buffers it is drawn from and
+//! the edge lines by kind.
+
+use super::controls::EDGE_KINDS;
+use crate::app::{AppError, Loaded};
+use crate::backend::{Backend, SolverChoice};
+use crate::render::{self, MeshBuffers, Renderer};
+use bar_hinge::Params;
+use wgpu::util::DeviceExt;
+
+/// The loaded pattern on the GPU: solver, buffers, what to draw.
+pub(super) struct Model3d {
+    pub loaded: Loaded,
+    pub backend: Backend,
+    /// With the CPU solver: a buffer the positions are uploaded to each frame.
+    pub upload: Option<wgpu::Buffer>,
+    pub mesh: MeshBuffers,
+    pub bind: wgpu::BindGroup,
+    pub edge_lines: [(wgpu::Buffer, u32); 4],
+    pub positions: Vec<[f32; 3]>,
+}
+
+pub(super) fn edge_kind(a: fold_io::Assignment) -> usize {
+    use fold_io::Assignment::*;
+    match a {
+        Mountain => 0,
+        Valley => 1,
+        Flat | Join | Unassigned => 2,
+        Border | Cut => 3,
+    }
+}
+
+impl Model3d {
+    pub fn new(g: &GfxCore, loaded: Loaded, params: Params) -> Result<Model3d, AppError> {
+        let model = loaded.model()?;
+        let (backend, note) = Backend::on_device(
+            g.solver,
+            g.device,
+            g.queue,
+            g.info,
+            model,
+            params,
+            &loaded.name,
+        )?;
+        if let Some(note) = note {
+            eprintln!("origami: {note}");
+        }
+        let n = backend.solver().model().nodes();
+        let mesh = MeshBuffers::new(g.device, &loaded.mesh.triangles, n, None);
+        let upload = match backend.gpu() {
+            Some(_) => None,
+            None => Some(g.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("positions"),
+                size: (n.max(1) * 16) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })),
+        };
+        let positions_buf = match (backend.gpu(), &upload) {
+            (Some(s), _) => s.position_buffer(),
+            (None, Some(b)) => b,
+            (None, None) => unreachable!("a CPU backend always has an upload buffer"),
+        };
+        let bind = g
+            .renderer
+            .bind(g.device, g.camera_buf, positions_buf, &mesh.colors);
+        let edge_lines = std::array::from_fn(|k| {
+            let idx: Vec<u32> = loaded
+                .mesh
+                .edges
+                .iter()
+                .filter(|e| edge_kind(e.assignment) == k)
+                .flat_map(|e| [e.vertices[0] as u32, e.vertices[1] as u32])
+                .collect();
+            let buf = g
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(EDGE_KINDS[k]),
+                    contents: bytemuck::cast_slice(if idx.is_empty() { &[0u32, 0] } else { &idx }),
+                    usage: wgpu::BufferUsages::INDEX,
+                });
+            (buf, idx.len() as u32)
+        });
+        let positions = backend
+            .solver()
+            .model()
+            .rest
+            .iter()
+            .map(|p| p.to_array())
+            .collect();
+        Ok(Model3d {
+            loaded,
+            backend,
+            upload,
+            mesh,
+            bind,
+            edge_lines,
+            positions,
+        })
+    }
+}
+
+/// The parts of Gfx a model needs to build its buffers.
+pub(super) struct GfxCore<'a> {
+    pub device: &'a wgpu::Device,
+    pub queue: &'a wgpu::Queue,
+    pub info: &'a wgpu::AdapterInfo,
+    pub solver: SolverChoice,
+    pub renderer: &'a Renderer,
+    pub camera_buf: &'a wgpu::Buffer,
+}
+
+pub(super) fn line_pipeline(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    layout: &wgpu::BindGroupLayout,
+) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::include_wgsl!("lines.wgsl"));
+    render::pipeline(
+        device,
+        &module,
+        layout,
+        format,
+        wgpu::PrimitiveTopology::LineList,
+        false,
+    )
+}
