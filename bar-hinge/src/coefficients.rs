@@ -3,7 +3,7 @@
 
 use crate::math::f32x;
 use crate::model::{CreaseKind, Model};
-use crate::Params;
+use crate::params::Params;
 
 /// Coefficients derived from the parameters, per element: what a step multiplies by.
 #[derive(Clone, Debug, Default, PartialEq)]

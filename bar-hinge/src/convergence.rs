@@ -1,5 +1,6 @@
 //! When a run to equilibrium stops ([`Convergence`]), why it stopped ([`StopReason`]), and
-//! the one loop that does it for every [`Solver`] ([`run`]).
+//! its bookkeeping ([`Monitor`]), which [`crate::Solver::until_converged`] drives for every
+//! solver.
 //!
 //! ## The rule
 //!
@@ -19,12 +20,11 @@
 //!   from the call, checked after every batch).
 //!
 //! None of these is an error: the report says which one happened. Divergence is an error
-//! ([`SolverError::Diverged`]).
+//! ([`crate::SolverError::Diverged`]).
 
-use crate::error::SolverError;
-use crate::solver::{Probe, Solver};
+use crate::probe::Probe;
 
-/// When [`Solver::until_converged`] stops.
+/// When [`crate::Solver::until_converged`] stops.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Convergence {
     /// Steps between checks. Default 100.
@@ -120,7 +120,7 @@ impl StopReason {
     }
 }
 
-/// What [`Solver::until_converged`] did.
+/// What [`crate::Solver::until_converged`] did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConvergenceReport {
     /// Steps taken by this call.
@@ -175,60 +175,73 @@ impl Stagnation {
     }
 }
 
-/// Steps `solver` until `crit` says stop (see the module doc), calling `progress(steps taken)`
-/// after every check.
-pub fn run<S: Solver + ?Sized>(
-    solver: &mut S,
-    crit: &Convergence,
-    progress: &mut dyn FnMut(u64),
-) -> Result<ConvergenceReport, SolverError> {
-    let t0 = std::time::Instant::now();
-    let start = solver.steps();
-    let mut calm = 0;
-    let mut last_error = solver.probe()?.global_error_percent;
-    let mut stagnation = Stagnation::new(crit);
-    let report = |steps, stop_reason| ConvergenceReport {
-        steps,
-        converged: stop_reason == StopReason::Converged,
-        stop_reason,
-    };
-    loop {
-        let done = solver.steps() - start;
-        if done >= crit.max_steps {
-            return Ok(report(done, StopReason::MaxSteps));
+/// The rule of this module applied to a run as it goes: fed each check's probe, it says
+/// when to stop. [`crate::Solver::until_converged`] drives it.
+pub struct Monitor {
+    crit: Convergence,
+    t0: std::time::Instant,
+    calm: u32,
+    last_error: f32,
+    stagnation: Option<Stagnation>,
+}
+
+impl Monitor {
+    /// A run that starts with global error `error`, now.
+    pub fn new(crit: &Convergence, error: f32) -> Monitor {
+        Monitor {
+            crit: *crit,
+            t0: std::time::Instant::now(),
+            calm: 0,
+            last_error: error,
+            stagnation: Stagnation::new(crit),
         }
-        if crit
+    }
+
+    /// Before a batch, after `done` steps: the budget that stops the run, if one has run out,
+    /// else how many steps to take before the next check.
+    pub fn next_batch(&self, done: u64) -> Result<u64, StopReason> {
+        if done >= self.crit.max_steps {
+            return Err(StopReason::MaxSteps);
+        }
+        if self
+            .crit
             .max_seconds
-            .is_some_and(|s| t0.elapsed().as_secs_f64() >= s)
+            .is_some_and(|s| self.t0.elapsed().as_secs_f64() >= s)
         {
-            return Ok(report(done, StopReason::MaxSeconds));
+            return Err(StopReason::MaxSeconds);
         }
-        let n = crit.check_every.min(crit.max_steps - done).max(1);
-        let Probe {
-            global_error_percent: err,
-            max_speed: speed,
-            ..
-        } = solver.advance(n)?;
-        let done = solver.steps() - start;
-        progress(done);
-        if speed < crit.max_speed && (err - last_error).abs() < crit.max_error_change {
-            calm += 1;
-            if calm >= crit.consecutive {
-                return Ok(report(done, StopReason::Converged));
+        Ok(self.crit.check_every.min(self.crit.max_steps - done).max(1))
+    }
+
+    /// After a batch that brought the run to `done` steps and measured `probe`: whether it
+    /// converged or stagnated. `fold_error` gives the RMS fold-angle error (degrees) when the
+    /// stagnation test samples it.
+    pub fn observe<E>(
+        &mut self,
+        done: u64,
+        probe: &Probe,
+        fold_error: impl FnOnce() -> Result<f64, E>,
+    ) -> Result<Option<StopReason>, E> {
+        let (err, speed) = (probe.global_error_percent, probe.max_speed);
+        if speed < self.crit.max_speed && (err - self.last_error).abs() < self.crit.max_error_change
+        {
+            self.calm += 1;
+            if self.calm >= self.crit.consecutive {
+                return Ok(Some(StopReason::Converged));
             }
         } else {
-            calm = 0;
+            self.calm = 0;
         }
-        last_error = err;
-        if let Some(s) = stagnation.as_mut() {
+        self.last_error = err;
+        if let Some(s) = self.stagnation.as_mut() {
             if done >= s.next {
                 s.next = done + s.every;
-                let fold = solver.fold_angle_rms_error_deg()?;
-                if s.stagnated([err as f64, fold, speed as f64]) {
-                    return Ok(report(done, StopReason::Stagnated));
+                if s.stagnated([err as f64, fold_error()?, speed as f64]) {
+                    return Ok(Some(StopReason::Stagnated));
                 }
             }
         }
+        Ok(None)
     }
 }
 

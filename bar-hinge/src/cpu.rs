@@ -11,11 +11,12 @@ use crate::lanes::{V, W};
 use crate::metrics::{self, Energy};
 use crate::model::Model;
 use crate::parallel::{Shared, SpinBarrier};
+use crate::params::Params;
 use crate::plan::{chunks, Plan, PlanCoefficients};
-use crate::solver::{Probe, Solver};
+use crate::probe::Probe;
+use crate::solver::Solver;
 use crate::state::{check_state, State};
 use crate::step::StepJob;
-use crate::Params;
 use glam::Vec3;
 
 /// Nodes per thread of a parallel step: a model runs [`CpuSolver::step`] on

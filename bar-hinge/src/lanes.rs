@@ -676,7 +676,7 @@ impl L {
 mod tests {
     use super::*;
     use crate::math::{atan2_f32, f32x};
-    use crate::{CREASE_GUARD, FACE_GUARD};
+    use crate::reference::{CREASE_GUARD, FACE_GUARD};
 
     use crate::test_rng::Rng;
 

@@ -49,6 +49,23 @@
 //! threads, on every kernel set the CPU can run (AVX-512, AVX2, portable), and on a mesh whose
 //! vertices are listed scrambled (so renumbered inside).
 //!
+//! ## Driving a solver
+//!
+//! Every solver (this crate's [`CpuSolver`], `gpu_solver::GpuSolver`) implements one small
+//! interface, [`Solver`]: step ([`Solver::advance`], [`Solver::step`]), read and write the
+//! [`State`], change [`Params`], hold or drag nodes, and run to equilibrium
+//! ([`Solver::until_converged`], written once for all of them: converged, stagnated, or out
+//! of steps or seconds, see [`convergence`]). What a state measures (global error, RMS
+//! fold-angle error, kinetic energy, strain) is in [`metrics`], the same for every solver.
+//!
+//! ## Files
+//!
+//! One concept each: `model` ([`Model`]), `params` ([`Params`] and their ranges),
+//! `coefficients`, `state`, `error`, `divergence`, `probe`, `solver` (the interface),
+//! [`convergence`], [`metrics`], [`reference`] (the scalar per-element functions), [`math`],
+//! [`lanes`], [`order`], `plan` (the step's layout), `parallel` (shared views and the barrier),
+//! `step` (the passes), `kernels`, `cpu` ([`CpuSolver`]).
+//!
 //! ## Example
 //!
 //! ```
@@ -87,6 +104,7 @@ pub mod order;
 mod parallel;
 mod params;
 mod plan;
+mod probe;
 pub mod reference;
 mod solver;
 mod state;
@@ -103,8 +121,9 @@ pub use kernels::Kernels;
 pub use metrics::{energy, node_strain, Energy};
 pub use model::{CreaseKind, Csr, Model, ModelError, ModelOptions};
 pub use params::{ParamError, ParamRange, Params, Rule};
+pub use probe::Probe;
 pub use reference::{
     bar_force, crease_forces, face_forces, face_normal, node_force, CREASE_GUARD, FACE_GUARD,
 };
-pub use solver::{Probe, Solver};
+pub use solver::Solver;
 pub use state::{check_state, State};

@@ -317,7 +317,7 @@ impl Model {
 
     /// The time step for these parameters: `Δt = 0.9 / (2π ω_max)`, `ω_max = sqrt(EA / l0_min)`
     /// (mass 1; the shortest bar sets it).
-    pub fn dt(&self, params: &crate::Params) -> f32 {
+    pub fn dt(&self, params: &crate::params::Params) -> f32 {
         let w = (params.axial_stiffness as f64 / self.min_bar() as f64).sqrt();
         (0.9 / (2.0 * std::f64::consts::PI * w)) as f32
     }

@@ -161,7 +161,7 @@ pub struct ModelOrder {
 
 impl ModelOrder {
     /// The order of `m`.
-    pub fn of(m: &crate::Model) -> ModelOrder {
+    pub fn of(m: &crate::model::Model) -> ModelOrder {
         let node_of = solver_order(m.nodes(), &m.bars);
         let node_at = inverse(&node_of);
         let (face_of, face_key) = elements_by_node(&m.faces, &node_at);

@@ -4,24 +4,13 @@
 //! once, here, for all of them. Data still crosses crates as plain structs ([`Model`] in,
 //! [`State`] out); the trait only drives.
 
-use crate::convergence::{self, Convergence, ConvergenceReport};
+use crate::convergence::{Convergence, ConvergenceReport, Monitor, StopReason};
 use crate::error::SolverError;
 use crate::model::Model;
 use crate::params::Params;
+use crate::probe::Probe;
 use crate::state::State;
 use glam::Vec3;
-
-/// What a solver measured after a batch of steps: the convergence measures and the
-/// divergence check's inputs, cheap to get (the GPU reduces them on the device).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Probe {
-    /// Mean node strain, percent (Origami Simulator's global error).
-    pub global_error_percent: f32,
-    /// The largest node speed, model radii per unit time.
-    pub max_speed: f32,
-    /// Σ ½ |v|².
-    pub kinetic_energy: f64,
-}
 
 /// A bar-and-hinge solver: steps a [`Model`] and hands its [`State`] out and in.
 ///
@@ -86,7 +75,7 @@ pub trait Solver {
     /// Steps until `crit` says stop: converged, stagnated, or out of steps or seconds (see
     /// [`Convergence`]). Running out is not an error; divergence is.
     fn until_converged(&mut self, crit: &Convergence) -> Result<ConvergenceReport, SolverError> {
-        convergence::run(self, crit, &mut |_| {})
+        self.until_converged_with(crit, &mut |_| {})
     }
 
     /// As [`Self::until_converged`], calling `progress(steps taken by this call)` after
@@ -96,6 +85,26 @@ pub trait Solver {
         crit: &Convergence,
         progress: &mut dyn FnMut(u64),
     ) -> Result<ConvergenceReport, SolverError> {
-        convergence::run(self, crit, progress)
+        let start = self.steps();
+        let mut monitor = Monitor::new(crit, self.probe()?.global_error_percent);
+        let stop_reason = loop {
+            let n = match monitor.next_batch(self.steps() - start) {
+                Ok(n) => n,
+                Err(reason) => break reason,
+            };
+            let probe = self.advance(n)?;
+            let done = self.steps() - start;
+            progress(done);
+            if let Some(reason) =
+                monitor.observe(done, &probe, || self.fold_angle_rms_error_deg())?
+            {
+                break reason;
+            }
+        };
+        Ok(ConvergenceReport {
+            steps: self.steps() - start,
+            converged: stop_reason == StopReason::Converged,
+            stop_reason,
+        })
     }
 }

@@ -2,6 +2,7 @@
 //! nodes (faces and bars, creases, gather and integrate), on the lane kernels of [`crate::lanes`],
 //! separated by barriers.
 
+use crate::kernels::Kernels;
 use crate::lanes::{self, Loads, Scalar, L, V, W};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::{Avx2, Avx512};
@@ -9,7 +10,6 @@ use crate::model::Model;
 use crate::parallel::{Shared, SpinBarrier};
 use crate::plan::{chunks, element_range, node_range, Plan, PlanCoefficients, BLOCK};
 use crate::reference::{CREASE_GUARD, FACE_GUARD};
-use crate::Kernels;
 use glam::Vec3;
 
 /// One call of `CpuSolver::steps_on`: what every thread reads and writes.

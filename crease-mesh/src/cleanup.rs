@@ -1,7 +1,7 @@
 //! Planar graph cleanup of a 2D crease pattern: merging near vertices, dropping zero-length and
 //! duplicate edges, splitting crossings and T-junctions, dropping isolated vertices.
 
-use crate::{CleanupReport, GraphEdge};
+use crate::types::{CleanupReport, GraphEdge};
 use fold_io::Assignment;
 use std::collections::{HashMap, HashSet};
 

@@ -1,7 +1,7 @@
 //! Faces of a planar graph: half-edges with neighbours sorted by angle, the outer face of each
 //! component dropped, components nested inside faces of others, holes.
 
-use crate::GraphEdge;
+use crate::types::GraphEdge;
 use fold_io::Assignment;
 
 /// A face to triangulate: its outer cycle (counter-clockwise) and inner loops (the outer

@@ -53,7 +53,6 @@ mod triangulate;
 mod types;
 
 pub use fold_io::{Assignment, CreasePattern};
-pub(crate) use types::GraphEdge;
 pub use types::{
     CleanupReport, EdgeOrigin, Mesh, MeshEdge, MeshError, MeshOptions, Tolerance, MAX_EDGES,
 };

@@ -3,7 +3,7 @@
 
 use crate::buffers::groups;
 use crate::error::GpuError;
-use crate::GpuSolver;
+use crate::solver::GpuSolver;
 use bar_hinge::Solver;
 use glam::Vec3;
 

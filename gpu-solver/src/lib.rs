@@ -74,7 +74,7 @@
 //!
 //! [`GpuContext`] (`context`) chooses the adapter; [`GpuSolver`] (`solver`) packs and uploads
 //! the model ([`layout`]), records the steps and implements [`bar_hinge::Solver`]; `readback`
-//! reads buffers and reductions back ([`Stats`]); `diagnostics` runs kernels alone and times
+//! reads buffers and reductions back ([`Stats`], `stats`); `diagnostics` runs kernels alone and times
 //! them ([`KernelTimes`]); [`GpuError`] (`error`) says what failed.
 
 #![deny(unsafe_code)]
@@ -86,9 +86,10 @@ mod error;
 pub mod layout;
 mod readback;
 mod solver;
+mod stats;
 
 pub use context::GpuContext;
 pub use diagnostics::{ElementForces, KernelTimes};
 pub use error::GpuError;
-pub use readback::Stats;
 pub use solver::GpuSolver;
+pub use stats::Stats;

@@ -1,36 +1,11 @@
 //! Reading the GPU's buffers back: raw copies through a staging buffer, the state in model
-//! order, and the GPU-side reductions ([`Stats`]).
+//! order, and the GPU-side reductions ([`crate::Stats`]).
 
 use crate::buffers::{groups, to_model};
 use crate::error::GpuError;
-use crate::GpuSolver;
+use crate::solver::GpuSolver;
+use crate::stats::Stats;
 use glam::Vec3;
-
-/// GPU-side reductions of the state (sums over workgroups finished on the CPU).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Stats {
-    /// Σ ½ |v|².
-    pub kinetic_energy: f64,
-    /// max |v|.
-    pub max_speed: f32,
-    /// Mean node strain, percent (Origami Simulator's global error).
-    pub global_error_percent: f32,
-    /// max |p|, model radii.
-    pub max_radius: f32,
-    /// Whether every value was finite.
-    pub finite: bool,
-}
-
-impl Stats {
-    /// The convergence measures among these.
-    pub fn probe(&self) -> bar_hinge::Probe {
-        bar_hinge::Probe {
-            global_error_percent: self.global_error_percent,
-            max_speed: self.max_speed,
-            kinetic_energy: self.kinetic_energy,
-        }
-    }
-}
 
 impl GpuSolver {
     pub(crate) fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {

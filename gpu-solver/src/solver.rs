@@ -4,7 +4,7 @@
 use crate::buffers::{groups, storage, to_gpu, to_model, vec4s};
 use crate::error::GpuError;
 use crate::layout::*;
-use crate::readback::Stats;
+use crate::stats::Stats;
 use bar_hinge::{Model, Params, Probe, Solver, SolverError, State};
 use glam::Vec3;
 use wgpu::util::DeviceExt;

@@ -88,6 +88,37 @@ fn single_crease(opacity: f64) -> CpuSolver {
 }
 
 #[test]
+fn an_undamped_run_stagnates_and_a_damped_one_converges() {
+    // Without damping the single crease swings for ever about 90°: its measures hover, so
+    // the run stops as stagnated, long before the step budget, and says so.
+    let mut s = single_crease(0.5);
+    s.set_params(Params::DEFAULT.with_damping(0.0)).unwrap();
+    let crit = Convergence::DEFAULT.with_max_steps(1_000_000);
+    let r = s.until_converged(&crit).unwrap();
+    assert_eq!(r.stop_reason, bar_hinge::StopReason::Stagnated, "{r:?}");
+    assert!(!r.converged);
+    assert!(
+        r.steps < 10 * crit.stagnation_window,
+        "stopped after {} steps",
+        r.steps
+    );
+    // With the default damping the same crease converges (stagnation does not cut it off).
+    let mut s = single_crease(0.5);
+    let r = s.until_converged(&crit).unwrap();
+    assert_eq!(r.stop_reason, bar_hinge::StopReason::Converged, "{r:?}");
+    // The stagnation test off: the undamped run uses its whole budget.
+    let mut s = single_crease(0.5);
+    s.set_params(Params::DEFAULT.with_damping(0.0)).unwrap();
+    let r = s
+        .until_converged(&crit.with_max_steps(60_000).with_stagnation_window(0))
+        .unwrap();
+    assert_eq!(
+        (r.stop_reason, r.steps),
+        (bar_hinge::StopReason::MaxSteps, 60_000)
+    );
+}
+
+#[test]
 fn a_single_crease_reaches_90_and_170_degrees() {
     for (opacity, want) in [(0.5, 90.0), (170.0 / 180.0, 170.0)] {
         let mut s = single_crease(opacity);

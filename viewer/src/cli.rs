@@ -93,7 +93,7 @@ pub struct FoldArgs {
     pub max_steps: u64,
     /// Time budget for --until-converged, seconds of stepping (a warning, not an error, when
     /// it runs out).
-    #[arg(long, conflicts_with = "steps")]
+    #[arg(long, conflicts_with = "steps", allow_negative_numbers = true)]
     pub max_seconds: Option<f64>,
     /// auto: a hardware GPU when there is one, else the CPU (a software adapter such as
     /// lavapipe is slower than the CPU solver; --solver gpu takes it anyway).

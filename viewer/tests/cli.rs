@@ -279,11 +279,62 @@ fn max_steps_unconverged_is_a_warning_not_an_error() {
     assert!(out.status.success());
     let v = json_of(&out.stdout);
     assert_eq!(v["converged"], false);
+    assert_eq!(v["stop_reason"], "max_steps");
+    assert_eq!(v["steps"], 50);
     assert!(v["warnings"]
         .as_array()
         .unwrap()
         .iter()
         .any(|w| w.as_str().unwrap().contains("not converged")));
+}
+
+#[test]
+fn stop_reason_says_why_a_run_stopped() {
+    let run = |args: &[&str]| {
+        let out = origami()
+            .args(["fold", "--solver", "cpu", "--json"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        json_of(&out.stdout)
+    };
+    // The embedded Miura-ori settles at the defaults.
+    let v = run(&[]);
+    assert_eq!(
+        (v["stop_reason"].as_str(), v["converged"].as_bool()),
+        (Some("converged"), Some(true))
+    );
+    // A time budget of zero stops before the first batch: a warning, exit 0, no steps.
+    let v = run(&["--max-seconds", "0"]);
+    assert_eq!(v["stop_reason"], "max_seconds");
+    assert_eq!(v["converged"], false);
+    assert_eq!(v["steps"], 0);
+    // --steps N runs exactly N steps, whatever the convergence test would say.
+    let v = run(&["--steps", "123"]);
+    assert_eq!(
+        (v["stop_reason"].as_str(), v["steps"].as_u64()),
+        (Some("steps"), Some(123))
+    );
+    // Bad budgets are usage errors.
+    let out = origami()
+        .args(["fold", "--max-seconds", "-1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = origami()
+        .args(["fold", "--steps", "5", "--max-seconds", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "--max-seconds conflicts with --steps"
+    );
 }
 
 #[test]
