@@ -23,6 +23,28 @@ pub(crate) fn carry_fields(cp: &CreasePattern, mesh: &mut Mesh) {
         }
         mesh.vertex_fixed = fixed;
     }
+    let per_vertex = |list: &[Option<[f64; 3]>], copies: bool| {
+        let mut out = vec![None; mesh.vertices.len()];
+        for (i, v) in list.iter().enumerate() {
+            if let (Some(v), Some(Some(m))) = (v, mesh.vertex_map.get(i)) {
+                out[*m] = Some(*v);
+            }
+        }
+        if copies {
+            for k in 0..out.len() {
+                if out[k].is_none() {
+                    out[k] = out[mesh.vertex_parent[k]];
+                }
+            }
+        }
+        out
+    };
+    if !cp.vertex_force.is_empty() {
+        mesh.vertex_force = per_vertex(&cp.vertex_force, false);
+    }
+    if !cp.vertex_displacement.is_empty() {
+        mesh.vertex_displacement = per_vertex(&cp.vertex_displacement, true);
+    }
     if !cp.edge_fold_stiffness.is_empty() {
         let mut k = vec![None; mesh.edges.len()];
         for (i, pieces) in mesh.edge_map.iter().enumerate() {
@@ -276,6 +298,8 @@ pub(crate) fn assemble(t: Triangulated<'_>, file: &str) -> Result<Mesh, MeshErro
         report,
         vertex_fixed: Vec::new(),
         edge_fold_stiffness: Vec::new(),
+        vertex_force: Vec::new(),
+        vertex_displacement: Vec::new(),
     })
 }
 

@@ -5,7 +5,11 @@
 //!   replacing `k_fold` or `k_facet`) or `null` (the global value) →
 //!   [`CreasePattern::edge_fold_stiffness`];
 //! * `origami:vertices_fixed`: one entry per vertex, `true`/`false` (or 1/0) →
-//!   [`CreasePattern::vertex_fixed`].
+//!   [`CreasePattern::vertex_fixed`];
+//! * `origami:vertices_force`: one entry per vertex, `[fx, fy, fz]` or `null` →
+//!   [`CreasePattern::vertex_force`] (the implicit solver's loads, in the model's force units);
+//! * `origami:vertices_displacement`: one entry per vertex, `[dx, dy, dz]` (input length
+//!   units) or `null` → [`CreasePattern::vertex_displacement`] (prescribed displacements).
 //!
 //! Errors name the file, the field and the index.
 
@@ -17,6 +21,35 @@ use serde_json::{Map, Value};
 pub const EDGES_FOLD_STIFFNESS: &str = "origami:edges_foldStiffness";
 /// The key of [`CreasePattern::vertex_fixed`].
 pub const VERTICES_FIXED: &str = "origami:vertices_fixed";
+/// The key of [`CreasePattern::vertex_force`].
+pub const VERTICES_FORCE: &str = "origami:vertices_force";
+/// The key of [`CreasePattern::vertex_displacement`].
+pub const VERTICES_DISPLACEMENT: &str = "origami:vertices_displacement";
+
+/// A per-vertex list of `[x, y, z]` or `null` (2 numbers read as z = 0).
+fn vectors(v: &Value, field: &str, want: usize, file: &str) -> Result<Vec<Option<[f64; 3]>>> {
+    let items = list(v, field, want, "vertices", file)?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, x)| match x {
+            Value::Null => Ok(None),
+            Value::Array(a) if a.len() == 2 || a.len() == 3 => {
+                let mut out = [0.0; 3];
+                for (k, c) in a.iter().enumerate() {
+                    out[k] = c.as_f64().filter(|f| f.is_finite()).ok_or_else(|| {
+                        Error::invalid(file, format!("{field}[{i}][{k}] is not a finite number"))
+                    })?;
+                }
+                Ok(Some(out))
+            }
+            _ => Err(Error::invalid(
+                file,
+                format!("{field}[{i}] is not [x, y, z] or null"),
+            )),
+        })
+        .collect()
+}
 
 fn list<'a>(v: &'a Value, field: &str, want: usize, what: &str, file: &str) -> Result<&'a [Value]> {
     let list = v
@@ -74,6 +107,12 @@ pub(crate) fn take(cp: &mut CreasePattern, file: &str) -> Result<()> {
             })
             .collect::<Result<_>>()?;
     }
+    if let Some(v) = cp.custom.shift_remove(VERTICES_FORCE) {
+        cp.vertex_force = vectors(&v, VERTICES_FORCE, cp.vertices.len(), file)?;
+    }
+    if let Some(v) = cp.custom.shift_remove(VERTICES_DISPLACEMENT) {
+        cp.vertex_displacement = vectors(&v, VERTICES_DISPLACEMENT, cp.vertices.len(), file)?;
+    }
     Ok(())
 }
 
@@ -89,5 +128,18 @@ pub(crate) fn put(cp: &CreasePattern, m: &mut Map<String, Value>) {
     }
     if !cp.vertex_fixed.is_empty() {
         m.insert(VERTICES_FIXED.into(), Value::from(cp.vertex_fixed.clone()));
+    }
+    let vecs = |list: &[Option<[f64; 3]>]| {
+        Value::Array(
+            list.iter()
+                .map(|v| v.map_or(Value::Null, |v| Value::from(v.to_vec())))
+                .collect(),
+        )
+    };
+    if !cp.vertex_force.is_empty() {
+        m.insert(VERTICES_FORCE.into(), vecs(&cp.vertex_force));
+    }
+    if !cp.vertex_displacement.is_empty() {
+        m.insert(VERTICES_DISPLACEMENT.into(), vecs(&cp.vertex_displacement));
     }
 }

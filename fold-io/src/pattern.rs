@@ -118,6 +118,12 @@ pub struct CreasePattern {
     /// `origami:vertices_fixed`: per vertex, whether it is held fixed. Empty when the file
     /// has none.
     pub vertex_fixed: Vec<bool>,
+    /// `origami:vertices_force`: per vertex, an external force (the model's force units, the
+    /// input's directions) or `None`. Empty when the file has none.
+    pub vertex_force: Vec<Option<[f64; 3]>>,
+    /// `origami:vertices_displacement`: per vertex, a prescribed displacement (input units)
+    /// or `None`. Empty when the file has none.
+    pub vertex_displacement: Vec<Option<[f64; 3]>>,
     /// SVG `viewBox` (min x, min y, width, height) in SVG coordinates, when read from SVG.
     pub view_box: Option<[f64; 4]>,
     /// What was filled in or ignored while reading, one message each, naming the file.

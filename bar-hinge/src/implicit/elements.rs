@@ -1,0 +1,348 @@
+//! The model's energy, element by element, in `f64`: values, analytic gradients (written once
+//! over [`Real`]) and Hessians (the same gradient code run on [`Dual`] numbers, one seeded
+//! coordinate at a time), each Hessian projected to positive semidefinite before assembly.
+//!
+//! * Bar: `½ k (l − l0)²`, `k = EA / l0`.
+//! * Face: `½ k_face Σ (α − α0)²` over its three interior angles.
+//! * Crease (driven creases only): `½ k (θ − θ*)²`, θ unwrapped against the last accepted θ,
+//!   θ* the target × fold percent, and ∂θ/∂p the paper's equations 3–6.
+//!
+//! The negative gradients are the explicit solver's forces (bar-hinge's `math::f64x`), which
+//! the tests check on random folded states. As in the explicit step, a crease shorter than
+//! [`CREASE_GUARD`] or with a wing closer to its line, and a face corner with a side shorter
+//! than [`FACE_GUARD`], contribute nothing.
+
+use super::real::{Dual, Real, V3};
+use crate::reference::{CREASE_GUARD as CREASE_GUARD_F32, FACE_GUARD as FACE_GUARD_F32};
+
+/// The crease guard of the explicit step, in `f64`.
+pub const CREASE_GUARD: f64 = CREASE_GUARD_F32 as f64;
+/// The face-corner guard of the explicit step, in `f64`.
+pub const FACE_GUARD: f64 = FACE_GUARD_F32 as f64;
+
+fn normal<T: Real>(a: V3<T>, b: V3<T>, c: V3<T>) -> V3<T> {
+    let n = (b - a).cross(c - a);
+    let l = n.length();
+    if l.value() == 0.0 {
+        return V3::zero();
+    }
+    n.scale(T::of(1.0) / l)
+}
+
+/// ∂E/∂p, ∂E/∂q of a bar p–q.
+pub fn bar_gradient<T: Real>(p: V3<T>, q: V3<T>, rest: f64, k: f64) -> [V3<T>; 2] {
+    let d = q - p;
+    let l = d.length();
+    if l.value() == 0.0 {
+        return [V3::zero(); 2];
+    }
+    let g = d.scale(T::of(k) * (l - T::of(rest)) / l);
+    [-g, g]
+}
+
+/// A bar's energy.
+pub fn bar_energy(p: [f64; 3], q: [f64; 3], rest: f64, k: f64) -> f64 {
+    let s = (V3::<f64>::of(q) - V3::of(p)).length() - rest;
+    0.5 * k * s * s
+}
+
+/// The interior angle at `a` of triangle (a, b, c).
+fn corner<T: Real>(a: V3<T>, b: V3<T>, c: V3<T>) -> T {
+    let (u, v) = (b - a, c - a);
+    u.cross(v).length().atan2(u.dot(v))
+}
+
+/// ∂E/∂(a, b, c) of a face's three angle springs.
+pub fn face_gradient<T: Real>(a: V3<T>, b: V3<T>, c: V3<T>, rest: [f64; 3], k: f64) -> [V3<T>; 3] {
+    let n = normal(a, b, c);
+    let mut g = [V3::zero(); 3];
+    if n.value() == [0.0; 3] {
+        return g;
+    }
+    let g2 = FACE_GUARD * FACE_GUARD;
+    // Corner i at node i, the triangle walked from it in the same orientation.
+    let corners = [(0, 1, 2), (1, 2, 0), (2, 0, 1)];
+    let p = [a, b, c];
+    for (i, (o, j, l)) in corners.into_iter().enumerate() {
+        let (u, v) = (p[j] - p[o], p[l] - p[o]);
+        let (lu, lv) = (u.length_squared(), v.length_squared());
+        if lu.value() < g2 || lv.value() < g2 {
+            continue;
+        }
+        let s = T::of(k) * (corner(p[o], p[j], p[l]) - T::of(rest[i]));
+        let gj = -n.cross(u).scale(T::of(1.0) / lu);
+        let gl = n.cross(v).scale(T::of(1.0) / lv);
+        g[j] = g[j] + gj.scale(s);
+        g[l] = g[l] + gl.scale(s);
+        g[o] = g[o] - (gj + gl).scale(s);
+    }
+    g
+}
+
+/// A face's energy.
+pub fn face_energy(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f64) -> f64 {
+    let p = [a, b, c].map(V3::<f64>::of);
+    let g2 = FACE_GUARD * FACE_GUARD;
+    let mut e = 0.0;
+    for (i, (o, j, l)) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)].into_iter().enumerate() {
+        let (u, v) = (p[j] - p[o], p[l] - p[o]);
+        if u.length_squared() < g2 || v.length_squared() < g2 {
+            continue;
+        }
+        let d = corner(p[o], p[j], p[l]) - rest[i];
+        e += 0.5 * k * d * d;
+    }
+    e
+}
+
+/// θ of a crease `[p1, p2, p3, p4]` (wings p1, p2; the crease p3→p4) unwrapped against
+/// `reference` (Origami Simulator's 5 rad rule), or `None` under the guards.
+pub fn crease_theta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<T> {
+    let [p1, p2, p3, p4] = p;
+    let e = p4 - p3;
+    let len = e.length();
+    if len.value() < CREASE_GUARD {
+        return None;
+    }
+    let eh = e.scale(T::of(1.0) / len);
+    let (n1, n2) = (normal(p3, p4, p1), normal(p4, p3, p2));
+    let raw = n1.cross(eh).dot(n2).atan2(n1.dot(n2));
+    let unwrapped = crate::math::f64x::unwrap(raw.value(), reference);
+    Some(raw + T::of(unwrapped - raw.value()))
+}
+
+/// ∂E/∂(p1, p2, p3, p4) of a crease spring of stiffness `k` and target `target`, and its θ;
+/// `None` under the guards.
+pub fn crease_gradient<T: Real>(
+    p: [V3<T>; 4],
+    k: f64,
+    target: f64,
+    reference: f64,
+) -> Option<([V3<T>; 4], T)> {
+    let [p1, p2, p3, p4] = p;
+    let theta = crease_theta(p, reference)?;
+    let e = p4 - p3;
+    let len = e.length();
+    let eh = e.scale(T::of(1.0) / len);
+    let (v1, v2) = (p1 - p3, p2 - p3);
+    let (h1, h2) = (eh.cross(v1).length(), eh.cross(v2).length());
+    if h1.value() < CREASE_GUARD || h2.value() < CREASE_GUARD {
+        return None;
+    }
+    let (t1, t2) = (eh.dot(v1) / len, eh.dot(v2) / len);
+    let (n1, n2) = (normal(p3, p4, p1), normal(p4, p3, p2));
+    let g1 = n1.scale(T::of(1.0) / h1);
+    let g2 = n2.scale(T::of(1.0) / h2);
+    let one = T::of(1.0);
+    let dtheta = [
+        g1,
+        g2,
+        -(g1.scale(one - t1) + g2.scale(one - t2)),
+        -(g1.scale(t1) + g2.scale(t2)),
+    ];
+    let s = T::of(k) * (theta - T::of(target));
+    Some((dtheta.map(|d| d.scale(s)), theta))
+}
+
+/// A crease's energy at the θ unwrapped against `reference` (0 under the guards, as its
+/// gradient is).
+pub fn crease_energy(p: [[f64; 3]; 4], k: f64, target: f64, reference: f64) -> f64 {
+    match crease_gradient(p.map(V3::<f64>::of), k, target, reference) {
+        Some((_, t)) => 0.5 * k * (t - target) * (t - target),
+        None => 0.0,
+    }
+}
+
+/// The Hessian (3m × 3m, row-major) of an element of `m` nodes at `x`, from its gradient
+/// `grad` run on dual numbers: column j is the derivative of the gradient along coordinate
+/// j. Symmetrised (the two halves agree to rounding).
+pub fn hessian<const M: usize>(
+    x: [[f64; 3]; M],
+    grad: impl Fn([V3<Dual>; M]) -> Option<[V3<Dual>; M]>,
+) -> Option<Vec<f64>> {
+    let n = 3 * M;
+    let mut h = vec![0.0; n * n];
+    for j in 0..n {
+        let seeded: [V3<Dual>; M] = std::array::from_fn(|a| {
+            V3(std::array::from_fn(|c| {
+                Dual::new(x[a][c], if 3 * a + c == j { 1.0 } else { 0.0 })
+            }))
+        });
+        let g = grad(seeded)?;
+        for a in 0..M {
+            for c in 0..3 {
+                h[(3 * a + c) * n + j] = g[a].0[c].d;
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..i {
+            let s = 0.5 * (h[i * n + j] + h[j * n + i]);
+            h[i * n + j] = s;
+            h[j * n + i] = s;
+        }
+    }
+    Some(h)
+}
+
+/// Eigenvalues and eigenvectors (columns of `v`, row-major) of the symmetric n × n matrix
+/// `a`, by cyclic Jacobi rotations.
+pub fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut a = a.to_vec();
+    let mut v = vec![0.0; n * n];
+    for i in 0..n {
+        v[i * n + i] = 1.0;
+    }
+    let norm: f64 = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    for _sweep in 0..60 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i * n + j] * a[i * n + j])
+            .sum::<f64>()
+            .sqrt();
+        if off <= 1e-15 * norm || norm == 0.0 {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = a[p * n + q];
+                if apq.abs() <= 1e-300 {
+                    continue;
+                }
+                let (app, aqq) = (a[p * n + p], a[q * n + q]);
+                let tau = (aqq - app) / (2.0 * apq);
+                let t = tau.signum() / (tau.abs() + (1.0 + tau * tau).sqrt());
+                let t = if tau == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (akp, akq) = (a[k * n + p], a[k * n + q]);
+                    a[k * n + p] = c * akp - s * akq;
+                    a[k * n + q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[p * n + k], a[q * n + k]);
+                    a[p * n + k] = c * apk - s * aqk;
+                    a[q * n + k] = s * apk + c * aqk;
+                }
+                for k in 0..n {
+                    let (vkp, vkq) = (v[k * n + p], v[k * n + q]);
+                    v[k * n + p] = c * vkp - s * vkq;
+                    v[k * n + q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    ((0..n).map(|i| a[i * n + i]).collect(), v)
+}
+
+/// The nearest positive semidefinite matrix to the symmetric `h` (n × n): its negative
+/// eigenvalues clamped to zero. Returns how many were clamped.
+pub fn project_psd(h: &mut [f64], n: usize) -> usize {
+    let (lambda, v) = symmetric_eigen(h, n);
+    let negative = lambda.iter().filter(|&&l| l < 0.0).count();
+    if negative == 0 {
+        return 0;
+    }
+    for i in 0..n {
+        for j in 0..n {
+            h[i * n + j] = (0..n)
+                .map(|k| v[i * n + k] * lambda[k].max(0.0) * v[j * n + k])
+                .sum();
+        }
+    }
+    negative
+}
+
+/// A bar's Hessian (6×6, row-major, nodes p then q) projected to positive semidefinite in
+/// closed form: `k [(1 − l0/l)⁺ (I − n nᵀ) + n nᵀ]` in the ±1 pattern of the two nodes (the
+/// transverse part, negative in compression, clamped at zero).
+pub fn bar_hessian_psd(p: [f64; 3], q: [f64; 3], rest: f64, k: f64) -> [f64; 36] {
+    bar_hessian(p, q, rest, k, true)
+}
+
+/// A bar's exact Hessian in closed form, `k [(1 − l0/l) (I − n nᵀ) + n nᵀ]` in the ±1
+/// pattern, with the transverse factor clamped at zero when `clamp` (see
+/// [`bar_hessian_psd`]).
+pub fn bar_hessian(p: [f64; 3], q: [f64; 3], rest: f64, k: f64, clamp: bool) -> [f64; 36] {
+    let d = V3::<f64>::of(q) - V3::of(p);
+    let l = d.length();
+    let mut h = [0.0; 36];
+    if l == 0.0 {
+        return h;
+    }
+    let n = d.scale(1.0 / l).0;
+    let t = if clamp {
+        (1.0 - rest / l).max(0.0)
+    } else {
+        1.0 - rest / l
+    };
+    for i in 0..3 {
+        for j in 0..3 {
+            let eye = if i == j { 1.0 } else { 0.0 };
+            let v = k * (t * (eye - n[i] * n[j]) + n[i] * n[j]);
+            h[i * 6 + j] = v;
+            h[(i + 3) * 6 + j + 3] = v;
+            h[i * 6 + j + 3] = -v;
+            h[(i + 3) * 6 + j] = -v;
+        }
+    }
+    h
+}
+
+/// The Gauss–Newton part of a face's Hessian, `k Σ ∇α ∇αᵀ` over its three angles (9×9,
+/// row-major): positive semidefinite by construction; the dropped part, `k (α − α0) ∇²α`,
+/// vanishes at rest angles.
+pub fn face_gauss_newton(a: [f64; 3], b: [f64; 3], c: [f64; 3], k: f64) -> [f64; 81] {
+    let p = [a, b, c].map(V3::<f64>::of);
+    let mut h = [0.0; 81];
+    let n = normal(p[0], p[1], p[2]);
+    if n.0 == [0.0; 3] {
+        return h;
+    }
+    let g2 = FACE_GUARD * FACE_GUARD;
+    for (o, j, l) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
+        let (u, v) = (p[j] - p[o], p[l] - p[o]);
+        let (lu, lv) = (u.length_squared(), v.length_squared());
+        if lu < g2 || lv < g2 {
+            continue;
+        }
+        let gj = (-n.cross(u)).scale(1.0 / lu);
+        let gl = n.cross(v).scale(1.0 / lv);
+        let mut g = [0.0; 9];
+        for c in 0..3 {
+            g[3 * j + c] = gj.0[c];
+            g[3 * l + c] = gl.0[c];
+            g[3 * o + c] = -(gj.0[c] + gl.0[c]);
+        }
+        for r in 0..9 {
+            for s in 0..9 {
+                h[r * 9 + s] += k * g[r] * g[s];
+            }
+        }
+    }
+    h
+}
+
+/// The Gauss–Newton part of a crease's Hessian, `k ∇θ ∇θᵀ` (12×12, row-major): positive
+/// semidefinite; the dropped part, `k (θ − θ*) ∇²θ`, vanishes at the target. `None` under
+/// the guards.
+pub fn crease_gauss_newton(p: [[f64; 3]; 4], k: f64, reference: f64) -> Option<[f64; 144]> {
+    // ∇θ is the gradient of ½ (θ − θ* )² / k at unit stiffness, scaled: take it with target
+    // θ − 1, where the spring's gradient is exactly ∇θ.
+    let theta = crease_theta(p.map(V3::<f64>::of), reference)?;
+    let (g, _) = crease_gradient(p.map(V3::<f64>::of), 1.0, theta - 1.0, reference)?;
+    let mut flat = [0.0; 12];
+    for a in 0..4 {
+        for c in 0..3 {
+            flat[3 * a + c] = g[a].0[c];
+        }
+    }
+    let mut h = [0.0; 144];
+    for r in 0..12 {
+        for s in 0..12 {
+            h[r * 12 + s] = k * flat[r] * flat[s];
+        }
+    }
+    Some(h)
+}

@@ -1,0 +1,1174 @@
+//! The implicit solver: the equilibrium of the same bar-and-hinge model, found by Newton's
+//! method on its total energy instead of by explicit dynamics, in `f64`. It is the paper's
+//! "immediate future work" (§5): stiff and rigid sheets, where the explicit Δt shrinks with
+//! √EA, fold in tens of Newton iterations.
+//!
+//! ## The energy
+//!
+//! Bars `½ k (l − l0)²`, driven creases `½ k (θ − θ*)²` and face angles `½ k_face (α − α0)²`,
+//! with exactly the stiffnesses, normalisation and fold-percent targets of the explicit
+//! solver ([`elements`]): its negative gradient is the explicit solver's force. External
+//! loads add `−λ Σ f·x`; prescribed displacements hold their nodes at `x0 + λ u`.
+//!
+//! ## One Newton iteration
+//!
+//! Element Hessians (bar 6×6, face 9×9, crease 12×12: the analytic gradient differentiated
+//! exactly with dual numbers) are projected to positive semidefinite (negative eigenvalues
+//! clamped) and assembled over the free degrees of freedom: fixed vertices are eliminated,
+//! and `μ I` is added (`μ = regularization × ` the mean diagonal entry) so that the six
+//! rigid-body modes and the zero-stiffness mechanisms of free hinges (borders, cuts, `U`,
+//! `null` angles) never make the system singular. The step `(H + μ I) d = −g` is solved by a
+//! sparse Cholesky factorisation (faer; the symbolic analysis once per model) and scaled by a
+//! backtracking (Armijo) line search. Since the energy does not change under rigid motions,
+//! its gradient has no rigid component and the regularised step moves the sheet no more
+//! than the physics does.
+//!
+//! ## Continuation and loads
+//!
+//! From the state's own fold percent the target is reached in increments chosen adaptively
+//! (the first [`ImplicitOptions::first_increment`] percentage points; doubled after an
+//! increment converging in at most 6 iterations, halved and retried after one that fails),
+//! so that the path stays on the branch the explicit dynamics follow. Then the loads, if
+//! any, are ramped over [`ImplicitOptions::load_steps`] increments, and each increment's
+//! load factor, energy, largest loaded displacement and support reaction are recorded
+//! ([`CurvePoint`]). With [`ImplicitOptions::time_step`] `h`, every increment minimises the
+//! incremental potential of backward Euler, `E(x) + ‖x − x̂‖² / (2 h²)` (unit masses), for
+//! a dynamic-looking path with large steps.
+//!
+//! ## Stopping
+//!
+//! An increment has converged when the gradient's norm over the free degrees of freedom is
+//! below [`ImplicitOptions::tolerance`] times the norm of the element forces that make it up
+//! (they cancel at equilibrium), or when a full Newton step moves no node by more than
+//! [`ImplicitOptions::step_tolerance`] (model radii). The report gives the iterations, line
+//! search cuts, energy and residual; not converging is a warning with the residual, not an
+//! error.
+//!
+//! ## Units
+//!
+//! Positions are model units (the mesh centred and scaled to radius 1, as for the explicit
+//! solver). A force `origami:vertices_force` is in the model's force units (those of the
+//! stiffnesses: a crease of stiffness `k` turns by `F d / k` under a force `F` at lever arm
+//! `d`, both in model units) and in the input's directions; a displacement
+//! `origami:vertices_displacement` is in the input's length units and directions.
+
+// Coordinates are indexed by axis (0..3) throughout: clearer than iterator chains here.
+#![allow(clippy::needless_range_loop)]
+
+pub mod elements;
+pub mod real;
+pub mod system;
+
+use crate::convergence::{Convergence, ConvergenceReport, StopReason};
+use crate::error::SolverError;
+use crate::metrics;
+use crate::model::{CreaseKind, Model};
+use crate::params::Params;
+use crate::probe::Probe;
+use crate::solver::Solver;
+use crate::state::{check_state, State};
+use elements::*;
+use glam::Vec3;
+use real::V3;
+use system::System;
+
+/// How the implicit solver runs. Every default is documented on its field.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImplicitOptions {
+    /// Newton iterations over all increments together. Default 1,000.
+    pub max_iterations: u32,
+    /// Newton iterations of one increment before it counts as failed (and is retried at half
+    /// the size). Default 40.
+    pub max_increment_iterations: u32,
+    /// Converged when ‖g‖ ≤ tolerance · ‖element forces‖. Default 1e-8.
+    pub tolerance: f64,
+    /// …or when a full step moves no node farther than this (model radii). Default 1e-11.
+    pub step_tolerance: f64,
+    /// The size of the first fold-percent increment, percentage points. Default 25.
+    pub first_increment: f64,
+    /// `μ` relative to the mean diagonal of the stiffness matrix. Default 1e-12: small
+    /// enough that nearly-free modes still converge in a few iterations, large enough that
+    /// the rigid-body modes keep the factorisation positive definite in `f64`.
+    pub regularization: f64,
+    /// Backward-Euler time step `h` (model time units); `None`: static equilibrium. Default
+    /// `None`.
+    pub time_step: Option<f64>,
+    /// Increments the loads are ramped over. Default 1.
+    pub load_steps: u32,
+    /// How face and crease Hessians are made positive semidefinite. Default
+    /// [`HessianMode::Auto`].
+    pub hessian: HessianMode,
+}
+
+/// How the face and crease Hessians are made positive semidefinite (bars are always the
+/// exact Hessian with its negative eigenvalues clamped, in closed form).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HessianMode {
+    /// `k ∇θ ∇θᵀ` and `k Σ ∇α ∇αᵀ`: the Gauss–Newton split, positive semidefinite by
+    /// construction and cheap; exact where the springs are at their targets (so Newton stays
+    /// quadratic on rigid foldings), an approximation where they are frustrated.
+    GaussNewton,
+    /// The exact element Hessian (the analytic gradient differentiated with dual numbers)
+    /// with its negative eigenvalues clamped: several times the cost per iteration.
+    Projected,
+    /// The exact Hessian, unprojected: quadratic convergence at any strict minimum, where
+    /// the assembled matrix is positive definite; where it is not (far from one), the step
+    /// falls back to [`HessianMode::Projected`].
+    Exact,
+    /// Gauss–Newton while it converges fast; within an increment, the exact Hessian
+    /// ([`HessianMode::Exact`]) once steps are full and the residual, under 1e-4, falls by
+    /// less than half an iteration (Gauss–Newton, and projection, converge only linearly where
+    /// creases stay frustrated, as on non-rigid-foldable patterns).
+    Auto,
+}
+
+impl ImplicitOptions {
+    /// The defaults.
+    pub const DEFAULT: ImplicitOptions = ImplicitOptions {
+        max_iterations: 1000,
+        max_increment_iterations: 40,
+        tolerance: 1e-8,
+        step_tolerance: 1e-11,
+        first_increment: 25.0,
+        regularization: 1e-12,
+        time_step: None,
+        load_steps: 1,
+        hessian: HessianMode::Auto,
+    };
+
+    /// Sets [`Self::max_iterations`].
+    pub fn with_max_iterations(mut self, n: u32) -> Self {
+        self.max_iterations = n;
+        self
+    }
+
+    /// Sets [`Self::time_step`].
+    pub fn with_time_step(mut self, h: Option<f64>) -> Self {
+        self.time_step = h;
+        self
+    }
+
+    /// Sets [`Self::hessian`].
+    pub fn with_hessian(mut self, mode: HessianMode) -> Self {
+        self.hessian = mode;
+        self
+    }
+
+    /// Sets [`Self::load_steps`].
+    pub fn with_load_steps(mut self, n: u32) -> Self {
+        self.load_steps = n.max(1);
+        self
+    }
+}
+
+impl Default for ImplicitOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// External loads per node, in model units (see the module doc).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Loads {
+    /// Per node, a force, or none. Empty: no forces.
+    pub force: Vec<Option<[f64; 3]>>,
+    /// Per node, a prescribed displacement (model units), or none. Empty: none.
+    pub displacement: Vec<Option<[f64; 3]>>,
+}
+
+impl Loads {
+    /// The loads a mesh carries (the pattern's `origami:vertices_force` and
+    /// `origami:vertices_displacement`), in `model`'s units: forces as given, displacements
+    /// scaled from the input's length units.
+    pub fn of_mesh(mesh: &crease_mesh::Mesh, model: &Model) -> Loads {
+        Loads {
+            force: mesh.vertex_force.clone(),
+            displacement: mesh
+                .vertex_displacement
+                .iter()
+                .map(|d| d.map(|d| d.map(|c| c * model.scale)))
+                .collect(),
+        }
+    }
+
+    /// Whether any load is given.
+    pub fn any(&self) -> bool {
+        self.force.iter().any(Option::is_some) || self.displacement.iter().any(Option::is_some)
+    }
+}
+
+/// One point of a load–displacement curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurvePoint {
+    /// The load factor λ, rising to 1.
+    pub load_factor: f64,
+    /// Total energy (internal minus the loads' work).
+    pub energy: f64,
+    /// The largest displacement of a loaded vertex since the loads were first applied
+    /// (model units).
+    pub displacement: f64,
+    /// The force summed over the fixed vertices (model units): it balances the applied loads
+    /// at equilibrium.
+    pub reaction: [f64; 3],
+}
+
+/// What a solve did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ImplicitReport {
+    /// Newton iterations, all increments together.
+    pub iterations: u64,
+    /// Increments completed (fold percent and loads).
+    pub increments: u64,
+    /// Linear-solver iterations (0 for direct solves).
+    pub linear_iterations: u64,
+    /// Line-search step halvings.
+    pub line_search_cuts: u64,
+    /// Final total energy.
+    pub energy: f64,
+    /// Final relative residual ‖g‖ / ‖element forces‖.
+    pub residual: f64,
+    /// Whether the last increment converged and the target was reached.
+    pub converged: bool,
+    /// The `μ` last used to regularise the system.
+    pub regularization: f64,
+    /// Element Hessians that had negative eigenvalues clamped, in the last assembly.
+    pub projected_elements: u64,
+    /// The relative residual before each iteration of the last Newton solve, and after it.
+    pub residual_history: Vec<f64>,
+    /// The load–displacement curve (empty without loads).
+    pub curve: Vec<CurvePoint>,
+    /// Warnings (not converged, a mechanism under load, …).
+    pub warnings: Vec<String>,
+    /// What was regularised and why (no fixed vertex: rigid-body modes; free hinges).
+    pub notes: Vec<String>,
+}
+
+/// Coefficients in `f64`, from the model and the parameters, exactly as the explicit solver
+/// derives them.
+#[derive(Clone, Debug, PartialEq)]
+struct Coef {
+    bar_k: Vec<f64>,
+    crease_k: Vec<f64>,
+    target: Vec<f64>,
+    face_k: f64,
+}
+
+impl Coef {
+    fn new(m: &Model, p: &Params) -> Coef {
+        let factor = p.fold_percent as f64 / 100.0;
+        Coef {
+            bar_k: m
+                .bar_rest
+                .iter()
+                .map(|&l| p.axial_stiffness as f64 / l as f64)
+                .collect(),
+            crease_k: (0..m.creases.len())
+                .map(|i| {
+                    let k = m.crease_stiffness[i].unwrap_or(match m.crease_kind[i] {
+                        CreaseKind::Fold => p.fold_stiffness,
+                        CreaseKind::Facet => p.facet_stiffness,
+                    });
+                    m.crease_rest[i] as f64 * k as f64
+                })
+                .collect(),
+            target: m.crease_target.iter().map(|&t| t as f64 * factor).collect(),
+            face_k: p.face_stiffness as f64,
+        }
+    }
+}
+
+/// The implicit solver (see the module doc).
+pub struct ImplicitSolver {
+    model: Model,
+    params: Params,
+    options: ImplicitOptions,
+    coef: Coef,
+    x: Vec<[f64; 3]>,
+    theta: Vec<f64>,
+    /// Fixed by the model, by the caller, or by a prescribed displacement.
+    fixed: Vec<bool>,
+    held: Vec<bool>,
+    loads: Loads,
+    /// The fold percent the current state is in equilibrium at.
+    at_percent: f64,
+    /// The load factor the current state is in equilibrium at.
+    at_load: f64,
+    load_origin: Vec<[f64; 3]>,
+    system: System,
+    iterations: u64,
+    report: ImplicitReport,
+    /// The Hessian in use now (never `Auto`).
+    mode: HessianMode,
+}
+
+/// What one increment's Newton iterations did.
+struct Newton {
+    converged: bool,
+    iterations: u32,
+}
+
+impl ImplicitSolver {
+    /// A solver at the model's starting state, in equilibrium at 0 % (the flat sheet).
+    pub fn new(
+        model: Model,
+        params: Params,
+        options: ImplicitOptions,
+    ) -> Result<ImplicitSolver, SolverError> {
+        params.validate()?;
+        let x: Vec<[f64; 3]> = model.rest.iter().map(|p| p.as_dvec3().to_array()).collect();
+        let theta = model.initial_theta(0.0).iter().map(|&t| t as f64).collect();
+        let fixed = model.fixed.clone();
+        let system = Self::pattern(&model, &fixed);
+        Ok(ImplicitSolver {
+            coef: Coef::new(&model, &params),
+            held: vec![false; model.nodes()],
+            load_origin: x.clone(),
+            x,
+            theta,
+            fixed,
+            loads: Loads::default(),
+            at_percent: 0.0,
+            at_load: 0.0,
+            system,
+            iterations: 0,
+            report: ImplicitReport::default(),
+            mode: match options.hessian {
+                HessianMode::Auto => HessianMode::GaussNewton,
+                m => m,
+            },
+            model,
+            params,
+            options,
+        })
+    }
+
+    /// Applies external loads (per node, model units); refused unless each list is empty or
+    /// has one entry per node. Prescribed nodes are held as the load ramps.
+    pub fn with_loads(mut self, loads: Loads) -> Result<Self, SolverError> {
+        let n = self.model.nodes();
+        for (what, len) in [
+            ("forces", loads.force.len()),
+            ("displacements", loads.displacement.len()),
+        ] {
+            if len != 0 && len != n {
+                return Err(SolverError::BadState(format!(
+                    "{len} {what} for a model of {n} nodes"
+                )));
+            }
+        }
+        self.loads = loads;
+        self.refix();
+        Ok(self)
+    }
+
+    /// The options in force.
+    pub fn options(&self) -> &ImplicitOptions {
+        &self.options
+    }
+
+    /// What the last solve did.
+    pub fn report(&self) -> &ImplicitReport {
+        &self.report
+    }
+
+    /// Positions, model units, `f64`.
+    pub fn positions(&self) -> &[[f64; 3]] {
+        &self.x
+    }
+
+    fn pattern(model: &Model, fixed: &[bool]) -> System {
+        let bars = model.bars.iter().map(|b| &b[..]);
+        let faces = model.faces.iter().map(|f| &f[..]);
+        let creases = model.creases.iter().map(|c| &c[..]);
+        System::new(model.nodes(), fixed, bars.chain(faces).chain(creases))
+    }
+
+    /// Recomputes the fixed set (model, held, prescribed) and the pattern when it changed.
+    fn refix(&mut self) {
+        let n = self.model.nodes();
+        let fixed: Vec<bool> = (0..n)
+            .map(|i| {
+                self.model.fixed[i]
+                    || self.held[i]
+                    || self.loads.displacement.get(i).is_some_and(|d| d.is_some())
+            })
+            .collect();
+        if fixed != self.fixed {
+            self.system = Self::pattern(&self.model, &fixed);
+            self.fixed = fixed;
+        }
+    }
+
+    fn node(&self, i: u32) -> [f64; 3] {
+        self.x[i as usize]
+    }
+
+    /// Total energy at positions `x` (creases unwrapped against the accepted θ), with load
+    /// factor `lambda` and the inertia term against `x_hat`.
+    fn energy_at(&self, x: &[[f64; 3]], lambda: f64, x_hat: Option<&[[f64; 3]]>) -> f64 {
+        let m = &self.model;
+        let c = &self.coef;
+        let mut e = 0.0;
+        for (b, &[i, j]) in m.bars.iter().enumerate() {
+            e += bar_energy(
+                x[i as usize],
+                x[j as usize],
+                m.bar_rest[b] as f64,
+                c.bar_k[b],
+            );
+        }
+        for (f, t) in m.faces.iter().enumerate() {
+            let rest = m.face_rest_angles[f].map(|a| a as f64);
+            e += face_energy(
+                x[t[0] as usize],
+                x[t[1] as usize],
+                x[t[2] as usize],
+                rest,
+                c.face_k,
+            );
+        }
+        for (k, cr) in m.creases.iter().enumerate() {
+            e += crease_energy(
+                cr.map(|i| x[i as usize]),
+                c.crease_k[k],
+                c.target[k],
+                self.theta[k],
+            );
+        }
+        for (i, f) in self.loads.force.iter().enumerate() {
+            if let Some(f) = f {
+                e -= lambda * (0..3).map(|a| f[a] * x[i][a]).sum::<f64>();
+            }
+        }
+        if let (Some(h), Some(xh)) = (self.options.time_step, x_hat) {
+            let s: f64 = x
+                .iter()
+                .zip(xh)
+                .map(|(p, q)| (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>())
+                .sum();
+            e += s / (2.0 * h * h);
+        }
+        e
+    }
+
+    /// The gradient over every degree of freedom, the squared norm of the element forces it
+    /// is made of, and (with `hessian`) the projected Hessian assembled into the system.
+    fn assemble(
+        &mut self,
+        lambda: f64,
+        x_hat: Option<&[[f64; 3]]>,
+        hessian: bool,
+    ) -> (Vec<f64>, f64) {
+        let n = self.model.nodes();
+        let mut g = vec![0.0; 3 * n];
+        let mut scale = 0.0;
+        if hessian {
+            self.system.clear();
+        }
+        let mut projected = 0u64;
+        let add = |g: &mut Vec<f64>, scale: &mut f64, nodes: &[u32], ge: &[[f64; 3]]| {
+            for (a, &i) in nodes.iter().enumerate() {
+                for c in 0..3 {
+                    g[3 * i as usize + c] += ge[a][c];
+                    *scale += ge[a][c] * ge[a][c];
+                }
+            }
+        };
+        let m = &self.model;
+        let coef = &self.coef;
+        let mode = self.mode;
+        for (b, nodes) in m.bars.iter().enumerate() {
+            let (rest, k) = (m.bar_rest[b] as f64, coef.bar_k[b]);
+            let x = nodes.map(|i| self.node(i));
+            let ge = bar_gradient(V3::<f64>::of(x[0]), V3::of(x[1]), rest, k);
+            add(&mut g, &mut scale, nodes, &ge.map(|v| v.value()));
+            if hessian {
+                let h = bar_hessian(x[0], x[1], rest, k, mode != HessianMode::Exact);
+                self.system.add_element(nodes, &h);
+            }
+        }
+        for (f, nodes) in m.faces.iter().enumerate() {
+            let rest = m.face_rest_angles[f].map(|a| a as f64);
+            let k = coef.face_k;
+            let x = nodes.map(|i| self.node(i));
+            let ge = face_gradient(V3::<f64>::of(x[0]), V3::of(x[1]), V3::of(x[2]), rest, k);
+            add(&mut g, &mut scale, nodes, &ge.map(|v| v.value()));
+            if hessian && k > 0.0 {
+                match mode {
+                    HessianMode::GaussNewton | HessianMode::Auto => {
+                        let h = face_gauss_newton(x[0], x[1], x[2], k);
+                        self.system.add_element(nodes, &h);
+                    }
+                    HessianMode::Projected | HessianMode::Exact => {
+                        if let Some(mut h) =
+                            hessian_of(x, |p| Some(face_gradient(p[0], p[1], p[2], rest, k)))
+                        {
+                            if mode == HessianMode::Projected {
+                                projected += (project_psd(&mut h, 9) > 0) as u64;
+                            }
+                            self.system.add_element(nodes, &h);
+                        }
+                    }
+                }
+            }
+        }
+        for (c, nodes) in m.creases.iter().enumerate() {
+            let (k, target, reference) = (coef.crease_k[c], coef.target[c], self.theta[c]);
+            let x = nodes.map(|i| self.node(i));
+            let Some((ge, _)) = crease_gradient(x.map(V3::<f64>::of), k, target, reference) else {
+                continue;
+            };
+            add(&mut g, &mut scale, nodes, &ge.map(|v| v.value()));
+            if hessian && k > 0.0 {
+                match mode {
+                    HessianMode::GaussNewton | HessianMode::Auto => {
+                        if let Some(h) = crease_gauss_newton(x, k, reference) {
+                            self.system.add_element(nodes, &h);
+                        }
+                    }
+                    HessianMode::Projected | HessianMode::Exact => {
+                        if let Some(mut h) =
+                            hessian_of(x, |p| crease_gradient(p, k, target, reference).map(|r| r.0))
+                        {
+                            if mode == HessianMode::Projected {
+                                projected += (project_psd(&mut h, 12) > 0) as u64;
+                            }
+                            self.system.add_element(nodes, &h);
+                        }
+                    }
+                }
+            }
+        }
+        for (i, f) in self.loads.force.iter().enumerate() {
+            if let Some(f) = f {
+                for c in 0..3 {
+                    g[3 * i + c] -= lambda * f[c];
+                    scale += (lambda * f[c]).powi(2);
+                }
+            }
+        }
+        if let (Some(h), Some(xh)) = (self.options.time_step, x_hat) {
+            for i in 0..n {
+                for c in 0..3 {
+                    g[3 * i + c] += (self.x[i][c] - xh[i][c]) / (h * h);
+                }
+            }
+            if hessian {
+                self.system.add_diagonal(1.0 / (h * h));
+            }
+        }
+        if hessian {
+            self.report.projected_elements = projected;
+        }
+        (g, scale.sqrt())
+    }
+
+    /// The free part of `g` and its norm relative to `scale` (the larger of the element
+    /// forces' norm and the increment's starting imbalance).
+    fn residual(&self, g: &[f64], scale: f64) -> (Vec<f64>, f64) {
+        let free: Vec<f64> = (0..g.len())
+            .filter(|&d| self.system.free_of[d] != u32::MAX)
+            .map(|d| g[d])
+            .collect();
+        let norm = free.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let rel = if norm < 1e-14 {
+            0.0
+        } else {
+            norm / scale.max(1e-300)
+        };
+        (free, rel)
+    }
+
+    fn free_norm(&self, g: &[f64]) -> f64 {
+        (0..g.len())
+            .filter(|&d| self.system.free_of[d] != u32::MAX)
+            .map(|d| g[d] * g[d])
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// Newton iterations at the current targets and load factor, at most `max`.
+    fn newton(&mut self, lambda: f64, max: u32, x_hat: Option<&[[f64; 3]]>) -> Newton {
+        let mut it = 0;
+        let mut start: Option<f64> = None;
+        self.report.residual_history.clear();
+        if self.options.hessian == HessianMode::Auto {
+            self.mode = HessianMode::GaussNewton;
+        }
+        let mut full_step = false;
+        loop {
+            let (g, scale) = self.assemble(lambda, x_hat, true);
+            let norm = self.free_norm(&g);
+            let reference = *start.get_or_insert(norm);
+            let (gf, rel) = self.residual(&g, scale.max(reference));
+            self.report.residual = rel;
+            if let (HessianMode::Auto, Some(&last)) =
+                (self.options.hessian, self.report.residual_history.last())
+            {
+                // In the asymptotic regime only (full steps, small residual): earlier, slow
+                // progress is the line search's, which the exact Hessian does not change.
+                if self.mode == HessianMode::GaussNewton
+                    && full_step
+                    && rel < 1e-4
+                    && rel > 0.5 * last
+                {
+                    // Slow: redo this iteration's matrix with the exact Hessian.
+                    self.mode = HessianMode::Exact;
+                    self.assemble(lambda, x_hat, true);
+                }
+            }
+            self.report.residual_history.push(rel);
+            if std::env::var_os("ORIGAMI_IMPLICIT_TRACE").is_some() {
+                eprintln!("  iteration {it}: residual {rel:.3e} (|g| {norm:.3e}, scale {scale:.3e}, energy {:.6e})", self.energy_at(&self.x, lambda, x_hat));
+            }
+            if rel <= self.options.tolerance {
+                return Newton {
+                    converged: true,
+                    iterations: it,
+                };
+            }
+            if it >= max || self.iterations >= self.options.max_iterations as u64 {
+                return Newton {
+                    converged: false,
+                    iterations: it,
+                };
+            }
+            let mut d: Vec<f64> = gf.iter().map(|v| -v).collect();
+            let mut solved = self.solve_regularised(&mut d);
+            let descends = solved && gf.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>() < 0.0;
+            if !descends && self.mode == HessianMode::Exact {
+                // Not positive definite here: the projected Hessian always is.
+                self.mode = HessianMode::Projected;
+                self.assemble(lambda, x_hat, true);
+                d = gf.iter().map(|v| -v).collect();
+                solved = self.solve_regularised(&mut d);
+            }
+            if !solved {
+                return Newton {
+                    converged: false,
+                    iterations: it,
+                };
+            }
+            if it == 0 && lambda > 0.0 {
+                self.check_mechanism(&gf, &d);
+            }
+            it += 1;
+            self.iterations += 1;
+            let full = self.line_search(&gf, &d, lambda, x_hat);
+            if std::env::var_os("ORIGAMI_IMPLICIT_TRACE").is_some() {
+                eprintln!(
+                    "    step {:?}, |d| {:.3e}",
+                    full,
+                    d.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+                );
+            }
+            let Some(alpha) = full else {
+                return Newton {
+                    converged: false,
+                    iterations: it,
+                };
+            };
+            full_step = alpha == 1.0;
+            let moved = d.iter().fold(0.0f64, |m, v| m.max(v.abs())) * alpha;
+            if alpha == 1.0 && moved <= self.options.step_tolerance {
+                let (g, scale) = self.assemble(lambda, x_hat, false);
+                self.report.residual = self.residual(&g, scale.max(reference)).1;
+                return Newton {
+                    converged: true,
+                    iterations: it,
+                };
+            }
+        }
+    }
+
+    /// Solves `(H + μ I) d = rhs` in place, raising μ tenfold (up to five times) when the
+    /// factorisation fails.
+    fn solve_regularised(&mut self, d: &mut Vec<f64>) -> bool {
+        let diag = self.system.diagonal();
+        let mean = diag.iter().map(|v| v.abs()).sum::<f64>() / diag.len().max(1) as f64;
+        let mut mu = self.options.regularization * mean.max(1e-12);
+        let rhs = d.clone();
+        for _ in 0..6 {
+            self.system.add_diagonal(mu);
+            *d = rhs.clone();
+            let ok = self.system.solve(d).is_ok();
+            // The factorisation keeps the regularised matrix; the values go back.
+            self.system.add_diagonal(-mu);
+            if ok {
+                self.report.regularization = mu;
+                return true;
+            }
+            mu *= 10.0;
+        }
+        false
+    }
+
+    /// Backtracking line search along the free direction `d`; moves the state and returns the
+    /// step length taken, or `None` when no decrease was found.
+    fn line_search(
+        &mut self,
+        gf: &[f64],
+        d: &[f64],
+        lambda: f64,
+        x_hat: Option<&[[f64; 3]]>,
+    ) -> Option<f64> {
+        let e0 = self.energy_at(&self.x, lambda, x_hat);
+        let slope: f64 = gf.iter().zip(d).map(|(a, b)| a * b).sum();
+        let free: Vec<usize> = (0..3 * self.model.nodes())
+            .filter(|&k| self.system.free_of[k] != u32::MAX)
+            .collect();
+        let mut trial = self.x.clone();
+        let armijo =
+            |e: f64, alpha: f64| e.is_finite() && e <= e0 + 1e-4 * alpha * slope + 1e-14 * e0.abs();
+        let mut alpha = 1.0;
+        for _ in 0..40 {
+            for (k, &dof) in free.iter().enumerate() {
+                trial[dof / 3][dof % 3] = self.x[dof / 3][dof % 3] + alpha * d[k];
+            }
+            let e = self.energy_at(&trial, lambda, x_hat);
+            // Armijo, with room for rounding where the energy is flat to machine precision.
+            if armijo(e, alpha) {
+                self.x = trial;
+                self.accept_theta();
+                return Some(alpha);
+            }
+            alpha *= 0.5;
+            self.report.line_search_cuts += 1;
+        }
+        None
+    }
+
+    /// Unwraps every crease's θ against its last accepted value at the current positions.
+    fn accept_theta(&mut self) {
+        for (k, cr) in self.model.creases.iter().enumerate() {
+            if let Some(t) =
+                crease_theta(cr.map(|i| V3::<f64>::of(self.x[i as usize])), self.theta[k])
+            {
+                self.theta[k] = t;
+            }
+        }
+    }
+
+    fn set_targets(&mut self, percent: f64) {
+        let p = self.params.with_fold_percent(percent as f32);
+        self.coef = Coef::new(&self.model, &p);
+        // Exact f64 factor, not the f32-rounded percent.
+        let factor = percent / 100.0;
+        for (t, &full) in self.coef.target.iter_mut().zip(&self.model.crease_target) {
+            *t = full as f64 * factor;
+        }
+    }
+
+    /// Places the prescribed nodes at `origin + λ u`.
+    fn place_prescribed(&mut self, lambda: f64) {
+        for (i, u) in self.loads.displacement.iter().enumerate() {
+            if let Some(u) = u {
+                for c in 0..3 {
+                    self.x[i][c] = self.load_origin[i][c] + lambda * u[c];
+                }
+            }
+        }
+    }
+
+    /// From the current equilibrium to the parameters' fold percent, then through the loads.
+    pub fn solve(&mut self) -> Result<&ImplicitReport, SolverError> {
+        let start_iterations = self.iterations;
+        self.report = ImplicitReport::default();
+        let goal = self.params.fold_percent as f64;
+        let mut step = self.options.first_increment.max(1e-3);
+        let mut reached = true;
+        // The loads are off while the fold percent moves.
+        let lambda0 = if self.loads.any() { self.at_load } else { 0.0 };
+        // The last converged increment (positions and percent), for a secant predictor.
+        let mut previous: Option<(Vec<[f64; 3]>, f64)> = None;
+        while self.at_percent != goal {
+            let left = goal - self.at_percent;
+            let next = if left.abs() <= step {
+                goal
+            } else {
+                self.at_percent + step * left.signum()
+            };
+            let saved = (self.x.clone(), self.theta.clone());
+            self.set_targets(next);
+            if let Some((px, pp)) = &previous {
+                self.predict(px, *pp, next, lambda0);
+            }
+            let max = self.options.max_increment_iterations;
+            let r = self.newton(lambda0, max, None);
+            if std::env::var_os("ORIGAMI_IMPLICIT_TRACE").is_some() {
+                eprintln!(
+                    "increment {:.3} → {next:.3} %: {} iterations, converged {}",
+                    self.at_percent, r.iterations, r.converged
+                );
+            }
+            if r.converged {
+                previous = Some((saved.0, self.at_percent));
+                self.at_percent = next;
+                self.report.increments += 1;
+                if r.iterations <= 6 {
+                    step *= 2.0;
+                }
+            } else {
+                (self.x, self.theta) = saved;
+                self.set_targets(self.at_percent);
+                step *= 0.5;
+                if step < 1e-3 || self.iterations >= self.options.max_iterations as u64 {
+                    reached = false;
+                    self.report.warnings.push(format!(
+                        "the implicit solver did not reach {goal} %: it stopped at {:.3} % with a relative residual of {:.2e} after {} Newton iterations (raise --max-iterations, or fold in smaller steps with the explicit method)",
+                        self.at_percent,
+                        self.report.residual,
+                        self.iterations - start_iterations
+                    ));
+                    break;
+                }
+            }
+        }
+        self.set_targets(self.at_percent);
+        if reached && self.loads.any() && self.at_load < 1.0 {
+            reached = self.ramp_loads();
+        }
+        if reached && self.options.time_step.is_some() {
+            reached = self.settle_dynamically();
+        }
+        self.report.energy = self.energy_at(&self.x, self.at_load, None);
+        self.report.notes = self.regularisation_notes();
+        self.report.iterations = self.iterations - start_iterations;
+        self.report.converged = reached;
+        if !reached && self.report.warnings.is_empty() {
+            self.report.warnings.push(format!(
+                "the implicit solver did not converge: relative residual {:.2e} after {} Newton iterations (raise --max-iterations)",
+                self.report.residual, self.report.iterations
+            ));
+        }
+        let far = self.x.iter().any(|p| {
+            p.iter()
+                .any(|v| !v.is_finite() || v.abs() > crate::divergence::MAX_RADIUS as f64)
+        });
+        if far {
+            return Err(SolverError::Diverged {
+                steps: self.iterations,
+                why: "a node left the model's neighbourhood under load: the pattern is a mechanism that cannot carry it (fix more vertices, or give the free hinges stiffness)".into(),
+                min_bar: self.model.min_bar(),
+            });
+        }
+        Ok(&self.report)
+    }
+
+    /// The secant predictor: from the last two equilibria (`px` at `pp` %, the current one at
+    /// `at_percent`), extrapolates the free nodes to `next` %, keeping the prediction only
+    /// where it lowers the energy at the new targets.
+    fn predict(&mut self, px: &[[f64; 3]], pp: f64, next: f64, lambda: f64) {
+        let span = self.at_percent - pp;
+        if span == 0.0 {
+            return;
+        }
+        let s = (next - self.at_percent) / span;
+        let mut trial = self.x.clone();
+        for (i, p) in trial.iter_mut().enumerate() {
+            if !self.fixed[i] {
+                for c in 0..3 {
+                    p[c] += s * (self.x[i][c] - px[i][c]);
+                }
+            }
+        }
+        if self.energy_at(&trial, lambda, None) < self.energy_at(&self.x, lambda, None) {
+            self.x = trial;
+            self.accept_theta();
+        }
+    }
+
+    /// The force a held node's support exerts (model units): the total energy's gradient
+    /// there, which balances the internal forces and any load on the node.
+    pub fn support_force(&mut self, node: usize) -> [f64; 3] {
+        let (g, _) = self.assemble(self.at_load, None, false);
+        [g[3 * node], g[3 * node + 1], g[3 * node + 2]]
+    }
+
+    /// Warns when a load step is governed by the regularisation: `μ |d|²` against
+    /// `dᵀ (H + μ I) d = −gᵀ d`. Above one half, the load pushes along a direction with
+    /// (nearly) no stiffness: a mechanism that cannot carry it.
+    fn check_mechanism(&mut self, g: &[f64], d: &[f64]) {
+        let mu = self.report.regularization;
+        let dd: f64 = d.iter().map(|v| v * v).sum();
+        let gd: f64 = -g.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
+        if gd > 0.0 && mu * dd > 0.5 * gd {
+            let w = "the loads act on a mechanism (a motion with no stiffness: free hinges, or too few fixed vertices), which cannot carry them; the result only shows where the mechanism ends up".to_string();
+            if !self.report.warnings.contains(&w) {
+                self.report.warnings.push(w);
+            }
+        }
+    }
+
+    fn regularisation_notes(&self) -> Vec<String> {
+        let mut notes = Vec::new();
+        let mu = self.report.regularization;
+        if !self.fixed.iter().any(|&f| f) {
+            notes.push(format!(
+                "no vertex is fixed: the six rigid-body modes were regularised (μ = {mu:.2e}); the sheet is not moved rigidly"
+            ));
+        }
+        if self.model.creases.is_empty() && !self.model.faces.is_empty() {
+            notes.push(format!(
+                "no crease is driven: every hinge swings freely (zero stiffness) and was regularised (μ = {mu:.2e})"
+            ));
+        }
+        notes
+    }
+
+    /// The load ramp: `load_steps` increments of λ, each halved on failure.
+    fn ramp_loads(&mut self) -> bool {
+        if self.at_load == 0.0 {
+            self.load_origin = self.x.clone();
+        }
+        let steps = self.options.load_steps.max(1) as f64;
+        let mut dl = 1.0 / steps;
+        while self.at_load < 1.0 {
+            let next = (self.at_load + dl).min(1.0);
+            let saved = (self.x.clone(), self.theta.clone());
+            self.place_prescribed(next);
+            let r = self.newton(next, self.options.max_increment_iterations, None);
+            if r.converged {
+                self.at_load = next;
+                self.report.increments += 1;
+                let point = self.curve_point();
+                self.report.curve.push(point);
+            } else {
+                (self.x, self.theta) = saved;
+                dl *= 0.5;
+                if dl < 1e-6 || self.iterations >= self.options.max_iterations as u64 {
+                    self.report.warnings.push(format!(
+                        "the loads could not be carried beyond a load factor of {:.4} (relative residual {:.2e}): the pattern may be a mechanism under them",
+                        self.at_load, self.report.residual
+                    ));
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// With a time step: backward-Euler steps at the goal until the sheet stops moving.
+    fn settle_dynamically(&mut self) -> bool {
+        let Some(h) = self.options.time_step else {
+            return true;
+        };
+        let mut v = vec![[0.0; 3]; self.model.nodes()];
+        for _ in 0..1000 {
+            let x_hat: Vec<[f64; 3]> = self
+                .x
+                .iter()
+                .zip(&v)
+                .map(|(p, w)| std::array::from_fn(|c| p[c] + h * w[c]))
+                .collect();
+            let before = self.x.clone();
+            let r = self.newton(
+                self.at_load,
+                self.options.max_increment_iterations,
+                Some(&x_hat),
+            );
+            if !r.converged {
+                return false;
+            }
+            self.report.increments += 1;
+            let mut speed = 0.0f64;
+            for ((w, p), q) in v.iter_mut().zip(&self.x).zip(&before) {
+                for c in 0..3 {
+                    w[c] = (p[c] - q[c]) / h;
+                    speed = speed.max(w[c].abs());
+                }
+            }
+            if speed * h <= self.options.step_tolerance.max(1e-9) {
+                return true;
+            }
+        }
+        false
+    }
+
+    fn curve_point(&mut self) -> CurvePoint {
+        let (g, _) = self.assemble(self.at_load, None, false);
+        // At a held node the support's force balances the internal force and any load there:
+        // it is the total energy's gradient at that node.
+        let mut reaction = [0.0; 3];
+        for i in (0..self.model.nodes()).filter(|&i| self.fixed[i]) {
+            for c in 0..3 {
+                reaction[c] += g[3 * i + c];
+            }
+        }
+        let loaded = |i: usize| {
+            self.loads.force.get(i).is_some_and(|f| f.is_some())
+                || self.loads.displacement.get(i).is_some_and(|d| d.is_some())
+        };
+        let displacement = (0..self.model.nodes())
+            .filter(|&i| loaded(i))
+            .map(|i| {
+                (0..3)
+                    .map(|c| (self.x[i][c] - self.load_origin[i][c]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        CurvePoint {
+            load_factor: self.at_load,
+            energy: self.energy_at(&self.x, self.at_load, None),
+            displacement,
+            reaction,
+        }
+    }
+}
+
+/// [`hessian`] for an element of `M` nodes at positions `x`.
+fn hessian_of<const M: usize>(
+    x: [[f64; 3]; M],
+    grad: impl Fn([V3<real::Dual>; M]) -> Option<[V3<real::Dual>; M]>,
+) -> Option<Vec<f64>> {
+    hessian(x, grad)
+}
+
+impl Solver for ImplicitSolver {
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
+    fn params(&self) -> &Params {
+        &self.params
+    }
+
+    fn set_params(&mut self, params: Params) -> Result<(), SolverError> {
+        params.validate()?;
+        self.params = params;
+        // The targets of the equilibrium the state is at stay until the next solve moves them.
+        let at = self.at_percent;
+        self.set_targets(at);
+        Ok(())
+    }
+
+    /// The explicit step's Δt (the implicit solver has no stability limit; a
+    /// [`ImplicitOptions::time_step`] is its own).
+    fn dt(&self) -> f32 {
+        self.options
+            .time_step
+            .map_or(self.model.dt(&self.params), |h| h as f32)
+    }
+
+    /// Newton iterations taken.
+    fn steps(&self) -> u64 {
+        self.iterations
+    }
+
+    /// Up to `n` Newton iterations towards the equilibrium at the parameters' fold percent
+    /// (the whole target at once, no continuation: for a window that solves a little each
+    /// frame); `max_speed` in the probe is 0 once converged.
+    fn advance(&mut self, n: u64) -> Result<Probe, SolverError> {
+        let goal = self.params.fold_percent as f64;
+        self.set_targets(goal);
+        let lambda = if self.loads.any() { self.at_load } else { 0.0 };
+        let r = self.newton(lambda, n.min(u32::MAX as u64) as u32, None);
+        if r.converged {
+            self.at_percent = goal;
+        }
+        let probe = self.probe()?;
+        let finite = self.x.iter().all(|p| p.iter().all(|v| v.is_finite()));
+        let radius = self
+            .x
+            .iter()
+            .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+            .fold(0.0, f64::max);
+        crate::divergence::divergence(
+            self.iterations,
+            finite,
+            radius as f32,
+            probe.global_error_percent,
+            self.model.min_bar(),
+        )?;
+        Ok(Probe {
+            max_speed: if r.converged { 0.0 } else { f32::INFINITY },
+            ..probe
+        })
+    }
+
+    fn probe(&self) -> Result<Probe, SolverError> {
+        let pos: Vec<Vec3> = self
+            .x
+            .iter()
+            .map(|p| glam::DVec3::from(*p).as_vec3())
+            .collect();
+        Ok(Probe {
+            global_error_percent: metrics::global_error_percent(&self.model, &pos),
+            max_speed: 0.0,
+            kinetic_energy: 0.0,
+        })
+    }
+
+    fn read_state(&self) -> Result<State, SolverError> {
+        Ok(State {
+            pos: self
+                .x
+                .iter()
+                .map(|p| glam::DVec3::from(*p).as_vec3())
+                .collect(),
+            vel: vec![Vec3::ZERO; self.model.nodes()],
+            theta: self.theta.iter().map(|&t| t as f32).collect(),
+            steps: self.iterations,
+        })
+    }
+
+    fn write_state(&mut self, state: &State) -> Result<(), SolverError> {
+        check_state(&self.model, state)?;
+        self.x = state.pos.iter().map(|p| p.as_dvec3().to_array()).collect();
+        self.theta = state.theta.iter().map(|&t| t as f64).collect();
+        self.iterations = state.steps;
+        Ok(())
+    }
+
+    fn node_strain(&self) -> Result<Vec<f32>, SolverError> {
+        Ok(metrics::node_strain(&self.model, &self.read_state()?.pos))
+    }
+
+    fn fold_angle_rms_error_deg(&self) -> Result<f64, SolverError> {
+        let n = self.theta.len();
+        if n == 0 {
+            return Ok(0.0);
+        }
+        let factor = self.params.fold_percent as f64 / 100.0;
+        let s: f64 = self
+            .theta
+            .iter()
+            .zip(&self.model.crease_target)
+            .map(|(t, g)| (t - *g as f64 * factor).powi(2))
+            .sum();
+        Ok((s / n as f64).sqrt().to_degrees())
+    }
+
+    fn set_fixed(&mut self, node: usize, fixed: bool) -> Result<(), SolverError> {
+        if node >= self.model.nodes() {
+            return Err(SolverError::BadNode(node));
+        }
+        self.held[node] = fixed;
+        self.refix();
+        Ok(())
+    }
+
+    fn drag_node(&mut self, node: usize, to: Vec3) -> Result<(), SolverError> {
+        self.set_fixed(node, true)?;
+        self.x[node] = to.as_dvec3().to_array();
+        Ok(())
+    }
+
+    /// The whole solve ([`ImplicitSolver::solve`]): `steps` in the report are Newton
+    /// iterations; `crit`'s step budget caps them, its time budget is not used.
+    fn until_converged(&mut self, crit: &Convergence) -> Result<ConvergenceReport, SolverError> {
+        let cap = crit.max_steps.min(u32::MAX as u64) as u32;
+        self.options.max_iterations = self.options.max_iterations.min(cap.max(1));
+        let r = self.solve()?.clone();
+        Ok(ConvergenceReport {
+            steps: r.iterations,
+            converged: r.converged,
+            stop_reason: if r.converged {
+                StopReason::Converged
+            } else {
+                StopReason::MaxSteps
+            },
+        })
+    }
+}

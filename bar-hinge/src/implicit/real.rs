@@ -1,0 +1,179 @@
+//! Numbers the element gradients are written over once: `f64` for values, and [`Dual`]
+//! (a value and one directional derivative) so that the same code, run with a seeded
+//! direction, gives a column of the element's Hessian exactly (forward-mode
+//! differentiation of the analytic gradient, not finite differences).
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// What the element gradients need of a number.
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// A constant.
+    fn of(x: f64) -> Self;
+    /// The value (the derivative dropped).
+    fn value(self) -> f64;
+    /// √x.
+    fn sqrt(self) -> Self;
+    /// atan2(self, x).
+    fn atan2(self, x: Self) -> Self;
+}
+
+impl Real for f64 {
+    fn of(x: f64) -> Self {
+        x
+    }
+    fn value(self) -> f64 {
+        self
+    }
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    fn atan2(self, x: Self) -> Self {
+        f64::atan2(self, x)
+    }
+}
+
+/// `v + d ε` with ε² = 0: a value and its derivative along one direction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Dual {
+    /// The value.
+    pub v: f64,
+    /// The derivative.
+    pub d: f64,
+}
+
+impl Dual {
+    /// A variable seeded with derivative `d`.
+    pub fn new(v: f64, d: f64) -> Dual {
+        Dual { v, d }
+    }
+}
+
+impl Add for Dual {
+    type Output = Dual;
+    fn add(self, o: Dual) -> Dual {
+        Dual::new(self.v + o.v, self.d + o.d)
+    }
+}
+
+impl Sub for Dual {
+    type Output = Dual;
+    fn sub(self, o: Dual) -> Dual {
+        Dual::new(self.v - o.v, self.d - o.d)
+    }
+}
+
+impl Mul for Dual {
+    type Output = Dual;
+    fn mul(self, o: Dual) -> Dual {
+        Dual::new(self.v * o.v, self.d * o.v + self.v * o.d)
+    }
+}
+
+impl Div for Dual {
+    type Output = Dual;
+    fn div(self, o: Dual) -> Dual {
+        let q = self.v / o.v;
+        Dual::new(q, (self.d - q * o.d) / o.v)
+    }
+}
+
+impl Neg for Dual {
+    type Output = Dual;
+    fn neg(self) -> Dual {
+        Dual::new(-self.v, -self.d)
+    }
+}
+
+impl Real for Dual {
+    fn of(x: f64) -> Self {
+        Dual::new(x, 0.0)
+    }
+    fn value(self) -> f64 {
+        self.v
+    }
+    fn sqrt(self) -> Self {
+        let r = self.v.sqrt();
+        Dual::new(r, if r > 0.0 { self.d / (2.0 * r) } else { 0.0 })
+    }
+    fn atan2(self, x: Self) -> Self {
+        let r2 = x.v * x.v + self.v * self.v;
+        let d = if r2 > 0.0 {
+            (x.v * self.d - self.v * x.d) / r2
+        } else {
+            0.0
+        };
+        Dual::new(self.v.atan2(x.v), d)
+    }
+}
+
+/// A 3-vector of [`Real`]s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct V3<T>(pub [T; 3]);
+
+impl<T: Real> V3<T> {
+    /// From `f64` coordinates.
+    pub fn of(p: [f64; 3]) -> Self {
+        V3(p.map(T::of))
+    }
+    /// The zero vector.
+    pub fn zero() -> Self {
+        V3([T::of(0.0); 3])
+    }
+    /// Dot product.
+    pub fn dot(self, o: Self) -> T {
+        self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
+    }
+    /// Cross product.
+    pub fn cross(self, o: Self) -> Self {
+        let (a, b) = (self.0, o.0);
+        V3([
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ])
+    }
+    /// Squared length.
+    pub fn length_squared(self) -> T {
+        self.dot(self)
+    }
+    /// Length.
+    pub fn length(self) -> T {
+        self.length_squared().sqrt()
+    }
+    /// `self · s`.
+    pub fn scale(self, s: T) -> Self {
+        V3(self.0.map(|x| x * s))
+    }
+    /// The values.
+    pub fn value(self) -> [f64; 3] {
+        self.0.map(Real::value)
+    }
+}
+
+impl<T: Real> Add for V3<T> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        V3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+    }
+}
+
+impl<T: Real> Sub for V3<T> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        V3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
+    }
+}
+
+impl<T: Real> Neg for V3<T> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        V3(self.0.map(|x| -x))
+    }
+}

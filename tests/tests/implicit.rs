@@ -1,0 +1,112 @@
+//! The implicit solver against exact shapes and the explicit solver: the stiff Miura-ori
+//! (MERLIN's comparison settings) reaches its exact rigid-folding shape, and at the default
+//! parameters the implicit equilibrium is the explicit solver's converged state.
+
+use bar_hinge::{
+    Convergence, CpuSolver, ImplicitOptions, ImplicitSolver, Model, ModelOptions, Params, Solver,
+};
+use bench::patterns::{best_rigid_motion, miura, rms_after_alignment};
+use crease_mesh::{build_mesh, MeshOptions};
+use tests::*;
+
+fn size(points: &[[f64; 3]]) -> f64 {
+    let (lo, hi) = fold_io::bounding_box(points).unwrap();
+    ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
+}
+
+fn input_positions(s: &ImplicitSolver) -> Vec<[f64; 3]> {
+    let m = s.model();
+    s.positions()
+        .iter()
+        .map(|p| (glam::DVec3::from(*p) / m.scale + m.center).to_array())
+        .collect()
+}
+
+#[test]
+fn the_stiff_miura_reaches_its_exact_shape_in_few_newton_iterations() {
+    // The paper's MERLIN settings: EA 1e5, k_facet 1e4, k_fold 0.1 (the explicit solver
+    // needs about ten million steps here, BENCHMARKS.md).
+    let m = miura(10, 10, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
+    let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let p = Params::DEFAULT
+        .with_axial_stiffness(1e5)
+        .with_facet_stiffness(1e4)
+        .with_fold_stiffness(0.1);
+    let mut s = ImplicitSolver::new(model, p, ImplicitOptions::DEFAULT).unwrap();
+    let r = s.solve().unwrap().clone();
+    assert!(r.converged, "{r:?}");
+    assert!(r.iterations <= 200, "{} Newton iterations", r.iterations);
+    let got = input_positions(&s);
+    let rms = rms_after_alignment(&got, &m.folded) / size(&m.folded);
+    assert!(rms < 1e-4, "shape RMS {rms:e} of the size");
+    let angles = s.fold_angle_rms_error_deg().unwrap();
+    assert!(angles < 0.05, "fold angles off by {angles}° RMS");
+    eprintln!(
+        "stiff 10×10 Miura: {} iterations, {} increments, shape RMS {rms:.1e}, angles {angles:.1e}°",
+        r.iterations, r.increments
+    );
+}
+
+/// The largest distance between the two states after the best rigid motion, model radii.
+fn max_distance_aligned(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let (rot, ca, cb) = best_rigid_motion(a, b);
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| {
+            let p = rot * (glam::DVec3::from(*p) - ca) + cb;
+            (p - glam::DVec3::from(*q)).length()
+        })
+        .fold(0.0, f64::max)
+}
+
+fn compare(name: &str, mesh: &crease_mesh::Mesh, percent: f32) {
+    let model = Model::new(mesh, &ModelOptions::default()).unwrap();
+    let p = Params::DEFAULT.with_fold_percent(percent);
+    let mut e = CpuSolver::new(model.clone(), p).unwrap();
+    // The explicit run to a tighter criterion than the CLI's (speeds under 1e-6 instead of
+    // 1e-4), so that its soft modes have crept close to rest.
+    let crit = Convergence {
+        max_speed: 1e-6,
+        max_error_change: 1e-6,
+        ..Convergence::DEFAULT.with_max_steps(1_000_000)
+    };
+    let re = e.until_converged(&crit).unwrap();
+    let mut s = ImplicitSolver::new(model, p, ImplicitOptions::DEFAULT).unwrap();
+    let ri = s.solve().unwrap().clone();
+    assert!(ri.converged, "{name}: implicit {ri:?}");
+    let explicit: Vec<[f64; 3]> = e
+        .state()
+        .pos
+        .iter()
+        .map(|p| p.as_dvec3().to_array())
+        .collect();
+    let d = max_distance_aligned(s.positions(), &explicit);
+    eprintln!(
+        "{name} at {percent} %: explicit {} steps ({:?}), implicit {} iterations, max distance {d:.2e}",
+        re.steps, re.stop_reason, ri.iterations
+    );
+    // The explicit run stops while soft modes still creep: 1e-3 of the model radius.
+    assert!(
+        d < 1e-3,
+        "{name}: the equilibria differ by {d:e} of the model radius"
+    );
+}
+
+#[test]
+fn at_the_defaults_the_implicit_equilibrium_is_the_explicit_one() {
+    for n in [6, 10] {
+        let m = miura(n, n, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
+        let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
+        compare(&format!("miura {n}×{n}"), &mesh, 100.0);
+    }
+    for rel in [
+        "SimpleFolds/simpleVertex.svg",
+        "Bases/birdBase.svg",
+        "Bases/squareBase.svg",
+        "Tessellations/huffmanWaterbomb.svg",
+    ] {
+        let (_, mesh) = load(&patterns().join("origami-simulator").join(rel));
+        compare(rel, &mesh, 50.0);
+    }
+}
