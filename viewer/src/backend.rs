@@ -2,7 +2,7 @@
 //! drive it through ([`Backend::solver_mut`], bar-hinge's [`Solver`] interface).
 
 use crate::app::{solver_error, AppError, Exit};
-use bar_hinge::{CpuSolver, Model, Params, Solver};
+use bar_hinge::{CpuSolver, ImplicitSolver, Model, Params, Solver};
 use clap::ValueEnum;
 use gpu_solver::{GpuContext, GpuError, GpuSolver};
 
@@ -27,6 +27,18 @@ pub enum Backend {
     Cpu(Box<CpuSolver>),
     /// The GPU solver and its adapter's name.
     Gpu(Box<GpuSolver>, String),
+    /// The implicit solver (CPU, direct sparse solves).
+    Implicit(Box<ImplicitSolver>),
+}
+
+/// Which method folds: explicit dynamics (the paper's) or Newton on the energy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// Origami Simulator's explicit integration with neighbour damping.
+    Explicit,
+    /// Newton's method on the total energy ([`bar_hinge::implicit`]): stiff and rigid sheets
+    /// in tens of iterations.
+    Implicit,
 }
 
 fn gpu_error(name: &str, e: GpuError) -> AppError {
@@ -111,7 +123,7 @@ impl Backend {
     /// `"cpu"` or `"gpu:<adapter name>"`.
     pub fn name(&self) -> String {
         match self {
-            Backend::Cpu(_) => "cpu".into(),
+            Backend::Cpu(_) | Backend::Implicit(_) => "cpu".into(),
             Backend::Gpu(_, a) => format!("gpu:{a}"),
         }
     }
@@ -121,6 +133,7 @@ impl Backend {
         match self {
             Backend::Cpu(s) => s.as_ref(),
             Backend::Gpu(s, _) => s.as_ref(),
+            Backend::Implicit(s) => s.as_ref(),
         }
     }
 
@@ -129,6 +142,7 @@ impl Backend {
         match self {
             Backend::Cpu(s) => s.as_mut(),
             Backend::Gpu(s, _) => s.as_mut(),
+            Backend::Implicit(s) => s.as_mut(),
         }
     }
 
@@ -136,7 +150,7 @@ impl Backend {
     pub fn gpu(&self) -> Option<&GpuSolver> {
         match self {
             Backend::Gpu(s, _) => Some(s),
-            Backend::Cpu(_) => None,
+            Backend::Cpu(_) | Backend::Implicit(_) => None,
         }
     }
 }

@@ -1,10 +1,10 @@
 //! The `origami` command line: `info`, `fold`, `render`, `view`.
 
 use crate::app::{self, AppError, Exit, Run};
-use crate::backend::{Backend, SolverChoice};
+use crate::backend::{Backend, Method, SolverChoice};
 use crate::export::{self, ExportOptions};
 pub use crate::render::View;
-use bar_hinge::{metrics, Params, StopReason};
+use bar_hinge::{metrics, Params, Solver, StopReason};
 use clap::{Args, Parser, Subcommand};
 use serde_json::{json, Value};
 use std::io::IsTerminal;
@@ -117,6 +117,23 @@ pub struct FoldArgs {
     /// FOLD frame to read.
     #[arg(long, default_value_t = 0)]
     pub frame: usize,
+    /// explicit: Origami Simulator's dynamics; implicit: Newton's method on the energy
+    /// (stiff and rigid sheets in tens of iterations; CPU only so far).
+    #[arg(long, value_enum, default_value_t = Method::Explicit)]
+    pub method: Method,
+    /// Implicit: Newton iterations over all increments (default 1,000).
+    #[arg(long)]
+    pub max_iterations: Option<u32>,
+    /// Implicit: a backward-Euler time step h for a dynamic-looking path (model time units).
+    #[arg(long)]
+    pub time_step: Option<f64>,
+    /// Implicit: ramp the file's loads (origami:vertices_force, origami:vertices_displacement)
+    /// over N increments (default 1).
+    #[arg(long)]
+    pub load_steps: Option<u32>,
+    /// Implicit: write the load–displacement curve, one JSON object per load increment.
+    #[arg(long, value_name = "FILE.jsonl")]
+    pub curve: Option<PathBuf>,
 }
 
 impl FoldArgs {
@@ -339,23 +356,46 @@ fn fold_cmd(
         .map_err(|e| AppError::input(format!("invalid parameter: {e}")))?;
     let l = app::load(input, args.frame)?;
     let model = l.model()?;
-    let (mut backend, note) = Backend::new(args.solver, model, params, &l.name)?;
-    if let Some(note) = note {
-        eprintln!("origami: {note}");
-    }
-    let bar = progress_bar(&run);
-    let report = app::drive(backend.solver_mut(), run, 1000, &mut |done, total| {
-        if let Some(b) = &bar {
-            b.set_length(total);
-            b.set_position(done);
-        }
-    })
-    .map_err(|e| app::solver_error(&l.name, e))?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
     let mut warnings = l.warnings();
+    let (backend, report, implicit) = match args.method {
+        Method::Implicit => {
+            let (b, r, i) = implicit_run(args, &l, model, params, run)?;
+            warnings.extend(i.warnings.iter().cloned());
+            for n in &i.notes {
+                eprintln!("origami: note: {n}");
+            }
+            (b, r, Some(i))
+        }
+        Method::Explicit => {
+            if args.curve.is_some() || args.load_steps.is_some() || args.time_step.is_some() {
+                return Err(AppError::new(
+                    Exit::Usage,
+                    "--curve, --load-steps and --time-step belong to --method implicit",
+                ));
+            }
+            let (mut backend, note) = Backend::new(args.solver, model, params, &l.name)?;
+            if let Some(note) = note {
+                eprintln!("origami: {note}");
+            }
+            let bar = progress_bar(&run);
+            let report = app::drive(backend.solver_mut(), run, 1000, &mut |done, total| {
+                if let Some(b) = &bar {
+                    b.set_length(total);
+                    b.set_position(done);
+                }
+            })
+            .map_err(|e| app::solver_error(&l.name, e))?;
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
+            (backend, report, None)
+        }
+    };
+    for w in implicit.iter().flat_map(|i| &i.warnings) {
+        eprintln!("origami: warning: {w}");
+    }
     let why = match report.stop_reason {
+        _ if implicit.is_some() => None,
         StopReason::Stagnated => Some("stopped improving (stagnated)".to_string()),
         StopReason::MaxSteps => {
             Some("ran out of steps (raise --max-steps, or raise the damping)".to_string())
@@ -380,7 +420,7 @@ fn fold_cmd(
         export::write(f, &l, model, &state, &strain, options)?;
     }
     if json {
-        let v = json!({
+        let mut v = json!({
             "file": l.name,
             "vertices": l.mesh.vertices.len(),
             "edges": l.mesh.edges.len(),
@@ -400,10 +440,106 @@ fn fold_cmd(
             "fold_angle_rms_error_deg": metrics::fold_angle_rms_error_deg(model, &state.theta, params.fold_percent),
             "kinetic_energy": metrics::kinetic_energy(&state.vel),
             "warnings": warnings,
+            "method": match args.method { Method::Explicit => "explicit", Method::Implicit => "implicit" },
         });
+        if let Some(i) = &implicit {
+            v["iterations"] = json!(i.iterations);
+            v["increments"] = json!(i.increments);
+            v["linear_iterations"] = json!(i.linear_iterations);
+            v["residual"] = json!(i.residual);
+            v["line_search_cuts"] = json!(i.line_search_cuts);
+            v["energy"] = json!(i.energy);
+        }
         println!("{v}");
     }
     Ok(())
+}
+
+/// Folds with the implicit solver: the whole solve (increments, loads) timed as the run.
+fn implicit_run(
+    args: &FoldArgs,
+    l: &app::Loaded,
+    model: bar_hinge::Model,
+    params: Params,
+    run: Run,
+) -> Result<(Backend, app::RunReport, bar_hinge::ImplicitReport), AppError> {
+    if args.solver == SolverChoice::Gpu {
+        return Err(AppError::new(
+            Exit::Usage,
+            "--method implicit runs on the CPU only so far: use --solver cpu or auto",
+        ));
+    }
+    let mut o = bar_hinge::ImplicitOptions::DEFAULT.with_time_step(args.time_step);
+    if let Some(n) = args.max_iterations {
+        o = o.with_max_iterations(n.max(1));
+    }
+    if let Some(n) = args.load_steps {
+        o = o.with_load_steps(n);
+    }
+    if let Some(h) = args.time_step {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(AppError::new(
+                Exit::Usage,
+                format!("--time-step {h}: give a time step > 0"),
+            ));
+        }
+    }
+    let loads = bar_hinge::Loads::of_mesh(&l.mesh, &model);
+    let scale = model.scale;
+    let err = |e| app::solver_error(&l.name, e);
+    let t0 = std::time::Instant::now();
+    let mut s = bar_hinge::ImplicitSolver::new(model, params, o)
+        .map_err(err)?
+        .with_loads(loads)
+        .map_err(err)?;
+    if let Run::Steps(n) = run {
+        // A fixed count: that many Newton iterations at the target, no continuation.
+        s.advance(n).map_err(err)?;
+    } else {
+        s.solve().map_err(err)?;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    let mut r = s.report().clone();
+    if let Run::Steps(n) = run {
+        r.iterations = n;
+    }
+    if let Some(path) = &args.curve {
+        let mut text = String::new();
+        for c in &r.curve {
+            text.push_str(
+                &json!({
+                    "load_factor": c.load_factor,
+                    "energy": c.energy,
+                    "displacement": c.displacement / scale,
+                    "reaction": c.reaction,
+                })
+                .to_string(),
+            );
+            text.push('\n');
+        }
+        if r.curve.is_empty() {
+            r.warnings.push(format!(
+                "{}: the file has no loads (origami:vertices_force, origami:vertices_displacement): {} is empty",
+                l.name,
+                path.display()
+            ));
+        }
+        std::fs::write(path, text)
+            .map_err(|e| AppError::input(format!("{}: cannot write: {e}", path.display())))?;
+    }
+    let report = app::RunReport {
+        steps: r.iterations,
+        converged: r.converged,
+        stop_reason: if matches!(run, Run::Steps(_)) {
+            StopReason::Steps
+        } else if r.converged {
+            StopReason::Converged
+        } else {
+            StopReason::MaxSteps
+        },
+        seconds,
+    };
+    Ok((Backend::Implicit(Box::new(s)), report, r))
 }
 
 fn progress_bar(run: &Run) -> Option<indicatif::ProgressBar> {

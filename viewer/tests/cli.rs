@@ -619,3 +619,86 @@ fn window_screenshot_shows_the_model() {
         gpu.2.len()
     );
 }
+
+#[test]
+fn implicit_method_folds_and_writes_a_load_curve() {
+    // The embedded Miura-ori by Newton: converged, iterations reported as steps, its exact
+    // angles reached.
+    let out = origami()
+        .args(["fold", "--method", "implicit", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json_of(&out.stdout);
+    assert_eq!(v["method"], "implicit");
+    assert_eq!(v["converged"], true);
+    assert_eq!(v["steps"], v["iterations"]);
+    let it = v["iterations"].as_u64().unwrap();
+    assert!(it > 0 && it < 200, "{it} iterations");
+    assert!(v["residual"].as_f64().unwrap() < 1e-6);
+    assert!(v["fold_angle_rms_error_deg"].as_f64().unwrap() < 0.05);
+    assert!(v["increments"].as_u64().unwrap() >= 1);
+
+    // A cantilever with a tip force, ramped over 3 steps: one curve line per step, the load
+    // factor rising to 1, the reaction balancing the load.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("cantilever.fold");
+    std::fs::write(
+        &file,
+        r#"{"vertices_coords": [[0,0],[0,1],[-1,0.5],[1,0.5]],
+        "edges_vertices": [[0,1],[1,2],[2,0],[0,3],[3,1]],
+        "edges_assignment": ["V","B","B","B","B"], "edges_foldAngle": [0,null,null,null,null],
+        "faces_vertices": [[0,1,2],[0,3,1]],
+        "origami:vertices_fixed": [true,true,true,false],
+        "origami:vertices_force": [null,null,null,[0,0,0.002]]}"#,
+    )
+    .unwrap();
+    let curve = dir.path().join("curve.jsonl");
+    let folded = dir.path().join("out.fold");
+    let out = origami()
+        .arg("fold")
+        .arg(&file)
+        .args(["--method", "implicit", "--load-steps", "3", "--curve"])
+        .arg(&curve)
+        .arg("--out")
+        .arg(&folded)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<Value> = std::fs::read_to_string(&curve)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    let lf: Vec<f64> = lines
+        .iter()
+        .map(|l| l["load_factor"].as_f64().unwrap())
+        .collect();
+    assert!(lf.windows(2).all(|w| w[0] < w[1]) && (lf[2] - 1.0).abs() < 1e-12);
+    let last = &lines[2];
+    assert!(
+        (last["reaction"][2].as_f64().unwrap() + 0.002).abs() < 1e-8,
+        "{last}"
+    );
+    assert!(last["displacement"].as_f64().unwrap() > 0.0);
+    // The loads are written back with the folded form.
+    let back = std::fs::read_to_string(&folded).unwrap();
+    assert!(back.contains("origami:vertices_force"));
+
+    // The GPU has no implicit solver yet: a usage error that says so.
+    let out = origami()
+        .args(["fold", "--method", "implicit", "--solver", "gpu"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("CPU only"));
+}

@@ -299,6 +299,8 @@ pub struct ImplicitSolver {
     report: ImplicitReport,
     /// The Hessian in use now (never `Auto`).
     mode: HessianMode,
+    /// The iteration count when the current solve began (the budget is per solve).
+    solve_start: u64,
 }
 
 /// What one increment's Newton iterations did.
@@ -332,6 +334,7 @@ impl ImplicitSolver {
             system,
             iterations: 0,
             report: ImplicitReport::default(),
+            solve_start: 0,
             mode: match options.hessian {
                 HessianMode::Auto => HessianMode::GaussNewton,
                 m => m,
@@ -627,7 +630,8 @@ impl ImplicitSolver {
                     iterations: it,
                 };
             }
-            if it >= max || self.iterations >= self.options.max_iterations as u64 {
+            if it >= max || self.iterations - self.solve_start >= self.options.max_iterations as u64
+            {
                 return Newton {
                     converged: false,
                     iterations: it,
@@ -773,6 +777,7 @@ impl ImplicitSolver {
     /// From the current equilibrium to the parameters' fold percent, then through the loads.
     pub fn solve(&mut self) -> Result<&ImplicitReport, SolverError> {
         let start_iterations = self.iterations;
+        self.solve_start = self.iterations;
         self.report = ImplicitReport::default();
         let goal = self.params.fold_percent as f64;
         let mut step = self.options.first_increment.max(1e-3);
@@ -812,7 +817,9 @@ impl ImplicitSolver {
                 (self.x, self.theta) = saved;
                 self.set_targets(self.at_percent);
                 step *= 0.5;
-                if step < 1e-3 || self.iterations >= self.options.max_iterations as u64 {
+                if step < 1e-3
+                    || self.iterations - self.solve_start >= self.options.max_iterations as u64
+                {
                     reached = false;
                     self.report.warnings.push(format!(
                         "the implicit solver did not reach {goal} %: it stopped at {:.3} % with a relative residual of {:.2e} after {} Newton iterations (raise --max-iterations, or fold in smaller steps with the explicit method)",
@@ -936,7 +943,9 @@ impl ImplicitSolver {
             } else {
                 (self.x, self.theta) = saved;
                 dl *= 0.5;
-                if dl < 1e-6 || self.iterations >= self.options.max_iterations as u64 {
+                if dl < 1e-6
+                    || self.iterations - self.solve_start >= self.options.max_iterations as u64
+                {
                     self.report.warnings.push(format!(
                         "the loads could not be carried beyond a load factor of {:.4} (relative residual {:.2e}): the pattern may be a mechanism under them",
                         self.at_load, self.report.residual
@@ -1060,6 +1069,7 @@ impl Solver for ImplicitSolver {
     /// (the whole target at once, no continuation: for a window that solves a little each
     /// frame); `max_speed` in the probe is 0 once converged.
     fn advance(&mut self, n: u64) -> Result<Probe, SolverError> {
+        self.solve_start = self.iterations;
         let goal = self.params.fold_percent as f64;
         self.set_targets(goal);
         let lambda = if self.loads.any() { self.at_load } else { 0.0 };
@@ -1159,8 +1169,11 @@ impl Solver for ImplicitSolver {
     /// iterations; `crit`'s step budget caps them, its time budget is not used.
     fn until_converged(&mut self, crit: &Convergence) -> Result<ConvergenceReport, SolverError> {
         let cap = crit.max_steps.min(u32::MAX as u64) as u32;
-        self.options.max_iterations = self.options.max_iterations.min(cap.max(1));
-        let r = self.solve()?.clone();
+        let own = self.options.max_iterations;
+        self.options.max_iterations = own.min(cap.max(1));
+        let r = self.solve().cloned();
+        self.options.max_iterations = own;
+        let r = r?;
         Ok(ConvergenceReport {
             steps: r.iterations,
             converged: r.converged,

@@ -17,6 +17,8 @@ pub struct Controls {
     pub show_edges: [bool; 4],
     pub open_path: String,
     pub status: String,
+    /// Fold with the implicit solver (Newton on the energy, CPU) instead of the dynamics.
+    pub implicit: bool,
 }
 
 impl Controls {
@@ -31,6 +33,7 @@ impl Controls {
             show_edges: [true, true, false, true],
             open_path: String::new(),
             status: String::new(),
+            implicit: false,
         }
     }
 }
@@ -63,6 +66,14 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
                 actions.push(Action::Step);
             }
             if ui.button("Reset").clicked() {
+                actions.push(Action::Reset);
+            }
+        });
+        ui.horizontal(|ui| {
+            let before = c.implicit;
+            ui.radio_value(&mut c.implicit, false, "explicit");
+            ui.radio_value(&mut c.implicit, true, "implicit (Newton)");
+            if c.implicit != before {
                 actions.push(Action::Reset);
             }
         });

@@ -147,6 +147,7 @@ impl Gfx {
             },
             loaded,
             params,
+            false,
         )?;
         let mut camera = Camera::for_view(render::View::Iso, &model.positions);
         camera.fit(&model.positions, config.width as f32 / config.height as f32);
@@ -194,7 +195,7 @@ impl Gfx {
             renderer: &self.renderer,
             camera_buf: &self.camera_buf,
         };
-        Model3d::new(&core, l, self.controls.params)
+        Model3d::new(&core, l, self.controls.params, self.controls.implicit)
     }
 
     pub fn open(&mut self, path: PathBuf) {
@@ -234,12 +235,37 @@ impl Gfx {
     }
 
     fn step(&mut self, n: u64) {
+        if self.controls.implicit {
+            return self.newton_within_budget();
+        }
         if let Err(e) = self.model.backend.solver_mut().step(n) {
             self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
             self.controls.playing = false;
             return;
         }
         self.stats.steps_since += n;
+    }
+
+    /// The implicit method's frame: Newton iterations one at a time until the equilibrium is
+    /// reached or 12 ms have passed, so sliders and dragging stay interactive at any
+    /// stiffness.
+    fn newton_within_budget(&mut self) {
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < std::time::Duration::from_millis(12) {
+            match self.model.backend.solver_mut().advance(1) {
+                Ok(p) => {
+                    self.stats.steps_since += 1;
+                    if p.max_speed == 0.0 {
+                        break;
+                    }
+                }
+                Err(e) => {
+                    self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
+                    self.controls.playing = false;
+                    break;
+                }
+            }
+        }
     }
 
     /// Brings the CPU-side copy of the positions (picking, CPU drawing, strain) up to date.

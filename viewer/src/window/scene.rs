@@ -31,17 +31,33 @@ pub(super) fn edge_kind(a: fold_io::Assignment) -> usize {
 }
 
 impl Model3d {
-    pub fn new(g: &GfxCore, loaded: Loaded, params: Params) -> Result<Model3d, AppError> {
+    pub fn new(
+        g: &GfxCore,
+        loaded: Loaded,
+        params: Params,
+        implicit: bool,
+    ) -> Result<Model3d, AppError> {
         let model = loaded.model()?;
-        let (backend, note) = Backend::on_device(
-            g.solver,
-            g.device,
-            g.queue,
-            g.info,
-            model,
-            params,
-            &loaded.name,
-        )?;
+        let (backend, note) = if implicit {
+            // Newton on the CPU; the window solves a little each frame.
+            let loads = bar_hinge::Loads::of_mesh(&loaded.mesh, &model);
+            let err = |e| crate::app::solver_error(&loaded.name, e);
+            let s = bar_hinge::ImplicitSolver::new(model, params, Default::default())
+                .map_err(err)?
+                .with_loads(loads)
+                .map_err(err)?;
+            (Backend::Implicit(Box::new(s)), None)
+        } else {
+            Backend::on_device(
+                g.solver,
+                g.device,
+                g.queue,
+                g.info,
+                model,
+                params,
+                &loaded.name,
+            )?
+        };
         if let Some(note) = note {
             eprintln!("origami: {note}");
         }
