@@ -110,3 +110,25 @@ fn at_the_defaults_the_implicit_equilibrium_is_the_explicit_one() {
         compare(rel, &mesh, 50.0);
     }
 }
+
+#[test]
+fn conjugate_gradients_give_the_direct_solver_s_equilibrium() {
+    let m = miura(6, 6, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
+    let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let p = Params::DEFAULT;
+    let mut direct = ImplicitSolver::new(model.clone(), p, ImplicitOptions::DEFAULT).unwrap();
+    let rd = direct.solve().unwrap().clone();
+    let o = ImplicitOptions::DEFAULT.with_linear(bar_hinge::LinearSolver::CG);
+    let mut cg = ImplicitSolver::new(model, p, o).unwrap();
+    let rc = cg.solve().unwrap().clone();
+    assert!(rd.converged && rc.converged, "{rd:?} {rc:?}");
+    assert!(rc.linear_iterations > 0 && rd.linear_iterations == 0);
+    // Both stop at a relative residual of 1e-8: their states agree far inside 1e-6.
+    let d = max_distance_aligned(direct.positions(), cg.positions());
+    assert!(d < 1e-6, "direct and CG differ by {d:e}");
+    eprintln!(
+        "miura 6×6: direct {} Newton iterations, CG {} Newton and {} CG iterations, {d:.1e} apart",
+        rd.iterations, rc.iterations, rc.linear_iterations
+    );
+}

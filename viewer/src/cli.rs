@@ -131,6 +131,10 @@ pub struct FoldArgs {
     /// over N increments (default 1).
     #[arg(long)]
     pub load_steps: Option<u32>,
+    /// Implicit: the linear solver of each Newton step: direct (sparse Cholesky) or cg
+    /// (block-Jacobi preconditioned conjugate gradients).
+    #[arg(long, value_enum, default_value_t = Linear::Direct)]
+    pub linear: Linear,
     /// Implicit: write the load–displacement curve, one JSON object per load increment.
     #[arg(long, value_name = "FILE.jsonl")]
     pub curve: Option<PathBuf>,
@@ -172,6 +176,15 @@ impl FoldArgs {
             },
         })
     }
+}
+
+/// The implicit method's linear solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Linear {
+    /// Sparse Cholesky, its symbolic analysis once per model.
+    Direct,
+    /// Preconditioned conjugate gradients to a relative residual of 1e-10.
+    Cg,
 }
 
 /// How a render looks.
@@ -475,6 +488,9 @@ fn implicit_run(
     }
     if let Some(n) = args.load_steps {
         o = o.with_load_steps(n);
+    }
+    if args.linear == Linear::Cg {
+        o = o.with_linear(bar_hinge::LinearSolver::CG);
     }
     if let Some(h) = args.time_step {
         if !(h.is_finite() && h > 0.0) {

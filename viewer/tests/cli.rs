@@ -642,6 +642,17 @@ fn implicit_method_folds_and_writes_a_load_curve() {
     assert!(v["residual"].as_f64().unwrap() < 1e-6);
     assert!(v["fold_angle_rms_error_deg"].as_f64().unwrap() < 0.05);
     assert!(v["increments"].as_u64().unwrap() >= 1);
+    assert_eq!(
+        v["linear_iterations"], 0,
+        "direct solves take no linear iterations"
+    );
+    let out = origami()
+        .args(["fold", "--method", "implicit", "--linear", "cg", "--json"])
+        .output()
+        .unwrap();
+    let c = json_of(&out.stdout);
+    assert_eq!(c["converged"], true);
+    assert!(c["linear_iterations"].as_u64().unwrap() > 0);
 
     // A cantilever with a tip force, ramped over 3 steps: one curve line per step, the load
     // factor rising to 1, the reaction balancing the load.

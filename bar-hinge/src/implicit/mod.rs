@@ -98,6 +98,32 @@ pub struct ImplicitOptions {
     /// How face and crease Hessians are made positive semidefinite. Default
     /// [`HessianMode::Auto`].
     pub hessian: HessianMode,
+    /// How each Newton step's linear system is solved. Default [`LinearSolver::Direct`].
+    pub linear: LinearSolver,
+}
+
+/// The linear solver of each Newton step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LinearSolver {
+    /// Sparse Cholesky (faer), the symbolic analysis once per model: exact to rounding.
+    Direct,
+    /// Preconditioned conjugate gradients (3×3 block-Jacobi) on the assembled matrix, from
+    /// zero, to a relative residual of `tolerance` or `max_iterations` iterations.
+    Cg {
+        /// Relative residual ‖b − A x‖ / ‖b‖ at which it stops. 1e-10 in
+        /// [`LinearSolver::CG`].
+        tolerance: f64,
+        /// Iteration cap. 10,000 in [`LinearSolver::CG`].
+        max_iterations: u64,
+    },
+}
+
+impl LinearSolver {
+    /// Conjugate gradients with the default tolerance (1e-10) and cap (10,000).
+    pub const CG: LinearSolver = LinearSolver::Cg {
+        tolerance: 1e-10,
+        max_iterations: 10_000,
+    };
 }
 
 /// How the face and crease Hessians are made positive semidefinite (bars are always the
@@ -134,6 +160,7 @@ impl ImplicitOptions {
         time_step: None,
         load_steps: 1,
         hessian: HessianMode::Auto,
+        linear: LinearSolver::Direct,
     };
 
     /// Sets [`Self::max_iterations`].
@@ -151,6 +178,12 @@ impl ImplicitOptions {
     /// Sets [`Self::hessian`].
     pub fn with_hessian(mut self, mode: HessianMode) -> Self {
         self.hessian = mode;
+        self
+    }
+
+    /// Sets [`Self::linear`].
+    pub fn with_linear(mut self, linear: LinearSolver) -> Self {
+        self.linear = linear;
         self
     }
 
@@ -692,6 +725,22 @@ impl ImplicitSolver {
         let mean = diag.iter().map(|v| v.abs()).sum::<f64>() / diag.len().max(1) as f64;
         let mut mu = self.options.regularization * mean.max(1e-12);
         let rhs = d.clone();
+        if let LinearSolver::Cg {
+            tolerance,
+            max_iterations,
+        } = self.options.linear
+        {
+            let r = self.system.solve_cg(d, mu, tolerance, max_iterations);
+            self.report.linear_iterations += r.iterations;
+            self.report.regularization = mu;
+            if !r.converged && !self.report.warnings.iter().any(|w| w.contains("conjugate")) {
+                self.report.warnings.push(format!(
+                    "conjugate gradients stopped at a relative residual of {:.2e} after {} iterations (raise its iteration cap, or use the direct solver)",
+                    r.relative_residual, r.iterations
+                ));
+            }
+            return d.iter().all(|v| v.is_finite());
+        }
         for _ in 0..6 {
             self.system.add_diagonal(mu);
             *d = rhs.clone();

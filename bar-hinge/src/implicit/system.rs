@@ -210,3 +210,194 @@ impl System {
         self.solve_factored(b)
     }
 }
+
+/// What a conjugate-gradient solve did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CgReport {
+    /// Iterations taken.
+    pub iterations: u64,
+    /// ‖b − A x‖ / ‖b‖ at the end.
+    pub relative_residual: f64,
+    /// Whether it reached the tolerance.
+    pub converged: bool,
+}
+
+impl System {
+    /// The 3×3 diagonal block of each free node (row-major), inverted, for a block-Jacobi
+    /// preconditioner; `mu` is added to the diagonal first. `None` where a block is singular.
+    fn block_jacobi(&self, mu: f64) -> Vec<Option<[f64; 9]>> {
+        let blocks = self.n / 3;
+        let mut b = vec![[0.0; 9]; blocks];
+        for col in 0..self.n {
+            let (node, ca) = (col / 3, col % 3);
+            for k in self.col_ptr[col]..self.col_ptr[col + 1] {
+                let r = self.row_idx[k];
+                if r / 3 != node {
+                    break;
+                }
+                let ra = r % 3;
+                b[node][ra * 3 + ca] = self.values[k];
+                b[node][ca * 3 + ra] = self.values[k];
+            }
+        }
+        b.into_iter()
+            .map(|mut m| {
+                for i in 0..3 {
+                    m[i * 4] += mu;
+                }
+                invert3(&m)
+            })
+            .collect()
+    }
+
+    /// Solves `(A + mu I) x = b` (b overwritten by x) by conjugate gradients with a 3×3
+    /// block-Jacobi preconditioner, from x = 0, to `‖r‖ ≤ tolerance ‖b‖` or `max` iterations.
+    pub fn solve_cg(&self, b: &mut [f64], mu: f64, tolerance: f64, max: u64) -> CgReport {
+        let n = self.n;
+        let pre = self.block_jacobi(mu);
+        let apply_pre = |r: &[f64], z: &mut [f64]| {
+            for (node, m) in pre.iter().enumerate() {
+                let s = &r[3 * node..3 * node + 3];
+                match m {
+                    Some(m) => {
+                        for i in 0..3 {
+                            z[3 * node + i] =
+                                m[i * 3] * s[0] + m[i * 3 + 1] * s[1] + m[i * 3 + 2] * s[2];
+                        }
+                    }
+                    None => z[3 * node..3 * node + 3].copy_from_slice(s),
+                }
+            }
+        };
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let bnorm = dot(b, b).sqrt();
+        let mut x = vec![0.0; n];
+        if bnorm == 0.0 {
+            b.copy_from_slice(&x);
+            return CgReport {
+                iterations: 0,
+                relative_residual: 0.0,
+                converged: true,
+            };
+        }
+        let mut r = b.to_vec();
+        let mut z = vec![0.0; n];
+        apply_pre(&r, &mut z);
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        let mut ap = vec![0.0; n];
+        let mut it = 0;
+        let mut rel = 1.0;
+        while it < max {
+            self.multiply(&p, &mut ap);
+            for i in 0..n {
+                ap[i] += mu * p[i];
+            }
+            let pap = dot(&p, &ap);
+            if pap <= 0.0 || !pap.is_finite() {
+                break;
+            }
+            let alpha = rz / pap;
+            for i in 0..n {
+                x[i] += alpha * p[i];
+                r[i] -= alpha * ap[i];
+            }
+            it += 1;
+            rel = dot(&r, &r).sqrt() / bnorm;
+            if rel <= tolerance {
+                break;
+            }
+            apply_pre(&r, &mut z);
+            let rz_new = dot(&r, &z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for i in 0..n {
+                p[i] = z[i] + beta * p[i];
+            }
+        }
+        b.copy_from_slice(&x);
+        CgReport {
+            iterations: it,
+            relative_residual: rel,
+            converged: rel <= tolerance,
+        }
+    }
+}
+
+/// The inverse of a symmetric 3×3 matrix (row-major), or `None` when it is singular.
+fn invert3(m: &[f64; 9]) -> Option<[f64; 9]> {
+    let c = [
+        m[4] * m[8] - m[5] * m[7],
+        m[2] * m[7] - m[1] * m[8],
+        m[1] * m[5] - m[2] * m[4],
+        m[5] * m[6] - m[3] * m[8],
+        m[0] * m[8] - m[2] * m[6],
+        m[2] * m[3] - m[0] * m[5],
+        m[3] * m[7] - m[4] * m[6],
+        m[1] * m[6] - m[0] * m[7],
+        m[0] * m[4] - m[1] * m[3],
+    ];
+    let det = m[0] * c[0] + m[1] * c[3] + m[2] * c[6];
+    let scale = m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    if det.abs() <= 1e-300 || det.abs() <= 1e-14 * scale * scale * scale {
+        return None;
+    }
+    Some(c.map(|x| x / det))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of "elements" (node triples) with random positive semidefinite blocks, the
+    /// first node fixed.
+    fn random_system(nodes: usize, seed: u64) -> System {
+        let mut rng = crate::test_rng::Rng(seed);
+        let elements: Vec<[u32; 3]> = (0..nodes as u32 - 2).map(|i| [i, i + 1, i + 2]).collect();
+        let mut fixed = vec![false; nodes];
+        fixed[0] = true;
+        let mut s = System::new(nodes, &fixed, elements.iter().map(|e| &e[..]));
+        for e in &elements {
+            // B Bᵀ with B 9×4: positive semidefinite of rank 4.
+            let b: Vec<f64> = (0..36).map(|_| rng.unit() - 0.5).collect();
+            let mut h = vec![0.0; 81];
+            for i in 0..9 {
+                for j in 0..9 {
+                    h[i * 9 + j] = (0..4).map(|k| b[i * 4 + k] * b[j * 4 + k]).sum();
+                }
+            }
+            s.add_element(e, &h);
+        }
+        s
+    }
+
+    #[test]
+    fn assembly_multiplication_and_both_solvers_agree() {
+        let mut s = random_system(40, 7);
+        let mut rng = crate::test_rng::Rng(11);
+        let x: Vec<f64> = (0..s.n).map(|_| rng.unit() - 0.5).collect();
+        let mu = 1e-3;
+        // b = (A + μ I) x, then both solvers must give x back.
+        let mut b = vec![0.0; s.n];
+        s.multiply(&x, &mut b);
+        for i in 0..s.n {
+            b[i] += mu * x[i];
+        }
+        let mut direct = b.clone();
+        s.add_diagonal(mu);
+        s.solve(&mut direct).unwrap();
+        s.add_diagonal(-mu);
+        let mut cg = b.clone();
+        let r = s.solve_cg(&mut cg, mu, 1e-12, 10_000);
+        assert!(r.converged, "{r:?}");
+        let err = |y: &[f64]| {
+            let num: f64 = y.iter().zip(&x).map(|(a, b)| (a - b).powi(2)).sum();
+            let den: f64 = x.iter().map(|a| a * a).sum();
+            (num / den).sqrt()
+        };
+        // The condition number here is about 1e4: a residual of 1e-12 bounds the error by
+        // about 1e-8; the direct solve is exact to rounding.
+        assert!(err(&direct) < 1e-9, "direct {}", err(&direct));
+        assert!(err(&cg) < 1e-7, "cg {}", err(&cg));
+    }
+}
