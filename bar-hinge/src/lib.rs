@@ -58,13 +58,19 @@
 //! of steps or seconds, see [`convergence`]). What a state measures (global error, RMS
 //! fold-angle error, kinetic energy, strain) is in [`metrics`], the same for every solver.
 //!
+//! ## The implicit solver
+//!
+//! [`ImplicitSolver`] ([`implicit`]) finds the equilibrium of the same model by Newton's method
+//! on its total energy, in `f64`: for stiff and rigid sheets, where the explicit Δt shrinks
+//! with √EA. It implements [`Solver`] too (its `until_converged` is the whole solve).
+//!
 //! ## Files
 //!
 //! One concept each: `model` ([`Model`]), `params` ([`Params`] and their ranges),
 //! `coefficients`, `state`, `error`, `divergence`, `probe`, `solver` (the interface),
 //! [`convergence`], [`metrics`], [`reference`] (the scalar per-element functions), [`math`],
 //! [`lanes`], [`order`], `plan` (the step's layout), `parallel` (shared views and the barrier),
-//! `step` (the passes), `kernels`, `cpu` ([`CpuSolver`]).
+//! `step` (the passes), `kernels`, `cpu` ([`CpuSolver`]), [`implicit`] (its own manual).
 //!
 //! ## Example
 //!

@@ -6,7 +6,9 @@
 //! `cargo run -p bench --bin report` turns the results into BENCHMARKS.md.
 
 use bar_hinge::Solver;
-use bar_hinge::{Convergence, CpuSolver, Model, ModelOptions, Params};
+use bar_hinge::{
+    Convergence, CpuSolver, ImplicitOptions, ImplicitSolver, Model, ModelOptions, Params,
+};
 use bench::patterns::{miura, miura_with_nodes, shuffle, waterbomb};
 use crease_mesh::{build_mesh, MeshOptions};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -247,6 +249,125 @@ fn converge(c: &mut Criterion) {
     g.finish();
 }
 
+/// The implicit solver (issue #14's targets): the stiff 10×10 Miura-ori from flat to 100 %
+/// against 20,000 explicit steps of the same mesh; the time to equilibrium at the defaults,
+/// implicit against explicit, per pattern; and the time of one Newton iteration (assembly,
+/// factorisation or CG, line search) against the node count, direct and CG.
+fn implicit(c: &mut Criterion) {
+    let m = miura(10, 10, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
+    let model = model_of(&m.pattern);
+    let stiff = Params::DEFAULT
+        .with_axial_stiffness(1e5)
+        .with_facet_stiffness(1e4)
+        .with_fold_stiffness(0.1);
+    let mut g = c.benchmark_group("implicit/stiff_miura10x10");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(3));
+    g.bench_function("implicit_solve", |b| {
+        b.iter(|| {
+            let mut s =
+                ImplicitSolver::new(model.clone(), stiff, ImplicitOptions::DEFAULT).unwrap();
+            s.solve().unwrap().iterations
+        })
+    });
+    g.bench_function("explicit_20000_steps", |b| {
+        b.iter(|| {
+            let mut s = CpuSolver::new(model.clone(), stiff).unwrap();
+            s.step(20_000).unwrap();
+        })
+    });
+    g.finish();
+
+    // Time to equilibrium at the defaults: the explicit solver until converged (the CLI's
+    // criterion), the implicit solver's whole solve.
+    let shared = |rel: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../shared/patterns/origami-simulator")
+            .join(rel);
+        let cp = fold_io::read_file(&path, &Default::default()).unwrap();
+        let mesh = crease_mesh::build_mesh(&cp, &crease_mesh::MeshOptions::for_svg(), rel).unwrap();
+        Model::new(&mesh, &ModelOptions::default()).unwrap()
+    };
+    let cases: Vec<(String, Model, f32)> = vec![
+        (
+            "miura6x6".into(),
+            model_of(&miura(6, 6, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians()).pattern),
+            100.0,
+        ),
+        ("miura10x10".into(), model.clone(), 100.0),
+        (
+            "simpleVertex".into(),
+            shared("SimpleFolds/simpleVertex.svg"),
+            50.0,
+        ),
+        ("birdBase".into(), shared("Bases/birdBase.svg"), 50.0),
+        ("squareBase".into(), shared("Bases/squareBase.svg"), 50.0),
+        (
+            "huffmanWaterbomb".into(),
+            shared("Tessellations/huffmanWaterbomb.svg"),
+            50.0,
+        ),
+    ];
+    let mut g = c.benchmark_group("implicit/to_equilibrium");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(2));
+    for (name, model, percent) in &cases {
+        let p = Params::DEFAULT.with_fold_percent(*percent);
+        g.bench_function(BenchmarkId::new("explicit", name), |b| {
+            b.iter(|| {
+                let mut s = CpuSolver::new(model.clone(), p).unwrap();
+                s.until_converged(&Convergence::DEFAULT).unwrap().steps
+            })
+        });
+        g.bench_function(BenchmarkId::new("implicit", name), |b| {
+            b.iter(|| {
+                let mut s =
+                    ImplicitSolver::new(model.clone(), p, ImplicitOptions::DEFAULT).unwrap();
+                s.solve().unwrap().iterations
+            })
+        });
+    }
+    g.finish();
+
+    // One Newton iteration near equilibrium (at 100 %, from the converged state, the target
+    // nudged by 1 %), per node count.
+    let mut g = c.benchmark_group("implicit/newton_iteration");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(2));
+    let max: usize = std::env::var("IMPLICIT_MAX_NODES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(70_000);
+    for nodes in [1_000usize, 4_000, 16_000, 66_000, 263_000, 1_000_000] {
+        if nodes > max {
+            continue;
+        }
+        let model = model_of(&bench::patterns::miura_with_nodes(nodes).pattern);
+        g.throughput(Throughput::Elements(model.nodes() as u64));
+        for (name, linear) in [
+            ("direct", bar_hinge::LinearSolver::Direct),
+            ("cg", bar_hinge::LinearSolver::CG),
+        ] {
+            let o = ImplicitOptions::DEFAULT.with_linear(linear);
+            let mut s = ImplicitSolver::new(model.clone(), Params::DEFAULT, o).unwrap();
+            s.solve().unwrap();
+            let mut pct = 100.0f32;
+            g.bench_function(BenchmarkId::new(name, model.nodes()), |b| {
+                b.iter(|| {
+                    pct = if pct == 100.0 { 99.0 } else { 100.0 };
+                    s.set_params(Params::DEFAULT.with_fold_percent(pct))
+                        .unwrap();
+                    s.advance(1).unwrap()
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
 /// A 5,000-line SVG: a 50×50 grid of squares with both diagonals (crossings everywhere).
 fn grid_svg(n: usize) -> String {
     let mut s = String::from("<svg xmlns=\"http://www.w3.org/2000/svg\">\n");
@@ -322,6 +443,6 @@ criterion_group! {
     name = benches;
     // No plots: BENCHMARKS.md's report draws its own (and criterion's need system fonts).
     config = Criterion::default().without_plots();
-    targets = vs_origami_simulator, input_order, cpu_steps, gpu_steps, converge, import_and_mesh
+    targets = vs_origami_simulator, input_order, cpu_steps, gpu_steps, converge, implicit, import_and_mesh
 }
 criterion_main!(benches);
