@@ -29,6 +29,7 @@ fn main() {
     }
     if let Some(f) = std::env::var("FIRST").ok().and_then(|s| s.parse().ok()) {
         o.first_increment = f;
+        o.max_increment = f.max(o.max_increment);
     }
     let mut s = ImplicitSolver::new(model, p, o).unwrap();
     let r = s.solve().unwrap().clone();
@@ -56,6 +57,9 @@ fn main() {
         s.fold_angle_rms_error_deg().unwrap(),
         r.projected_elements,
     );
+    if std::env::var_os("SKIP_EXPLICIT").is_some() {
+        return;
+    }
     // The explicit solver's 20,000 steps on the same mesh and parameters, for comparison.
     let mut e = bar_hinge::CpuSolver::new(s.model().clone(), p).unwrap();
     let t0 = std::time::Instant::now();

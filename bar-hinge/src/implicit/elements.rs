@@ -111,6 +111,39 @@ pub fn crease_theta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<T> {
     Some(raw + T::of(unwrapped - raw.value()))
 }
 
+/// ∂θ/∂(p1, p2, p3, p4) (the paper's equations 3–6) and θ of a crease, unwrapped against
+/// `reference`; `None` under the guards.
+pub fn crease_dtheta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<([V3<T>; 4], T)> {
+    let [p1, p2, p3, p4] = p;
+    let e = p4 - p3;
+    let len = e.length();
+    if len.value() < CREASE_GUARD {
+        return None;
+    }
+    let eh = e.scale(T::of(1.0) / len);
+    let (n1, n2) = (normal(p3, p4, p1), normal(p4, p3, p2));
+    let raw = n1.cross(eh).dot(n2).atan2(n1.dot(n2));
+    let theta = raw + T::of(crate::math::f64x::unwrap(raw.value(), reference) - raw.value());
+    let (v1, v2) = (p1 - p3, p2 - p3);
+    let (h1, h2) = (eh.cross(v1).length(), eh.cross(v2).length());
+    if h1.value() < CREASE_GUARD || h2.value() < CREASE_GUARD {
+        return None;
+    }
+    let (t1, t2) = (eh.dot(v1) / len, eh.dot(v2) / len);
+    let g1 = n1.scale(T::of(1.0) / h1);
+    let g2 = n2.scale(T::of(1.0) / h2);
+    let one = T::of(1.0);
+    Some((
+        [
+            g1,
+            g2,
+            -(g1.scale(one - t1) + g2.scale(one - t2)),
+            -(g1.scale(t1) + g2.scale(t2)),
+        ],
+        theta,
+    ))
+}
+
 /// ∂E/∂(p1, p2, p3, p4) of a crease spring of stiffness `k` and target `target`, and its θ;
 /// `None` under the guards.
 pub fn crease_gradient<T: Real>(
@@ -119,27 +152,7 @@ pub fn crease_gradient<T: Real>(
     target: f64,
     reference: f64,
 ) -> Option<([V3<T>; 4], T)> {
-    let [p1, p2, p3, p4] = p;
-    let theta = crease_theta(p, reference)?;
-    let e = p4 - p3;
-    let len = e.length();
-    let eh = e.scale(T::of(1.0) / len);
-    let (v1, v2) = (p1 - p3, p2 - p3);
-    let (h1, h2) = (eh.cross(v1).length(), eh.cross(v2).length());
-    if h1.value() < CREASE_GUARD || h2.value() < CREASE_GUARD {
-        return None;
-    }
-    let (t1, t2) = (eh.dot(v1) / len, eh.dot(v2) / len);
-    let (n1, n2) = (normal(p3, p4, p1), normal(p4, p3, p2));
-    let g1 = n1.scale(T::of(1.0) / h1);
-    let g2 = n2.scale(T::of(1.0) / h2);
-    let one = T::of(1.0);
-    let dtheta = [
-        g1,
-        g2,
-        -(g1.scale(one - t1) + g2.scale(one - t2)),
-        -(g1.scale(t1) + g2.scale(t2)),
-    ];
+    let (dtheta, theta) = crease_dtheta(p, reference)?;
     let s = T::of(k) * (theta - T::of(target));
     Some((dtheta.map(|d| d.scale(s)), theta))
 }
@@ -324,19 +337,13 @@ pub fn face_gauss_newton(a: [f64; 3], b: [f64; 3], c: [f64; 3], k: f64) -> [f64;
     h
 }
 
-/// The Gauss–Newton part of a crease's Hessian, `k ∇θ ∇θᵀ` (12×12, row-major): positive
-/// semidefinite; the dropped part, `k (θ − θ*) ∇²θ`, vanishes at the target. `None` under
-/// the guards.
-pub fn crease_gauss_newton(p: [[f64; 3]; 4], k: f64, reference: f64) -> Option<[f64; 144]> {
-    // ∇θ is the gradient of ½ (θ − θ* )² / k at unit stiffness, scaled: take it with target
-    // θ − 1, where the spring's gradient is exactly ∇θ.
-    let theta = crease_theta(p.map(V3::<f64>::of), reference)?;
-    let (g, _) = crease_gradient(p.map(V3::<f64>::of), 1.0, theta - 1.0, reference)?;
+/// The Gauss–Newton part of a crease's Hessian, `k ∇θ ∇θᵀ` (12×12, row-major), from ∇θ
+/// ([`crease_dtheta`]): positive semidefinite; the dropped part, `k (θ − θ*) ∇²θ`, vanishes
+/// at the target.
+pub fn crease_gauss_newton_of(dtheta: &[[f64; 3]; 4], k: f64) -> [f64; 144] {
     let mut flat = [0.0; 12];
     for a in 0..4 {
-        for c in 0..3 {
-            flat[3 * a + c] = g[a].0[c];
-        }
+        flat[3 * a..3 * a + 3].copy_from_slice(&dtheta[a]);
     }
     let mut h = [0.0; 144];
     for r in 0..12 {
@@ -344,5 +351,11 @@ pub fn crease_gauss_newton(p: [[f64; 3]; 4], k: f64, reference: f64) -> Option<[
             h[r * 12 + s] = k * flat[r] * flat[s];
         }
     }
-    Some(h)
+    h
+}
+
+/// [`crease_gauss_newton_of`] at positions `p`; `None` under the guards.
+pub fn crease_gauss_newton(p: [[f64; 3]; 4], k: f64, reference: f64) -> Option<[f64; 144]> {
+    let (d, _) = crease_dtheta(p.map(V3::<f64>::of), reference)?;
+    Some(crease_gauss_newton_of(&d.map(|v| v.value()), k))
 }

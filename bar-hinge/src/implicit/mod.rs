@@ -27,7 +27,8 @@
 //!
 //! From the state's own fold percent the target is reached in increments chosen adaptively
 //! (the first [`ImplicitOptions::first_increment`] percentage points; doubled after an
-//! increment converging in at most 6 iterations, halved and retried after one that fails),
+//! increment converging in at most 6 iterations, up to [`ImplicitOptions::max_increment`];
+//! halved and retried after one that fails),
 //! so that the path stays on the branch the explicit dynamics follow. Then the loads, if
 //! any, are ramped over [`ImplicitOptions::load_steps`] increments, and each increment's
 //! load factor, energy, largest loaded displacement and support reaction are recorded
@@ -84,8 +85,18 @@ pub struct ImplicitOptions {
     pub tolerance: f64,
     /// …or when a full step moves no node farther than this (model radii). Default 1e-11.
     pub step_tolerance: f64,
-    /// The size of the first fold-percent increment, percentage points. Default 25.
+    /// The size of the first fold-percent increment, percentage points. Default 10.
     pub first_increment: f64,
+    /// The largest fold-percent increment, percentage points: increments double after easy
+    /// ones up to this. Default 10: with 25, `huffmanWaterbomb.svg` at 50 % reached another
+    /// equilibrium than the explicit dynamics (0.8 model radii away) in two increments; with
+    /// 10 it follows their branch.
+    pub max_increment: f64,
+    /// An increment is refused (and retried at half the size) when a driven crease's θ moves
+    /// by more than this (radians) beyond twice the largest change of any target: a jump to
+    /// another branch (layers popping through), which the explicit dynamics, moving
+    /// continuously, would not take. Default 0.35 (20°).
+    pub max_theta_jump: f64,
     /// `μ` relative to the mean diagonal of the stiffness matrix. Default 1e-12: small
     /// enough that nearly-free modes still converge in a few iterations, large enough that
     /// the rigid-body modes keep the factorisation positive definite in `f64`.
@@ -138,13 +149,13 @@ pub enum HessianMode {
     /// with its negative eigenvalues clamped: several times the cost per iteration.
     Projected,
     /// The exact Hessian, unprojected: quadratic convergence at any strict minimum, where
-    /// the assembled matrix is positive definite; where it is not (far from one), the step
-    /// falls back to [`HessianMode::Projected`].
+    /// the assembled matrix is positive definite; where it is not (far from one), that
+    /// iteration falls back to [`HessianMode::GaussNewton`].
     Exact,
     /// Gauss–Newton while it converges fast; within an increment, the exact Hessian
-    /// ([`HessianMode::Exact`]) once steps are full and the residual, under 1e-4, falls by
-    /// less than half an iteration (Gauss–Newton, and projection, converge only linearly where
-    /// creases stay frustrated, as on non-rigid-foldable patterns).
+    /// ([`HessianMode::Exact`]) once a full step cuts a residual under 1e-3 by less than a
+    /// factor 0.3 (Gauss–Newton, and projection, converge only linearly where creases stay
+    /// frustrated, as on non-rigid-foldable patterns).
     Auto,
 }
 
@@ -155,7 +166,9 @@ impl ImplicitOptions {
         max_increment_iterations: 40,
         tolerance: 1e-8,
         step_tolerance: 1e-11,
-        first_increment: 25.0,
+        first_increment: 10.0,
+        max_increment: 10.0,
+        max_theta_jump: 0.35,
         regularization: 1e-12,
         time_step: None,
         load_steps: 1,
@@ -336,6 +349,11 @@ pub struct ImplicitSolver {
     solve_start: u64,
 }
 
+/// [`HessianMode::Auto`] switches to the exact Hessian only under this relative residual:
+/// above it, on stiff sheets, slow progress is the nonlinearity of rotations followed along
+/// straight steps, which the exact Hessian does not speed up but makes dearer.
+const SWITCH_BELOW: f64 = 1e-3;
+
 /// What one increment's Newton iterations did.
 struct Newton {
     converged: bool,
@@ -513,6 +531,7 @@ impl ImplicitSolver {
         let m = &self.model;
         let coef = &self.coef;
         let mode = self.mode;
+        let (nb, nf) = (m.bars.len(), m.faces.len());
         for (b, nodes) in m.bars.iter().enumerate() {
             let (rest, k) = (m.bar_rest[b] as f64, coef.bar_k[b]);
             let x = nodes.map(|i| self.node(i));
@@ -520,7 +539,7 @@ impl ImplicitSolver {
             add(&mut g, &mut scale, nodes, &ge.map(|v| v.value()));
             if hessian {
                 let h = bar_hessian(x[0], x[1], rest, k, mode != HessianMode::Exact);
-                self.system.add_element(nodes, &h);
+                self.system.add_element(b, nodes, &h);
             }
         }
         for (f, nodes) in m.faces.iter().enumerate() {
@@ -533,7 +552,7 @@ impl ImplicitSolver {
                 match mode {
                     HessianMode::GaussNewton | HessianMode::Auto => {
                         let h = face_gauss_newton(x[0], x[1], x[2], k);
-                        self.system.add_element(nodes, &h);
+                        self.system.add_element(nb + f, nodes, &h);
                     }
                     HessianMode::Projected | HessianMode::Exact => {
                         if let Some(mut h) =
@@ -542,7 +561,7 @@ impl ImplicitSolver {
                             if mode == HessianMode::Projected {
                                 projected += (project_psd(&mut h, 9) > 0) as u64;
                             }
-                            self.system.add_element(nodes, &h);
+                            self.system.add_element(nb + f, nodes, &h);
                         }
                     }
                 }
@@ -551,16 +570,17 @@ impl ImplicitSolver {
         for (c, nodes) in m.creases.iter().enumerate() {
             let (k, target, reference) = (coef.crease_k[c], coef.target[c], self.theta[c]);
             let x = nodes.map(|i| self.node(i));
-            let Some((ge, _)) = crease_gradient(x.map(V3::<f64>::of), k, target, reference) else {
+            let Some((dtheta, theta)) = crease_dtheta(x.map(V3::<f64>::of), reference) else {
                 continue;
             };
-            add(&mut g, &mut scale, nodes, &ge.map(|v| v.value()));
+            let dtheta = dtheta.map(|v| v.value());
+            let s = k * (theta - target);
+            add(&mut g, &mut scale, nodes, &dtheta.map(|d| d.map(|c| c * s)));
             if hessian && k > 0.0 {
                 match mode {
                     HessianMode::GaussNewton | HessianMode::Auto => {
-                        if let Some(h) = crease_gauss_newton(x, k, reference) {
-                            self.system.add_element(nodes, &h);
-                        }
+                        let h = crease_gauss_newton_of(&dtheta, k);
+                        self.system.add_element(nb + nf + c, nodes, &h);
                     }
                     HessianMode::Projected | HessianMode::Exact => {
                         if let Some(mut h) =
@@ -569,7 +589,7 @@ impl ImplicitSolver {
                             if mode == HessianMode::Projected {
                                 projected += (project_psd(&mut h, 12) > 0) as u64;
                             }
-                            self.system.add_element(nodes, &h);
+                            self.system.add_element(nb + nf + c, nodes, &h);
                         }
                     }
                 }
@@ -628,11 +648,15 @@ impl ImplicitSolver {
         let mut it = 0;
         let mut start: Option<f64> = None;
         self.report.residual_history.clear();
-        if self.options.hessian == HessianMode::Auto {
-            self.mode = HessianMode::GaussNewton;
-        }
+        // The Hessian this increment asks for; a fallback to the projected one lasts one
+        // iteration.
+        let mut wanted = match self.options.hessian {
+            HessianMode::Auto => HessianMode::GaussNewton,
+            m => m,
+        };
         let mut full_step = false;
         loop {
+            self.mode = wanted;
             let (g, scale) = self.assemble(lambda, x_hat, true);
             let norm = self.free_norm(&g);
             let reference = *start.get_or_insert(norm);
@@ -641,14 +665,15 @@ impl ImplicitSolver {
             if let (HessianMode::Auto, Some(&last)) =
                 (self.options.hessian, self.report.residual_history.last())
             {
-                // In the asymptotic regime only (full steps, small residual): earlier, slow
-                // progress is the line search's, which the exact Hessian does not change.
+                // Only where steps are full: slow progress under a cut step is the line
+                // search's, which the exact Hessian does not change.
                 if self.mode == HessianMode::GaussNewton
                     && full_step
-                    && rel < 1e-4
-                    && rel > 0.5 * last
+                    && rel > 0.3 * last
+                    && rel < SWITCH_BELOW
                 {
                     // Slow: redo this iteration's matrix with the exact Hessian.
+                    wanted = HessianMode::Exact;
                     self.mode = HessianMode::Exact;
                     self.assemble(lambda, x_hat, true);
                 }
@@ -674,8 +699,9 @@ impl ImplicitSolver {
             let mut solved = self.solve_regularised(&mut d);
             let descends = solved && gf.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>() < 0.0;
             if !descends && self.mode == HessianMode::Exact {
-                // Not positive definite here: the projected Hessian always is.
-                self.mode = HessianMode::Projected;
+                // Not positive definite here: the Gauss–Newton matrix always is (and costs
+                // no eigen-decompositions, unlike the projected one).
+                self.mode = HessianMode::GaussNewton;
                 self.assemble(lambda, x_hat, true);
                 d = gf.iter().map(|v| -v).collect();
                 solved = self.solve_regularised(&mut d);
@@ -848,7 +874,11 @@ impl ImplicitSolver {
                 self.predict(px, *pp, next, lambda0);
             }
             let max = self.options.max_increment_iterations;
-            let r = self.newton(lambda0, max, None);
+            let mut r = self.newton(lambda0, max, None);
+            if r.converged && self.jumped(&saved.1, next) {
+                // Another branch: refuse, as a failed increment.
+                r.converged = false;
+            }
             if std::env::var_os("ORIGAMI_IMPLICIT_TRACE").is_some() {
                 eprintln!(
                     "increment {:.3} → {next:.3} %: {} iterations, converged {}",
@@ -860,7 +890,7 @@ impl ImplicitSolver {
                 self.at_percent = next;
                 self.report.increments += 1;
                 if r.iterations <= 6 {
-                    step *= 2.0;
+                    step = (2.0 * step).min(self.options.max_increment.max(1e-3));
                 }
             } else {
                 (self.x, self.theta) = saved;
@@ -909,6 +939,22 @@ impl ImplicitSolver {
             });
         }
         Ok(&self.report)
+    }
+
+    /// Whether the increment to `next` % moved some driven crease's θ (from `before`) by more
+    /// than [`ImplicitOptions::max_theta_jump`] beyond twice the largest target change.
+    fn jumped(&self, before: &[f64], next: f64) -> bool {
+        let dp = ((next - self.at_percent) / 100.0).abs();
+        let largest = self
+            .model
+            .crease_target
+            .iter()
+            .fold(0.0f64, |m, &t| m.max((t as f64 * dp).abs()));
+        let limit = 2.0 * largest + self.options.max_theta_jump;
+        self.theta
+            .iter()
+            .zip(before)
+            .any(|(a, b)| (a - b).abs() > limit)
     }
 
     /// The secant predictor: from the last two equilibria (`px` at `pp` %, the current one at
@@ -1232,5 +1278,61 @@ impl Solver for ImplicitSolver {
                 StopReason::MaxSteps
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A two-triangle sheet, folded part way and jiggled, no vertex fixed.
+    fn model() -> Model {
+        let text = r#"{"vertices_coords": [[0,0],[1,0],[1,1],[0,1]],
+            "edges_vertices": [[0,1],[1,2],[2,3],[3,0],[0,2]],
+            "edges_assignment": ["B","B","B","B","V"], "edges_foldAngle": [null,null,null,null,120]}"#;
+        let cp = fold_io::read_fold(text, "t.fold", &fold_io::FoldReadOptions::DEFAULT).unwrap();
+        let mesh =
+            crease_mesh::build_mesh(&cp, &crease_mesh::MeshOptions::for_fold(), "t.fold").unwrap();
+        Model::new(&mesh, &Default::default()).unwrap()
+    }
+
+    #[test]
+    fn the_assembled_exact_matrix_is_the_derivative_of_the_assembled_gradient() {
+        let o = ImplicitOptions::DEFAULT.with_hessian(HessianMode::Exact);
+        let mut s = ImplicitSolver::new(model(), Params::DEFAULT, o).unwrap();
+        let mut rng = crate::test_rng::Rng(3);
+        for p in s.x.iter_mut() {
+            for c in p.iter_mut() {
+                *c += 0.2 * (rng.unit() - 0.5);
+            }
+        }
+        s.accept_theta();
+        s.set_targets(100.0);
+        let (g0, _) = s.assemble(0.0, None, true);
+        let n = s.system.n;
+        let v: Vec<f64> = (0..n).map(|_| rng.unit() - 0.5).collect();
+        let mut hv = vec![0.0; n];
+        s.system.multiply(&v, &mut hv);
+        let eps = 1e-6;
+        let base = s.x.clone();
+        let mut at = |sign: f64| {
+            for d in 0..3 * s.model.nodes() {
+                let k = s.system.free_of[d];
+                s.x[d / 3][d % 3] = base[d / 3][d % 3] + sign * eps * v[k as usize];
+            }
+            let (g, _) = s.assemble(0.0, None, false);
+            g
+        };
+        let (gp, gm) = (at(1.0), at(-1.0));
+        let fd: Vec<f64> = (0..n).map(|k| (gp[k] - gm[k]) / (2.0 * eps)).collect();
+        let num: f64 = fd.iter().zip(&hv).map(|(a, b)| (a - b).powi(2)).sum();
+        let den: f64 = hv.iter().map(|a| a * a).sum();
+        assert!(g0.iter().all(|x| x.is_finite()));
+        // Central differences at 1e-6: accurate to about 1e-8 here.
+        assert!(
+            (num / den).sqrt() < 1e-6,
+            "H v against FD: {}",
+            (num / den).sqrt()
+        );
     }
 }

@@ -21,6 +21,11 @@ pub struct System {
     pub values: Vec<f64>,
     symbolic: Option<SymbolicLlt<usize>>,
     factor: Option<Llt<usize, f64>>,
+    /// Per element (in the order of [`System::new`]'s list), where each of its (column,
+    /// node) runs starts in `values` (`u32::MAX`: not stored), `3 m²` entries for `m` nodes.
+    slots: Vec<u32>,
+    /// Where each element's slots start.
+    slot_start: Vec<usize>,
 }
 
 /// Why a linear solve failed.
@@ -35,6 +40,7 @@ impl System {
         fixed: &[bool],
         elements: impl Iterator<Item = &'a [u32]>,
     ) -> System {
+        let elements: Vec<&[u32]> = elements.collect();
         let mut free_of = vec![u32::MAX; 3 * nodes];
         let mut n = 0;
         for i in 0..nodes {
@@ -47,9 +53,9 @@ impl System {
         }
         // Node neighbours (itself included), from every element's node set.
         let mut nbrs: Vec<Vec<u32>> = (0..nodes as u32).map(|i| vec![i]).collect();
-        for e in elements {
-            for &a in e {
-                for &b in e {
+        for e in &elements {
+            for &a in e.iter() {
+                for &b in e.iter() {
                     if b > a {
                         nbrs[a as usize].push(b);
                     }
@@ -80,7 +86,7 @@ impl System {
             }
         }
         let values = vec![0.0; row_idx.len()];
-        System {
+        let mut sys = System {
             free_of,
             n,
             col_ptr,
@@ -88,7 +94,16 @@ impl System {
             values,
             symbolic: None,
             factor: None,
+            slots: Vec::new(),
+            slot_start: Vec::with_capacity(elements.len() + 1),
+        };
+        for e in &elements {
+            sys.slot_start.push(sys.slots.len());
+            let slots = sys.element_slots(e);
+            sys.slots.extend(slots);
         }
+        sys.slot_start.push(sys.slots.len());
+        sys
     }
 
     /// Stored entries (the lower triangle).
@@ -101,31 +116,49 @@ impl System {
         self.values.iter_mut().for_each(|v| *v = 0.0);
     }
 
-    /// Adds an element's dense Hessian `h` (3m × 3m, row-major) over its nodes `nodes`.
-    /// A free node's three rows are consecutive in every column, so each (column, node) pair
-    /// takes one binary search.
-    pub fn add_element(&mut self, nodes: &[u32], h: &[f64]) {
-        let m = 3 * nodes.len();
-        for (ja, &b) in nodes.iter().enumerate() {
+    /// The (column, node) run starts of an element over `nodes` (see `slots`), each found
+    /// by one binary search: a free node's three rows are consecutive in every column.
+    fn element_slots(&self, nodes: &[u32]) -> Vec<u32> {
+        let mut out = Vec::with_capacity(3 * nodes.len() * nodes.len());
+        for &b in nodes {
             for cb in 0..3 {
                 let col = self.free_of[3 * b as usize + cb];
-                if col == u32::MAX {
-                    continue;
-                }
-                let (lo, hi) = (self.col_ptr[col as usize], self.col_ptr[col as usize + 1]);
-                for (ia, &a) in nodes.iter().enumerate() {
+                for &a in nodes {
                     let first = self.free_of[3 * a as usize];
-                    if first == u32::MAX || (first as usize + 2) < col as usize {
+                    if col == u32::MAX || first == u32::MAX || (first as usize + 2) < col as usize {
+                        out.push(u32::MAX);
                         continue;
                     }
-                    // Rows of node a at or below the diagonal: from max(first, col).
+                    let (lo, hi) = (self.col_ptr[col as usize], self.col_ptr[col as usize + 1]);
                     let start = (first as usize).max(col as usize);
-                    let Ok(k) = self.row_idx[lo..hi].binary_search(&start) else {
+                    out.push(match self.row_idx[lo..hi].binary_search(&start) {
+                        Ok(k) => (lo + k) as u32,
+                        Err(_) => u32::MAX,
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// Adds element `e`'s dense Hessian `h` (3m × 3m, row-major) over its nodes `nodes` (as
+    /// listed to [`System::new`]), through its precomputed slots: no search.
+    pub fn add_element(&mut self, e: usize, nodes: &[u32], h: &[f64]) {
+        let m = nodes.len();
+        let slots = &self.slots[self.slot_start[e]..self.slot_start[e + 1]];
+        for ja in 0..m {
+            for cb in 0..3 {
+                let col = 3 * ja + cb;
+                let colf = self.free_of[3 * nodes[ja] as usize + cb] as usize;
+                for ia in 0..m {
+                    let at = slots[col * m + ia];
+                    if at == u32::MAX {
                         continue;
-                    };
-                    for ca in (start - first as usize)..3 {
-                        self.values[lo + k + ca - (start - first as usize)] +=
-                            h[(3 * ia + ca) * m + 3 * ja + cb];
+                    }
+                    let first = self.free_of[3 * nodes[ia] as usize] as usize;
+                    let skip = colf.saturating_sub(first);
+                    for ca in skip..3 {
+                        self.values[at as usize + ca - skip] += h[(3 * ia + ca) * 3 * m + col];
                     }
                 }
             }
@@ -357,7 +390,7 @@ mod tests {
         let mut fixed = vec![false; nodes];
         fixed[0] = true;
         let mut s = System::new(nodes, &fixed, elements.iter().map(|e| &e[..]));
-        for e in &elements {
+        for (k, e) in elements.iter().enumerate() {
             // B Bᵀ with B 9×4: positive semidefinite of rank 4.
             let b: Vec<f64> = (0..36).map(|_| rng.unit() - 0.5).collect();
             let mut h = vec![0.0; 81];
@@ -366,7 +399,7 @@ mod tests {
                     h[i * 9 + j] = (0..4).map(|k| b[i * 4 + k] * b[j * 4 + k]).sum();
                 }
             }
-            s.add_element(e, &h);
+            s.add_element(k, e, &h);
         }
         s
     }
