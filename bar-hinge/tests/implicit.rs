@@ -453,3 +453,34 @@ fn a_load_on_a_mechanism_is_reported() {
         ),
     }
 }
+
+#[test]
+fn with_a_time_step_the_path_ends_at_the_same_equilibrium() {
+    // Backward Euler's incremental potential changes the path, not where it ends.
+    let text = r#"{"vertices_coords": [[0,0],[0,1],[-1,0.5],[1,0.5]],
+        "edges_vertices": [[0,1],[1,2],[2,0],[0,3],[3,1]],
+        "edges_assignment": ["V","B","B","B","B"], "edges_foldAngle": [60,null,null,null,null],
+        "faces_vertices": [[0,1,2],[0,3,1]],
+        "origami:vertices_fixed": [true,true,true,false]}"#;
+    let cp = fold_io::read_fold(text, "hinge.fold", &fold_io::FoldReadOptions::DEFAULT).unwrap();
+    let mesh = build_mesh(&cp, &MeshOptions::for_fold(), "hinge.fold").unwrap();
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let mut statics =
+        ImplicitSolver::new(model.clone(), Params::DEFAULT, ImplicitOptions::DEFAULT).unwrap();
+    assert!(statics.solve().unwrap().converged);
+    let o = ImplicitOptions::DEFAULT.with_time_step(Some(0.5));
+    let mut dynamic = ImplicitSolver::new(model, Params::DEFAULT, o).unwrap();
+    let r = dynamic.solve().unwrap().clone();
+    assert!(r.converged, "{r:?}");
+    // It settled (more increments than the static path's: the time steps at the end).
+    assert!(r.increments > statics.report().increments);
+    let (a, b) = (
+        statics.read_state().unwrap().theta[0],
+        dynamic.read_state().unwrap().theta[0],
+    );
+    // Both at rest at 60° to the settling tolerance (a step moving nodes under 1e-9).
+    assert!(
+        (a - b).abs() < 1e-5 && (a.to_degrees() - 60.0).abs() < 0.01,
+        "{a} {b}"
+    );
+}

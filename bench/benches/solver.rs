@@ -351,6 +351,10 @@ fn implicit(c: &mut Criterion) {
             ("direct", bar_hinge::LinearSolver::Direct),
             ("cg", bar_hinge::LinearSolver::CG),
         ] {
+            // CG solves to the starting equilibrium take minutes past 4,000 nodes.
+            if name == "cg" && nodes > 4_000 {
+                continue;
+            }
             let o = ImplicitOptions::DEFAULT.with_linear(linear);
             let mut s = ImplicitSolver::new(model.clone(), Params::DEFAULT, o).unwrap();
             s.solve().unwrap();

@@ -95,25 +95,10 @@ pub fn face_energy(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f64
     e
 }
 
-/// θ of a crease `[p1, p2, p3, p4]` (wings p1, p2; the crease p3→p4) unwrapped against
-/// `reference` (Origami Simulator's 5 rad rule), or `None` under the guards.
-pub fn crease_theta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<T> {
-    let [p1, p2, p3, p4] = p;
-    let e = p4 - p3;
-    let len = e.length();
-    if len.value() < CREASE_GUARD {
-        return None;
-    }
-    let eh = e.scale(T::of(1.0) / len);
-    let (n1, n2) = (normal(p3, p4, p1), normal(p4, p3, p2));
-    let raw = n1.cross(eh).dot(n2).atan2(n1.dot(n2));
-    let unwrapped = crate::math::f64x::unwrap(raw.value(), reference);
-    Some(raw + T::of(unwrapped - raw.value()))
-}
-
-/// ∂θ/∂(p1, p2, p3, p4) (the paper's equations 3–6) and θ of a crease, unwrapped against
-/// `reference`; `None` under the guards.
-pub fn crease_dtheta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<([V3<T>; 4], T)> {
+/// A crease's unit axis ê (p3→p4), length, face normals and θ unwrapped against `reference`;
+/// `None` when the crease is shorter than the guard.
+#[allow(clippy::type_complexity)]
+fn crease_frame<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<(V3<T>, T, V3<T>, V3<T>, T)> {
     let [p1, p2, p3, p4] = p;
     let e = p4 - p3;
     let len = e.length();
@@ -124,6 +109,20 @@ pub fn crease_dtheta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<([V3<T>; 
     let (n1, n2) = (normal(p3, p4, p1), normal(p4, p3, p2));
     let raw = n1.cross(eh).dot(n2).atan2(n1.dot(n2));
     let theta = raw + T::of(crate::math::f64x::unwrap(raw.value(), reference) - raw.value());
+    Some((eh, len, n1, n2, theta))
+}
+
+/// θ of a crease `[p1, p2, p3, p4]` (wings p1, p2; the crease p3→p4) unwrapped against
+/// `reference` (Origami Simulator's 5 rad rule), or `None` under the guard.
+pub fn crease_theta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<T> {
+    crease_frame(p, reference).map(|f| f.4)
+}
+
+/// ∂θ/∂(p1, p2, p3, p4) (the paper's equations 3–6) and θ of a crease, unwrapped against
+/// `reference`; `None` under the guards.
+pub fn crease_dtheta<T: Real>(p: [V3<T>; 4], reference: f64) -> Option<([V3<T>; 4], T)> {
+    let [p1, p2, p3, _] = p;
+    let (eh, len, n1, n2, theta) = crease_frame(p, reference)?;
     let (v1, v2) = (p1 - p3, p2 - p3);
     let (h1, h2) = (eh.cross(v1).length(), eh.cross(v2).length());
     if h1.value() < CREASE_GUARD || h2.value() < CREASE_GUARD {

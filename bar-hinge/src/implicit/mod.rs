@@ -1231,18 +1231,12 @@ impl Solver for ImplicitSolver {
     }
 
     fn fold_angle_rms_error_deg(&self) -> Result<f64, SolverError> {
-        let n = self.theta.len();
-        if n == 0 {
-            return Ok(0.0);
-        }
-        let factor = self.params.fold_percent as f64 / 100.0;
-        let s: f64 = self
-            .theta
-            .iter()
-            .zip(&self.model.crease_target)
-            .map(|(t, g)| (t - *g as f64 * factor).powi(2))
-            .sum();
-        Ok((s / n as f64).sqrt().to_degrees())
+        let theta: Vec<f32> = self.theta.iter().map(|&t| t as f32).collect();
+        Ok(metrics::fold_angle_rms_error_deg(
+            &self.model,
+            &theta,
+            self.params.fold_percent,
+        ))
     }
 
     fn set_fixed(&mut self, node: usize, fixed: bool) -> Result<(), SolverError> {
