@@ -34,10 +34,24 @@ pub(super) struct FrameStats {
     pub global_error: f32,
 }
 
-pub(super) struct Gfx {
+/// egui's three parts: its context, its winit input state and its wgpu renderer.
+pub(super) struct Egui {
+    pub ctx: egui::Context,
+    pub state: egui_winit::State,
+    pub renderer: egui_wgpu::Renderer,
+}
+
+/// The window and what draws into it.
+pub(super) struct Screen {
     pub window: Arc<Window>,
     pub surface: wgpu::Surface<'static>,
     pub config: wgpu::SurfaceConfiguration,
+    /// Multisampled colour and depth targets of the surface's size.
+    pub msaa: (wgpu::TextureView, wgpu::TextureView),
+}
+
+pub(super) struct Gfx {
+    pub screen: Screen,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     /// The adapter the window draws with (and the GPU solver runs on).
@@ -46,10 +60,7 @@ pub(super) struct Gfx {
     pub solver: SolverChoice,
     pub renderer: Renderer,
     pub lines: wgpu::RenderPipeline,
-    pub egui_ctx: egui::Context,
-    pub egui_state: egui_winit::State,
-    pub egui_renderer: egui_wgpu::Renderer,
-    pub msaa: (wgpu::TextureView, wgpu::TextureView),
+    pub egui: Egui,
     pub camera: Camera,
     pub camera_buf: wgpu::Buffer,
     pub model: Model3d,
@@ -154,19 +165,23 @@ impl Gfx {
         let msaa = render::targets(&ctx.device, format, (config.width, config.height));
         let view_rect = [0.0, 0.0, config.width as f32, config.height as f32];
         Ok(Gfx {
-            window,
-            surface,
-            config,
+            screen: Screen {
+                window,
+                surface,
+                config,
+                msaa,
+            },
             device: ctx.device,
             queue: ctx.queue,
             info: ctx.info,
             solver,
             renderer,
             lines,
-            egui_ctx,
-            egui_state,
-            egui_renderer,
-            msaa,
+            egui: Egui {
+                ctx: egui_ctx,
+                state: egui_state,
+                renderer: egui_renderer,
+            },
             camera,
             camera_buf,
             model,
@@ -201,7 +216,8 @@ impl Gfx {
     pub fn open(&mut self, path: PathBuf) {
         match self.load_model(Some(&path)) {
             Ok(m) => {
-                self.window
+                self.screen
+                    .window
                     .set_title(&format!("origami — {}", m.loaded.name));
                 self.camera.fit(&m.positions, self.aspect());
                 self.model = m;
@@ -219,10 +235,12 @@ impl Gfx {
         if w == 0 || h == 0 {
             return;
         }
-        self.config.width = w;
-        self.config.height = h;
-        self.surface.configure(&self.device, &self.config);
-        self.msaa = render::targets(&self.device, self.config.format, (w, h));
+        self.screen.config.width = w;
+        self.screen.config.height = h;
+        self.screen
+            .surface
+            .configure(&self.device, &self.screen.config);
+        self.screen.msaa = render::targets(&self.device, self.screen.config.format, (w, h));
     }
 
     fn reset(&mut self) {
@@ -349,7 +367,7 @@ impl Gfx {
         let options = ExportOptions {
             strain: self.controls.strain,
             strain_clip: self.controls.strain_clip / 100.0,
-            size: (self.config.width, self.config.height),
+            size: (self.screen.config.width, self.screen.config.height),
             ..ExportOptions::DEFAULT
         };
         let solver = self.model.backend.solver();
@@ -405,12 +423,13 @@ impl Gfx {
     /// the window's pixels when a screenshot was requested.
     fn frame(&mut self) -> Result<Option<Vec<u8>>, AppError> {
         self.advance();
-        let raw = self.egui_state.take_egui_input(&self.window);
+        let raw = self.egui.state.take_egui_input(&self.screen.window);
         let mut actions = Vec::new();
-        let egui_ctx = self.egui_ctx.clone();
+        let egui_ctx = self.egui.ctx.clone();
         let out = egui_ctx.run_ui(raw, |ui| actions = self.ui(ui));
-        self.egui_state
-            .handle_platform_output(&self.window, out.platform_output.clone());
+        self.egui
+            .state
+            .handle_platform_output(&self.screen.window, out.platform_output.clone());
         self.apply(actions);
         self.draw(out)
     }
@@ -465,24 +484,27 @@ impl Gfx {
         self.queue
             .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&cam));
         let ppp = out.pixels_per_point;
-        let jobs = self.egui_ctx.tessellate(out.shapes, ppp);
+        let jobs = self.egui.ctx.tessellate(out.shapes, ppp);
         for (id, deltas) in out.textures_delta.set.drain() {
             for delta in deltas.iter() {
-                self.egui_renderer
+                self.egui
+                    .renderer
                     .update_texture(&self.device, &self.queue, id, delta);
             }
         }
         let to_free: Vec<egui::TextureId> = out.textures_delta.free.drain().collect();
         let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [self.config.width, self.config.height],
+            size_in_pixels: [self.screen.config.width, self.screen.config.height],
             pixels_per_point: ppp,
         };
 
-        let frame = match self.surface.get_current_texture() {
+        let frame = match self.screen.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             other => {
-                self.surface.configure(&self.device, &self.config);
+                self.screen
+                    .surface
+                    .configure(&self.device, &self.screen.config);
                 if want_shot {
                     return Err(AppError::new(
                         Exit::Gpu,
@@ -496,23 +518,28 @@ impl Gfx {
         let shot_tex = want_shot.then(|| {
             render::capture_target(
                 &self.device,
-                self.config.format,
-                (self.config.width, self.config.height),
+                self.screen.config.format,
+                (self.screen.config.width, self.screen.config.height),
             )
         });
         let shot_view = shot_tex
             .as_ref()
             .map(|t| t.create_view(&Default::default()));
         let mut enc = self.device.create_command_encoder(&Default::default());
-        self.egui_renderer
+        self.egui
+            .renderer
             .update_buffers(&self.device, &self.queue, &mut enc, &jobs, &screen);
         let targets: Vec<&wgpu::TextureView> =
             std::iter::once(&view).chain(shot_view.as_ref()).collect();
         for target in targets {
             {
-                let mut pass = render::scene_pass(&mut enc, &self.msaa.0, &self.msaa.1, target);
+                let mut pass =
+                    render::scene_pass(&mut enc, &self.screen.msaa.0, &self.screen.msaa.1, target);
                 let [vx, vy, vw, vh] = self.view_rect;
-                let (fw, fh) = (self.config.width as f32, self.config.height as f32);
+                let (fw, fh) = (
+                    self.screen.config.width as f32,
+                    self.screen.config.height as f32,
+                );
                 let (vx, vy) = (vx.clamp(0.0, fw - 1.0), vy.clamp(0.0, fh - 1.0));
                 pass.set_viewport(vx, vy, vw.min(fw - vx), vh.min(fh - vy), 0.0, 1.0);
                 self.renderer.draw(
@@ -548,16 +575,16 @@ impl Gfx {
                     multiview_mask: None,
                 })
                 .forget_lifetime();
-            self.egui_renderer.render(&mut pass, &jobs, &screen);
+            self.egui.renderer.render(&mut pass, &jobs, &screen);
         }
-        let (w, h) = (self.config.width, self.config.height);
+        let (w, h) = (self.screen.config.width, self.screen.config.height);
         let readback = shot_tex
             .as_ref()
             .map(|tex| render::copy_to_readback(&self.device, &mut enc, tex, (w, h)));
         self.queue.submit([enc.finish()]);
         self.queue.present(frame);
         for id in &to_free {
-            self.egui_renderer.free_texture(id);
+            self.egui.renderer.free_texture(id);
         }
         match readback {
             None => Ok(None),
@@ -565,7 +592,7 @@ impl Gfx {
                 let mut px = render::read_rows(&self.device, &buf, w, h, row)
                     .map_err(|e| AppError::new(Exit::Gpu, e.to_string()))?;
                 if matches!(
-                    self.config.format,
+                    self.screen.config.format,
                     wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
                 ) {
                     for p in px.chunks_mut(4) {

@@ -81,7 +81,7 @@ impl ApplicationHandler for Handler {
         };
         match Gfx::new(event_loop, loaded, self.solver) {
             Ok(g) => {
-                g.window.request_redraw();
+                g.screen.window.request_redraw();
                 self.gfx = Some(g);
             }
             Err(e) => {
@@ -93,7 +93,11 @@ impl ApplicationHandler for Handler {
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(g) = self.gfx.as_mut() else { return };
-        let consumed = g.egui_state.on_window_event(&g.window, &event).consumed;
+        let consumed = g
+            .egui
+            .state
+            .on_window_event(&g.screen.window, &event)
+            .consumed;
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(s) => g.resize(s.width, s.height),
@@ -154,7 +158,7 @@ impl ApplicationHandler for Handler {
                 match g.frame_with(want) {
                     Ok(Some(px)) => {
                         if let Some((_, file)) = &self.screenshot {
-                            let size = (g.config.width, g.config.height);
+                            let size = (g.screen.config.width, g.screen.config.height);
                             let r = render::encode_png(&px, size)
                                 .map_err(|e| AppError::input(e.to_string()))
                                 .and_then(|png| {
@@ -176,7 +180,7 @@ impl ApplicationHandler for Handler {
                         return;
                     }
                 }
-                g.window.request_redraw();
+                g.screen.window.request_redraw();
             }
             _ => {}
         }
