@@ -5,7 +5,7 @@
 //! singular system that still gives a finite state.
 
 use bar_hinge::implicit::elements::*;
-use bar_hinge::implicit::real::{Dual, V3};
+use bar_hinge::implicit::real::V3;
 use bar_hinge::math::f64x;
 use bar_hinge::{ImplicitOptions, ImplicitSolver, Loads, Model, ModelOptions, Params, Solver};
 use crease_mesh::{build_mesh, MeshOptions};
@@ -236,7 +236,6 @@ fn guarded_configurations_contribute_nothing() {
         1.0,
     );
     assert!(g.iter().all(|v| v.value() == [0.0; 3]));
-    let _ = Dual::new(0.0, 1.0);
 }
 
 /// Two triangles sharing the crease (0,0)–(0,1): the left one, with vertex (−1, 0.5), fixed;

@@ -198,15 +198,20 @@ fn gpu_steps(c: &mut Criterion) {
     }
 }
 
+/// The paper's stiff MERLIN comparison settings: EA = 1e5, k_facet = 1e4, k_fold = 0.1.
+fn stiff_params() -> Params {
+    Params::DEFAULT
+        .with_axial_stiffness(1e5)
+        .with_facet_stiffness(1e4)
+        .with_fold_stiffness(0.1)
+}
+
 /// Time to converge from flat, for the exact 10×10 Miura-ori, at the defaults and at the
 /// paper's stiff MERLIN comparison (EA = 1e5, k_facet = 1e4, k_fold = 0.1).
 fn converge(c: &mut Criterion) {
     let m = miura(10, 10, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
     let model = model_of(&m.pattern);
-    let stiff = Params::DEFAULT
-        .with_axial_stiffness(1e5)
-        .with_facet_stiffness(1e4)
-        .with_fold_stiffness(0.1);
+    let stiff = stiff_params();
     let mut g = c.benchmark_group("converge/miura10x10");
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(100))
@@ -256,10 +261,7 @@ fn converge(c: &mut Criterion) {
 fn implicit(c: &mut Criterion) {
     let m = miura(10, 10, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
     let model = model_of(&m.pattern);
-    let stiff = Params::DEFAULT
-        .with_axial_stiffness(1e5)
-        .with_facet_stiffness(1e4)
-        .with_fold_stiffness(0.1);
+    let stiff = stiff_params();
     let mut g = c.benchmark_group("implicit/stiff_miura10x10");
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(100))

@@ -39,7 +39,7 @@ pub fn load(path: &Path) -> (CreasePattern, Mesh) {
 
 /// A CPU solver for a mesh at `params` (the pattern's fixed vertices and crease stiffnesses
 /// come with the mesh).
-pub fn solver(_cp: &CreasePattern, mesh: &Mesh, params: Params) -> CpuSolver {
+pub fn solver(mesh: &Mesh, params: Params) -> CpuSolver {
     CpuSolver::new(Model::new(mesh, &ModelOptions::default()).unwrap(), params).unwrap()
 }
 

@@ -19,8 +19,8 @@ fn the_whole_corpus_folds() {
     let mut folded = 0;
     let mut diverged = Vec::new();
     for f in &files {
-        let (cp, mesh) = load(f);
-        let mut s = solver(&cp, &mesh, Params::DEFAULT);
+        let (_, mesh) = load(f);
+        let mut s = solver(&mesh, Params::DEFAULT);
         match s.step(2000) {
             Ok(()) => {
                 assert!(

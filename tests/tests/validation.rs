@@ -84,7 +84,7 @@ fn single_crease(opacity: f64) -> CpuSolver {
     );
     let cp = read_svg(&svg, "crease.svg", &SvgReadOptions::DEFAULT).unwrap();
     let mesh = build_mesh(&cp, &MeshOptions::for_svg(), "crease.svg").unwrap();
-    solver(&cp, &mesh, Params::DEFAULT)
+    solver(&mesh, Params::DEFAULT)
 }
 
 #[test]
@@ -149,7 +149,7 @@ fn an_undriven_hinge_stays_where_it_is_put() {
     );
     let cp = read_fold(&text, "hinge.fold", &FoldReadOptions::DEFAULT).unwrap();
     let mesh = build_mesh(&cp, &MeshOptions::for_fold(), "hinge.fold").unwrap();
-    let mut s = solver(&cp, &mesh, Params::DEFAULT);
+    let mut s = solver(&mesh, Params::DEFAULT);
     assert!(s.model().creases.is_empty(), "a U edge drives nothing");
     let start = s.state().pos.clone();
     s.step(5000).unwrap();
@@ -175,9 +175,9 @@ fn reference_states_are_equilibria() {
     assert!(files.len() >= 18);
     for f in files {
         let name = f.file_name().unwrap().to_string_lossy().to_string();
-        let (cp, mesh) = load(&f);
+        let (_, mesh) = load(&f);
         let p = percent_from_name(&name);
-        let mut s = solver(&cp, &mesh, Params::DEFAULT.with_fold_percent(p));
+        let mut s = solver(&mesh, Params::DEFAULT.with_fold_percent(p));
         let start = s.state().pos.clone();
         s.step(20_000).unwrap();
         let worst = s
@@ -211,10 +211,10 @@ fn goldens_match_origami_simulator() {
         let g: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let model = g["model"].as_str().unwrap();
         let file = patterns().join("origami-simulator").join(model);
-        let (cp, mesh) = load(&file);
+        let (_, mesh) = load(&file);
         let fold = g["fold"].as_f64().unwrap() as f32 * 100.0;
         let steps = g["iters"].as_u64().unwrap() * g["numSteps"].as_u64().unwrap();
-        let mut s = solver(&cp, &mesh, Params::DEFAULT.with_fold_percent(fold));
+        let mut s = solver(&mesh, Params::DEFAULT.with_fold_percent(fold));
         s.step(steps).unwrap();
         let want: Vec<Vec3> = g["positions"]
             .as_array()
@@ -274,7 +274,7 @@ fn fixed_vertices_from_the_fold_custom_field() {
         "origami:vertices_fixed": [true, true, false, false], "origami:edges_foldStiffness": [null,null,null,null,2.0]}"#;
     let cp = read_fold(text, "fixed.fold", &FoldReadOptions::DEFAULT).unwrap();
     let mesh = build_mesh(&cp, &MeshOptions::for_fold(), "fixed.fold").unwrap();
-    let mut s = solver(&cp, &mesh, Params::DEFAULT);
+    let mut s = solver(&mesh, Params::DEFAULT);
     assert_eq!(s.model().crease_stiffness, vec![Some(2.0)]);
     let start = s.state().pos.clone();
     s.step(10_000).unwrap();

@@ -516,8 +516,9 @@ fn implicit_run(
     }
     let seconds = t0.elapsed().as_secs_f64();
     let mut r = s.report().clone();
-    if let Run::Steps(n) = run {
-        r.iterations = n;
+    if let Run::Steps(_) = run {
+        // `advance` stops early at equilibrium: the iterations it took, not the cap.
+        r.iterations = s.steps();
     }
     if let Some(path) = &args.curve {
         let mut text = String::new();

@@ -556,7 +556,7 @@ impl ImplicitSolver {
                     }
                     HessianMode::Projected | HessianMode::Exact => {
                         if let Some(mut h) =
-                            hessian_of(x, |p| Some(face_gradient(p[0], p[1], p[2], rest, k)))
+                            elements::hessian(x, |p| Some(face_gradient(p[0], p[1], p[2], rest, k)))
                         {
                             if mode == HessianMode::Projected {
                                 projected += (project_psd(&mut h, 9) > 0) as u64;
@@ -583,9 +583,9 @@ impl ImplicitSolver {
                         self.system.add_element(nb + nf + c, nodes, &h);
                     }
                     HessianMode::Projected | HessianMode::Exact => {
-                        if let Some(mut h) =
-                            hessian_of(x, |p| crease_gradient(p, k, target, reference).map(|r| r.0))
-                        {
+                        if let Some(mut h) = elements::hessian(x, |p| {
+                            crease_gradient(p, k, target, reference).map(|r| r.0)
+                        }) {
                             if mode == HessianMode::Projected {
                                 projected += (project_psd(&mut h, 12) > 0) as u64;
                             }
@@ -679,9 +679,6 @@ impl ImplicitSolver {
                 }
             }
             self.report.residual_history.push(rel);
-            if std::env::var_os("ORIGAMI_IMPLICIT_TRACE").is_some() {
-                eprintln!("  iteration {it}: residual {rel:.3e} (|g| {norm:.3e}, scale {scale:.3e}, energy {:.6e})", self.energy_at(&self.x, lambda, x_hat));
-            }
             if rel <= self.options.tolerance {
                 return Newton {
                     converged: true,
@@ -717,15 +714,7 @@ impl ImplicitSolver {
             }
             it += 1;
             self.iterations += 1;
-            let full = self.line_search(&gf, &d, lambda, x_hat);
-            if std::env::var_os("ORIGAMI_IMPLICIT_TRACE").is_some() {
-                eprintln!(
-                    "    step {:?}, |d| {:.3e}",
-                    full,
-                    d.iter().fold(0.0f64, |m, v| m.max(v.abs()))
-                );
-            }
-            let Some(alpha) = full else {
+            let Some(alpha) = self.line_search(&gf, &d, lambda, x_hat) else {
                 return Newton {
                     converged: false,
                     iterations: it,
@@ -878,12 +867,6 @@ impl ImplicitSolver {
             if r.converged && self.jumped(&saved.1, next) {
                 // Another branch: refuse, as a failed increment.
                 r.converged = false;
-            }
-            if std::env::var_os("ORIGAMI_IMPLICIT_TRACE").is_some() {
-                eprintln!(
-                    "increment {:.3} → {next:.3} %: {} iterations, converged {}",
-                    self.at_percent, r.iterations, r.converged
-                );
             }
             if r.converged {
                 previous = Some((saved.0, self.at_percent));
@@ -1119,14 +1102,6 @@ impl ImplicitSolver {
             reaction,
         }
     }
-}
-
-/// [`hessian`] for an element of `M` nodes at positions `x`.
-fn hessian_of<const M: usize>(
-    x: [[f64; 3]; M],
-    grad: impl Fn([V3<real::Dual>; M]) -> Option<[V3<real::Dual>; M]>,
-) -> Option<Vec<f64>> {
-    hessian(x, grad)
 }
 
 impl Solver for ImplicitSolver {
