@@ -120,6 +120,15 @@ impl Backend {
         Ok((Backend::Gpu(Box::new(g), info.name.clone()), None))
     }
 
+    /// The CPU solver on a pool of `threads` threads (the same bits for any count); the
+    /// other solvers as they are.
+    pub fn with_threads(self, threads: usize) -> Backend {
+        match self {
+            Backend::Cpu(s) => Backend::Cpu(Box::new(s.with_threads(threads))),
+            other => other,
+        }
+    }
+
     /// `"cpu"` or `"gpu:<adapter name>"`.
     pub fn name(&self) -> String {
         match self {

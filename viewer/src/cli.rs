@@ -1,4 +1,4 @@
-//! The `origami` command line: `info`, `fold`, `render`, `view`.
+//! The `origami` command line: `info`, `fold`, `render`, `sweep`, `view`.
 
 use crate::app::{self, AppError, Exit, Run};
 use crate::backend::{Backend, Method, SolverChoice};
@@ -61,6 +61,29 @@ pub enum Command {
         out: PathBuf,
         #[command(flatten)]
         look: RenderArgs,
+    },
+    /// Run many folds from a JSON manifest (inputs × a grid of fold options), N at a time or
+    /// one shard of them, into one results table.
+    Sweep {
+        /// The manifest: {"inputs": [...], "grid": {...}, "options": {...}, "outputs": [...]}.
+        #[arg(required_unless_present = "merge")]
+        manifest: Option<PathBuf>,
+        /// The folder for the runs' outputs (DIR/runs/) and the results.
+        #[arg(long = "out", value_name = "DIR", required_unless_present = "merge")]
+        out: Option<PathBuf>,
+        /// Runs at a time (default: the cores; each run uses one thread).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Only the runs with index ≡ K (mod N), into DIR/results-K.jsonl (an array job's
+        /// task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT).
+        #[arg(long, value_name = "K/N", value_parser = crate::sweep::parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Skip the runs whose result line (and outputs) exist; run the rest.
+        #[arg(long)]
+        resume: bool,
+        /// Join DIR/results-*.jsonl into DIR/results.jsonl and DIR/results.csv.
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["manifest", "out", "jobs", "shard", "resume"])]
+        merge: Option<PathBuf>,
     },
     /// Open the interactive viewer.
     View {
@@ -138,10 +161,14 @@ pub struct FoldArgs {
     /// Implicit: write the load–displacement curve, one JSON object per load increment.
     #[arg(long, value_name = "FILE.jsonl")]
     pub curve: Option<PathBuf>,
+    /// CPU solver threads (default: every core; `origami sweep` runs each fold on one).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 impl FoldArgs {
-    fn params(&self) -> Params {
+    /// The solver parameters these options give (defaults where not given).
+    pub fn params(&self) -> Params {
         let mut p = Params::DEFAULT.with_fold_percent(self.percent);
         let given = [
             self.axial_stiffness,
@@ -157,6 +184,48 @@ impl FoldArgs {
             }
         }
         p
+    }
+
+    /// Refuses what no run could do (a bad number, an option of the other method), before
+    /// any work: the fold command and each run of a sweep check this first.
+    pub fn check(&self) -> Result<(), AppError> {
+        self.check_values()?;
+        if self.method == Method::Explicit
+            && (self.curve.is_some() || self.load_steps.is_some() || self.time_step.is_some())
+        {
+            return Err(AppError::new(
+                Exit::Usage,
+                "--curve, --load-steps and --time-step belong to --method implicit",
+            ));
+        }
+        if self.method == Method::Implicit && self.solver == SolverChoice::Gpu {
+            return Err(AppError::new(
+                Exit::Usage,
+                "--method implicit runs on the CPU only so far: use --solver cpu or auto",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The part of [`FoldArgs::check`] that looks at each value alone (a sweep names the
+    /// manifest entry at fault with it).
+    pub fn check_values(&self) -> Result<(), AppError> {
+        self.run()?;
+        self.params()
+            .validate()
+            .map_err(|e| AppError::input(format!("invalid parameter: {e}")))?;
+        if let Some(h) = self.time_step {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(AppError::new(
+                    Exit::Usage,
+                    format!("--time-step {h}: give a time step > 0"),
+                ));
+            }
+        }
+        if self.threads == Some(0) {
+            return Err(AppError::new(Exit::Usage, "--threads 0: give 1 or more"));
+        }
+        Ok(())
     }
 
     fn run(&self) -> Result<Run, AppError> {
@@ -256,6 +325,31 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             };
             fold_cmd(input.as_deref(), &fold, &[out], &options, false)
         }
+        Command::Sweep {
+            manifest,
+            out,
+            jobs,
+            shard,
+            resume,
+            merge,
+        } => match (merge, manifest, out) {
+            (Some(dir), _, _) => crate::sweep::merge(&dir),
+            (None, Some(manifest), Some(out)) => {
+                if jobs == Some(0) {
+                    return Err(AppError::new(Exit::Usage, "--jobs 0: give 1 or more"));
+                }
+                let o = crate::sweep::SweepOptions {
+                    jobs: jobs.unwrap_or_else(crate::sweep::default_jobs),
+                    shard,
+                    resume,
+                };
+                crate::sweep::sweep(&manifest, &out, &o)
+            }
+            _ => Err(AppError::new(
+                Exit::Usage,
+                "origami sweep MANIFEST --out DIR, or origami sweep --merge DIR",
+            )),
+        },
         Command::View {
             input,
             screenshot_after,
@@ -358,15 +452,39 @@ fn fold_cmd(
     options: &ExportOptions,
     json: bool,
 ) -> Result<(), AppError> {
+    let v = fold(input, args, outputs, options, Console::Terminal)?;
+    if json {
+        println!("{v}");
+    }
+    Ok(())
+}
+
+/// Where a fold's notes, warnings and progress go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Console {
+    /// stderr (and a progress bar when stderr is a terminal): `origami fold`.
+    Terminal,
+    /// Nowhere: the warnings are in the returned object (a run of `origami sweep`).
+    Quiet,
+}
+
+/// Folds `input` as `origami fold` does: checks, loads, solves, writes `outputs`, and returns
+/// the object `--json` prints.
+pub fn fold(
+    input: Option<&Path>,
+    args: &FoldArgs,
+    outputs: &[PathBuf],
+    options: &ExportOptions,
+    console: Console,
+) -> Result<Value, AppError> {
+    let loud = console == Console::Terminal;
     // Check the outputs' formats and the arguments before any work.
     for f in outputs {
         export::check_format(f)?;
     }
+    args.check()?;
     let run = args.run()?;
     let params = args.params();
-    params
-        .validate()
-        .map_err(|e| AppError::input(format!("invalid parameter: {e}")))?;
     let l = app::load(input, args.frame)?;
     let model = l.model()?;
     let mut warnings = l.warnings();
@@ -374,23 +492,20 @@ fn fold_cmd(
         Method::Implicit => {
             let (b, r, i) = implicit_run(args, &l, model, params, run)?;
             warnings.extend(i.warnings.iter().cloned());
-            for n in &i.notes {
+            for n in i.notes.iter().filter(|_| loud) {
                 eprintln!("origami: note: {n}");
             }
             (b, r, Some(i))
         }
         Method::Explicit => {
-            if args.curve.is_some() || args.load_steps.is_some() || args.time_step.is_some() {
-                return Err(AppError::new(
-                    Exit::Usage,
-                    "--curve, --load-steps and --time-step belong to --method implicit",
-                ));
-            }
             let (mut backend, note) = Backend::new(args.solver, model, params, &l.name)?;
-            if let Some(note) = note {
+            if let Some(t) = args.threads {
+                backend = backend.with_threads(t);
+            }
+            if let Some(note) = note.filter(|_| loud) {
                 eprintln!("origami: {note}");
             }
-            let bar = progress_bar(&run);
+            let bar = progress_bar(&run).filter(|_| loud);
             let report = app::drive(backend.solver_mut(), run, 1000, &mut |done, total| {
                 if let Some(b) = &bar {
                     b.set_length(total);
@@ -404,7 +519,7 @@ fn fold_cmd(
             (backend, report, None)
         }
     };
-    for w in implicit.iter().flat_map(|i| &i.warnings) {
+    for w in implicit.iter().flat_map(|i| &i.warnings).filter(|_| loud) {
         eprintln!("origami: warning: {w}");
     }
     let why = match report.stop_reason {
@@ -421,7 +536,9 @@ fn fold_cmd(
             "{}: not converged after {} steps: {why}",
             l.name, report.steps
         );
-        eprintln!("origami: warning: {w}");
+        if loud {
+            eprintln!("origami: warning: {w}");
+        }
         warnings.push(w);
     }
     let solver = backend.solver();
@@ -432,40 +549,37 @@ fn fold_cmd(
     for f in outputs {
         export::write(f, &l, model, &state, &strain, options)?;
     }
-    if json {
-        let mut v = json!({
-            "file": l.name,
-            "vertices": l.mesh.vertices.len(),
-            "edges": l.mesh.edges.len(),
-            "faces": l.mesh.report.faces,
-            "triangles": l.mesh.triangles.len(),
-            "beams": model.bars.len(),
-            "creases": model.creases.len(),
-            "steps": report.steps,
-            "converged": report.converged,
-            "stop_reason": report.stop_reason.as_str(),
-            "solver": backend.name(),
-            "dt": solver.dt(),
-            "seconds": report.seconds,
-            "steps_per_second": if report.seconds > 0.0 { report.steps as f64 / report.seconds } else { 0.0 },
-            "global_error_percent": metrics::mean_percent(&strain),
-            "max_strain": strain.iter().copied().fold(0.0f32, f32::max),
-            "fold_angle_rms_error_deg": metrics::fold_angle_rms_error_deg(model, &state.theta, params.fold_percent),
-            "kinetic_energy": metrics::kinetic_energy(&state.vel),
-            "warnings": warnings,
-            "method": match args.method { Method::Explicit => "explicit", Method::Implicit => "implicit" },
-        });
-        if let Some(i) = &implicit {
-            v["iterations"] = json!(i.iterations);
-            v["increments"] = json!(i.increments);
-            v["linear_iterations"] = json!(i.linear_iterations);
-            v["residual"] = json!(i.residual);
-            v["line_search_cuts"] = json!(i.line_search_cuts);
-            v["energy"] = json!(i.energy);
-        }
-        println!("{v}");
+    let mut v = json!({
+        "file": l.name,
+        "vertices": l.mesh.vertices.len(),
+        "edges": l.mesh.edges.len(),
+        "faces": l.mesh.report.faces,
+        "triangles": l.mesh.triangles.len(),
+        "beams": model.bars.len(),
+        "creases": model.creases.len(),
+        "steps": report.steps,
+        "converged": report.converged,
+        "stop_reason": report.stop_reason.as_str(),
+        "solver": backend.name(),
+        "dt": solver.dt(),
+        "seconds": report.seconds,
+        "steps_per_second": if report.seconds > 0.0 { report.steps as f64 / report.seconds } else { 0.0 },
+        "global_error_percent": metrics::mean_percent(&strain),
+        "max_strain": strain.iter().copied().fold(0.0f32, f32::max),
+        "fold_angle_rms_error_deg": metrics::fold_angle_rms_error_deg(model, &state.theta, params.fold_percent),
+        "kinetic_energy": metrics::kinetic_energy(&state.vel),
+        "warnings": warnings,
+        "method": match args.method { Method::Explicit => "explicit", Method::Implicit => "implicit" },
+    });
+    if let Some(i) = &implicit {
+        v["iterations"] = json!(i.iterations);
+        v["increments"] = json!(i.increments);
+        v["linear_iterations"] = json!(i.linear_iterations);
+        v["residual"] = json!(i.residual);
+        v["line_search_cuts"] = json!(i.line_search_cuts);
+        v["energy"] = json!(i.energy);
     }
-    Ok(())
+    Ok(v)
 }
 
 /// Folds with the implicit solver: the whole solve (increments, loads) timed as the run.
@@ -476,12 +590,6 @@ fn implicit_run(
     params: Params,
     run: Run,
 ) -> Result<(Backend, app::RunReport, bar_hinge::ImplicitReport), AppError> {
-    if args.solver == SolverChoice::Gpu {
-        return Err(AppError::new(
-            Exit::Usage,
-            "--method implicit runs on the CPU only so far: use --solver cpu or auto",
-        ));
-    }
     let mut o = bar_hinge::ImplicitOptions::DEFAULT.with_time_step(args.time_step);
     if let Some(n) = args.max_iterations {
         o = o.with_max_iterations(n.max(1));
@@ -491,14 +599,6 @@ fn implicit_run(
     }
     if args.linear == Linear::Cg {
         o = o.with_linear(bar_hinge::LinearSolver::CG);
-    }
-    if let Some(h) = args.time_step {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(AppError::new(
-                Exit::Usage,
-                format!("--time-step {h}: give a time step > 0"),
-            ));
-        }
     }
     let loads = bar_hinge::Loads::of_mesh(&l.mesh, &model);
     let scale = model.scale;

@@ -26,6 +26,7 @@ pub mod backend;
 pub mod cli;
 pub mod export;
 pub mod render;
+pub mod sweep;
 pub mod window;
 
 use clap::Parser;
