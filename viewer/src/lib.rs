@@ -11,6 +11,10 @@
 //!   is none, or where the model does not fit the GPU's buffers ([`backend::SolverChoice`]).
 //! * `origami render [INPUT] --out image.png [fold flags] [--strain] [--size WxH]
 //!   [--view front|back|iso|top]`: an offscreen wgpu render, no window needed.
+//! * `origami sweep MANIFEST --out DIR [--jobs N] [--shard K/N] [--resume]` and
+//!   `origami sweep --merge DIR`: many folds (the manifest's inputs × a grid of fold options)
+//!   in this process, N at a time, or one shard of them for a scheduler's array job, into
+//!   `DIR/results.jsonl` and `results.csv` ([`sweep`]).
 //! * `origami view [INPUT] [--solver auto|gpu|cpu] [--screenshot-after N FILE]`: the window.
 //!
 //! With no INPUT, every subcommand uses the embedded 6×6 Miura-ori. Errors are one line on
@@ -19,7 +23,7 @@
 //!
 //! Modules: [`app`] (loading, driving a run, the folded result), [`backend`] (which solver),
 //! [`export`] (writing results by extension, for the CLI and the window), [`render`] (camera
-//! and drawing), [`cli`], [`window`].
+//! and drawing), [`cli`], [`sweep`] (manifests, runs, results), [`window`].
 
 pub mod app;
 pub mod backend;
