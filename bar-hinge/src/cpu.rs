@@ -64,7 +64,7 @@ impl CpuSolver {
             steps: 0,
         };
         let plan = Plan::new(&model);
-        Ok(CpuSolver {
+        let mut s = CpuSolver {
             fixed: model.fixed.clone(),
             normals: vec![V::ZERO; plan.normal_blocks()],
             forces: plan.force_blocks(),
@@ -87,7 +87,44 @@ impl CpuSolver {
                 .build()
                 .map_err(|e| SolverError::Threads(e.to_string()))?,
             skipped_creases: 0,
-        })
+        };
+        s.kernels = s.kernel_trial();
+        Ok(s)
+    }
+
+    /// Times a few single-thread steps of every kernel set the CPU has on this model, three
+    /// rounds interleaved (the least time of each counts), and returns the quickest; the
+    /// state is left as it was (every set computes the same bits, so the choice changes only
+    /// the speed). About 3 ms for small models; one step a set and round for large ones.
+    fn kernel_trial(&mut self) -> Kernels {
+        let candidates = Kernels::available();
+        if candidates.len() < 2 || self.model.nodes() == 0 {
+            return candidates.first().copied().unwrap_or(Kernels::Portable);
+        }
+        let saved = (self.state.clone(), self.skipped_creases);
+        let time = |s: &mut CpuSolver, k: Kernels, n: u64| {
+            s.kernels = k;
+            let t0 = std::time::Instant::now();
+            s.steps_on(n, 1);
+            t0.elapsed().as_secs_f64()
+        };
+        // Steps per sample: about 0.3 ms each, from one step of the widest set (after one
+        // untimed step, which faults the buffers in).
+        time(self, candidates[0], 1);
+        let one = time(self, candidates[0], 1).max(1e-7);
+        let n = (3e-4 / one).clamp(1.0, 64.0) as u64;
+        let rounds = if one > 0.01 { 1 } else { 3 };
+        let mut best = vec![f64::INFINITY; candidates.len()];
+        for _ in 0..rounds {
+            for (b, &k) in best.iter_mut().zip(&candidates) {
+                *b = b.min(time(self, k, n));
+            }
+        }
+        (self.state, self.skipped_creases) = saved;
+        let fastest = (0..candidates.len())
+            .min_by(|&a, &b| best[a].total_cmp(&best[b]))
+            .unwrap_or(0);
+        candidates[fastest]
     }
 
     /// Runs on a dedicated pool of `threads` threads (results are bit-identical for any
@@ -102,11 +139,14 @@ impl CpuSolver {
         self
     }
 
-    /// Runs the step on `kernels` (resolved for this CPU, see [`Kernels::resolve`]). Default
-    /// [`Kernels::Auto`]. All give the same bits; this is for checking that, and for timing
-    /// them.
+    /// Runs the step on `kernels` (resolved for this CPU, see [`Kernels::resolve`];
+    /// [`Kernels::Auto`] runs the timed trial again). The default is the trial's choice. All
+    /// give the same bits; this is for checking that, and for timing them.
     pub fn with_kernels(mut self, kernels: Kernels) -> Self {
-        self.kernels = kernels.resolve();
+        self.kernels = match kernels {
+            Kernels::Auto => self.kernel_trial(),
+            k => k.resolve(),
+        };
         self
     }
 

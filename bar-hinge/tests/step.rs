@@ -164,7 +164,32 @@ fn every_kernel() -> Vec<Kernels> {
         .collect();
     k.dedup();
     eprintln!("kernels on this CPU: {k:?}");
+    assert_eq!(k, Kernels::available());
     k
+}
+
+#[test]
+fn the_kernel_trial_picks_a_set_this_cpu_has_and_leaves_the_state_as_it_was() {
+    let m = grid(25);
+    let s = CpuSolver::new(m.clone(), Params::DEFAULT).unwrap();
+    assert!(
+        Kernels::available().contains(&s.kernels()),
+        "{:?}",
+        s.kernels()
+    );
+    assert_eq!(s.steps(), 0, "the trial's steps are not the solver's");
+    assert_eq!(s.skipped_creases(), 0);
+    let start = State {
+        pos: m.rest.clone(),
+        vel: vec![Vec3::ZERO; m.nodes()],
+        theta: m.initial_theta(Params::DEFAULT.fold_percent),
+        steps: 0,
+    };
+    assert_eq!(
+        bits(s.state()),
+        bits(&start),
+        "the state is the starting one"
+    );
 }
 
 #[test]

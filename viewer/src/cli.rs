@@ -571,6 +571,9 @@ pub fn fold(
         "warnings": warnings,
         "method": match args.method { Method::Explicit => "explicit", Method::Implicit => "implicit" },
     });
+    if let Backend::Cpu(s) = &backend {
+        v["kernels"] = json!(s.kernels().name());
+    }
     if let Some(i) = &implicit {
         v["iterations"] = json!(i.iterations);
         v["increments"] = json!(i.increments);
