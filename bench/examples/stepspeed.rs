@@ -1,9 +1,14 @@
 //! Quick timing of the CPU step on Miura-ori of several sizes, for profiling (`T` = threads,
-//! default 1; `KERNELS` = avx512, avx2 or portable, default the widest the CPU has); the
-//! recorded figures come from the criterion benchmarks.
+//! default 1; `KERNELS` = avx512, avx2 or portable, default the timed trial's choice;
+//! `SIZES` = node counts, default 81,625,4225); the recorded figures come from the criterion
+//! benchmarks.
 use bar_hinge::Solver;
 fn main() {
-    for n in [81usize, 625, 4225] {
+    let sizes: Vec<usize> = std::env::var("SIZES")
+        .ok()
+        .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![81, 625, 4225]);
+    for n in sizes {
         let m = bench::patterns::miura_with_nodes(n);
         let mesh = crease_mesh::build_mesh(&m.pattern, &crease_mesh::MeshOptions::for_fold(), "m")
             .unwrap();
