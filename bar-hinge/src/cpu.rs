@@ -298,6 +298,14 @@ impl Solver for CpuSolver {
         Ok(())
     }
 
+    fn set_crease_targets(&mut self, targets: &[f32]) -> Result<(), SolverError> {
+        self.model.check_crease_targets(targets)?;
+        self.model.crease_target = targets.to_vec();
+        self.coef = Coefficients::new(&self.model, &self.params);
+        self.plan_coef = self.plan.coefficients(&self.coef);
+        Ok(())
+    }
+
     fn dt(&self) -> f32 {
         self.coef.dt
     }

@@ -29,6 +29,9 @@ pub enum SolverError {
     /// A state given to [`crate::Solver::write_state`] has other counts than the model.
     #[error("the state does not fit the model: {0}")]
     BadState(String),
+    /// Crease targets given to [`crate::Solver::set_crease_targets`] do not fit the model.
+    #[error("the crease targets do not fit the model: {0}")]
+    BadTargets(String),
     /// The device a solver runs on failed (a GPU solver's readback or device loss).
     #[error("the device failed: {0}")]
     Device(String),

@@ -139,6 +139,25 @@ pub enum ModelError {
 }
 
 impl Model {
+    /// Refuses crease targets for [`crate::Solver::set_crease_targets`] that are not one
+    /// finite angle per crease.
+    pub fn check_crease_targets(&self, targets: &[f32]) -> Result<(), crate::SolverError> {
+        if targets.len() != self.creases.len() {
+            return Err(crate::SolverError::BadTargets(format!(
+                "{} targets for {} creases",
+                targets.len(),
+                self.creases.len()
+            )));
+        }
+        if let Some(i) = targets.iter().position(|t| !t.is_finite()) {
+            return Err(crate::SolverError::BadTargets(format!(
+                "crease {i}'s target is {}",
+                targets[i]
+            )));
+        }
+        Ok(())
+    }
+
     /// Builds the model from a mesh.
     pub fn new(mesh: &Mesh, options: &ModelOptions) -> Result<Model, ModelError> {
         if mesh.triangles.is_empty() {

@@ -33,6 +33,12 @@ pub trait Solver {
         self.set_params(p)
     }
 
+    /// Replaces every crease's full target (its angle at 100 %, radians, in model crease
+    /// order; the fold percent still scales it) between steps, the state kept: how fold
+    /// sequences drive one group of creases after another. Refused with
+    /// [`SolverError::BadTargets`] unless there is one finite angle per crease.
+    fn set_crease_targets(&mut self, targets: &[f32]) -> Result<(), SolverError>;
+
     /// The time step of one explicit step (model time units).
     fn dt(&self) -> f32;
 

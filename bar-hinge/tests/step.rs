@@ -235,3 +235,24 @@ fn a_state_of_another_model_is_refused() {
     assert_eq!(s.state(), &good, "a refused state changes nothing");
     s.write_state(&good).unwrap();
 }
+
+#[test]
+fn crease_targets_set_to_half_step_as_the_fold_percent_at_half() {
+    // Targets t / 2 at 100 % and targets t at 50 % multiply to the same bits (t × 0.5 × 1 and
+    // t × 0.5), so the two solvers must agree bit for bit.
+    let m = grid(6);
+    let mut a = CpuSolver::new(m.clone(), Params::DEFAULT).unwrap();
+    let half: Vec<f32> = m.crease_target.iter().map(|t| t * 0.5).collect();
+    a.set_crease_targets(&half).unwrap();
+    let mut b = CpuSolver::new(m.clone(), Params::DEFAULT.with_fold_percent(50.0)).unwrap();
+    b.write_state(a.state()).unwrap();
+    a.step(300).unwrap();
+    b.step(300).unwrap();
+    assert_eq!(bits(a.state()), bits(b.state()));
+    let err = a.set_crease_targets(&half[1..]).unwrap_err();
+    assert!(err.to_string().contains("targets for"), "{err}");
+    let mut nan = half.clone();
+    nan[3] = f32::NAN;
+    let err = a.set_crease_targets(&nan).unwrap_err();
+    assert!(err.to_string().contains("crease 3"), "{err}");
+}

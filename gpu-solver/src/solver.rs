@@ -23,6 +23,7 @@ pub struct GpuSolver {
     pub(crate) pos: wgpu::Buffer,
     pub(crate) vel: wgpu::Buffer,
     pub(crate) theta: wgpu::Buffer,
+    pub(crate) creases: wgpu::Buffer,
     pub(crate) face_force: wgpu::Buffer,
     pub(crate) crease_force: wgpu::Buffer,
     pub(crate) bar_force: wgpu::Buffer,
@@ -266,6 +267,7 @@ impl GpuSolver {
             pos,
             vel,
             theta,
+            creases,
             face_force,
             crease_force,
             bar_force,
@@ -383,6 +385,17 @@ impl Solver for GpuSolver {
         let gp = gpu_params(&self.model, &params);
         self.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&gp));
+        Ok(())
+    }
+
+    fn set_crease_targets(&mut self, targets: &[f32]) -> Result<(), SolverError> {
+        self.model.check_crease_targets(targets)?;
+        self.model.crease_target = targets.to_vec();
+        for (c, &i) in self.packed.creases.iter_mut().zip(&self.packed.crease_of) {
+            c.goal = targets[i as usize];
+        }
+        self.queue
+            .write_buffer(&self.creases, 0, bytemuck::cast_slice(&self.packed.creases));
         Ok(())
     }
 

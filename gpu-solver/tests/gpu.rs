@@ -356,3 +356,37 @@ fn kernel_times_are_measured_and_leave_the_run_alone() {
     h.step(30).unwrap();
     assert_eq!(g.read_state().unwrap(), h.read_state().unwrap());
 }
+
+#[test]
+fn new_crease_targets_mid_run_step_as_on_the_cpu() {
+    let Some(ctx) = context() else { return };
+    let m = model("Bases/birdBase.svg");
+    let p = Params::DEFAULT;
+    let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), p).unwrap();
+    let mut c = CpuSolver::new(m.clone(), p).unwrap();
+    g.step(200).unwrap();
+    c.step(200).unwrap();
+    // Halfway through, the first half of the creases flat again and the rest reversed.
+    let targets: Vec<f32> = m
+        .crease_target
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| if i < m.creases.len() / 2 { 0.0 } else { -t })
+        .collect();
+    g.set_crease_targets(&targets).unwrap();
+    c.set_crease_targets(&targets).unwrap();
+    assert_eq!(g.model().crease_target, targets);
+    // Both from the CPU's state, so only the steps after the change are compared.
+    g.write_state(c.state()).unwrap();
+    g.step(50).unwrap();
+    c.step(50).unwrap();
+    let (gs, cs) = (g.read_state().unwrap(), c.state().clone());
+    let d = rel_diff(&gs.pos, &cs.pos);
+    assert!(d < TOL, "positions differ by {d:e} of the largest");
+    // The targets really changed what the step does.
+    let mut same = CpuSolver::new(m.clone(), p).unwrap();
+    same.step(200).unwrap();
+    same.step(50).unwrap();
+    assert!(rel_diff(&same.state().pos, &cs.pos) > 1e-4);
+    assert!(g.set_crease_targets(&targets[1..]).is_err());
+}

@@ -1122,6 +1122,14 @@ impl Solver for ImplicitSolver {
         Ok(())
     }
 
+    fn set_crease_targets(&mut self, targets: &[f32]) -> Result<(), SolverError> {
+        self.model.check_crease_targets(targets)?;
+        self.model.crease_target = targets.to_vec();
+        let at = self.at_percent;
+        self.set_targets(at);
+        Ok(())
+    }
+
     /// The explicit step's Δt (the implicit solver has no stability limit; a
     /// [`ImplicitOptions::time_step`] is its own).
     fn dt(&self) -> f32 {
