@@ -54,6 +54,15 @@ pub(crate) fn carry_fields(cp: &CreasePattern, mesh: &mut Mesh) {
         }
         mesh.edge_fold_stiffness = k;
     }
+    if !cp.edge_fold_stage.is_empty() {
+        let mut k = vec![None; mesh.edges.len()];
+        for (i, pieces) in mesh.edge_map.iter().enumerate() {
+            for &m in pieces {
+                k[m] = cp.edge_fold_stage.get(i).copied().flatten();
+            }
+        }
+        mesh.edge_fold_stage = k;
+    }
 }
 
 fn tri_min_angle(p: [[f64; 3]; 3]) -> f64 {
@@ -298,6 +307,7 @@ pub(crate) fn assemble(t: Triangulated<'_>, file: &str) -> Result<Mesh, MeshErro
         report,
         vertex_fixed: Vec::new(),
         edge_fold_stiffness: Vec::new(),
+        edge_fold_stage: Vec::new(),
         vertex_force: Vec::new(),
         vertex_displacement: Vec::new(),
     })

@@ -165,6 +165,10 @@ pub struct Mesh {
     /// Per mesh edge, the crease stiffness of the input edge it comes from (the pattern's
     /// `edge_fold_stiffness`); `None` for the global value. Empty when the pattern sets none.
     pub edge_fold_stiffness: Vec<Option<f64>>,
+    /// Per mesh edge, the fold stage of the input edge it comes from (the pattern's
+    /// `edge_fold_stage`); `None` for every stage, and for edges the mesher added. Empty when
+    /// the pattern sets none.
+    pub edge_fold_stage: Vec<Option<u32>>,
     /// Per mesh vertex, the pattern's `vertex_force` (on the mesh vertex an input vertex
     /// became; a cut's copies carry none). Empty when the pattern has none.
     pub vertex_force: Vec<Option<[f64; 3]>>,

@@ -4,6 +4,9 @@
 //! * `origami:edges_foldStiffness`: one entry per edge, a number ≥ 0 (that crease's stiffness,
 //!   replacing `k_fold` or `k_facet`) or `null` (the global value) →
 //!   [`CreasePattern::edge_fold_stiffness`];
+//! * `origami:edges_foldStage`: one entry per edge, an integer stage ≥ 1 or `null` (every
+//!   stage); the stages used must be 1, 2, …, K without gaps → [`CreasePattern::edge_fold_stage`]
+//!   (SVG input carries the same as a `data-stage="K"` attribute, on an element or a group);
 //! * `origami:vertices_fixed`: one entry per vertex, `true`/`false` (or 1/0) →
 //!   [`CreasePattern::vertex_fixed`];
 //! * `origami:vertices_force`: one entry per vertex, `[fx, fy, fz]` or `null` →
@@ -19,6 +22,8 @@ use serde_json::{Map, Value};
 
 /// The key of [`CreasePattern::edge_fold_stiffness`].
 pub const EDGES_FOLD_STIFFNESS: &str = "origami:edges_foldStiffness";
+/// The key of [`CreasePattern::edge_fold_stage`].
+pub const EDGES_FOLD_STAGE: &str = "origami:edges_foldStage";
 /// The key of [`CreasePattern::vertex_fixed`].
 pub const VERTICES_FIXED: &str = "origami:vertices_fixed";
 /// The key of [`CreasePattern::vertex_force`].
@@ -67,6 +72,33 @@ fn list<'a>(v: &'a Value, field: &str, want: usize, what: &str, file: &str) -> R
     Ok(list)
 }
 
+/// Refuses a stage list whose stages are not 1, 2, …, K without gaps (`field` names it in
+/// the message, e.g. `origami:edges_foldStage` or `data-stage`).
+pub fn check_stages(stages: &[Option<u32>], field: &str, file: &str) -> Result<()> {
+    let mut used: Vec<u32> = stages.iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    if let Some(i) = stages.iter().position(|s| *s == Some(0)) {
+        return Err(Error::invalid(
+            file,
+            format!("{field}[{i}] = 0: stages are numbered from 1"),
+        ));
+    }
+    for (k, &s) in used.iter().enumerate() {
+        if s != k as u32 + 1 {
+            return Err(Error::invalid(
+                file,
+                format!(
+                    "{field}: stage {} is missing (stages used: {}): number the stages 1, 2, …, K without gaps",
+                    k + 1,
+                    used.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Moves the project's fields out of `cp.custom` into their typed fields, checked against
 /// the pattern's edge and vertex counts.
 pub(crate) fn take(cp: &mut CreasePattern, file: &str) -> Result<()> {
@@ -90,6 +122,28 @@ pub(crate) fn take(cp: &mut CreasePattern, file: &str) -> Result<()> {
                 )),
             })
             .collect::<Result<_>>()?;
+    }
+    if let Some(v) = cp.custom.shift_remove(EDGES_FOLD_STAGE) {
+        let items = list(&v, EDGES_FOLD_STAGE, cp.edges.len(), "edges", file)?;
+        cp.edge_fold_stage = items
+            .iter()
+            .enumerate()
+            .map(|(i, x)| match x {
+                Value::Null => Ok(None),
+                Value::Number(n) => match n.as_u64() {
+                    Some(k) if k <= u32::MAX as u64 => Ok(Some(k as u32)),
+                    _ => Err(Error::invalid(
+                        file,
+                        format!("{EDGES_FOLD_STAGE}[{i}] = {n} is not a whole number >= 1"),
+                    )),
+                },
+                _ => Err(Error::invalid(
+                    file,
+                    format!("{EDGES_FOLD_STAGE}[{i}] is not a whole number or null"),
+                )),
+            })
+            .collect::<Result<_>>()?;
+        check_stages(&cp.edge_fold_stage, EDGES_FOLD_STAGE, file)?;
     }
     if let Some(v) = cp.custom.shift_remove(VERTICES_FIXED) {
         let items = list(&v, VERTICES_FIXED, cp.vertices.len(), "vertices", file)?;
@@ -125,6 +179,14 @@ pub(crate) fn put(cp: &CreasePattern, m: &mut Map<String, Value>) {
             .map(|k| k.map_or(Value::Null, Value::from))
             .collect();
         m.insert(EDGES_FOLD_STIFFNESS.into(), Value::Array(v));
+    }
+    if !cp.edge_fold_stage.is_empty() {
+        let v = cp
+            .edge_fold_stage
+            .iter()
+            .map(|k| k.map_or(Value::Null, Value::from))
+            .collect();
+        m.insert(EDGES_FOLD_STAGE.into(), Value::Array(v));
     }
     if !cp.vertex_fixed.is_empty() {
         m.insert(VERTICES_FIXED.into(), Value::from(cp.vertex_fixed.clone()));

@@ -115,6 +115,10 @@ pub struct CreasePattern {
     /// `origami:edges_foldStiffness`: per edge, that crease's stiffness (replacing `k_fold`
     /// or `k_facet`) or `None` for the global value. Empty when the file has none.
     pub edge_fold_stiffness: Vec<Option<f64>>,
+    /// `origami:edges_foldStage` (FOLD) or `data-stage` (SVG): per edge, the stage of a fold
+    /// sequence in which it folds (1, 2, …, K without gaps), or `None` for every stage (it
+    /// folds through the whole sequence). Empty when the file has none.
+    pub edge_fold_stage: Vec<Option<u32>>,
     /// `origami:vertices_fixed`: per vertex, whether it is held fixed. Empty when the file
     /// has none.
     pub vertex_fixed: Vec<bool>,

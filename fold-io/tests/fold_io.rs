@@ -556,3 +556,94 @@ fn obj_and_stl_writers() {
         assert_eq!(nz, 1.0);
     }
 }
+
+#[test]
+fn fold_stages_round_trip_and_bad_stages_are_refused() {
+    let base = |stages: &str| {
+        format!(
+            r#"{{"vertices_coords": [[0,0],[1,0],[1,1],[0,1]],
+                "edges_vertices": [[0,1],[1,2],[2,3],[3,0],[0,2]],
+                "edges_assignment": ["B","B","B","B","V"],
+                "origami:edges_foldStage": {stages}}}"#
+        )
+    };
+    let cp = read_fold(
+        &base("[null, null, 2, null, 1]"),
+        "s.fold",
+        &FoldReadOptions::DEFAULT,
+    )
+    .unwrap();
+    assert_eq!(cp.edge_fold_stage, vec![None, None, Some(2), None, Some(1)]);
+    assert!(
+        !cp.custom.contains_key("origami:edges_foldStage"),
+        "typed, not custom"
+    );
+    let again = read_fold(
+        &write_fold(&cp, &FoldWriteOptions::default()),
+        "s.fold",
+        &FoldReadOptions::DEFAULT,
+    )
+    .unwrap();
+    assert_eq!(again.edge_fold_stage, cp.edge_fold_stage);
+    for (stages, want) in [
+        (
+            "[1, 1, 1.5, 1, 1]",
+            "origami:edges_foldStage[2] = 1.5 is not a whole number",
+        ),
+        (
+            "[1, 1, -1, 1, 1]",
+            "origami:edges_foldStage[2] = -1 is not a whole number",
+        ),
+        (
+            "[1, 1, \"2\", 1, 1]",
+            "origami:edges_foldStage[2] is not a whole number or null",
+        ),
+        ("[1, 3, 3, 1, 1]", "stage 2 is missing (stages used: 1, 3)"),
+        (
+            "[0, 1, 1, 1, 1]",
+            "origami:edges_foldStage[0] = 0: stages are numbered from 1",
+        ),
+        (
+            "[1, 1]",
+            "origami:edges_foldStage has 2 entries but there are 5 edges",
+        ),
+    ] {
+        let m = fold_err(&base(stages));
+        assert!(
+            m.starts_with("bad.fold") && m.contains(want),
+            "{stages}: {m}"
+        );
+    }
+}
+
+#[test]
+fn svg_stages_inherit_from_groups_and_are_written_back() {
+    let cp = svg(concat!(
+        r#"<g data-stage="2"><line x1="0" y1="0" x2="1" y2="0" stroke="red"/>"#,
+        r#"<line x1="0" y1="1" x2="1" y2="1" stroke="blue" data-stage="1"/></g>"#,
+        r#"<line x1="0" y1="2" x2="1" y2="2" stroke="black"/>"#,
+    ));
+    assert_eq!(cp.edge_fold_stage, vec![Some(2), Some(1), None]);
+    let back = read_svg(
+        &write_svg(&cp, &SvgWriteOptions::default()),
+        "back.svg",
+        &SvgReadOptions::DEFAULT,
+    )
+    .unwrap();
+    assert_eq!(back.edge_fold_stage, cp.edge_fold_stage);
+    // No stage anywhere: the list stays empty.
+    assert!(svg(r#"<line x1="0" y1="0" x2="1" y2="0" stroke="red"/>"#)
+        .edge_fold_stage
+        .is_empty());
+    let m = svg_err(
+        r#"<svg xmlns="http://www.w3.org/2000/svg"><line x1="0" y1="0" x2="1" y2="0" stroke="red" data-stage="two"/></svg>"#,
+    );
+    assert!(
+        m.starts_with("bad.svg:1:") && m.contains("data-stage=\"two\""),
+        "{m}"
+    );
+    let m = svg_err(
+        r#"<svg xmlns="http://www.w3.org/2000/svg"><line x1="0" y1="0" x2="1" y2="0" stroke="red" data-stage="3"/></svg>"#,
+    );
+    assert!(m.contains("data-stage: stage 1 is missing"), "{m}");
+}

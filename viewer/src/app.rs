@@ -270,6 +270,7 @@ pub fn folded_pattern(loaded: &Loaded, state: &FoldedState, facets_as_join: bool
     // Per mesh vertex and edge now, as the vertices and edges written are the mesh's.
     cp.vertex_fixed = loaded.mesh.vertex_fixed.clone();
     cp.edge_fold_stiffness = loaded.mesh.edge_fold_stiffness.clone();
+    cp.edge_fold_stage = loaded.mesh.edge_fold_stage.clone();
     cp.vertex_force = loaded.mesh.vertex_force.clone();
     cp.vertex_displacement = loaded.mesh.vertex_displacement.clone();
     cp.frame_classes = vec!["foldedForm".into()];

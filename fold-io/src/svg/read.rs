@@ -46,6 +46,8 @@ struct Inherited {
     stroke: Option<String>,
     stroke_opacity: f64,
     opacity: f64,
+    /// `data-stage`, from the element or its nearest group that has one.
+    stage: Option<u32>,
 }
 
 struct Reader<'a> {
@@ -55,6 +57,8 @@ struct Reader<'a> {
     vertices: Vec<[f64; 3]>,
     vertex_index: HashMap<(u64, u64), usize>,
     edges: Vec<Edge>,
+    /// Per edge, its element's `data-stage`.
+    stages: Vec<Option<u32>>,
     ignored_colors: BTreeMap<String, usize>,
     ignored_elements: BTreeMap<String, usize>,
 }
@@ -178,6 +182,20 @@ impl Reader<'_> {
                 })?;
             }
         }
+        if let Some(v) = node.attr("data-stage") {
+            let k = v
+                .trim()
+                .parse::<u32>()
+                .ok()
+                .filter(|k| *k >= 1)
+                .ok_or_else(|| {
+                    self.err(
+                        node,
+                        format!("data-stage={v:?} is not a whole number >= 1 (the fold stage)"),
+                    )
+                })?;
+            inh.stage = Some(k);
+        }
         if let Some(v) = props.get("opacity") {
             let o = parse_opacity(v)
                 .ok_or_else(|| self.err(node, format!("opacity {v:?} is not a number")))?;
@@ -259,6 +277,7 @@ impl Reader<'_> {
                     assignment,
                     fold_angle,
                 });
+                self.stages.push(inh.stage);
             }
         }
         Ok(())
@@ -356,6 +375,7 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
         vertices: Vec::new(),
         vertex_index: HashMap::new(),
         edges: Vec::new(),
+        stages: Vec::new(),
         ignored_colors: BTreeMap::new(),
         ignored_elements: BTreeMap::new(),
     };
@@ -364,6 +384,7 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
         stroke: None,
         stroke_opacity: 1.0,
         opacity: 1.0,
+        stage: None,
     };
     reader.walk(&tree, top)?;
     let mut cp = CreasePattern {
@@ -413,5 +434,9 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
     }
     cp.vertices = reader.vertices;
     cp.edges = reader.edges;
+    if reader.stages.iter().any(Option::is_some) {
+        crate::origami_fields::check_stages(&reader.stages, "data-stage", file)?;
+        cp.edge_fold_stage = reader.stages;
+    }
     Ok(cp)
 }

@@ -38,7 +38,8 @@ fn stroke_of(a: Assignment) -> &'static str {
 
 /// Writes the crease pattern (x, y of each vertex; z is ignored) as SVG: one `<line>` per
 /// edge, stroke colour by type, `stroke-opacity` = |angle| / 180 for mountain and valley,
-/// y flipped back to SVG's downward axis, viewBox fitted. Reading it back gives the same
+/// y flipped back to SVG's downward axis, viewBox fitted, an edge's fold stage as
+/// `data-stage`. Reading it back gives the same
 /// pattern (join edges come back as flat, the colour they share).
 pub fn write_svg(cp: &CreasePattern, options: &SvgWriteOptions) -> String {
     let (lo, hi) = cp.bounding_box().unwrap_or(([0.0; 3], [1.0; 3]));
@@ -50,7 +51,7 @@ pub fn write_svg(cp: &CreasePattern, options: &SvgWriteOptions) -> String {
     let mut s = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" viewBox=\"{x0} {y0} {w} {h}\" width=\"{w}\" height=\"{h}\">\n"
     );
-    for e in &cp.edges {
+    for (i, e) in cp.edges.iter().enumerate() {
         let p = cp.vertices[e.vertices[0]];
         let q = cp.vertices[e.vertices[1]];
         let opacity = match e.assignment {
@@ -60,8 +61,12 @@ pub fn write_svg(cp: &CreasePattern, options: &SvgWriteOptions) -> String {
             _ => 1.0,
         };
         let fy = |y: f64| if y == 0.0 { 0.0 } else { -y };
+        let stage = match cp.edge_fold_stage.get(i).copied().flatten() {
+            Some(k) => format!(" data-stage=\"{k}\""),
+            None => String::new(),
+        };
         s.push_str(&format!(
-            "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" stroke-opacity=\"{}\" stroke-width=\"{width}\" fill=\"none\"/>\n",
+            "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" stroke-opacity=\"{}\" stroke-width=\"{width}\" fill=\"none\"{stage}/>\n",
             p[0],
             fy(p[1]),
             q[0],
