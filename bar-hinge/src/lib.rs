@@ -70,7 +70,8 @@
 //! `coefficients`, `state`, `error`, `divergence`, `probe`, `solver` (the interface),
 //! [`convergence`], [`metrics`], [`reference`] (the scalar per-element functions), [`math`],
 //! [`lanes`], [`order`], `plan` (the step's layout), `parallel` (shared views and the barrier),
-//! `step` (the passes), `kernels`, `cpu` ([`CpuSolver`]), [`implicit`] (its own manual).
+//! `step` (the passes), `kernels`, `cpu` ([`CpuSolver`]), [`implicit`] (its own manual),
+//! [`sequence`] (fold stages: each crease's target along a sequence).
 //!
 //! ## Example
 //!
@@ -113,6 +114,7 @@ mod params;
 mod plan;
 mod probe;
 pub mod reference;
+pub mod sequence;
 mod solver;
 mod state;
 mod step;
@@ -135,5 +137,6 @@ pub use probe::Probe;
 pub use reference::{
     bar_force, crease_forces, face_forces, face_normal, node_force, CREASE_GUARD, FACE_GUARD,
 };
+pub use sequence::Schedule;
 pub use solver::Solver;
 pub use state::{check_state, State};

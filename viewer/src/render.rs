@@ -413,44 +413,66 @@ pub fn targets(
     (make(format, "msaa"), make(DEPTH, "depth"))
 }
 
-/// Renders a scene headless and returns RGBA8 pixels, rows top to bottom.
+/// Renders a scene headless and returns RGBA8 pixels, rows top to bottom (the camera
+/// fitted to the scene's points).
 pub fn render_offscreen(scene: &Scene) -> Result<Vec<u8>, RenderError> {
-    let ctx = gpu_solver::GpuContext::new()?;
-    let device = &ctx.device;
-    let format = wgpu::TextureFormat::Rgba8Unorm;
-    let (w, h) = scene.size;
-    let renderer = Renderer::new(device, format);
-    let cam = Camera::for_view(scene.view, scene.positions);
-    let mut cam = cam;
-    cam.fit(scene.positions, w as f32 / h as f32);
-    let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("camera"),
-        contents: bytemuck::bytes_of(&cam.uniform(w as f32 / h as f32, scene.colors.is_some())),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let pos: Vec<[f32; 4]> = scene
-        .positions
-        .iter()
-        .map(|p| [p[0], p[1], p[2], 0.0])
-        .collect();
-    let positions = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("positions"),
-        contents: bytemuck::cast_slice(&pos),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let mesh = MeshBuffers::new(device, scene.triangles, scene.positions.len(), scene.colors);
-    let bind = renderer.bind(device, &uniform, &positions, &mesh.colors);
-    let resolve = capture_target(device, format, (w, h));
-    let resolve_view = resolve.create_view(&Default::default());
-    let (msaa, depth) = targets(device, format, (w, h));
-    let mut enc = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = scene_pass(&mut enc, &msaa, &depth, &resolve_view);
-        renderer.draw(&mut pass, &bind, &mesh.indices, mesh.count);
+    let mut cam = Camera::for_view(scene.view, scene.positions);
+    cam.fit(scene.positions, scene.size.0 as f32 / scene.size.1 as f32);
+    Offscreen::new()?.render(scene, &cam)
+}
+
+/// A headless renderer kept for many images (an animation's frames): one device, one
+/// pipeline.
+pub struct Offscreen {
+    ctx: gpu_solver::GpuContext,
+    renderer: Renderer,
+}
+
+impl Offscreen {
+    /// Opens a device (any adapter, software ones included) and builds the pipeline.
+    pub fn new() -> Result<Offscreen, RenderError> {
+        let ctx = gpu_solver::GpuContext::new()?;
+        let renderer = Renderer::new(&ctx.device, wgpu::TextureFormat::Rgba8Unorm);
+        Ok(Offscreen { ctx, renderer })
     }
-    let (readback, row) = copy_to_readback(device, &mut enc, &resolve, (w, h));
-    ctx.queue.submit([enc.finish()]);
-    read_rows(device, &readback, w, h, row)
+
+    /// Renders `scene` seen by `cam` (its `view` is not used: the camera is given) into RGBA8
+    /// pixels, rows top to bottom.
+    pub fn render(&mut self, scene: &Scene, cam: &Camera) -> Result<Vec<u8>, RenderError> {
+        let device = &self.ctx.device;
+        let format = wgpu::TextureFormat::Rgba8Unorm;
+        let (w, h) = scene.size;
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("camera"),
+            contents: bytemuck::bytes_of(
+                &cam.uniform(w as f32 / h as f32, scene.colors.is_some()),
+            ),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let pos: Vec<[f32; 4]> = scene
+            .positions
+            .iter()
+            .map(|p| [p[0], p[1], p[2], 0.0])
+            .collect();
+        let positions = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("positions"),
+            contents: bytemuck::cast_slice(&pos),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let mesh = MeshBuffers::new(device, scene.triangles, scene.positions.len(), scene.colors);
+        let bind = self.renderer.bind(device, &uniform, &positions, &mesh.colors);
+        let resolve = capture_target(device, format, (w, h));
+        let resolve_view = resolve.create_view(&Default::default());
+        let (msaa, depth) = targets(device, format, (w, h));
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = scene_pass(&mut enc, &msaa, &depth, &resolve_view);
+            self.renderer.draw(&mut pass, &bind, &mesh.indices, mesh.count);
+        }
+        let (readback, row) = copy_to_readback(device, &mut enc, &resolve, (w, h));
+        self.ctx.queue.submit([enc.finish()]);
+        read_rows(device, &readback, w, h, row)
+    }
 }
 
 /// A render pass that clears the multisampled colour and depth targets to the background and
