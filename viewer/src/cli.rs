@@ -1,4 +1,4 @@
-//! The `origami` command line: `info`, `fold`, `render`, `sweep`, `view`.
+//! The `origami` command line: `info`, `fold`, `render`, `animate`, `sweep`, `view`.
 
 use crate::app::{self, AppError, Exit, Run};
 use crate::backend::{Backend, Method, SolverChoice};
@@ -61,6 +61,25 @@ pub enum Command {
         out: PathBuf,
         #[command(flatten)]
         look: RenderArgs,
+    },
+    /// Record a fold frame by frame (P % → Q %, or through the fold stages) as a
+    /// multi-frame FOLD, an animated GIF, a glTF binary or PNG frames.
+    Animate {
+        /// A .fold or .svg file (default: the embedded Miura-ori).
+        input: Option<PathBuf>,
+        #[command(flatten)]
+        fold: FoldArgs,
+        #[command(flatten)]
+        anim: crate::animate::AnimateArgs,
+        #[command(flatten)]
+        look: RenderArgs,
+        /// Output: .fold, .gif, .glb, or a folder ending in / for PNG frames; repeat for
+        /// several.
+        #[arg(long = "out", value_name = "FILE", required = true)]
+        out: Vec<PathBuf>,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// Run many folds from a JSON manifest (inputs × a grid of fold options), N at a time or
     /// one shard of them, into one results table.
@@ -325,6 +344,14 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             };
             fold_cmd(input.as_deref(), &fold, &[out], &options, false)
         }
+        Command::Animate {
+            input,
+            fold,
+            anim,
+            look,
+            out,
+            json,
+        } => crate::animate::command(input.as_deref(), &fold, &anim, &look, &out, json),
         Command::Sweep {
             manifest,
             out,
@@ -586,13 +613,13 @@ pub fn fold(
 }
 
 /// Folds with the implicit solver: the whole solve (increments, loads) timed as the run.
-fn implicit_run(
+/// The implicit solver these options ask for, with the file's loads.
+pub fn implicit_solver(
     args: &FoldArgs,
     l: &app::Loaded,
     model: bar_hinge::Model,
     params: Params,
-    run: Run,
-) -> Result<(Backend, app::RunReport, bar_hinge::ImplicitReport), AppError> {
+) -> Result<bar_hinge::ImplicitSolver, AppError> {
     let mut o = bar_hinge::ImplicitOptions::DEFAULT.with_time_step(args.time_step);
     if let Some(n) = args.max_iterations {
         o = o.with_max_iterations(n.max(1));
@@ -604,13 +631,24 @@ fn implicit_run(
         o = o.with_linear(bar_hinge::LinearSolver::CG);
     }
     let loads = bar_hinge::Loads::of_mesh(&l.mesh, &model);
+    let err = |e| app::solver_error(&l.name, e);
+    bar_hinge::ImplicitSolver::new(model, params, o)
+        .map_err(err)?
+        .with_loads(loads)
+        .map_err(err)
+}
+
+fn implicit_run(
+    args: &FoldArgs,
+    l: &app::Loaded,
+    model: bar_hinge::Model,
+    params: Params,
+    run: Run,
+) -> Result<(Backend, app::RunReport, bar_hinge::ImplicitReport), AppError> {
     let scale = model.scale;
     let err = |e| app::solver_error(&l.name, e);
     let t0 = std::time::Instant::now();
-    let mut s = bar_hinge::ImplicitSolver::new(model, params, o)
-        .map_err(err)?
-        .with_loads(loads)
-        .map_err(err)?;
+    let mut s = implicit_solver(args, l, model, params)?;
     if let Run::Steps(n) = run {
         // A fixed count: that many Newton iterations at the target, no continuation.
         s.advance(n).map_err(err)?;

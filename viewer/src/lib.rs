@@ -25,6 +25,7 @@
 //! [`export`] (writing results by extension, for the CLI and the window), [`render`] (camera
 //! and drawing), [`cli`], [`sweep`] (manifests, runs, results), [`window`].
 
+pub mod animate;
 pub mod app;
 pub mod backend;
 pub mod cli;

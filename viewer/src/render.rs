@@ -444,9 +444,7 @@ impl Offscreen {
         let (w, h) = scene.size;
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("camera"),
-            contents: bytemuck::bytes_of(
-                &cam.uniform(w as f32 / h as f32, scene.colors.is_some()),
-            ),
+            contents: bytemuck::bytes_of(&cam.uniform(w as f32 / h as f32, scene.colors.is_some())),
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let pos: Vec<[f32; 4]> = scene
@@ -460,14 +458,17 @@ impl Offscreen {
             usage: wgpu::BufferUsages::STORAGE,
         });
         let mesh = MeshBuffers::new(device, scene.triangles, scene.positions.len(), scene.colors);
-        let bind = self.renderer.bind(device, &uniform, &positions, &mesh.colors);
+        let bind = self
+            .renderer
+            .bind(device, &uniform, &positions, &mesh.colors);
         let resolve = capture_target(device, format, (w, h));
         let resolve_view = resolve.create_view(&Default::default());
         let (msaa, depth) = targets(device, format, (w, h));
         let mut enc = device.create_command_encoder(&Default::default());
         {
             let mut pass = scene_pass(&mut enc, &msaa, &depth, &resolve_view);
-            self.renderer.draw(&mut pass, &bind, &mesh.indices, mesh.count);
+            self.renderer
+                .draw(&mut pass, &bind, &mesh.indices, mesh.count);
         }
         let (readback, row) = copy_to_readback(device, &mut enc, &resolve, (w, h));
         self.ctx.queue.submit([enc.finish()]);
