@@ -376,3 +376,58 @@ fn animate_refuses_what_it_cannot_do_with_the_reason() {
     assert!(e.message.contains("--steps-per-frame"), "{}", e.message);
     assert!(!out.exists(), "nothing written");
 }
+
+/// The same two stages as frames of a FOLD file: frame 1 folds the first line, frame 2 both.
+fn two_stage_frames(second: &str) -> String {
+    let base = TWO_STAGES.replace(
+        ",\n \"origami:edges_foldStage\": [null,null,null,null,null,null,null,null,1,1,2,2]",
+        "",
+    );
+    let frames = format!(
+        r#", "file_frames": [
+          {{"frame_inherit": true, "frame_parent": 0, "edges_foldAngle": [0,0,0,0,0,0,0,0,170,170,0,0]}},
+          {{"frame_inherit": true, "frame_parent": 0, {second}}}]}}"#
+    );
+    let trimmed = base.trim_end().strip_suffix('}').unwrap().to_string();
+    trimmed + &frames
+}
+
+#[test]
+fn fold_frames_are_stages_too_and_a_frame_of_another_topology_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let by_field = dir.path().join("field.fold");
+    let by_frames = dir.path().join("frames.fold");
+    std::fs::write(&by_field, TWO_STAGES).unwrap();
+    std::fs::write(
+        &by_frames,
+        two_stage_frames(r#""edges_foldAngle": [0,0,0,0,0,0,0,0,170,170,-170,170]"#),
+    )
+    .unwrap();
+    let (a, b) = (dir.path().join("a.fold"), dir.path().join("b.fold"));
+    for (input, out) in [(&by_field, &a), (&by_frames, &b)] {
+        animate(&[s(input), "--stages", "--frames", "5", "--solver", "cpu", "--out", s(out)])
+            .unwrap();
+    }
+    // Stage positions 0, 0.5, 1, 1.5, 2 give the same targets both ways, to the bit (the
+    // fractions are 0, ½ and 1), so the recorded frames are the same numbers.
+    let (ta, tb) = (
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap(),
+    );
+    for k in 1..=5 {
+        assert_eq!(frame(&ta, k).vertices, frame(&tb, k).vertices, "frame {k}");
+    }
+    // A frame that rewires an edge is refused, naming the file, the frame and the edge.
+    let bad = dir.path().join("bad.fold");
+    std::fs::write(
+        &bad,
+        two_stage_frames(r#""edges_vertices": [[0,1],[1,2],[2,5],[5,7],[8,7],[7,6],[6,3],[3,0],[3,4],[4,5],[1,4],[4,7]]"#),
+    )
+    .unwrap();
+    let e = animate(&[s(&bad), "--stages", "--out", s(&dir.path().join("c.fold"))]).unwrap_err();
+    assert!(
+        e.message.contains("bad.fold: file_frames[1]: edges_vertices[3] is [5, 7], in frame 0 [5, 8]"),
+        "{}",
+        e.message
+    );
+}

@@ -70,6 +70,8 @@ impl From<fold_io::Error> for AppError {
 pub struct Loaded {
     /// Name for messages.
     pub name: String,
+    /// The file it came from (`None`: the embedded Miura-ori).
+    pub path: Option<std::path::PathBuf>,
     /// The pattern as read.
     pub pattern: CreasePattern,
     /// Its mesh.
@@ -102,6 +104,7 @@ pub fn load(input: Option<&Path>, frame: usize) -> Result<Loaded, AppError> {
     let mesh = build_mesh(&pattern, &mopts, &name).map_err(|e| AppError::input(e.to_string()))?;
     Ok(Loaded {
         name,
+        path: input.map(Path::to_path_buf),
         pattern,
         mesh,
     })

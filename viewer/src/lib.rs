@@ -11,6 +11,9 @@
 //!   is none, or where the model does not fit the GPU's buffers ([`backend::SolverChoice`]).
 //! * `origami render [INPUT] --out image.png [fold flags] [--strain] [--size WxH]
 //!   [--view front|back|iso|top]`: an offscreen wgpu render, no window needed.
+//! * `origami animate [INPUT] --out FILE... [--frames N] [--from P --to Q] [--stages]
+//!   [--steps-per-frame S]`: a fold recorded frame by frame, the state carried over, as
+//!   multi-frame FOLD, GIF, glTF binary or PNG frames ([`animate`]).
 //! * `origami sweep MANIFEST --out DIR [--jobs N] [--shard K/N] [--resume]` and
 //!   `origami sweep --merge DIR`: many folds (the manifest's inputs × a grid of fold options)
 //!   in this process, N at a time, or one shard of them for a scheduler's array job, into
@@ -21,7 +24,7 @@
 //! stderr and a non-zero exit ([`app::Exit`]): 1 bad input, 2 bad usage, 3 the simulation
 //! diverged, 4 no GPU adapter (or a GPU failure); never a panic.
 //!
-//! Modules: [`app`] (loading, driving a run, the folded result), [`backend`] (which solver),
+//! Modules: [`animate`] (frames, sequences and their writers), [`app`] (loading, driving a run, the folded result), [`backend`] (which solver),
 //! [`export`] (writing results by extension, for the CLI and the window), [`render`] (camera
 //! and drawing), [`cli`], [`sweep`] (manifests, runs, results), [`window`].
 
