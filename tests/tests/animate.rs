@@ -405,8 +405,17 @@ fn fold_frames_are_stages_too_and_a_frame_of_another_topology_is_refused() {
     .unwrap();
     let (a, b) = (dir.path().join("a.fold"), dir.path().join("b.fold"));
     for (input, out) in [(&by_field, &a), (&by_frames, &b)] {
-        animate(&[s(input), "--stages", "--frames", "5", "--solver", "cpu", "--out", s(out)])
-            .unwrap();
+        animate(&[
+            s(input),
+            "--stages",
+            "--frames",
+            "5",
+            "--solver",
+            "cpu",
+            "--out",
+            s(out),
+        ])
+        .unwrap();
     }
     // Stage positions 0, 0.5, 1, 1.5, 2 give the same targets both ways, to the bit (the
     // fractions are 0, ½ and 1), so the recorded frames are the same numbers.
@@ -426,7 +435,8 @@ fn fold_frames_are_stages_too_and_a_frame_of_another_topology_is_refused() {
     .unwrap();
     let e = animate(&[s(&bad), "--stages", "--out", s(&dir.path().join("c.fold"))]).unwrap_err();
     assert!(
-        e.message.contains("bad.fold: file_frames[1]: edges_vertices[3] is [5, 7], in frame 0 [5, 8]"),
+        e.message
+            .contains("bad.fold: file_frames[1]: edges_vertices[3] is [5, 7], in frame 0 [5, 8]"),
         "{}",
         e.message
     );

@@ -158,7 +158,10 @@ impl Stages {
                 let to = &f[k - 1];
                 let zero = vec![0.0; to.len()];
                 let from = if k >= 2 { &f[k - 2] } else { &zero };
-                from.iter().zip(to).map(|(a, b)| a + (b - a) * frac).collect()
+                from.iter()
+                    .zip(to)
+                    .map(|(a, b)| a + (b - a) * frac)
+                    .collect()
             }
         }
     }
@@ -176,17 +179,25 @@ fn frame_targets(l: &Loaded, model: &Model) -> Result<Option<Vec<Vec<f32>>>, App
     }
     let text = std::fs::read_to_string(path)
         .map_err(|e| AppError::input(format!("{}: cannot read: {e}", l.name)))?;
-    let root: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| AppError::input(format!("{}: {e}", l.name)))?;
+    let root: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| AppError::input(format!("{}: {e}", l.name)))?;
     let frames = fold_io::count_frames(&root);
     if frames < 2 {
         return Ok(None);
     }
     let base = &l.pattern;
-    let mut targets = model.crease_target.iter().map(|_| 0.0f32).collect::<Vec<_>>();
+    let mut targets = model
+        .crease_target
+        .iter()
+        .map(|_| 0.0f32)
+        .collect::<Vec<_>>();
     let mut out = Vec::with_capacity(frames - 1);
     for k in 1..frames {
-        let cp = fold_io::read_fold(&text, &l.name, &fold_io::FoldReadOptions::DEFAULT.with_frame(k))?;
+        let cp = fold_io::read_fold(
+            &text,
+            &l.name,
+            &fold_io::FoldReadOptions::DEFAULT.with_frame(k),
+        )?;
         let at = format!("{}: file_frames[{}]", l.name, k - 1);
         if cp.vertices.len() != base.vertices.len() {
             return Err(AppError::input(format!(
@@ -202,7 +213,9 @@ fn frame_targets(l: &Loaded, model: &Model) -> Result<Option<Vec<Vec<f32>>>, App
                 base.edges.len()
             )));
         }
-        if let Some(i) = (0..cp.edges.len()).find(|&i| cp.edges[i].vertices != base.edges[i].vertices) {
+        if let Some(i) =
+            (0..cp.edges.len()).find(|&i| cp.edges[i].vertices != base.edges[i].vertices)
+        {
             return Err(AppError::input(format!(
                 "{at}: edges_vertices[{i}] is {:?}, in frame 0 {:?}",
                 cp.edges[i].vertices, base.edges[i].vertices
