@@ -93,7 +93,8 @@ impl CpuSolver {
     }
 
     /// Times a few single-thread steps of every kernel set the CPU has on this model, three
-    /// rounds interleaved (the least time of each counts), and returns the quickest; the
+    /// rounds interleaved (the least time of each counts), and returns the quickest (the
+    /// widest unless another is at least 10 % quicker); the
     /// state is left as it was (every set computes the same bits, so the choice changes only
     /// the speed). About 3 ms for small models; one step a set and round for large ones.
     fn kernel_trial(&mut self) -> Kernels {
@@ -121,10 +122,16 @@ impl CpuSolver {
             }
         }
         (self.state, self.skipped_creases) = saved;
+        // The widest set unless another beats it by 10 %: a noisy host's samples must not
+        // move a run off its usual kernels for a few percent.
         let fastest = (0..candidates.len())
             .min_by(|&a, &b| best[a].total_cmp(&best[b]))
             .unwrap_or(0);
-        candidates[fastest]
+        if best[fastest] < 0.9 * best[0] {
+            candidates[fastest]
+        } else {
+            candidates[0]
+        }
     }
 
     /// Runs on a dedicated pool of `threads` threads (results are bit-identical for any

@@ -120,7 +120,7 @@ def lines(path):
     out = []
     for l in open(path):
         d = json.loads(l)
-        for k in ("seconds", "steps_per_second", "run_seconds"):
+        for k in ("seconds", "steps_per_second", "run_seconds", "kernels"):
             d.pop(k, None)
         out.append(d)
     return out

@@ -51,7 +51,8 @@ fn lines(path: &Path) -> Vec<Value> {
 }
 
 fn without_timings(mut v: Value) -> Value {
-    for k in ["seconds", "steps_per_second", "run_seconds"] {
+    // Timings, and the kernels a timed trial chose (the same bits whichever).
+    for k in ["seconds", "steps_per_second", "run_seconds", "kernels"] {
         v.as_object_mut().unwrap().remove(k);
     }
     v
@@ -107,7 +108,7 @@ fn runs_are_inputs_times_the_grid_in_order_and_each_equals_origami_fold() {
         }
     }
     // Run 5 (boatBase at 50 % with fold stiffness 2) is `origami fold` with those options:
-    // the same JSON but for timings and the file's name, and the same bytes written.
+    // the same JSON but for timings and kernels, and the same bytes written.
     let l = &r[5];
     assert_eq!(l["input"], json!(inputs[1]));
     let fold = dir.path().join("direct.fold");

@@ -17,8 +17,9 @@
 //! `run_seconds` (the whole run: reading, meshing, solving, writing; `seconds` is the
 //! solver's part). A failed run is a line with its error, never the end of the sweep. The
 //! results are the same whatever the shard, the job count or the order (the CPU solver gives
-//! the same bits on any number of threads); only `seconds`, `steps_per_second` and
-//! `run_seconds` differ ([`results::TIMINGS`]).
+//! the same bits on any number of threads and kernels); only `seconds`, `steps_per_second`,
+//! `run_seconds` and `kernels` (the vector code a timed trial picked) differ
+//! ([`results::TIMINGS`]).
 
 pub mod manifest;
 pub mod results;

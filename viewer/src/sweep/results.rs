@@ -6,8 +6,9 @@ use serde_json::{Map, Value};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The fields that differ between two runs of the same sweep only by timing.
-pub const TIMINGS: [&str; 3] = ["seconds", "steps_per_second", "run_seconds"];
+/// The fields that differ between two runs of the same sweep: the timings, and the CPU
+/// kernels a timed trial chose (every set gives the same bits).
+pub const TIMINGS: [&str; 4] = ["seconds", "steps_per_second", "run_seconds", "kernels"];
 
 /// `DIR/results.jsonl` for a whole sweep, `DIR/results-K.jsonl` for shard K.
 pub fn file_name(shard: Option<(usize, usize)>) -> String {
