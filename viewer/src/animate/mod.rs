@@ -385,13 +385,15 @@ pub struct WriteTimes {
     pub encode: f64,
 }
 
-/// Writes every output of the animation.
+/// Writes every output of the animation; images are seen by `camera`, or by one fitted to
+/// every frame for `look.view` when `None`.
 pub fn write(
     l: &Loaded,
     anim: &Animation,
     outputs: &[PathBuf],
     look: &RenderArgs,
     fps: f64,
+    camera: Option<&Camera>,
 ) -> Result<WriteTimes, AppError> {
     let mut times = WriteTimes::default();
     let mut frames_rgba: Option<Vec<Vec<u8>>> = None;
@@ -416,13 +418,14 @@ pub fn write(
             OutputKind::Gif | OutputKind::PngFolder => {
                 if frames_rgba.is_none() {
                     let t0 = std::time::Instant::now();
-                    frames_rgba =
-                        Some(render_frames(anim, &l.mesh.triangles, look).map_err(|e| {
+                    frames_rgba = Some(
+                        render_frames(anim, &l.mesh.triangles, look, camera).map_err(|e| {
                             AppError::new(
                                 Exit::Gpu,
                                 format!("{}: cannot render: {e}", path.display()),
                             )
-                        })?);
+                        })?,
+                    );
                     times.render += t0.elapsed().as_secs_f64();
                 }
                 let images = frames_rgba.as_deref().unwrap_or_default();
@@ -453,15 +456,21 @@ fn render_frames(
     anim: &Animation,
     triangles: &[[usize; 3]],
     look: &RenderArgs,
+    camera: Option<&Camera>,
 ) -> Result<Vec<Vec<u8>>, render::RenderError> {
-    let all: Vec<[f32; 3]> = anim
-        .states
-        .iter()
-        .flat_map(|s| s.pos.iter().map(|p| p.to_array()))
-        .collect();
-    let aspect = look.size.0 as f32 / look.size.1 as f32;
-    let mut cam = Camera::for_view(look.view, &all);
-    cam.fit(&all, aspect);
+    let cam = match camera {
+        Some(c) => *c,
+        None => {
+            let all: Vec<[f32; 3]> = anim
+                .states
+                .iter()
+                .flat_map(|s| s.pos.iter().map(|p| p.to_array()))
+                .collect();
+            let mut c = Camera::for_view(look.view, &all);
+            c.fit(&all, look.size.0 as f32 / look.size.1 as f32);
+            c
+        }
+    };
     let mut r = Offscreen::new()?;
     anim.states
         .iter()
@@ -503,7 +512,7 @@ pub fn command(
     }
     let l = app::load(input, fold.frame)?;
     let anim = record(&l, fold, a, Console::Terminal)?;
-    let times = write(&l, &anim, outputs, look, a.fps)?;
+    let times = write(&l, &anim, outputs, look, a.fps, None)?;
     let steps: u64 = anim.steps.iter().sum();
     let unconverged: Vec<usize> = (0..anim.converged.len())
         .filter(|&i| !anim.converged[i])

@@ -19,6 +19,12 @@ pub struct Controls {
     pub status: String,
     /// Fold with the implicit solver (Newton on the energy, CPU) instead of the dynamics.
     pub implicit: bool,
+    /// The pattern's number of fold stages, when it has any (the timeline slider).
+    pub stage_count: Option<usize>,
+    /// Where the timeline is: 0 flat … `stage_count` all stages folded.
+    pub stage_position: f32,
+    /// Frames recorded so far, while recording.
+    pub recorded: Option<usize>,
 }
 
 impl Controls {
@@ -34,6 +40,9 @@ impl Controls {
             open_path: String::new(),
             status: String::new(),
             implicit: false,
+            stage_count: None,
+            stage_position: 0.0,
+            recorded: None,
         }
     }
 }
@@ -47,6 +56,12 @@ pub enum Action {
     Params,
     Open(PathBuf),
     Export(&'static str),
+    /// The timeline moved: new stage targets.
+    Stage,
+    /// Start recording, to be saved in this format (`gif` or `glb`).
+    Record(&'static str),
+    /// Stop recording and save.
+    StopRecording,
 }
 
 /// Draws the side and status panels into `ui`, editing `c`; returns the actions asked for.
@@ -95,6 +110,13 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
         if c.params != before {
             actions.push(Action::Params);
         }
+        if let Some(k) = c.stage_count {
+            let before = c.stage_position;
+            ui.add(egui::Slider::new(&mut c.stage_position, 0.0..=k as f32).text("stage"));
+            if c.stage_position != before {
+                actions.push(Action::Stage);
+            }
+        }
         ui.separator();
         ui.horizontal(|ui| {
             ui.radio_value(&mut c.strain, false, "material");
@@ -127,6 +149,20 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
                     .clicked()
                 {
                     actions.push(Action::Export(ext));
+                }
+            }
+        });
+        ui.horizontal(|ui| match c.recorded {
+            None => {
+                for (ext, label) in [("gif", "Record GIF"), ("glb", "Record glTF")] {
+                    if ui.button(label).clicked() {
+                        actions.push(Action::Record(ext));
+                    }
+                }
+            }
+            Some(n) => {
+                if ui.button(format!("Stop and save ({n} frames)")).clicked() {
+                    actions.push(Action::StopRecording);
                 }
             }
         });

@@ -71,6 +71,8 @@ pub(super) struct Gfx {
     pub shot_requested: bool,
     /// The 3D view's area in pixels (x, y, width, height): the window minus the panels.
     pub view_rect: [f32; 4],
+    /// The record button's frames, while it is on.
+    pub recording: Option<super::record::Recording>,
 }
 
 impl Gfx {
@@ -196,7 +198,9 @@ impl Gfx {
             },
             shot_requested: false,
             view_rect,
-        })
+            recording: None,
+        }
+        .with_stage_controls())
     }
 
     /// Loads a pattern (the embedded one for `None`) onto this window's device.
@@ -213,7 +217,79 @@ impl Gfx {
         Model3d::new(&core, l, self.controls.params, self.controls.implicit)
     }
 
+    /// The timeline slider for the loaded model's stages (hidden without stages), at 0.
+    fn with_stage_controls(mut self) -> Gfx {
+        self.refresh_stage_controls();
+        self
+    }
+
+    /// The crease targets at the timeline's position.
+    fn set_stage_targets(&mut self) {
+        let Some(stages) = &self.model.stages else {
+            return;
+        };
+        let t = stages.targets(
+            &self.model.full_targets,
+            self.controls.stage_position as f64,
+        );
+        if let Err(e) = self.model.backend.solver_mut().set_crease_targets(&t) {
+            self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
+        }
+    }
+
+    fn start_recording(&mut self, ext: &'static str) {
+        self.recording = Some(super::record::Recording::new(ext));
+        self.controls.recorded = Some(0);
+        self.controls.status = String::new();
+    }
+
+    fn stop_recording(&mut self) {
+        self.controls.recorded = None;
+        let Some(r) = self.recording.take() else {
+            return;
+        };
+        let solver = self.model.backend.solver();
+        // The GIF at the 3D view's size (at most 1024 wide), seen as the window sees it.
+        let (w, h) = (self.view_rect[2].max(1.0), self.view_rect[3].max(1.0));
+        let k = (1024.0 / w).min(1.0);
+        let size = (((w * k) as u32).max(16), ((h * k) as u32).max(16));
+        let strain = self.controls.strain.then_some(self.controls.strain_clip);
+        let path = super::record::Recording::path_for(&self.model.loaded, r.ext);
+        self.controls.status = match r.save(
+            &path,
+            &self.model.loaded,
+            solver.model(),
+            self.model.backend.name(),
+            &self.camera,
+            size,
+            strain,
+        ) {
+            Ok(()) => format!("wrote {}", path.display()),
+            Err(e) => e.message,
+        };
+    }
+
+    /// Adds this frame to the recording, if one is on (and saves at its frame limit).
+    fn record_frame(&mut self) {
+        let Some(r) = self.recording.as_mut() else {
+            return;
+        };
+        match self.model.backend.solver().read_state() {
+            Ok(s) => r.push(s, self.controls.params.fold_percent),
+            Err(e) => {
+                self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
+                return self.stop_recording();
+            }
+        }
+        self.controls.recorded = Some(r.states.len());
+        if r.states.len() >= super::record::Recording::MAX_FRAMES {
+            self.stop_recording();
+        }
+    }
+
     pub fn open(&mut self, path: PathBuf) {
+        self.recording = None;
+        self.controls.recorded = None;
         match self.load_model(Some(&path)) {
             Ok(m) => {
                 self.screen
@@ -221,6 +297,7 @@ impl Gfx {
                     .set_title(&format!("origami — {}", m.loaded.name));
                 self.camera.fit(&m.positions, self.aspect());
                 self.model = m;
+                self.refresh_stage_controls();
                 self.controls.status = format!("opened {}", path.display());
             }
             Err(e) => self.controls.status = e.message,
@@ -244,12 +321,20 @@ impl Gfx {
     }
 
     fn reset(&mut self) {
-        let name = self.model.loaded.name.clone();
-        let path = (name != app::DEFAULT_NAME).then(|| PathBuf::from(name));
+        let path = self.model.loaded.path.clone();
         match self.load_model(path.as_deref()) {
-            Ok(m) => self.model = m,
+            Ok(m) => {
+                self.model = m;
+                self.refresh_stage_controls();
+            }
             Err(e) => self.controls.status = e.message,
         }
+    }
+
+    fn refresh_stage_controls(&mut self) {
+        self.controls.stage_count = self.model.stages.as_ref().map(|s| s.count());
+        self.controls.stage_position = 0.0;
+        self.set_stage_targets();
     }
 
     fn step(&mut self, n: u64) {
@@ -439,6 +524,7 @@ impl Gfx {
         if self.controls.playing {
             self.step(self.controls.steps_per_frame as u64);
         }
+        self.record_frame();
         self.sync_positions(self.controls.strain);
         self.frames += 1;
         let dt = self.stats.last_tick.elapsed().as_secs_f64();
@@ -473,6 +559,9 @@ impl Gfx {
                     }
                 },
                 Action::Export(ext) => self.export(ext),
+                Action::Stage => self.set_stage_targets(),
+                Action::Record(ext) => self.start_recording(ext),
+                Action::StopRecording => self.stop_recording(),
             }
         }
     }

@@ -9,11 +9,12 @@
 //! by dropping a `.fold` or `.svg` file on the window.
 //!
 //! Files: `controls` (what the panels edit and the actions they ask for), `scene` (the loaded
-//! model on the device), `gfx` (surface, camera, input and the frame), this module (the event
+//! model on the device), `record` (the record button's frames and how they are saved), `gfx` (surface, camera, input and the frame), this module (the event
 //! loop).
 
 mod controls;
 mod gfx;
+mod record;
 mod scene;
 
 use crate::app::{self, AppError, Loaded};

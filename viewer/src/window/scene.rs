@@ -18,6 +18,10 @@ pub(super) struct Model3d {
     pub bind: wgpu::BindGroup,
     pub edge_lines: [(wgpu::Buffer, u32); 4],
     pub positions: Vec<[f32; 3]>,
+    /// The pattern's fold stages (per-crease numbers or FOLD frames), for the timeline.
+    pub stages: Option<crate::animate::Stages>,
+    /// The model's full crease targets, before any stage.
+    pub full_targets: Vec<f32>,
 }
 
 pub(super) fn edge_kind(a: fold_io::Assignment) -> usize {
@@ -38,6 +42,8 @@ impl Model3d {
         implicit: bool,
     ) -> Result<Model3d, AppError> {
         let model = loaded.model()?;
+        let stages = crate::animate::Stages::of(&loaded, &model).ok();
+        let full_targets = model.crease_target.clone();
         let (backend, note) = if implicit {
             // Newton on the CPU; the window solves a little each frame.
             let loads = bar_hinge::Loads::of_mesh(&loaded.mesh, &model);
@@ -112,6 +118,8 @@ impl Model3d {
             bind,
             edge_lines,
             positions,
+            stages,
+            full_targets,
         })
     }
 }
