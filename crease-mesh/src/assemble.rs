@@ -45,23 +45,21 @@ pub(crate) fn carry_fields(cp: &CreasePattern, mesh: &mut Mesh) {
     if !cp.vertex_displacement.is_empty() {
         mesh.vertex_displacement = per_vertex(&cp.vertex_displacement, true);
     }
-    if !cp.edge_fold_stiffness.is_empty() {
-        let mut k = vec![None; mesh.edges.len()];
+    // Per input edge → per mesh edge: every piece of a split edge carries its value.
+    fn per_edge<T: Copy>(mesh: &Mesh, per_input: &[Option<T>]) -> Vec<Option<T>> {
+        let mut out = vec![None; mesh.edges.len()];
         for (i, pieces) in mesh.edge_map.iter().enumerate() {
             for &m in pieces {
-                k[m] = cp.edge_fold_stiffness.get(i).copied().flatten();
+                out[m] = per_input.get(i).copied().flatten();
             }
         }
-        mesh.edge_fold_stiffness = k;
+        out
+    }
+    if !cp.edge_fold_stiffness.is_empty() {
+        mesh.edge_fold_stiffness = per_edge(mesh, &cp.edge_fold_stiffness);
     }
     if !cp.edge_fold_stage.is_empty() {
-        let mut k = vec![None; mesh.edges.len()];
-        for (i, pieces) in mesh.edge_map.iter().enumerate() {
-            for &m in pieces {
-                k[m] = cp.edge_fold_stage.get(i).copied().flatten();
-            }
-        }
-        mesh.edge_fold_stage = k;
+        mesh.edge_fold_stage = per_edge(mesh, &cp.edge_fold_stage);
     }
 }
 

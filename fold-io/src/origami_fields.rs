@@ -99,50 +99,48 @@ pub fn check_stages(stages: &[Option<u32>], field: &str, file: &str) -> Result<(
     Ok(())
 }
 
+/// A per-edge list of numbers or `null`, each number read by `read` (its error completes
+/// "FIELD[i] = n …").
+fn per_edge_numbers<T>(
+    v: &Value,
+    field: &str,
+    edges: usize,
+    file: &str,
+    read: impl Fn(&serde_json::Number) -> std::result::Result<T, &'static str>,
+) -> Result<Vec<Option<T>>> {
+    list(v, field, edges, "edges", file)?
+        .iter()
+        .enumerate()
+        .map(|(i, x)| match x {
+            Value::Null => Ok(None),
+            Value::Number(n) => read(n)
+                .map(Some)
+                .map_err(|why| Error::invalid(file, format!("{field}[{i}] = {n} {why}"))),
+            _ => Err(Error::invalid(
+                file,
+                format!("{field}[{i}] is not a number or null"),
+            )),
+        })
+        .collect()
+}
+
 /// Moves the project's fields out of `cp.custom` into their typed fields, checked against
 /// the pattern's edge and vertex counts.
 pub(crate) fn take(cp: &mut CreasePattern, file: &str) -> Result<()> {
     if let Some(v) = cp.custom.shift_remove(EDGES_FOLD_STIFFNESS) {
-        let items = list(&v, EDGES_FOLD_STIFFNESS, cp.edges.len(), "edges", file)?;
-        cp.edge_fold_stiffness = items
-            .iter()
-            .enumerate()
-            .map(|(i, x)| match x {
-                Value::Null => Ok(None),
-                Value::Number(n) => match n.as_f64() {
-                    Some(k) if k.is_finite() && k >= 0.0 => Ok(Some(k)),
-                    _ => Err(Error::invalid(
-                        file,
-                        format!("{EDGES_FOLD_STIFFNESS}[{i}] = {n} must be a number >= 0"),
-                    )),
-                },
-                _ => Err(Error::invalid(
-                    file,
-                    format!("{EDGES_FOLD_STIFFNESS}[{i}] is not a number or null"),
-                )),
-            })
-            .collect::<Result<_>>()?;
+        cp.edge_fold_stiffness =
+            per_edge_numbers(&v, EDGES_FOLD_STIFFNESS, cp.edges.len(), file, |n| {
+                n.as_f64()
+                    .filter(|k| k.is_finite() && *k >= 0.0)
+                    .ok_or("must be a number >= 0")
+            })?;
     }
     if let Some(v) = cp.custom.shift_remove(EDGES_FOLD_STAGE) {
-        let items = list(&v, EDGES_FOLD_STAGE, cp.edges.len(), "edges", file)?;
-        cp.edge_fold_stage = items
-            .iter()
-            .enumerate()
-            .map(|(i, x)| match x {
-                Value::Null => Ok(None),
-                Value::Number(n) => match n.as_u64() {
-                    Some(k) if k <= u32::MAX as u64 => Ok(Some(k as u32)),
-                    _ => Err(Error::invalid(
-                        file,
-                        format!("{EDGES_FOLD_STAGE}[{i}] = {n} is not a whole number >= 1"),
-                    )),
-                },
-                _ => Err(Error::invalid(
-                    file,
-                    format!("{EDGES_FOLD_STAGE}[{i}] is not a whole number or null"),
-                )),
-            })
-            .collect::<Result<_>>()?;
+        cp.edge_fold_stage = per_edge_numbers(&v, EDGES_FOLD_STAGE, cp.edges.len(), file, |n| {
+            n.as_u64()
+                .and_then(|k| u32::try_from(k).ok())
+                .ok_or("is not a whole number >= 1")
+        })?;
         check_stages(&cp.edge_fold_stage, EDGES_FOLD_STAGE, file)?;
     }
     if let Some(v) = cp.custom.shift_remove(VERTICES_FIXED) {
@@ -172,21 +170,21 @@ pub(crate) fn take(cp: &mut CreasePattern, file: &str) -> Result<()> {
 
 /// Writes the typed fields that are set into the FOLD object `m`.
 pub(crate) fn put(cp: &CreasePattern, m: &mut Map<String, Value>) {
+    fn numbers<T: Copy + Into<Value>>(list: &[Option<T>]) -> Value {
+        Value::Array(
+            list.iter()
+                .map(|k| k.map_or(Value::Null, Into::into))
+                .collect(),
+        )
+    }
     if !cp.edge_fold_stiffness.is_empty() {
-        let v = cp
-            .edge_fold_stiffness
-            .iter()
-            .map(|k| k.map_or(Value::Null, Value::from))
-            .collect();
-        m.insert(EDGES_FOLD_STIFFNESS.into(), Value::Array(v));
+        m.insert(
+            EDGES_FOLD_STIFFNESS.into(),
+            numbers(&cp.edge_fold_stiffness),
+        );
     }
     if !cp.edge_fold_stage.is_empty() {
-        let v = cp
-            .edge_fold_stage
-            .iter()
-            .map(|k| k.map_or(Value::Null, Value::from))
-            .collect();
-        m.insert(EDGES_FOLD_STAGE.into(), Value::Array(v));
+        m.insert(EDGES_FOLD_STAGE.into(), numbers(&cp.edge_fold_stage));
     }
     if !cp.vertex_fixed.is_empty() {
         m.insert(VERTICES_FIXED.into(), Value::from(cp.vertex_fixed.clone()));

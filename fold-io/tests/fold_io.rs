@@ -596,7 +596,7 @@ fn fold_stages_round_trip_and_bad_stages_are_refused() {
         ),
         (
             "[1, 1, \"2\", 1, 1]",
-            "origami:edges_foldStage[2] is not a whole number or null",
+            "origami:edges_foldStage[2] is not a number or null",
         ),
         ("[1, 3, 3, 1, 1]", "stage 2 is missing (stages used: 1, 3)"),
         (
