@@ -410,6 +410,14 @@ fn info(input: Option<&Path>, json: bool, frame: usize) -> Result<(), AppError> 
         .collect();
     let (lo, hi) = cp.bounding_box().unwrap_or(([0.0; 3], [0.0; 3]));
     let warnings = l.warnings();
+    // Fold stages: the most any edge names (stages are numbered 1 … K without gaps).
+    let stages = cp
+        .edge_fold_stage
+        .iter()
+        .flatten()
+        .max()
+        .copied()
+        .unwrap_or(0);
     if json {
         let v = json!({
             "file": l.name,
@@ -430,6 +438,7 @@ fn info(input: Option<&Path>, json: bool, frame: usize) -> Result<(), AppError> 
             "holes": r.holes,
             "components": r.components,
             "cut_vertices_duplicated": r.cut_vertices_duplicated,
+            "fold_stages": stages,
             "edges_off_paper": r.edges_off_paper,
             "min_triangle_angle_deg": r.min_triangle_angle_deg,
             "bbox": {"min": lo, "max": hi},
@@ -465,6 +474,9 @@ fn info(input: Option<&Path>, json: bool, frame: usize) -> Result<(), AppError> 
             "  facet creases added {}, cut vertices duplicated {}, minimum triangle angle {:.2}°",
             r.facet_creases_added, r.cut_vertices_duplicated, r.min_triangle_angle_deg
         );
+        if stages > 0 {
+            println!("  fold stages: {stages} (origami animate --stages)");
+        }
         for w in &warnings {
             println!("  warning: {w}");
         }

@@ -3,7 +3,8 @@
 //! The last stage, where the others meet: a headless command line for batch work and a
 //! minimal interactive window. Subcommands (their flags are stable: scripts call them):
 //!
-//! * `origami info [INPUT] [--json]`: counts, bounding box, minimum triangle angle, warnings.
+//! * `origami info [INPUT] [--json]`: counts, bounding box, minimum triangle angle, fold stages,
+//!   warnings.
 //! * `origami fold [INPUT] [--percent P] [--steps N | --until-converged [--max-steps N]]
 //!   [--solver auto|gpu|cpu] [stiffness and damping flags] [--frame K] [--out FILE]... [--json]`:
 //!   fold and write `.fold`, `.svg`, `.obj`, `.stl` or `.png` by extension. `auto` takes a

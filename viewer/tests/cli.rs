@@ -713,3 +713,30 @@ fn implicit_method_folds_and_writes_a_load_curve() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("CPU only"));
 }
+
+#[test]
+fn info_counts_the_fold_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("staged.fold");
+    std::fs::write(
+        &f,
+        r#"{"vertices_coords": [[0,0],[1,0],[1,1],[0,1]],
+            "edges_vertices": [[0,1],[1,2],[2,3],[3,0],[0,2]],
+            "edges_assignment": ["B","B","B","B","V"],
+            "origami:edges_foldStage": [null,null,null,null,1]}"#,
+    )
+    .unwrap();
+    let out = origami().args(["info", "--json"]).arg(&f).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(json_of(&out.stdout)["fold_stages"], 1);
+    let out = origami()
+        .args(["info", "--json"])
+        .arg(shared("origami-simulator/Bases/birdBase.svg"))
+        .output()
+        .unwrap();
+    assert_eq!(json_of(&out.stdout)["fold_stages"], 0);
+}
