@@ -48,6 +48,9 @@ pub struct CpuSolver {
     fixed_plan: Vec<bool>,
     kernels: Kernels,
     skipped_creases: u64,
+    /// Where the parallel step splits the nodes: chunk boundaries (threads + 1 of them),
+    /// moved after each call toward the threads' measured speeds (empty: not yet split).
+    split: Vec<usize>,
 }
 
 impl CpuSolver {
@@ -87,6 +90,7 @@ impl CpuSolver {
                 .build()
                 .map_err(|e| SolverError::Threads(e.to_string()))?,
             skipped_creases: 0,
+            split: Vec::new(),
         };
         s.kernels = s.kernel_trial();
         Ok(s)
@@ -207,6 +211,10 @@ impl CpuSolver {
             *p = self.state.pos[i as usize];
             *v = self.state.vel[i as usize];
         }
+        if self.split.len() != threads + 1 {
+            self.split = even_split(chunks(self.fixed_plan.len()), threads);
+        }
+        let busy: Vec<std::sync::atomic::AtomicU64> = (0..threads).map(|_| 0.into()).collect();
         let job = StepJob {
             plan: &self.plan,
             pc: &self.plan_coef,
@@ -223,6 +231,8 @@ impl CpuSolver {
             threads,
             n,
             kernels: self.kernels,
+            split: &self.split,
+            busy: &busy,
         };
         if threads <= 1 {
             job.run(0);
@@ -230,6 +240,13 @@ impl CpuSolver {
             self.pool.broadcast(|ctx| job.run(ctx.index()));
         }
         self.skipped_creases += job.skipped.into_inner();
+        if threads > 1 && n >= 20 {
+            let busy: Vec<u64> = busy
+                .iter()
+                .map(|b| b.load(std::sync::atomic::Ordering::Relaxed))
+                .collect();
+            self.split = rebalance(&self.split, &busy);
+        }
         for (k, &i) in self.plan.crease_of.iter().enumerate() {
             self.state.theta[i as usize] = self.theta[k];
         }
@@ -286,6 +303,38 @@ impl CpuSolver {
             .map(|p| self.model.to_input(*p))
             .collect()
     }
+}
+
+/// `chunks` node chunks split evenly into `threads` ranges (boundaries, threads + 1).
+fn even_split(chunks: usize, threads: usize) -> Vec<usize> {
+    (0..=threads).map(|t| chunks * t / threads).collect()
+}
+
+/// Moves the split toward the threads' speeds: thread t did `split[t+1] − split[t]` chunks
+/// in `busy[t]` ns of work (barrier waits excluded), so the next split gives each a share in
+/// proportion to chunks per ns, half way from the current one (a host that slows one core
+/// for a moment does not swing the split), every thread keeping at least one chunk when
+/// there are enough. The split changes which thread computes what, never a result.
+fn rebalance(split: &[usize], busy: &[u64]) -> Vec<usize> {
+    let threads = busy.len();
+    let total = split[threads];
+    if total < threads || busy.contains(&0) {
+        return split.to_vec();
+    }
+    let speed: Vec<f64> = (0..threads)
+        .map(|t| (split[t + 1] - split[t]).max(1) as f64 / busy[t] as f64)
+        .collect();
+    let sum: f64 = speed.iter().sum();
+    let mut out = vec![0usize; threads + 1];
+    let mut acc = 0.0;
+    for t in 0..threads {
+        let now = (split[t + 1] - split[t]) as f64;
+        let want = total as f64 * speed[t] / sum;
+        acc += 0.5 * (now + want);
+        out[t + 1] = (acc.round() as usize).clamp(out[t] + 1, total - (threads - 1 - t));
+    }
+    out[threads] = total;
+    out
 }
 
 impl Solver for CpuSolver {
@@ -370,5 +419,88 @@ impl Solver for CpuSolver {
         self.set_fixed(node, true)?;
         self.state.pos[node] = to;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rebalance_moves_work_to_the_faster_thread_and_keeps_the_split_whole() {
+        let even = even_split(100, 2);
+        assert_eq!(even, vec![0, 50, 100]);
+        // Equal speeds: the split stays.
+        assert_eq!(rebalance(&even, &[1000, 1000]), even);
+        // Thread 1 took twice as long for its half: speeds 2 : 1, target 67 : 33, half way.
+        let r = rebalance(&even, &[1000, 2000]);
+        assert_eq!(r, vec![0, 58, 100]);
+        // Repeated, it settles on the speeds' ratio.
+        let mut s = even.clone();
+        for _ in 0..30 {
+            let busy = [(s[1] - s[0]) as u64 * 10, (s[2] - s[1]) as u64 * 20];
+            s = rebalance(&s, &busy);
+        }
+        assert!((66..=68).contains(&s[1]), "{s:?}");
+        // Every thread keeps a chunk, whatever the timings; nothing measured: no change.
+        let three = even_split(3, 3);
+        assert_eq!(
+            rebalance(&three, &[1, 1_000_000, 1_000_000]),
+            vec![0, 1, 2, 3]
+        );
+        assert_eq!(rebalance(&even, &[0, 5]), even);
+    }
+
+    #[test]
+    fn any_split_steps_the_same_bits() {
+        // A 16 × 16 grid of squares read as FOLD, stepped on three threads with a lopsided
+        // split and on one thread: the same bits.
+        let n = 16;
+        let mut v = Vec::new();
+        let mut e = Vec::new();
+        let mut a = Vec::new();
+        for i in 0..=n {
+            for j in 0..=n {
+                v.push(format!("[{j},{i}]"));
+            }
+        }
+        let id = |i: usize, j: usize| i * (n + 1) + j;
+        for i in 0..=n {
+            for j in 0..n {
+                e.push(format!("[{},{}]", id(i, j), id(i, j + 1)));
+                a.push(if i == 0 || i == n { "\"B\"" } else { "\"M\"" });
+                e.push(format!("[{},{}]", id(j, i), id(j + 1, i)));
+                a.push(if i == 0 || i == n { "\"B\"" } else { "\"V\"" });
+            }
+        }
+        let text = format!(
+            r#"{{"vertices_coords": [{}], "edges_vertices": [{}], "edges_assignment": [{}]}}"#,
+            v.join(","),
+            e.join(","),
+            a.join(",")
+        );
+        let cp = fold_io::read_fold(&text, "g.fold", &Default::default()).unwrap();
+        let mesh =
+            crease_mesh::build_mesh(&cp, &crease_mesh::MeshOptions::for_fold(), "g").unwrap();
+        let model = Model::new(&mesh, &Default::default()).unwrap();
+        let mut one = CpuSolver::new(model.clone(), Params::DEFAULT).unwrap();
+        let mut three = CpuSolver::new(model, Params::DEFAULT)
+            .unwrap()
+            .with_threads(3);
+        let c = chunks(three.fixed_plan.len());
+        assert!(c >= 6, "{c} chunks");
+        three.split = vec![0, 1, c - 2, c];
+        one.steps_on(250, 1);
+        three.steps_on(250, 3);
+        let bits = |s: &State| -> Vec<u32> {
+            s.pos
+                .iter()
+                .chain(&s.vel)
+                .flat_map(|p| p.to_array())
+                .map(f32::to_bits)
+                .chain(s.theta.iter().map(|t| t.to_bits()))
+                .collect()
+        };
+        assert_eq!(bits(&one.state), bits(&three.state));
     }
 }

@@ -235,13 +235,6 @@ impl Plan {
     }
 }
 
-/// Thread `t` of `threads`'s nodes: whole chunks of [`W`] (the last thread's may end short).
-pub fn node_range(nodes: usize, t: usize, threads: usize) -> std::ops::Range<usize> {
-    let c = chunks(nodes);
-    let at = |t: usize| (c * t / threads * W).min(nodes);
-    at(t)..at(t + 1)
-}
-
 /// Thread `t` of `threads`'s elements (sorted by smallest node, `keys`) for its nodes
 /// `nodes`: those whose key is in `nodes`, the ends rounded down to whole chunks of [`W`] so
 /// that no chunk is shared; the last thread takes everything to the end.

@@ -8,7 +8,7 @@ use crate::lanes::{self, Loads, Scalar, L, V, W};
 use crate::lanes::{Avx2, Avx512};
 use crate::model::Model;
 use crate::parallel::{Shared, SpinBarrier};
-use crate::plan::{chunks, element_range, node_range, Plan, PlanCoefficients, BLOCK};
+use crate::plan::{chunks, element_range, Plan, PlanCoefficients, BLOCK};
 use crate::reference::{CREASE_GUARD, FACE_GUARD};
 use glam::Vec3;
 
@@ -29,6 +29,10 @@ pub(crate) struct StepJob<'a> {
     pub threads: usize,
     pub n: u64,
     pub kernels: Kernels,
+    /// Node chunk boundaries: thread t steps chunks `split[t] .. split[t + 1]`.
+    pub split: &'a [usize],
+    /// Nanoseconds each thread spent computing (barrier waits excluded), for the next split.
+    pub busy: &'a [std::sync::atomic::AtomicU64],
 }
 
 /// `blocks` as the flat floats they are (see [`BLOCK`]).
@@ -74,7 +78,8 @@ impl StepJob<'_> {
     #[inline(always)]
     unsafe fn run_lanes<G: Loads>(&self, t: usize) {
         let (pl, threads) = (self.plan, self.threads);
-        let nodes = node_range(self.fixed.len(), t, threads);
+        let n_nodes = self.fixed.len();
+        let nodes = (self.split[t] * W).min(n_nodes)..(self.split[t + 1] * W).min(n_nodes);
         let fr = element_range(&pl.face_key, nodes.clone(), t, threads);
         let cr = element_range(&pl.crease_key, nodes.clone(), t, threads);
         let br = element_range(&pl.bar_key, nodes.clone(), t, threads);
@@ -84,6 +89,9 @@ impl StepJob<'_> {
             br.start / W..chunks(br.end),
         );
         let mut skip = 0u64;
+        let timed = threads > 1;
+        let mut busy = std::time::Duration::ZERO;
+        let mut t0 = timed.then(std::time::Instant::now);
         for _ in 0..self.n {
             // Pass 1: faces (normals, face-angle forces) and bars; reads pos and vel.
             // SAFETY: see `Shared`: pos and vel are not written in this pass; the normal and
@@ -99,7 +107,7 @@ impl StepJob<'_> {
                     .part(pl.bar_block + br.start..pl.bar_block + br.end);
                 bars_pass::<G>(pl, self.pc, p, v, br.clone(), out_b);
             }
-            self.barrier.wait();
+            self.wait(&mut t0, &mut busy);
             // Pass 2: creases; reads pos and normals.
             // SAFETY: pos and the normals are not written in this pass (the barrier above
             // ended pass 1); θ and the force blocks of this thread's crease chunks are its own.
@@ -111,7 +119,7 @@ impl StepJob<'_> {
                     .part(pl.crease_block + 4 * cr.start..pl.crease_block + 4 * cr.end);
                 skip += creases_pass::<G>(pl, self.pc, p, nrm, cr.clone(), th, out);
             }
-            self.barrier.wait();
+            self.wait(&mut t0, &mut busy);
             // Pass 3: nodes gather and integrate their own range; reads the forces.
             // SAFETY: the forces are not written in this pass (the barrier above ended pass
             // 2); this thread writes only the positions and velocities of its own nodes, and
@@ -121,10 +129,26 @@ impl StepJob<'_> {
                 let (p, v) = (self.pos.part(nodes.clone()), self.vel.part(nodes.clone()));
                 nodes_pass::<G>(pl, f, self.fixed, self.dt, nodes.clone(), p, v);
             }
-            self.barrier.wait();
+            self.wait(&mut t0, &mut busy);
         }
         self.skipped
             .fetch_add(skip, std::sync::atomic::Ordering::Relaxed);
+        if let Some(b) = self.busy.get(t) {
+            b.store(busy.as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+
+    /// The barrier between passes; with several threads, the pass's time (since `t0`) added
+    /// to `busy` first and the clock restarted after, so waiting is not counted as work.
+    #[inline(always)]
+    fn wait(&self, t0: &mut Option<std::time::Instant>, busy: &mut std::time::Duration) {
+        if let Some(t) = t0 {
+            *busy += t.elapsed();
+        }
+        self.barrier.wait();
+        if t0.is_some() {
+            *t0 = Some(std::time::Instant::now());
+        }
     }
 }
 
