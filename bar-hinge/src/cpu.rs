@@ -67,7 +67,7 @@ impl CpuSolver {
             steps: 0,
         };
         let plan = Plan::new(&model);
-        let mut s = CpuSolver {
+        Ok(CpuSolver {
             fixed: model.fixed.clone(),
             normals: vec![V::ZERO; plan.normal_blocks()],
             forces: plan.force_blocks(),
@@ -91,9 +91,7 @@ impl CpuSolver {
                 .map_err(|e| SolverError::Threads(e.to_string()))?,
             skipped_creases: 0,
             split: Vec::new(),
-        };
-        s.kernels = s.kernel_trial();
-        Ok(s)
+        })
     }
 
     /// Times a few single-thread steps of every kernel set the CPU has on this model, three
@@ -151,11 +149,11 @@ impl CpuSolver {
     }
 
     /// Runs the step on `kernels` (resolved for this CPU, see [`Kernels::resolve`];
-    /// [`Kernels::Auto`] runs the timed trial again). The default is the trial's choice. All
-    /// give the same bits; this is for checking that, and for timing them.
+    /// [`Kernels::Timed`] runs the timed trial on this model). Default [`Kernels::Auto`], the
+    /// widest. All give the same bits; this is for checking that, and for timing them.
     pub fn with_kernels(mut self, kernels: Kernels) -> Self {
         self.kernels = match kernels {
-            Kernels::Auto => self.kernel_trial(),
+            Kernels::Timed => self.kernel_trial(),
             k => k.resolve(),
         };
         self

@@ -1,16 +1,19 @@
-//! Which vector code runs the CPU step: chosen at run time by a short timed trial among the
-//! sets the CPU's features allow (gathers are slow on some cores that have AVX-512, so the
-//! widest set is not always the fastest).
+//! Which vector code runs the CPU step: the widest the CPU's features allow, or, on request,
+//! the quickest of a short timed trial among them ([`Kernels::Timed`]).
 
 /// Which vector code runs the CPU step. Every choice computes the same IEEE operations, so
 /// they give the same bits; they differ only in speed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Kernels {
-    /// The fastest on this CPU and model: `CpuSolver::new` times a few steps of each set the
-    /// CPU has ([`Kernels::available`]) and keeps the quickest. Where a single set is wanted
-    /// without timing, [`Kernels::resolve`] gives the widest present.
+    /// The widest the CPU has (detected at run time): AVX-512, else AVX2, else portable.
+    /// On every host measured so far the widest was also the quickest, and a timed choice
+    /// on a noisy virtual machine sometimes picked a slower one (BENCHMARKS.md).
     #[default]
     Auto,
+    /// The quickest on this CPU and model: `CpuSolver::with_kernels` times a few steps of
+    /// each set the CPU has ([`Kernels::available`]) and keeps the widest unless another is
+    /// at least 10 % quicker (for cores whose wide gathers are slow).
+    Timed,
     /// AVX-512F: sixteen-lane gather instructions (x86-64 CPUs with AVX-512F).
     Avx512,
     /// AVX2: eight-lane gather instructions (x86-64 CPUs with AVX2).
@@ -37,6 +40,7 @@ impl Kernels {
     pub fn name(self) -> &'static str {
         match self {
             Kernels::Auto => "auto",
+            Kernels::Timed => "timed",
             Kernels::Avx512 => "avx512",
             Kernels::Avx2 => "avx2",
             Kernels::Portable => "portable",
@@ -44,15 +48,18 @@ impl Kernels {
     }
 
     /// What runs on this CPU when `self` is asked for: a choice the CPU lacks falls back to
-    /// the next narrower one, [`Kernels::Auto`] to the widest present.
+    /// the next narrower one, [`Kernels::Auto`] (and [`Kernels::Timed`], untimed) to the
+    /// widest present.
     pub fn resolve(self) -> Kernels {
         #[cfg(target_arch = "x86_64")]
         {
             let avx512 = std::arch::is_x86_feature_detected!("avx512f");
             let avx2 = std::arch::is_x86_feature_detected!("avx2");
             match self {
-                Kernels::Auto | Kernels::Avx512 if avx512 => Kernels::Avx512,
-                Kernels::Auto | Kernels::Avx512 | Kernels::Avx2 if avx2 => Kernels::Avx2,
+                Kernels::Auto | Kernels::Timed | Kernels::Avx512 if avx512 => Kernels::Avx512,
+                Kernels::Auto | Kernels::Timed | Kernels::Avx512 | Kernels::Avx2 if avx2 => {
+                    Kernels::Avx2
+                }
                 _ => Kernels::Portable,
             }
         }

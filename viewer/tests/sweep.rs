@@ -51,7 +51,7 @@ fn lines(path: &Path) -> Vec<Value> {
 }
 
 fn without_timings(mut v: Value) -> Value {
-    // Timings, and the kernels a timed trial chose (the same bits whichever).
+    // Timings, and the CPU kernels (they differ between hosts; the same bits whichever).
     for k in ["seconds", "steps_per_second", "run_seconds", "kernels"] {
         v.as_object_mut().unwrap().remove(k);
     }

@@ -18,7 +18,7 @@
 //! solver's part). A failed run is a line with its error, never the end of the sweep. The
 //! results are the same whatever the shard, the job count or the order (the CPU solver gives
 //! the same bits on any number of threads and kernels); only `seconds`, `steps_per_second`,
-//! `run_seconds` and `kernels` (the vector code a timed trial picked) differ
+//! `run_seconds` and `kernels` (the CPU's vector code, which differs between hosts) differ
 //! ([`results::TIMINGS`]).
 
 pub mod manifest;

@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The fields that differ between two runs of the same sweep: the timings, and the CPU
-/// kernels a timed trial chose (every set gives the same bits).
+/// kernels (which differ between the hosts of a cluster; every set gives the same bits).
 pub const TIMINGS: [&str; 4] = ["seconds", "steps_per_second", "run_seconds", "kernels"];
 
 /// `DIR/results.jsonl` for a whole sweep, `DIR/results-K.jsonl` for shard K.
