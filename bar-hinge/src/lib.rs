@@ -68,7 +68,7 @@
 //!
 //! One concept each: `model` ([`Model`]), `params` ([`Params`] and their ranges),
 //! `coefficients`, `state`, `error`, `divergence`, `probe`, `solver` (the interface),
-//! [`convergence`], [`metrics`], [`reference`] (the scalar per-element functions), [`math`],
+//! [`convergence`], [`metrics`], [`reference`](mod@reference) (the scalar per-element functions), [`math`],
 //! [`lanes`], [`order`], `plan` (the step's layout), `parallel` (shared views and the barrier),
 //! `step` (the passes), `kernels`, `cpu` ([`CpuSolver`]), [`implicit`] (its own manual),
 //! [`sequence`] (fold stages: each crease's target along a sequence).

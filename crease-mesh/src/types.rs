@@ -12,7 +12,7 @@ pub enum Tolerance {
     Relative(f64),
 }
 
-/// Options for [`build_mesh`].
+/// Options for [`build_mesh`](crate::build_mesh).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshOptions {
     /// Vertex merge tolerance. [`MeshOptions::for_svg`]: 3 user units (Origami Simulator's);
@@ -208,7 +208,7 @@ pub enum MeshError {
     },
 }
 
-/// The largest edge count [`build_mesh`] accepts (bounded time and memory on hostile input).
+/// The largest edge count [`build_mesh`](crate::build_mesh) accepts (bounded time and memory on hostile input).
 pub const MAX_EDGES: usize = 4_000_000;
 
 /// An edge of the planar graph during cleanup.

@@ -43,7 +43,7 @@ pub struct ElementForces {
     pub bar: Vec<Vec3>,
     /// θ after the kernel.
     pub theta: Vec<f32>,
-    /// The whole element-force array, laid out as [`Model::element_layout`] says.
+    /// The whole element-force array, laid out as [`Model::element_layout`](bar_hinge::Model::element_layout) says.
     pub all: Vec<Vec3>,
 }
 
@@ -111,7 +111,7 @@ impl GpuSolver {
 
     /// Times each kernel on the GPU: `dispatches` `elements` dispatches in one timed pass,
     /// then as many `nodes` dispatches in another, with timestamp queries. `None` where the
-    /// device has no `TIMESTAMP_QUERY` ([`GpuContext`] asks for it where the adapter has it).
+    /// device has no `TIMESTAMP_QUERY` ([`GpuContext`](crate::GpuContext) asks for it where the adapter has it).
     /// The state is saved before and written back after, so a run goes on as if this had not
     /// happened.
     pub fn kernel_times(&mut self, dispatches: u32) -> Result<Option<KernelTimes>, GpuError> {

@@ -1,6 +1,6 @@
 //! # gpu-solver: the explicit bar-and-hinge solver in wgpu compute shaders
 //!
-//! The fourth stage: bar-hinge's [`Model`] packed into storage buffers (see [`layout`]) and
+//! The fourth stage: bar-hinge's [`Model`](bar_hinge::Model) packed into storage buffers (see [`layout`]) and
 //! stepped by the WGSL kernels in `solver.wgsl`, two dispatches a step (every element's forces,
 //! then every node's gather and integration), with no float atomics and no caps on how many
 //! bars, creases or faces meet at a node. Many steps are recorded into one command encoder and

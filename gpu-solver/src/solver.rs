@@ -294,7 +294,7 @@ impl GpuSolver {
     }
 
     /// The GPU's node order: its node k is model node `node_order()[k]` (the identity where
-    /// the model's order was kept; see [`layout::Packed`]).
+    /// the model's order was kept; see `layout::Packed`).
     pub fn node_order(&self) -> &[u32] {
         &self.packed.node_of
     }
