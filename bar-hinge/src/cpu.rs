@@ -148,6 +148,26 @@ impl CpuSolver {
         self
     }
 
+    /// Starts the parallel step with this split of the nodes between its threads: chunk
+    /// boundaries (chunks of [`crate::lanes::W`] nodes in the solver's own node order), the
+    /// first 0, the last ⌈nodes / W⌉, increasing; one thread per range. After each call the
+    /// split moves toward the threads' measured speeds, as it does from the default even
+    /// split. Any split gives the same bits: this is for checking that, and for experiments.
+    pub fn with_split(mut self, boundaries: &[usize]) -> Result<Self, SolverError> {
+        let c = chunks(self.fixed_plan.len());
+        let ok = boundaries.len() >= 2
+            && boundaries[0] == 0
+            && boundaries[boundaries.len() - 1] == c
+            && boundaries.windows(2).all(|w| w[0] < w[1]);
+        if !ok {
+            return Err(SolverError::BadState(format!(
+                "split {boundaries:?}: give increasing chunk boundaries from 0 to {c}"
+            )));
+        }
+        self.split = boundaries.to_vec();
+        Ok(self)
+    }
+
     /// Runs the step on `kernels` (resolved for this CPU, see [`Kernels::resolve`];
     /// [`Kernels::Timed`] runs the timed trial on this model). Default [`Kernels::Auto`], the
     /// widest. All give the same bits; this is for checking that, and for timing them.
@@ -447,58 +467,5 @@ mod tests {
             vec![0, 1, 2, 3]
         );
         assert_eq!(rebalance(&even, &[0, 5]), even);
-    }
-
-    #[test]
-    fn any_split_steps_the_same_bits() {
-        // A 16 × 16 grid of squares read as FOLD, stepped on three threads with a lopsided
-        // split and on one thread: the same bits.
-        let n = 16;
-        let mut v = Vec::new();
-        let mut e = Vec::new();
-        let mut a = Vec::new();
-        for i in 0..=n {
-            for j in 0..=n {
-                v.push(format!("[{j},{i}]"));
-            }
-        }
-        let id = |i: usize, j: usize| i * (n + 1) + j;
-        for i in 0..=n {
-            for j in 0..n {
-                e.push(format!("[{},{}]", id(i, j), id(i, j + 1)));
-                a.push(if i == 0 || i == n { "\"B\"" } else { "\"M\"" });
-                e.push(format!("[{},{}]", id(j, i), id(j + 1, i)));
-                a.push(if i == 0 || i == n { "\"B\"" } else { "\"V\"" });
-            }
-        }
-        let text = format!(
-            r#"{{"vertices_coords": [{}], "edges_vertices": [{}], "edges_assignment": [{}]}}"#,
-            v.join(","),
-            e.join(","),
-            a.join(",")
-        );
-        let cp = fold_io::read_fold(&text, "g.fold", &Default::default()).unwrap();
-        let mesh =
-            crease_mesh::build_mesh(&cp, &crease_mesh::MeshOptions::for_fold(), "g").unwrap();
-        let model = Model::new(&mesh, &Default::default()).unwrap();
-        let mut one = CpuSolver::new(model.clone(), Params::DEFAULT).unwrap();
-        let mut three = CpuSolver::new(model, Params::DEFAULT)
-            .unwrap()
-            .with_threads(3);
-        let c = chunks(three.fixed_plan.len());
-        assert!(c >= 6, "{c} chunks");
-        three.split = vec![0, 1, c - 2, c];
-        one.steps_on(250, 1);
-        three.steps_on(250, 3);
-        let bits = |s: &State| -> Vec<u32> {
-            s.pos
-                .iter()
-                .chain(&s.vel)
-                .flat_map(|p| p.to_array())
-                .map(f32::to_bits)
-                .chain(s.theta.iter().map(|t| t.to_bits()))
-                .collect()
-        };
-        assert_eq!(bits(&one.state), bits(&three.state));
     }
 }

@@ -256,3 +256,26 @@ fn crease_targets_set_to_half_step_as_the_fold_percent_at_half() {
     let err = a.set_crease_targets(&nan).unwrap_err();
     assert!(err.to_string().contains("crease 3"), "{err}");
 }
+
+#[test]
+fn a_lopsided_split_between_threads_steps_the_same_bits() {
+    // 676 nodes on three threads, the first given one chunk, the last two: against one
+    // thread, bit for bit (and again after the split has moved toward the threads' speeds).
+    let m = grid(25);
+    let c = m.nodes().div_ceil(bar_hinge::lanes::W);
+    let mut three = CpuSolver::new(m.clone(), Params::DEFAULT)
+        .unwrap()
+        .with_threads(3)
+        .with_split(&[0, 1, c - 2, c])
+        .unwrap();
+    let mut one = CpuSolver::new(m, Params::DEFAULT).unwrap().with_threads(1);
+    for _ in 0..3 {
+        three.step(100).unwrap();
+        one.step(100).unwrap();
+        assert_eq!(bits(three.state()), bits(one.state()));
+    }
+    assert!(CpuSolver::new(grid(25), Params::DEFAULT)
+        .unwrap()
+        .with_split(&[0, 5, 3, c])
+        .is_err());
+}
