@@ -88,7 +88,7 @@ pub enum Command {
         #[arg(required_unless_present = "merge")]
         manifest: Option<PathBuf>,
         /// The folder for the runs' outputs (DIR/runs/) and the results.
-        #[arg(long = "out", value_name = "DIR", required_unless_present = "merge")]
+        #[arg(long = "out", value_name = "DIR", required_unless_present_any = ["merge", "dry_run"])]
         out: Option<PathBuf>,
         /// Runs at a time (default: the cores; each run uses one thread).
         #[arg(long)]
@@ -100,8 +100,12 @@ pub enum Command {
         /// Skip the runs whose result line (and outputs) exist; run the rest.
         #[arg(long)]
         resume: bool,
+        /// Check the manifest and print its runs (one JSON line each: index, input, params,
+        /// name), running none: how many tasks an array job needs.
+        #[arg(long, conflicts_with_all = ["out", "jobs", "shard", "resume"])]
+        dry_run: bool,
         /// Join DIR/results-*.jsonl into DIR/results.jsonl and DIR/results.csv.
-        #[arg(long, value_name = "DIR", conflicts_with_all = ["manifest", "out", "jobs", "shard", "resume"])]
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["manifest", "out", "jobs", "shard", "resume", "dry_run"])]
         merge: Option<PathBuf>,
     },
     /// Open the interactive viewer.
@@ -358,9 +362,11 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             jobs,
             shard,
             resume,
+            dry_run,
             merge,
         } => match (merge, manifest, out) {
             (Some(dir), _, _) => crate::sweep::merge(&dir),
+            (None, Some(manifest), _) if dry_run => crate::sweep::dry_run(&manifest),
             (None, Some(manifest), Some(out)) => {
                 if jobs == Some(0) {
                     return Err(AppError::new(Exit::Usage, "--jobs 0: give 1 or more"));

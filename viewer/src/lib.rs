@@ -15,7 +15,7 @@
 //! * `origami animate [INPUT] --out FILE... [--frames N] [--from P --to Q] [--stages]
 //!   [--steps-per-frame S]`: a fold recorded frame by frame, the state carried over, as
 //!   multi-frame FOLD, GIF, glTF binary or PNG frames ([`animate`]).
-//! * `origami sweep MANIFEST --out DIR [--jobs N] [--shard K/N] [--resume]` and
+//! * `origami sweep MANIFEST --out DIR [--jobs N] [--shard K/N] [--resume]`, `--dry-run` and
 //!   `origami sweep --merge DIR`: many folds (the manifest's inputs × a grid of fold options)
 //!   in this process, N at a time, or one shard of them for a scheduler's array job, into
 //!   `DIR/results.jsonl` and `results.csv` ([`sweep`]).

@@ -350,3 +350,30 @@ fn manifest_errors_are_refused_before_any_run_naming_key_and_entry() {
         json!(0)
     );
 }
+
+#[test]
+fn a_dry_run_lists_every_run_and_runs_none() {
+    let dir = setup(&small_sweep());
+    let out = origami()
+        .args(["sweep", "manifest.json", "--dry-run"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let runs: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(runs.len(), 16);
+    assert_eq!(
+        runs[5]["name"],
+        json!("0005_boatBase_percent=50_fold-stiffness=2")
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("16 runs (4 inputs × 4 grid points)"));
+    assert!(!dir.path().join("out").exists() && !dir.path().join("runs").exists());
+}

@@ -166,6 +166,34 @@ pub fn sweep(manifest_path: &Path, dir: &Path, o: &SweepOptions) -> Result<(), A
     Ok(())
 }
 
+/// `origami sweep MANIFEST --dry-run`: checks the manifest as a sweep would and prints each
+/// run as one JSON line (`index`, `input`, `params`, `name`), then the count on stderr.
+pub fn dry_run(manifest_path: &Path) -> Result<(), AppError> {
+    use std::io::Write;
+    let m = Manifest::read(manifest_path)?;
+    let mut out = std::io::stdout().lock();
+    for i in 0..m.runs() {
+        let spec = m.run(i);
+        let line = json!({
+            "index": spec.index,
+            "input": m.inputs[spec.input].name,
+            "params": spec.params,
+            "name": spec.name,
+        });
+        // A closed pipe (`| head`) ends the listing, not the process with a panic.
+        if writeln!(out, "{line}").is_err() {
+            return Ok(());
+        }
+    }
+    eprintln!(
+        "origami: sweep: {} runs ({} inputs × {} grid points): none run (--dry-run)",
+        m.runs(),
+        m.inputs.len(),
+        m.runs() / m.inputs.len().max(1)
+    );
+    Ok(())
+}
+
 /// Writes `DIR/sweep.json` (what the sweep is: its runs, inputs, grid, options, outputs), or
 /// checks that the one there is the same: two different sweeps never share a folder.
 fn record(dir: &Path, m: &Manifest) -> Result<(), AppError> {
