@@ -83,14 +83,6 @@ fn read_rows(root: &Path) -> Vec<Row> {
     rows
 }
 
-/// Origami Simulator's own solver on this kind of 2-core machine (headless Chromium, software
-/// WebGL, rendering off; the figures): nodes → steps/s range.
-const ORIGAMI_SIMULATOR: [(u64, (f64, f64)); 3] = [
-    (81, (2200.0, 2700.0)),
-    (625, (600.0, 840.0)),
-    (4225, (110.0, 160.0)),
-];
-
 fn steps_per_iter(row: &Row) -> f64 {
     // gpu_step/K=k runs k steps per iteration; cpu_step, vs_origami_simulator and
     // input_order run 100.
@@ -165,31 +157,14 @@ fn main() {
         .filter(|r| r.group.starts_with("vs_origami_simulator"))
         .collect();
     if !vs.is_empty() {
-        md.push_str("### Against Origami Simulator (CPU solver, same Miura-ori meshes)\n\n| nodes | threads | steps / s | Origami Simulator steps / s | ratio | target (50×) |\n| ---: | ---: | ---: | ---: | ---: | ---: |\n");
+        // No ratio here: a ratio to Origami Simulator counts only when both sides ran in the
+        // same run on the same machine (`versus.py`, its table above this section).
+        md.push_str("### The app's mesh sizes (CPU solver, Miura-ori; side-by-side ratios: `versus.py`, above)\n\n| nodes | threads | steps / s |\n| ---: | ---: | ---: |\n");
         for r in vs {
             let Some(nodes) = r.nodes else { continue };
-            let Some(&(lo, hi)) = ORIGAMI_SIMULATOR
-                .iter()
-                .find(|o| o.0 == nodes)
-                .map(|o| &o.1)
-            else {
-                continue;
-            };
             let threads = r.group.split("threads=").nth(1).unwrap_or("?");
             let rate = 1e9 * steps_per_iter(r) / r.mean_ns;
-            md.push_str(&format!(
-                "| {nodes} | {threads} | {rate:.0} | {lo:.0}–{hi:.0} | {:.0}–{:.0}× | {:.0} {} |\n",
-                rate / hi,
-                rate / lo,
-                50.0 * (lo + hi) / 2.0,
-                if rate >= 50.0 * hi {
-                    "met"
-                } else if rate >= 50.0 * (lo + hi) / 2.0 {
-                    "met at the app's mean"
-                } else {
-                    "not met"
-                }
-            ));
+            md.push_str(&format!("| {nodes} | {threads} | {rate:.0} |\n"));
         }
         md.push('\n');
     }
