@@ -1,26 +1,12 @@
 //! The `origami` binary end to end: every subcommand, every output format (re-read with
 //! fold-io and checked) and the error paths.
 
+mod common;
+
 use assert_cmd::Command;
+use common::{origami, xdg};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-
-fn origami() -> Command {
-    let mut c = Command::cargo_bin("origami").unwrap();
-    c.env("XDG_RUNTIME_DIR", xdg());
-    c
-}
-
-fn xdg() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("origami-xdg-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o700));
-    }
-    d
-}
 
 fn shared(rel: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -1,22 +1,12 @@
 //! `origami sweep` end to end: the run order, sweep = fold, local = sharded and merged,
 //! `--resume`, failed runs as result lines, and manifest errors refused before any run.
 
+mod common;
+
 use assert_cmd::Command;
+use common::origami;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-
-fn origami() -> Command {
-    let mut c = Command::cargo_bin("origami").unwrap();
-    let d = std::env::temp_dir().join(format!("origami-xdg-sweep-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o700));
-    }
-    c.env("XDG_RUNTIME_DIR", d);
-    c
-}
 
 fn shared_patterns() -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/patterns");
