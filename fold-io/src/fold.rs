@@ -471,6 +471,24 @@ fn num(x: f64) -> Value {
 
 /// Writes a crease pattern or folded form as FOLD 1.2 JSON text.
 pub fn write_fold(cp: &CreasePattern, options: &FoldWriteOptions) -> String {
+    format_object(&fold_object(cp, options))
+}
+
+/// Writes `cp` as the file's top level (frame 0) with `frames` as its `file_frames` (FOLD
+/// objects, e.g. `frame_inherit: true` frames holding only what changes): a multi-frame
+/// FOLD 1.2 file that [`read_fold`] reads frame by frame.
+pub fn write_fold_frames(
+    cp: &CreasePattern,
+    frames: Vec<Value>,
+    options: &FoldWriteOptions,
+) -> String {
+    let mut m = fold_object(cp, options);
+    m.insert("file_frames".into(), Value::Array(frames));
+    format_object(&m)
+}
+
+/// The FOLD object of `cp`.
+fn fold_object(cp: &CreasePattern, options: &FoldWriteOptions) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert("file_spec".into(), Value::from(1.2));
     for (k, v) in &cp.file_meta {
@@ -549,7 +567,7 @@ pub fn write_fold(cp: &CreasePattern, options: &FoldWriteOptions) -> String {
         m.insert(k.clone(), v.clone());
     }
     crate::origami_fields::put(cp, &mut m);
-    format_object(&m)
+    m
 }
 
 /// One key per line; arrays one element per line: readable and diffable without the

@@ -56,7 +56,9 @@ mod svg;
 
 pub use error::{Error, Result};
 pub use export::{write_obj, write_stl};
-pub use fold::{count_frames, read_fold, write_fold, FoldReadOptions, FoldWriteOptions};
+pub use fold::{
+    count_frames, read_fold, write_fold, write_fold_frames, FoldReadOptions, FoldWriteOptions,
+};
 pub use pattern::{bounding_box, Assignment, CreasePattern, Edge, FoldedState};
 pub use svg::{read_svg, write_svg, SvgReadOptions, SvgWriteOptions};
 

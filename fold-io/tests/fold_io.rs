@@ -647,3 +647,34 @@ fn svg_stages_inherit_from_groups_and_are_written_back() {
     );
     assert!(m.contains("data-stage: stage 1 is missing"), "{m}");
 }
+
+#[test]
+fn fold_frames_written_with_inheritance_read_back_frame_by_frame() {
+    let cp = read_fold(
+        r#"{"vertices_coords": [[0,0],[1,0],[1,1],[0,1]],
+            "edges_vertices": [[0,1],[1,2],[2,3],[3,0],[0,2]],
+            "edges_assignment": ["B","B","B","B","V"],
+            "edges_foldAngle": [0,0,0,0,90]}"#,
+        "f.fold",
+        &FoldReadOptions::DEFAULT,
+    )
+    .unwrap();
+    let frame = serde_json::json!({
+        "frame_inherit": true, "frame_parent": 0,
+        "vertices_coords": [[0,0,0],[1,0,0],[1,1,0.5],[0,1,0]],
+        "edges_foldAngle": [0,0,0,0,45],
+    });
+    let text = write_fold_frames(
+        &cp,
+        vec![frame.clone(), frame],
+        &FoldWriteOptions::default(),
+    );
+    let root: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(count_frames(&root), 3);
+    let f2 = read_fold(&text, "f.fold", &FoldReadOptions::DEFAULT.with_frame(2)).unwrap();
+    assert_eq!(f2.edges.len(), 5, "edges inherited from frame 0");
+    assert_eq!(f2.edges[4].fold_angle, Some(45.0));
+    assert_eq!(f2.vertices[2], [1.0, 1.0, 0.5]);
+    let f0 = read_fold(&text, "f.fold", &FoldReadOptions::DEFAULT).unwrap();
+    assert_eq!(f0.edges[4].fold_angle, Some(90.0));
+}

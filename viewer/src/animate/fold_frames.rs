@@ -35,8 +35,6 @@ pub fn write(l: &Loaded, anim: &Animation) -> String {
     }
     cp.frame_classes = vec!["creasePattern".into()];
     cp.frame_attributes = vec![if l.mesh.from_3d { "3D" } else { "2D" }.into()];
-    let text = fold_io::write_fold(&cp, &fold_io::FoldWriteOptions::DEFAULT);
-    let mut root: Value = serde_json::from_str(&text).unwrap_or_else(|_| json!({}));
     let frames: Vec<Value> = anim
         .states
         .iter()
@@ -58,10 +56,5 @@ pub fn write(l: &Loaded, anim: &Animation) -> String {
             })
         })
         .collect();
-    if let Some(m) = root.as_object_mut() {
-        m.insert("file_frames".into(), Value::Array(frames));
-    }
-    let mut out = root.to_string();
-    out.push('\n');
-    out
+    fold_io::write_fold_frames(&cp, frames, &fold_io::FoldWriteOptions::DEFAULT)
 }
