@@ -294,10 +294,8 @@ pub fn record(
         Some(_) => to,
         None => (a.from as f64 + (to - a.from) as f64 * t(i)) as f32,
     };
+    // `fold.check()` validated the parameters; the percents are checked above.
     let mut params = fold.params().with_fold_percent(percent_of(0));
-    params
-        .validate()
-        .map_err(|e| AppError::input(format!("invalid parameter: {e}")))?;
     let base = model.clone();
     let mut backend = match fold.method {
         Method::Implicit => Backend::Implicit(Box::new(crate::cli::implicit_solver(

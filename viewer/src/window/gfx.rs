@@ -166,7 +166,7 @@ impl Gfx {
         camera.fit(&model.positions, config.width as f32 / config.height as f32);
         let msaa = render::targets(&ctx.device, format, (config.width, config.height));
         let view_rect = [0.0, 0.0, config.width as f32, config.height as f32];
-        Ok(Gfx {
+        let mut g = Gfx {
             screen: Screen {
                 window,
                 surface,
@@ -199,8 +199,9 @@ impl Gfx {
             shot_requested: false,
             view_rect,
             recording: None,
-        }
-        .with_stage_controls())
+        };
+        g.refresh_stage_controls();
+        Ok(g)
     }
 
     /// Loads a pattern (the embedded one for `None`) onto this window's device.
@@ -215,12 +216,6 @@ impl Gfx {
             camera_buf: &self.camera_buf,
         };
         Model3d::new(&core, l, self.controls.params, self.controls.implicit)
-    }
-
-    /// The timeline slider for the loaded model's stages (hidden without stages), at 0.
-    fn with_stage_controls(mut self) -> Gfx {
-        self.refresh_stage_controls();
-        self
     }
 
     /// The crease targets at the timeline's position.
@@ -331,6 +326,7 @@ impl Gfx {
         }
     }
 
+    /// The timeline slider for the loaded model's stages (hidden without stages), at 0.
     fn refresh_stage_controls(&mut self) {
         self.controls.stage_count = self.model.stages.as_ref().map(|s| s.count());
         self.controls.stage_position = 0.0;
