@@ -126,8 +126,10 @@ pub use convergence::{Convergence, ConvergenceReport, StopReason};
 pub use cpu::{CpuSolver, PARALLEL_THRESHOLD};
 pub use divergence::{divergence, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS};
 pub use error::SolverError;
+pub use implicit::matrix_free::{CgSettings, ElementSystem};
+pub use implicit::system::CgReport;
 pub use implicit::{
-    HessianMode, ImplicitOptions, ImplicitReport, ImplicitSolver, LinearSolver, Loads,
+    CgBackend, HessianMode, ImplicitOptions, ImplicitReport, ImplicitSolver, LinearSolver, Loads,
 };
 pub use kernels::Kernels;
 pub use metrics::{energy, node_strain, Energy};

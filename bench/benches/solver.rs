@@ -333,8 +333,11 @@ fn implicit(c: &mut Criterion) {
     }
     g.finish();
 
-    // One Newton iteration near equilibrium (at 100 %, from the converged state, the target
-    // nudged by 1 %), per node count.
+    // One Newton iteration against the node count: from the flat sheet (the equilibrium at
+    // 0 %), the target moved to 1 % and back, alternately; one iteration each time
+    // (assembly, the linear solve, the line search, the next assembly). Direct (sparse
+    // Cholesky), conjugate gradients on the CPU (matrix-free) and on the GPU (where the
+    // adapter has f64). The CG iterations per Newton iteration go to stderr.
     let mut g = c.benchmark_group("implicit/newton_iteration");
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(100))
@@ -343,32 +346,75 @@ fn implicit(c: &mut Criterion) {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(70_000);
+    let ctx = gpu_solver::GpuContext::new().ok();
     for nodes in [1_000usize, 4_000, 16_000, 66_000, 263_000, 1_000_000] {
         if nodes > max {
             continue;
         }
         let model = model_of(&bench::patterns::miura_with_nodes(nodes).pattern);
         g.throughput(Throughput::Elements(model.nodes() as u64));
-        for (name, linear) in [
-            ("direct", bar_hinge::LinearSolver::Direct),
-            ("cg", bar_hinge::LinearSolver::CG),
-        ] {
-            // CG solves to the starting equilibrium take minutes past 4,000 nodes.
-            if name == "cg" && nodes > 4_000 {
+        for name in ["direct", "cg", "cg_gpu"] {
+            // From flat, block-Jacobi CG needs about N^0.75 iterations (900 at 1,000 nodes,
+            // 8,800 at 16,000): a Newton iteration takes seconds past these sizes; the cost
+            // of one CG iteration up to a million nodes is `--example cg_scaling`'s.
+            if (name == "cg" && nodes > 4_000) || (name == "cg_gpu" && nodes > 1_000) {
                 continue;
             }
+            let linear = match name {
+                "direct" => bar_hinge::LinearSolver::Direct,
+                _ => bar_hinge::LinearSolver::CG,
+            };
             let o = ImplicitOptions::DEFAULT.with_linear(linear);
             let mut s = ImplicitSolver::new(model.clone(), Params::DEFAULT, o).unwrap();
-            s.solve().unwrap();
-            let mut pct = 100.0f32;
+            if name == "cg_gpu" {
+                let Some(ctx) = &ctx else { continue };
+                let cg = match gpu_solver::GpuCg::new(&ctx.device, &ctx.queue) {
+                    Ok(cg) => cg,
+                    Err(e) => {
+                        eprintln!("cg_gpu skipped: {e}");
+                        continue;
+                    }
+                };
+                s = s.with_cg_backend(ctx.info.name.clone(), cg.into_backend());
+            }
+            let mut pct = 0.0f32;
+            let mut one = |s: &mut ImplicitSolver| {
+                pct = if pct == 0.0 { 1.0 } else { 0.0 };
+                s.set_params(Params::DEFAULT.with_fold_percent(pct))
+                    .unwrap();
+                s.advance(1)
+            };
+            // A model too large for the device's buffers is skipped, saying why.
+            if let Err(e) = one(&mut s) {
+                eprintln!("{name} at {} nodes skipped: {e}", model.nodes());
+                continue;
+            }
+            if !s.report().warnings.is_empty() {
+                eprintln!(
+                    "{name} at {} nodes: {:?}",
+                    model.nodes(),
+                    s.report().warnings
+                );
+                if s.report()
+                    .warnings
+                    .iter()
+                    .any(|w| w.contains("backend failed"))
+                {
+                    continue;
+                }
+            }
+            let before = (s.steps(), s.report().linear_iterations);
             g.bench_function(BenchmarkId::new(name, model.nodes()), |b| {
-                b.iter(|| {
-                    pct = if pct == 100.0 { 99.0 } else { 100.0 };
-                    s.set_params(Params::DEFAULT.with_fold_percent(pct))
-                        .unwrap();
-                    s.advance(1).unwrap()
-                })
+                b.iter(|| one(&mut s).unwrap())
             });
+            let newton = s.steps() - before.0;
+            if newton > 0 && name != "direct" {
+                eprintln!(
+                    "{name} at {} nodes: {:.0} CG iterations per Newton iteration",
+                    model.nodes(),
+                    (s.report().linear_iterations - before.1) as f64 / newton as f64
+                );
+            }
         }
     }
     g.finish();

@@ -58,8 +58,10 @@ impl GpuContext {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("origami"),
             required_limits: limits,
-            // Timestamps, where the adapter has them, for GpuSolver::kernel_times.
-            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
+            // Timestamps, where the adapter has them, for GpuSolver::kernel_times; 64-bit
+            // floats in shaders, where it has them, for GpuCg.
+            required_features: adapter.features()
+                & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::SHADER_F64),
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device {

@@ -19,6 +19,9 @@ pub enum GpuError {
     /// The model needs more than the device allows.
     #[error("the model is too large for this GPU: {0}")]
     TooLarge(String),
+    /// The device lacks a feature this needs.
+    #[error("{0}")]
+    Unsupported(String),
     /// Reading back a buffer failed.
     #[error("reading back from the GPU failed: {0}")]
     Readback(String),

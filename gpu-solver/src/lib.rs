@@ -33,6 +33,17 @@
 //! that allows fewer, or a model that does not fit, with [`GpuError::TooLarge`] naming the
 //! buffer.
 //!
+//! ## The implicit solver's conjugate gradients
+//!
+//! [`GpuCg`] (`cg`, kernels in `cg.wgsl`) runs the Newton steps' linear solves of bar-hinge's
+//! [`ImplicitSolver`](bar_hinge::ImplicitSolver) in `f64`: matrix-free (the element blocks
+//! of [`bar_hinge::ElementSystem`], each node gathering its own rows), block-Jacobi
+//! preconditioned, many iterations per submission, only scalars read back until the end.
+//! It is the twin of [`bar_hinge::ElementSystem::solve_cg`], and
+//! [`GpuCg::into_backend`] plugs it into
+//! [`ImplicitSolver::with_cg_backend`](bar_hinge::ImplicitSolver::with_cg_backend). It needs
+//! [`wgpu::Features::SHADER_F64`] ([`GpuContext`] asks for it where the adapter has it).
+//!
 //! ## Adapters
 //!
 //! [`GpuContext::new`] honours `WGPU_BACKEND` (e.g. `vulkan`, `gl`) and `WGPU_ADAPTER_NAME`
@@ -72,7 +83,8 @@
 //!
 //! ## Modules
 //!
-//! [`GpuContext`] (`context`) chooses the adapter; [`GpuSolver`] (`solver`) packs and uploads
+//! [`GpuContext`] (`context`) chooses the adapter; [`GpuCg`] (`cg`) solves the implicit
+//! solver's linear systems; [`GpuSolver`] (`solver`) packs and uploads
 //! the model ([`layout`]), records the steps and implements [`bar_hinge::Solver`]; `readback`
 //! reads buffers and reductions back ([`Stats`], `stats`); `diagnostics` runs kernels alone and times
 //! them ([`KernelTimes`]); [`GpuError`] (`error`) says what failed.
@@ -80,6 +92,7 @@
 #![deny(unsafe_code)]
 
 mod buffers;
+pub mod cg;
 mod context;
 mod diagnostics;
 mod error;
@@ -88,6 +101,7 @@ mod readback;
 mod solver;
 mod stats;
 
+pub use cg::GpuCg;
 pub use context::GpuContext;
 pub use diagnostics::{ElementForces, KernelTimes};
 pub use error::GpuError;

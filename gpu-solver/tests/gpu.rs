@@ -390,3 +390,151 @@ fn new_crease_targets_mid_run_step_as_on_the_cpu() {
     assert!(rel_diff(&same.state().pos, &cs.pos) > 1e-4);
     assert!(g.set_crease_targets(&targets[1..]).is_err());
 }
+
+/// A Newton system of the Miura-ori with one triangle's corners fixed: folded to 30 % by the
+/// implicit solver, its targets then moved to 70 %.
+fn miura_newton_system() -> (bar_hinge::ElementSystem, Vec<f64>, f64) {
+    let cp = fold_io::read_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../shared/patterns/origami-simulator/Tessellations/miura-ori.svg"),
+        &Default::default(),
+    )
+    .unwrap();
+    let mesh = build_mesh(&cp, &MeshOptions::for_svg(), "miura-ori.svg").unwrap();
+    let first = mesh.triangles[0].to_vec();
+    let o = ModelOptions {
+        fixed: first,
+        ..Default::default()
+    };
+    let m = Model::new(&mesh, &o).unwrap();
+    let cg = bar_hinge::ImplicitOptions::DEFAULT.with_linear(bar_hinge::LinearSolver::CG);
+    let mut a = bar_hinge::ImplicitSolver::new(
+        m.clone(),
+        Params::DEFAULT.with_fold_percent(30.0),
+        cg.clone(),
+    )
+    .unwrap();
+    a.solve().unwrap();
+    let mut b =
+        bar_hinge::ImplicitSolver::new(m, Params::DEFAULT.with_fold_percent(70.0), cg).unwrap();
+    b.write_state(&a.read_state().unwrap()).unwrap();
+    b.newton_system().expect("a CG solver has one")
+}
+
+#[test]
+fn gpu_conjugate_gradients_equal_the_cpu_twin() {
+    let Some(ctx) = context() else { return };
+    let (sys, rhs, mu) = miura_newton_system();
+    let mut gpu = match gpu_solver::GpuCg::new(&ctx.device, &ctx.queue) {
+        Ok(g) => g,
+        Err(e) => {
+            // Only where the adapter has no f64 (GL, WebGPU); lavapipe's Vulkan has it.
+            assert!(e.to_string().contains("SHADER_F64"), "{e}");
+            if std::env::var("ORIGAMI_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("ORIGAMI_REQUIRE_GPU=1 but {e}");
+            }
+            return;
+        }
+    };
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(norm(&rhs) > 0.0);
+    for (tolerance, max) in [(1e-10, 100_000), (0.0, 37)] {
+        let s = bar_hinge::CgSettings {
+            mu,
+            tolerance,
+            max_iterations: max,
+        };
+        let (mut x_cpu, mut x_gpu) = (rhs.clone(), rhs.clone());
+        let rc = sys.solve_cg(&mut x_cpu, &s);
+        let rg = gpu.solve(&sys, &mut x_gpu, &s).unwrap();
+        eprintln!(
+            "tolerance {tolerance:e}: CPU {rc:?}, GPU {rg:?} in {} submissions",
+            gpu.submissions
+        );
+        let diff: Vec<f64> = x_cpu.iter().zip(&x_gpu).map(|(a, b)| a - b).collect();
+        let rel = norm(&diff) / norm(&x_cpu);
+        if tolerance > 0.0 {
+            assert!(rc.converged && rg.converged, "{rc:?} {rg:?}");
+            // The same iteration, its sums in another order: the counts agree within 2 %.
+            let (a, b) = (rc.iterations as f64, rg.iterations as f64);
+            assert!((a - b).abs() <= 0.02 * a + 2.0, "{a} against {b}");
+            // Both within the residual 1e-10 times the condition number of the truth; each
+            // other much closer than that.
+            assert!(rel < 1e-6, "CPU and GPU solutions {rel:e} apart");
+        } else {
+            // A fixed count of 37 iterations: the same iterate to rounding (1e-10 covers
+            // the rounding of 37 iterations at this system's condition number).
+            assert_eq!((rc.iterations, rg.iterations), (37, 37));
+            assert!(!rc.converged && !rg.converged);
+            assert!(rel < 1e-10, "after 37 iterations {rel:e} apart");
+            assert!((rc.relative_residual / rg.relative_residual - 1.0).abs() < 1e-8);
+        }
+    }
+}
+
+#[test]
+fn the_implicit_solver_folds_the_same_with_its_conjugate_gradients_on_the_gpu() {
+    let Some(ctx) = context() else { return };
+    let Ok(gpu) = gpu_solver::GpuCg::new(&ctx.device, &ctx.queue) else {
+        // No f64 on this adapter: the twin test above says so (and fails where required).
+        return;
+    };
+    let m = model("Bases/birdBase.svg");
+    let o = bar_hinge::ImplicitOptions::DEFAULT.with_linear(bar_hinge::LinearSolver::CG);
+    let p = Params::DEFAULT.with_fold_percent(50.0);
+    let mut cpu = bar_hinge::ImplicitSolver::new(m.clone(), p, o.clone()).unwrap();
+    let mut on_gpu = bar_hinge::ImplicitSolver::new(m, p, o)
+        .unwrap()
+        .with_cg_backend(ctx.info.name.clone(), gpu.into_backend());
+    assert_eq!(on_gpu.cg_backend(), Some(ctx.info.name.as_str()));
+    let rc = cpu.solve().unwrap().clone();
+    let rg = on_gpu.solve().unwrap().clone();
+    assert!(rc.converged && rg.converged, "{rc:?}\n{rg:?}");
+    assert!(rg.linear_iterations > 0);
+    // Neither run fixes a vertex, so the sheets may sit a rigid motion apart (which μ
+    // barely penalises): compare every distance between two nodes.
+    let (a, b) = (cpu.positions(), on_gpu.positions());
+    let dist = |x: &[[f64; 3]], i: usize, j: usize| {
+        (0..3)
+            .map(|k| (x[i][k] - x[j][k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut d = 0.0f64;
+    for i in 0..a.len() {
+        for j in 0..i {
+            d = d.max((dist(a, i, j) - dist(b, i, j)).abs());
+        }
+    }
+    eprintln!(
+        "birdBase 50 %: CPU {} Newton / {} CG iterations, GPU {} / {}, shapes {d:.1e} apart",
+        rc.iterations, rc.linear_iterations, rg.iterations, rg.linear_iterations
+    );
+    // Both stop at a relative residual of 1e-8 on the same branch: within 1e-8 of the
+    // model radius (1) of each other (measured on lavapipe: 7e-16).
+    assert!(d < 1e-8, "{d:e}");
+}
+
+#[test]
+fn gpu_conjugate_gradients_refuse_a_device_without_f64() {
+    if context().is_none() {
+        return;
+    }
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+        .into_iter()
+        .next()
+        .unwrap();
+    // A device opened without the feature, whatever the adapter has.
+    let (device, queue) = pollster::block_on(adapter.request_device(&Default::default())).unwrap();
+    let e = gpu_solver::GpuCg::new(&device, &queue)
+        .err()
+        .expect("refused");
+    assert!(matches!(e, gpu_solver::GpuError::Unsupported(_)));
+    let msg = e.to_string();
+    assert!(
+        msg.contains("SHADER_F64") && msg.contains("--solver cpu"),
+        "{msg}"
+    );
+}

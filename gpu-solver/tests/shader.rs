@@ -148,3 +148,54 @@ fn binding_indices_match_the_shader() {
         "every binding is in the shader"
     );
 }
+
+const CG_SOURCE: &str = include_str!("../src/cg.wgsl");
+
+/// `cg.wgsl`, validated with 64-bit floats allowed (and only what it needs beyond WebGPU's
+/// base: `f64`).
+fn cg_module() -> (naga::Module, naga::valid::ModuleInfo) {
+    let m = naga::front::wgsl::parse_str(CG_SOURCE)
+        .unwrap_or_else(|e| panic!("cg.wgsl: {}", e.emit_to_string(CG_SOURCE)));
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::FLOAT64,
+    )
+    .validate(&m)
+    .unwrap_or_else(|e| panic!("cg.wgsl: {}", e.emit_to_string(CG_SOURCE)));
+    (m, info)
+}
+
+#[test]
+fn cg_wgsl_validates_and_matches_its_host() {
+    use gpu_solver::cg::*;
+    let (m, info) = cg_module();
+    let entries: Vec<&str> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(entries, CG_ENTRIES);
+    for e in &m.entry_points {
+        assert_eq!(e.workgroup_size, [CG_WORKGROUP, 1, 1], "{}", e.name);
+    }
+    for (name, value) in CG_SHADER_CONSTANTS {
+        assert_eq!(wgsl_u32(&m, name), value, "{name}");
+    }
+    check!(
+        m,
+        "Dims",
+        CgDims,
+        [
+            nodes, groups, nb_off, nb_items, nf_off, nf_items, nc_off, nc_items, bars, faces,
+            creases, free
+        ]
+    );
+    // Each kernel's bind group holds exactly the bindings naga finds it using.
+    for (k, e) in m.entry_points.iter().enumerate() {
+        let ep = info.get_entry_point(k);
+        let mut used: Vec<u32> = m
+            .global_variables
+            .iter()
+            .filter(|(h, g)| g.binding.is_some() && !ep[*h].is_empty())
+            .map(|(_, g)| g.binding.as_ref().unwrap().binding)
+            .collect();
+        used.sort_unstable();
+        assert_eq!(used, cg_bindings(&e.name), "{}", e.name);
+    }
+}

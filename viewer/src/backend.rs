@@ -27,7 +27,8 @@ pub enum Backend {
     Cpu(Box<CpuSolver>),
     /// The GPU solver and its adapter's name.
     Gpu(Box<GpuSolver>, String),
-    /// The implicit solver (CPU, direct sparse solves).
+    /// The implicit solver (Newton on the CPU; its conjugate gradients on the GPU with
+    /// `--solver gpu`).
     Implicit(Box<ImplicitSolver>),
 }
 
@@ -132,7 +133,11 @@ impl Backend {
     /// `"cpu"` or `"gpu:<adapter name>"`.
     pub fn name(&self) -> String {
         match self {
-            Backend::Cpu(_) | Backend::Implicit(_) => "cpu".into(),
+            Backend::Implicit(s) => match s.cg_backend() {
+                Some(adapter) => format!("gpu:{adapter}"),
+                None => "cpu".into(),
+            },
+            Backend::Cpu(_) => "cpu".into(),
             Backend::Gpu(_, a) => format!("gpu:{a}"),
         }
     }

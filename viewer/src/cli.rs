@@ -164,7 +164,8 @@ pub struct FoldArgs {
     #[arg(long, default_value_t = 0)]
     pub frame: usize,
     /// explicit: Origami Simulator's dynamics; implicit: Newton's method on the energy
-    /// (stiff and rigid sheets in tens of iterations; CPU only so far).
+    /// (stiff and rigid sheets in tens of iterations; with --solver gpu its conjugate
+    /// gradients run on the GPU).
     #[arg(long, value_enum, default_value_t = Method::Explicit)]
     pub method: Method,
     /// Implicit: Newton iterations over all increments (default 1,000).
@@ -177,10 +178,11 @@ pub struct FoldArgs {
     /// over N increments (default 1).
     #[arg(long)]
     pub load_steps: Option<u32>,
-    /// Implicit: the linear solver of each Newton step: direct (sparse Cholesky) or cg
-    /// (block-Jacobi preconditioned conjugate gradients).
-    #[arg(long, value_enum, default_value_t = Linear::Direct)]
-    pub linear: Linear,
+    /// Implicit: the linear solver of each Newton step: direct (sparse Cholesky; the
+    /// default on the CPU) or cg (matrix-free block-Jacobi preconditioned conjugate
+    /// gradients; what --solver gpu runs, on the GPU).
+    #[arg(long, value_enum)]
+    pub linear: Option<Linear>,
     /// Implicit: write the load–displacement curve, one JSON object per load increment.
     #[arg(long, value_name = "FILE.jsonl")]
     pub curve: Option<PathBuf>,
@@ -221,10 +223,19 @@ impl FoldArgs {
                 "--curve, --load-steps and --time-step belong to --method implicit",
             ));
         }
-        if self.method == Method::Implicit && self.solver == SolverChoice::Gpu {
+        if self.method == Method::Implicit
+            && self.solver == SolverChoice::Gpu
+            && self.linear == Some(Linear::Direct)
+        {
             return Err(AppError::new(
                 Exit::Usage,
-                "--method implicit runs on the CPU only so far: use --solver cpu or auto",
+                "--method implicit --solver gpu runs conjugate gradients on the GPU (the direct solve is CPU-only): drop --linear direct, or use --solver cpu",
+            ));
+        }
+        if self.method == Method::Explicit && self.linear.is_some() {
+            return Err(AppError::new(
+                Exit::Usage,
+                "--linear belongs to --method implicit",
             ));
         }
         Ok(())
@@ -645,15 +656,24 @@ pub fn implicit_solver(
     if let Some(n) = args.load_steps {
         o = o.with_load_steps(n);
     }
-    if args.linear == Linear::Cg {
+    if args.linear == Some(Linear::Cg) {
         o = o.with_linear(bar_hinge::LinearSolver::CG);
     }
     let loads = bar_hinge::Loads::of_mesh(&l.mesh, &model);
     let err = |e| app::solver_error(&l.name, e);
-    bar_hinge::ImplicitSolver::new(model, params, o)
+    let s = bar_hinge::ImplicitSolver::new(model, params, o)
         .map_err(err)?
         .with_loads(loads)
-        .map_err(err)
+        .map_err(err)?;
+    if args.solver != SolverChoice::Gpu {
+        // Auto stays on the CPU: its sparse Cholesky beats conjugate gradients anywhere
+        // measured (BENCHMARKS.md).
+        return Ok(s);
+    }
+    let ctx = gpu_solver::GpuContext::new().map_err(|e| AppError::new(Exit::Gpu, e.to_string()))?;
+    let cg = gpu_solver::GpuCg::new(&ctx.device, &ctx.queue)
+        .map_err(|e| AppError::new(Exit::Gpu, format!("{}: {e}", l.name)))?;
+    Ok(s.with_cg_backend(ctx.info.name.clone(), cg.into_backend()))
 }
 
 fn implicit_run(

@@ -691,13 +691,62 @@ fn implicit_method_folds_and_writes_a_load_curve() {
     let back = std::fs::read_to_string(&folded).unwrap();
     assert!(back.contains("origami:vertices_force"));
 
-    // The GPU has no implicit solver yet: a usage error that says so.
-    let out = origami()
-        .args(["fold", "--method", "implicit", "--solver", "gpu"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("CPU only"));
+    // The direct solve is CPU-only: asked for on the GPU, a usage error that says so; and
+    // --linear belongs to the implicit method.
+    for args in [
+        &[
+            "--method", "implicit", "--solver", "gpu", "--linear", "direct",
+        ][..],
+        &["--linear", "cg"][..],
+    ] {
+        let out = origami().arg("fold").args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--linear"), "{err}");
+    }
+}
+
+#[test]
+fn implicit_method_runs_its_conjugate_gradients_on_the_gpu() {
+    // The embedded Miura-ori, Newton's steps solved by CG on the GPU: the same fold as
+    // with CG on the CPU, the adapter named.
+    let run = |solver: &str| {
+        origami()
+            .args(["fold", "--method", "implicit", "--linear", "cg", "--json"])
+            .args(["--solver", solver])
+            .output()
+            .unwrap()
+    };
+    let out = run("gpu");
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        // No adapter, or one without f64 (exit 4): fails only where a GPU is required.
+        assert_eq!(out.status.code(), Some(4), "{err}");
+        assert!(!gpu_required(), "ORIGAMI_REQUIRE_GPU=1 but: {err}");
+        return;
+    }
+    let g = json_of(&out.stdout);
+    let c = json_of(&run("cpu").stdout);
+    assert!(g["solver"].as_str().unwrap().starts_with("gpu:"), "{g}");
+    assert_eq!(c["solver"], "cpu");
+    assert_eq!(g["converged"], true);
+    assert_eq!(g["iterations"], c["iterations"]);
+    let (lg, lc) = (
+        g["linear_iterations"].as_f64().unwrap(),
+        c["linear_iterations"].as_f64().unwrap(),
+    );
+    // The same iteration, sums in another order. The last Newton steps solve for
+    // right-hand sides near 1e-12, where the CG count to 1e-10 depends on the rounding
+    // (measured on lavapipe: 3,850 against 3,333): within 25 % over the whole solve. One
+    // well-posed system gives equal counts (gpu-solver's tests).
+    assert!((lg - lc).abs() <= 0.25 * lc, "{lg} against {lc}");
+    // Exact rigid foldings reached both ways (within the CLI's report precision).
+    for v in [&g, &c] {
+        assert!(
+            v["fold_angle_rms_error_deg"].as_f64().unwrap() < 0.05,
+            "{v}"
+        );
+    }
 }
 
 #[test]

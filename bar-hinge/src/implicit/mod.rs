@@ -18,8 +18,12 @@
 //! and `μ I` is added (`μ = regularization × ` the mean diagonal entry) so that the six
 //! rigid-body modes and the zero-stiffness mechanisms of free hinges (borders, cuts, `U`,
 //! `null` angles) never make the system singular. The step `(H + μ I) d = −g` is solved by a
-//! sparse Cholesky factorisation (faer; the symbolic analysis once per model) and scaled by a
-//! backtracking (Armijo) line search. Since the energy does not change under rigid motions,
+//! sparse Cholesky factorisation (faer; the symbolic analysis once per model), or by
+//! matrix-free conjugate gradients ([`LinearSolver::Cg`]: the element Hessians kept as 3×3
+//! node blocks and multiplied by gathering over the model's per-node lists, block-Jacobi
+//! preconditioned, [`matrix_free`]), on the CPU or, through
+//! [`ImplicitSolver::with_cg_backend`], on the GPU (`gpu_solver::GpuCg`, the same iteration
+//! in WGSL, `f64`); and scaled by a backtracking (Armijo) line search. Since the energy does not change under rigid motions,
 //! its gradient has no rigid component and the regularised step moves the sheet no more
 //! than the physics does.
 //!
@@ -57,6 +61,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod elements;
+pub mod matrix_free;
 pub mod real;
 pub mod system;
 
@@ -70,8 +75,16 @@ use crate::solver::Solver;
 use crate::state::{check_state, State};
 use elements::*;
 use glam::Vec3;
+use matrix_free::{CgSettings, ElementSystem};
 use real::V3;
-use system::System;
+use system::{CgReport, System};
+
+/// A conjugate-gradient solver run outside this crate (the GPU's: `gpu_solver::GpuCg`),
+/// given the element-by-element system, the right-hand side (`3 × nodes`, zero at fixed
+/// nodes, overwritten by the solution) and the settings; it must do what
+/// [`ElementSystem::solve_cg`] does. An `Err` is a message: the solve is reported as failed.
+pub type CgBackend =
+    Box<dyn FnMut(&ElementSystem, &mut [f64], &CgSettings) -> Result<CgReport, String> + Send>;
 
 /// How the implicit solver runs. Every default is documented on its field.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,8 +131,11 @@ pub struct ImplicitOptions {
 pub enum LinearSolver {
     /// Sparse Cholesky (faer), the symbolic analysis once per model: exact to rounding.
     Direct,
-    /// Preconditioned conjugate gradients (3×3 block-Jacobi) on the assembled matrix, from
-    /// zero, to a relative residual of `tolerance` or `max_iterations` iterations.
+    /// Preconditioned conjugate gradients (3×3 block-Jacobi), matrix-free: no global matrix
+    /// is assembled, the element Hessians are kept as blocks and multiplied by gathering over
+    /// the model's per-node lists ([`matrix_free`]); from zero, to a relative residual of
+    /// `tolerance` or `max_iterations` iterations. The same on the GPU
+    /// ([`ImplicitSolver::with_cg_backend`]).
     Cg {
         /// Relative residual ‖b − A x‖ / ‖b‖ at which it stops. 1e-10 in
         /// [`LinearSolver::CG`].
@@ -347,6 +363,8 @@ pub struct ImplicitSolver {
     mode: HessianMode,
     /// The iteration count when the current solve began (the budget is per solve).
     solve_start: u64,
+    /// Where conjugate gradients run, if not here, and its name.
+    backend: Option<(String, CgBackend)>,
 }
 
 /// [`HessianMode::Auto`] switches to the exact Hessian only under this relative residual:
@@ -371,8 +389,9 @@ impl ImplicitSolver {
         let x: Vec<[f64; 3]> = model.rest.iter().map(|p| p.as_dvec3().to_array()).collect();
         let theta = model.initial_theta(0.0).iter().map(|&t| t as f64).collect();
         let fixed = model.fixed.clone();
-        let system = Self::pattern(&model, &fixed);
+        let system = Self::pattern(&model, &fixed, options.linear);
         Ok(ImplicitSolver {
+            backend: None,
             coef: Coef::new(&model, &params),
             held: vec![false; model.nodes()],
             load_origin: x.clone(),
@@ -430,7 +449,45 @@ impl ImplicitSolver {
         &self.x
     }
 
-    fn pattern(model: &Model, fixed: &[bool]) -> System {
+    /// Runs every conjugate-gradient solve through `backend` (the GPU's, from
+    /// `gpu_solver`); the linear solver becomes [`LinearSolver::CG`] unless it already is
+    /// conjugate gradients. `name` says where it runs (an adapter's name).
+    pub fn with_cg_backend(mut self, name: impl Into<String>, backend: CgBackend) -> Self {
+        if self.options.linear == LinearSolver::Direct {
+            self.options.linear = LinearSolver::CG;
+            self.system = Self::pattern(&self.model, &self.fixed, self.options.linear);
+        }
+        self.backend = Some((name.into(), backend));
+        self
+    }
+
+    /// The name of the backend conjugate gradients run through ([`Self::with_cg_backend`]),
+    /// if any.
+    pub fn cg_backend(&self) -> Option<&str> {
+        self.backend.as_ref().map(|b| b.0.as_str())
+    }
+
+    /// The Newton system at the current state and targets, element by element, and its
+    /// right-hand side `−g` (`3 × nodes`, zero at fixed nodes), with the regularisation `μ`
+    /// a solve would add: what [`LinearSolver::Cg`] solves, for testing and timing linear
+    /// solvers. `None` unless the linear solver is conjugate gradients.
+    pub fn newton_system(&mut self) -> Option<(ElementSystem, Vec<f64>, f64)> {
+        let lambda = self.at_load;
+        let (g, _) = self.assemble(lambda, None, true);
+        let mu = self.regularisation();
+        let free = &self.system.free_of;
+        let rhs = g
+            .iter()
+            .zip(free)
+            .map(|(v, &k)| if k == u32::MAX { 0.0 } else { -v })
+            .collect();
+        Some((self.system.elements.clone()?, rhs, mu))
+    }
+
+    fn pattern(model: &Model, fixed: &[bool], linear: LinearSolver) -> System {
+        if let LinearSolver::Cg { .. } = linear {
+            return System::matrix_free(model, fixed);
+        }
         let bars = model.bars.iter().map(|b| &b[..]);
         let faces = model.faces.iter().map(|f| &f[..]);
         let creases = model.creases.iter().map(|c| &c[..]);
@@ -448,7 +505,7 @@ impl ImplicitSolver {
             })
             .collect();
         if fixed != self.fixed {
-            self.system = Self::pattern(&self.model, &fixed);
+            self.system = Self::pattern(&self.model, &fixed, self.options.linear);
             self.fixed = fixed;
         }
     }
@@ -736,16 +793,36 @@ impl ImplicitSolver {
     /// Solves `(H + μ I) d = rhs` in place, raising μ tenfold (up to five times) when the
     /// factorisation fails.
     fn solve_regularised(&mut self, d: &mut Vec<f64>) -> bool {
-        let diag = self.system.diagonal();
-        let mean = diag.iter().map(|v| v.abs()).sum::<f64>() / diag.len().max(1) as f64;
-        let mut mu = self.options.regularization * mean.max(1e-12);
+        let mut mu = self.regularisation();
         let rhs = d.clone();
         if let LinearSolver::Cg {
             tolerance,
             max_iterations,
         } = self.options.linear
         {
-            let r = self.system.solve_cg(d, mu, tolerance, max_iterations);
+            let settings = CgSettings {
+                mu,
+                tolerance,
+                max_iterations,
+            };
+            let Some(es) = &self.system.elements else {
+                return false;
+            };
+            let mut full = self.system.expand(d);
+            let r = match &mut self.backend {
+                Some((_, run)) => match run(es, &mut full, &settings) {
+                    Ok(r) => r,
+                    Err(why) => {
+                        let w = format!("the conjugate-gradient backend failed: {why}");
+                        if !self.report.warnings.contains(&w) {
+                            self.report.warnings.push(w);
+                        }
+                        return false;
+                    }
+                },
+                None => es.solve_cg(&mut full, &settings),
+            };
+            self.system.compress(&full, d);
             self.report.linear_iterations += r.iterations;
             self.report.regularization = mu;
             if !r.converged && !self.report.warnings.iter().any(|w| w.contains("conjugate")) {
@@ -769,6 +846,13 @@ impl ImplicitSolver {
             mu *= 10.0;
         }
         false
+    }
+
+    /// `μ`: [`ImplicitOptions::regularization`] times the mean diagonal entry.
+    fn regularisation(&self) -> f64 {
+        let diag = self.system.diagonal();
+        let mean = diag.iter().map(|v| v.abs()).sum::<f64>() / diag.len().max(1) as f64;
+        self.options.regularization * mean.max(1e-12)
     }
 
     /// Backtracking line search along the free direction `d`; moves the state and returns the
@@ -1311,5 +1395,83 @@ mod tests {
             "H v against FD: {}",
             (num / den).sqrt()
         );
+    }
+
+    /// The same folded, jiggled state in a solver of each linear kind.
+    fn both_kinds(mode: HessianMode) -> (ImplicitSolver, ImplicitSolver) {
+        let make = |linear| {
+            let o = ImplicitOptions::DEFAULT
+                .with_hessian(mode)
+                .with_linear(linear);
+            let mut s = ImplicitSolver::new(model(), Params::DEFAULT, o).unwrap();
+            let mut rng = crate::test_rng::Rng(5);
+            for p in s.x.iter_mut() {
+                for c in p.iter_mut() {
+                    *c += 0.2 * (rng.unit() - 0.5);
+                }
+            }
+            s.accept_theta();
+            s.set_targets(100.0);
+            s
+        };
+        (make(LinearSolver::Direct), make(LinearSolver::CG))
+    }
+
+    #[test]
+    fn the_element_blocks_multiply_as_the_assembled_matrix() {
+        for mode in [
+            HessianMode::GaussNewton,
+            HessianMode::Projected,
+            HessianMode::Exact,
+        ] {
+            let (mut a, mut e) = both_kinds(mode);
+            a.assemble(0.0, None, true);
+            e.assemble(0.0, None, true);
+            a.system.add_diagonal(0.25);
+            e.system.add_diagonal(0.25);
+            assert!(e.system.elements.is_some() && a.system.elements.is_none());
+            let n = a.system.n;
+            let mut rng = crate::test_rng::Rng(9);
+            let v: Vec<f64> = (0..n).map(|_| rng.unit() - 0.5).collect();
+            let (mut ya, mut ye) = (vec![0.0; n], vec![0.0; n]);
+            a.system.multiply(&v, &mut ya);
+            e.system.multiply(&v, &mut ye);
+            let num: f64 = ya.iter().zip(&ye).map(|(p, q)| (p - q).powi(2)).sum();
+            let den: f64 = ya.iter().map(|p| p * p).sum();
+            // The same products summed in another order: equal to rounding.
+            assert!(
+                (num / den).sqrt() < 1e-13,
+                "{mode:?}: {}",
+                (num / den).sqrt()
+            );
+            let (da, de) = (a.system.diagonal(), e.system.diagonal());
+            assert!(da
+                .iter()
+                .zip(&de)
+                .all(|(p, q)| (p - q).abs() <= 1e-13 * p.abs()));
+        }
+    }
+
+    #[test]
+    fn matrix_free_cg_solves_what_the_factorisation_solves() {
+        let (mut a, mut e) = both_kinds(HessianMode::GaussNewton);
+        let (ga, _) = a.assemble(0.0, None, true);
+        e.assemble(0.0, None, true);
+        let (gf, _) = a.residual(&ga, 1.0);
+        let mut direct: Vec<f64> = gf.iter().map(|v| -v).collect();
+        let mut cg = direct.clone();
+        assert!(a.solve_regularised(&mut direct));
+        assert!(e.solve_regularised(&mut cg));
+        assert!(e.report.linear_iterations > 0);
+        // No vertex is fixed, so the solutions may differ by a rigid motion (which μ = 1e-12
+        // of the mean diagonal barely penalises, and which a Newton step does not feel):
+        // compare what the matrix makes of them. CG stops at a relative residual of 1e-10.
+        let n = a.system.n;
+        let (mut hd, mut hc) = (vec![0.0; n], vec![0.0; n]);
+        a.system.multiply(&direct, &mut hd);
+        a.system.multiply(&cg, &mut hc);
+        let num: f64 = hd.iter().zip(&hc).map(|(p, q)| (p - q).powi(2)).sum();
+        let den: f64 = hd.iter().map(|p| p * p).sum();
+        assert!((num / den).sqrt() < 1e-8, "{}", (num / den).sqrt());
     }
 }

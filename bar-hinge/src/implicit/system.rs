@@ -1,12 +1,17 @@
 //! The linear system of one Newton iteration: the free degrees of freedom (3 per node, fixed
 //! nodes eliminated), the lower triangle of the stiffness matrix in compressed columns (its
 //! pattern built once per model from the elements' node sets), and its sparse Cholesky
-//! factorisation with faer, the symbolic part computed once and reused by every iteration.
+//! factorisation with faer, the symbolic part computed once and reused by every iteration;
+//! or, for conjugate gradients, no global matrix at all: the element blocks of
+//! [`super::matrix_free::ElementSystem`].
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::Side;
+
+use super::matrix_free::ElementSystem;
+use crate::model::Model;
 
 /// The sparsity pattern over the free degrees of freedom and the values being assembled.
 pub struct System {
@@ -26,6 +31,9 @@ pub struct System {
     slots: Vec<u32>,
     /// Where each element's slots start.
     slot_start: Vec<usize>,
+    /// The element-by-element matrix, in place of the compressed columns (which are then
+    /// left empty), for matrix-free conjugate gradients.
+    pub elements: Option<ElementSystem>,
 }
 
 /// Why a linear solve failed.
@@ -96,6 +104,7 @@ impl System {
             factor: None,
             slots: Vec::new(),
             slot_start: Vec::with_capacity(elements.len() + 1),
+            elements: None,
         };
         for e in &elements {
             sys.slot_start.push(sys.slots.len());
@@ -106,6 +115,51 @@ impl System {
         sys
     }
 
+    /// The matrix-free system of `model`'s elements with the nodes `fixed` eliminated: no
+    /// compressed columns, no factorisation; [`System::solve_cg`] gathers over the
+    /// element blocks.
+    pub fn matrix_free(model: &Model, fixed: &[bool]) -> System {
+        let mut free_of = vec![u32::MAX; 3 * model.nodes()];
+        let mut n = 0;
+        for (i, &f) in fixed.iter().enumerate() {
+            if !f {
+                for c in 0..3 {
+                    free_of[3 * i + c] = n as u32;
+                    n += 1;
+                }
+            }
+        }
+        System {
+            free_of,
+            n,
+            col_ptr: Vec::new(),
+            row_idx: Vec::new(),
+            values: Vec::new(),
+            symbolic: None,
+            factor: None,
+            slots: Vec::new(),
+            slot_start: Vec::new(),
+            elements: Some(ElementSystem::new(model, fixed)),
+        }
+    }
+
+    /// A free-length vector spread over every degree of freedom (zero at fixed ones).
+    pub fn expand(&self, v: &[f64]) -> Vec<f64> {
+        self.free_of
+            .iter()
+            .map(|&k| if k == u32::MAX { 0.0 } else { v[k as usize] })
+            .collect()
+    }
+
+    /// The free part of a vector over every degree of freedom, into `out`.
+    pub fn compress(&self, full: &[f64], out: &mut [f64]) {
+        for (d, &k) in self.free_of.iter().enumerate() {
+            if k != u32::MAX {
+                out[k as usize] = full[d];
+            }
+        }
+    }
+
     /// Stored entries (the lower triangle).
     pub fn nonzeros(&self) -> usize {
         self.row_idx.len()
@@ -113,6 +167,9 @@ impl System {
 
     /// Sets every value to zero.
     pub fn clear(&mut self) {
+        if let Some(e) = &mut self.elements {
+            e.clear();
+        }
         self.values.iter_mut().for_each(|v| *v = 0.0);
     }
 
@@ -144,6 +201,10 @@ impl System {
     /// Adds element `e`'s dense Hessian `h` (3m × 3m, row-major) over its nodes `nodes` (as
     /// listed to [`System::new`]), through its precomputed slots: no search.
     pub fn add_element(&mut self, e: usize, nodes: &[u32], h: &[f64]) {
+        if let Some(es) = &mut self.elements {
+            es.add_element(e, h);
+            return;
+        }
         let m = nodes.len();
         let slots = &self.slots[self.slot_start[e]..self.slot_start[e + 1]];
         for ja in 0..m {
@@ -167,6 +228,10 @@ impl System {
 
     /// Adds `mu` to every diagonal entry.
     pub fn add_diagonal(&mut self, mu: f64) {
+        if let Some(e) = &mut self.elements {
+            e.shift += mu;
+            return;
+        }
         for col in 0..self.n {
             // The first row of each column is its diagonal.
             self.values[self.col_ptr[col]] += mu;
@@ -175,11 +240,29 @@ impl System {
 
     /// The diagonal entries.
     pub fn diagonal(&self) -> Vec<f64> {
+        if let Some(e) = &self.elements {
+            let mut full = vec![0.0; self.free_of.len()];
+            for i in 0..e.nodes() {
+                let d = e.diagonal_block(i);
+                for c in 0..3 {
+                    full[3 * i + c] = d[4 * c];
+                }
+            }
+            let mut out = vec![0.0; self.n];
+            self.compress(&full, &mut out);
+            return out;
+        }
         (0..self.n).map(|c| self.values[self.col_ptr[c]]).collect()
     }
 
     /// y = A x for the symmetric matrix stored as its lower triangle.
     pub fn multiply(&self, x: &[f64], y: &mut [f64]) {
+        if let Some(e) = &self.elements {
+            let mut full = vec![0.0; self.free_of.len()];
+            e.multiply(&self.expand(x), &mut full, 0.0);
+            self.compress(&full, y);
+            return;
+        }
         y.iter_mut().for_each(|v| *v = 0.0);
         for col in 0..self.n {
             for k in self.col_ptr[col]..self.col_ptr[col + 1] {
@@ -196,6 +279,10 @@ impl System {
     /// call and kept.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         self.factor = None;
+        if self.elements.is_some() {
+            // Matrix-free: there is nothing to factorise.
+            return Err(NotPositiveDefinite);
+        }
         if self.n == 0 {
             return Ok(());
         }
@@ -255,110 +342,8 @@ pub struct CgReport {
     pub converged: bool,
 }
 
-impl System {
-    /// The 3×3 diagonal block of each free node (row-major), inverted, for a block-Jacobi
-    /// preconditioner; `mu` is added to the diagonal first. `None` where a block is singular.
-    fn block_jacobi(&self, mu: f64) -> Vec<Option<[f64; 9]>> {
-        let blocks = self.n / 3;
-        let mut b = vec![[0.0; 9]; blocks];
-        for col in 0..self.n {
-            let (node, ca) = (col / 3, col % 3);
-            for k in self.col_ptr[col]..self.col_ptr[col + 1] {
-                let r = self.row_idx[k];
-                if r / 3 != node {
-                    break;
-                }
-                let ra = r % 3;
-                b[node][ra * 3 + ca] = self.values[k];
-                b[node][ca * 3 + ra] = self.values[k];
-            }
-        }
-        b.into_iter()
-            .map(|mut m| {
-                for i in 0..3 {
-                    m[i * 4] += mu;
-                }
-                invert3(&m)
-            })
-            .collect()
-    }
-
-    /// Solves `(A + mu I) x = b` (b overwritten by x) by conjugate gradients with a 3×3
-    /// block-Jacobi preconditioner, from x = 0, to `‖r‖ ≤ tolerance ‖b‖` or `max` iterations.
-    pub fn solve_cg(&self, b: &mut [f64], mu: f64, tolerance: f64, max: u64) -> CgReport {
-        let n = self.n;
-        let pre = self.block_jacobi(mu);
-        let apply_pre = |r: &[f64], z: &mut [f64]| {
-            for (node, m) in pre.iter().enumerate() {
-                let s = &r[3 * node..3 * node + 3];
-                match m {
-                    Some(m) => {
-                        for i in 0..3 {
-                            z[3 * node + i] =
-                                m[i * 3] * s[0] + m[i * 3 + 1] * s[1] + m[i * 3 + 2] * s[2];
-                        }
-                    }
-                    None => z[3 * node..3 * node + 3].copy_from_slice(s),
-                }
-            }
-        };
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let bnorm = dot(b, b).sqrt();
-        let mut x = vec![0.0; n];
-        if bnorm == 0.0 {
-            b.copy_from_slice(&x);
-            return CgReport {
-                iterations: 0,
-                relative_residual: 0.0,
-                converged: true,
-            };
-        }
-        let mut r = b.to_vec();
-        let mut z = vec![0.0; n];
-        apply_pre(&r, &mut z);
-        let mut p = z.clone();
-        let mut rz = dot(&r, &z);
-        let mut ap = vec![0.0; n];
-        let mut it = 0;
-        let mut rel = 1.0;
-        while it < max {
-            self.multiply(&p, &mut ap);
-            for i in 0..n {
-                ap[i] += mu * p[i];
-            }
-            let pap = dot(&p, &ap);
-            if pap <= 0.0 || !pap.is_finite() {
-                break;
-            }
-            let alpha = rz / pap;
-            for i in 0..n {
-                x[i] += alpha * p[i];
-                r[i] -= alpha * ap[i];
-            }
-            it += 1;
-            rel = dot(&r, &r).sqrt() / bnorm;
-            if rel <= tolerance {
-                break;
-            }
-            apply_pre(&r, &mut z);
-            let rz_new = dot(&r, &z);
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for i in 0..n {
-                p[i] = z[i] + beta * p[i];
-            }
-        }
-        b.copy_from_slice(&x);
-        CgReport {
-            iterations: it,
-            relative_residual: rel,
-            converged: rel <= tolerance,
-        }
-    }
-}
-
 /// The inverse of a symmetric 3×3 matrix (row-major), or `None` when it is singular.
-fn invert3(m: &[f64; 9]) -> Option<[f64; 9]> {
+pub(crate) fn invert3(m: &[f64; 9]) -> Option<[f64; 9]> {
     let c = [
         m[4] * m[8] - m[5] * m[7],
         m[2] * m[7] - m[1] * m[8],
@@ -405,12 +390,12 @@ mod tests {
     }
 
     #[test]
-    fn assembly_multiplication_and_both_solvers_agree() {
+    fn assembly_multiplication_and_the_direct_solve_agree() {
         let mut s = random_system(40, 7);
         let mut rng = crate::test_rng::Rng(11);
         let x: Vec<f64> = (0..s.n).map(|_| rng.unit() - 0.5).collect();
         let mu = 1e-3;
-        // b = (A + μ I) x, then both solvers must give x back.
+        // b = (A + μ I) x, then the factorisation must give x back.
         let mut b = vec![0.0; s.n];
         s.multiply(&x, &mut b);
         for i in 0..s.n {
@@ -420,17 +405,13 @@ mod tests {
         s.add_diagonal(mu);
         s.solve(&mut direct).unwrap();
         s.add_diagonal(-mu);
-        let mut cg = b.clone();
-        let r = s.solve_cg(&mut cg, mu, 1e-12, 10_000);
-        assert!(r.converged, "{r:?}");
         let err = |y: &[f64]| {
             let num: f64 = y.iter().zip(&x).map(|(a, b)| (a - b).powi(2)).sum();
             let den: f64 = x.iter().map(|a| a * a).sum();
             (num / den).sqrt()
         };
-        // The condition number here is about 1e4: a residual of 1e-12 bounds the error by
-        // about 1e-8; the direct solve is exact to rounding.
+        // The condition number here is about 1e4: the direct solve is exact to rounding
+        // times that.
         assert!(err(&direct) < 1e-9, "direct {}", err(&direct));
-        assert!(err(&cg) < 1e-7, "cg {}", err(&cg));
     }
 }
