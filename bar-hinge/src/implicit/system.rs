@@ -116,7 +116,7 @@ impl System {
     }
 
     /// The matrix-free system of `model`'s elements with the nodes `fixed` eliminated: no
-    /// compressed columns, no factorisation; [`System::solve_cg`] gathers over the
+    /// compressed columns, no factorisation; [`ElementSystem::solve_cg`] gathers over the
     /// element blocks.
     pub fn matrix_free(model: &Model, fixed: &[bool]) -> System {
         let mut free_of = vec![u32::MAX; 3 * model.nodes()];
