@@ -47,6 +47,46 @@ pub(crate) fn merge_map(pts: &[[f64; 2]], tol: f64, from: usize) -> Vec<usize> {
     map
 }
 
+/// Origami Simulator's merge (fold.js `collapseNearbyVertices`): vertices taken in the
+/// order `order`; each joins the first earlier representative closer than `tol` (strictly),
+/// searched in the cells of a grid of cell `tol` keyed by rounding (half up), in the order
+/// x, x − 1, x + 1 (outer) by y, y − 1, y + 1 (inner), each cell in insertion order, with the
+/// SVG's own y (ours negated); otherwise it becomes a representative, keeping its position.
+pub(crate) fn merge_map_app(pts: &[[f64; 2]], tol: f64, order: &[usize]) -> Vec<usize> {
+    let mut map: Vec<usize> = (0..pts.len()).collect();
+    if tol <= 0.0 {
+        return map;
+    }
+    let key = |p: [f64; 2]| {
+        let r = |v: f64| (v / tol + 0.5).floor() as i64;
+        (r(p[0]), r(-p[1]))
+    };
+    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for &i in order {
+        let p = pts[i];
+        let (kx, ky) = key(p);
+        let mut found = None;
+        'search: for dx in [0i64, -1, 1] {
+            for dy in [0i64, -1, 1] {
+                if let Some(list) = grid.get(&(kx.saturating_add(dx), ky.saturating_add(dy))) {
+                    for &j in list {
+                        let q = pts[j];
+                        if tol > (p[0] - q[0]).hypot(p[1] - q[1]) {
+                            found = Some(j);
+                            break 'search;
+                        }
+                    }
+                }
+            }
+        }
+        match found {
+            Some(j) => map[i] = j,
+            None => grid.entry((kx, ky)).or_default().push(i),
+        }
+    }
+    map
+}
+
 fn priority(a: Assignment) -> u8 {
     match a {
         Assignment::Mountain | Assignment::Valley => 5,

@@ -103,7 +103,7 @@ pub(crate) fn from_faces(
             outer: (0..f.len()).collect(),
             inner: Vec::new(),
         };
-        match triangulate::triangulate(&local, &lf, &|_, _| false) {
+        match triangulate::triangulate(&local, &lf, &|_, _| false, None) {
             Ok(t) => {
                 for tri in t {
                     tris.push(tri.map(|k| f[k]));

@@ -47,7 +47,30 @@ pub(crate) fn from_graph(
     let pts: Vec<[f64; 2]> = cp.vertices.iter().map(|p| [p[0], p[1]]).collect();
     let n_in = pts.len();
     let edges = graph_edges(cp);
-    let map = cleanup::merge_map(&pts, tol, 0);
+    let mut pts = pts;
+    let map = match options.triangulation {
+        Triangulation::App => {
+            let ranks = &cp.vertex_import_rank;
+            let ranked = ranks.len() == pts.len();
+            let mut order: Vec<usize> = (0..pts.len()).collect();
+            if ranked {
+                order.sort_by_key(|&i| (ranks[i][0], i));
+            }
+            let map = cleanup::merge_map_app(&pts, tol, &order);
+            // The app's merged vertex takes the position of the last point (in its order)
+            // that joined it.
+            let mut last = order.clone();
+            if ranked {
+                last.sort_by_key(|&i| (ranks[i][1], i));
+            }
+            let original = pts.clone();
+            for &i in &last {
+                pts[map[i]] = original[i];
+            }
+            map
+        }
+        Triangulation::Delaunay => cleanup::merge_map(&pts, tol, 0),
+    };
     report.vertices_merged = map.iter().enumerate().filter(|(i, m)| *i != **m).count();
     let edges = cleanup::remap_edges(&edges, &map, &mut report, file);
     let mut g = cleanup::Graph { pts, edges };
@@ -74,10 +97,18 @@ pub(crate) fn from_graph(
     }
     let mut compact = vec![usize::MAX; g.pts.len()];
     let mut pts = Vec::new();
+    // Per kept vertex, its place in Origami Simulator's vertex order (the first point of its
+    // cluster as the app's importer meets it; crossing points after every input point).
+    let mut app_order: Vec<u64> = Vec::new();
     for (i, p) in g.pts.iter().enumerate() {
         if used[i] {
             compact[i] = pts.len();
             pts.push(*p);
+            app_order.push(match cp.vertex_import_rank.get(i) {
+                Some(r) if i < n_in => r[0],
+                _ if i < n_in => i as u64,
+                _ => (6 << 61) + (i - n_in) as u64,
+            });
         }
     }
     report.isolated_vertices_dropped = (0..n_in).filter(|&i| chain[i] == i && !used[i]).count();
@@ -109,7 +140,8 @@ pub(crate) fn from_graph(
     let continues =
         |a: usize, b: usize| continues_edge(&pts, &nbrs, a, b) || continues_edge(&pts, &nbrs, b, a);
     for f in &traced.faces {
-        match triangulate::triangulate(&pts, f, &continues) {
+        let app = (options.triangulation == Triangulation::App).then_some(&app_order[..]);
+        match triangulate::triangulate(&pts, f, &continues, app) {
             Ok(t) => {
                 tri_face.extend(std::iter::repeat_n(nfaces, t.len()));
                 tris.extend(t);

@@ -54,7 +54,8 @@ mod types;
 
 pub use fold_io::{Assignment, CreasePattern};
 pub use types::{
-    CleanupReport, EdgeOrigin, Mesh, MeshEdge, MeshError, MeshOptions, Tolerance, MAX_EDGES,
+    CleanupReport, EdgeOrigin, Mesh, MeshEdge, MeshError, MeshOptions, Tolerance, Triangulation,
+    MAX_EDGES,
 };
 
 /// Builds the mesh. `file` names the input in warnings and errors.

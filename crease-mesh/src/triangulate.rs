@@ -20,10 +20,15 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// through a or b: it breaks the tie between the two equal diagonals of a square or
 /// rectangle, where paper folds along the continuation of its creases (the square base's
 /// missing diagonal, for example).
+///
+/// With `app_order` (Origami Simulator's rules, [`crate::Triangulation::App`]), a quad takes
+/// the diagonal whose squared length is smaller, exactly as computed, and on an exact tie
+/// the one through its corner first in the app's vertex order.
 pub(crate) fn triangulate(
     pts: &[[f64; 2]],
     face: &Face,
     continues: &dyn Fn(usize, usize) -> bool,
+    app_order: Option<&[u64]>,
 ) -> Result<Vec<[usize; 3]>, String> {
     let o = &face.outer;
     let mut unique = o.clone();
@@ -39,6 +44,17 @@ pub(crate) fn triangulate(
         let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
         let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
         let use02 = match (ok02, ok13) {
+            (true, true) if app_order.is_some() => {
+                let sq = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+                let (d02, d13) = (sq(p[0], p[2]), sq(p[1], p[3]));
+                if d02 == d13 {
+                    let key = app_order.unwrap_or_default();
+                    let first = (0..4).min_by_key(|&k| key[o[k]]).unwrap_or(0);
+                    first % 2 == 0
+                } else {
+                    d02 < d13
+                }
+            }
             (true, true) => {
                 let (d02, d13) = (dist(p[0], p[2]), dist(p[1], p[3]));
                 if (d02 - d13).abs() <= 1e-9 * d02.max(d13) {
@@ -163,7 +179,7 @@ mod tests {
             outer: vec![0, 1, 2, 3],
             inner: vec![],
         };
-        let t = triangulate(&pts, &f, &|_, _| false).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false, None).unwrap();
         // 1–3 has length √5 < 0–2's √17.
         assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
         // A non-convex quad uses the diagonal inside it.
@@ -175,6 +191,7 @@ mod tests {
                 inner: vec![],
             },
             &|_, _| false,
+            None,
         )
         .unwrap();
         assert!((total_area(&pts, &t) - 0.5 * 2.0 * 0.5 * 2.0).abs() < 1e-12);
@@ -185,9 +202,9 @@ mod tests {
             outer: vec![0, 1, 2, 3],
             inner: vec![],
         };
-        let t = triangulate(&pts, &f, &|a, b| (a, b) == (1, 3) || (a, b) == (3, 1)).unwrap();
+        let t = triangulate(&pts, &f, &|a, b| (a, b) == (1, 3) || (a, b) == (3, 1), None).unwrap();
         assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
-        let t = triangulate(&pts, &f, &|_, _| false).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false, None).unwrap();
         assert!(t.iter().all(|tri| tri.contains(&0) && tri.contains(&2)));
     }
 
@@ -209,7 +226,7 @@ mod tests {
             outer: vec![0, 1, 2, 3, 4, 5],
             inner: vec![vec![6, 7, 8, 9]],
         };
-        let t = triangulate(&pts, &f, &|_, _| false).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false, None).unwrap();
         assert!((total_area(&pts, &t) - (12.0 - 1.0)).abs() < 1e-12);
         assert!(t
             .iter()

@@ -24,6 +24,23 @@ pub struct MeshOptions {
     /// Remove degree-2 vertices between collinear edges of the same assignment and angle.
     /// Default false.
     pub merge_collinear: bool,
+    /// Whose import rules mesh a planar graph (SVG input, FOLD without faces). Default
+    /// [`Triangulation::Delaunay`].
+    pub triangulation: Triangulation,
+}
+
+/// Whose rules turn a planar graph into a mesh (see the crate doc, "Origami Simulator's
+/// mesh").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Triangulation {
+    /// This project's: vertices merged in file order; quads split along the shorter
+    /// diagonal; larger faces, and faces with holes, by a constrained Delaunay
+    /// triangulation (well-shaped triangles, holes the app cannot mesh).
+    #[default]
+    Delaunay,
+    /// Origami Simulator's, so that a file gives the app's mesh: vertices merged in the
+    /// order its importer meets them, the first one keeping its position.
+    App,
 }
 
 impl MeshOptions {
@@ -32,6 +49,7 @@ impl MeshOptions {
         merge_tolerance: Tolerance::Relative(1e-9),
         force_cleanup: false,
         merge_collinear: false,
+        triangulation: Triangulation::Delaunay,
     };
 
     /// Defaults for SVG input: merge within 3 user units, as Origami Simulator does.
@@ -56,6 +74,12 @@ impl MeshOptions {
     /// Sets [`Self::force_cleanup`].
     pub fn with_force_cleanup(mut self, on: bool) -> Self {
         self.force_cleanup = on;
+        self
+    }
+
+    /// Sets [`Self::triangulation`].
+    pub fn with_triangulation(mut self, t: Triangulation) -> Self {
+        self.triangulation = t;
         self
     }
 

@@ -128,6 +128,12 @@ pub struct CreasePattern {
     /// `origami:vertices_displacement`: per vertex, a prescribed displacement (input units)
     /// or `None`. Empty when the file has none.
     pub vertex_displacement: Vec<Option<[f64; 3]>>,
+    /// SVG input: per vertex, its ranks in the order Origami Simulator's importer meets its
+    /// points (the element's stroke type: border, mountain, valley, cut, facet, undriven;
+    /// then the element's kind: path, line, rect, polygon, polyline, others; then document
+    /// order; then the point's order within the element), the first and the last time, for
+    /// crease-mesh's app-compatible vertex merging. Empty for FOLD input.
+    pub vertex_import_rank: Vec<[u64; 2]>,
     /// SVG `viewBox` (min x, min y, width, height) in SVG coordinates, when read from SVG.
     pub view_box: Option<[f64; 4]>,
     /// What was filled in or ignored while reading, one message each, naming the file.

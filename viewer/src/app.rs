@@ -2,7 +2,7 @@
 //! model, solve, and turn the result into what the writers take.
 
 use bar_hinge::{Convergence, Model, ModelOptions, Solver, SolverError, State, StopReason};
-use crease_mesh::{build_mesh, EdgeOrigin, Mesh, MeshOptions};
+use crease_mesh::{build_mesh, EdgeOrigin, Mesh, MeshOptions, Triangulation};
 use fold_io::{Assignment, CreasePattern, Edge, FoldReadOptions, FoldedState, ReadOptions};
 use std::path::Path;
 
@@ -76,10 +76,43 @@ pub struct Loaded {
     pub pattern: CreasePattern,
     /// Its mesh.
     pub mesh: Mesh,
+    /// Whose rules meshed it (a file opened later in the window is meshed the same way).
+    pub triangulation: Triangulation,
 }
 
-/// Reads and meshes `input` (the embedded Miura-ori when `None`), reading FOLD frame `frame`.
+/// `--triangulation`: whose rules mesh an SVG (or a FOLD file without faces).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum TriangulationArg {
+    /// This project's: vertices merged in file order, quads along the shorter diagonal,
+    /// larger faces and faces with holes by constrained Delaunay triangulation.
+    #[default]
+    Delaunay,
+    /// Origami Simulator's, so that a file gives the app's own mesh (crease-mesh's crate
+    /// doc lists the rules).
+    App,
+}
+
+impl From<TriangulationArg> for Triangulation {
+    fn from(t: TriangulationArg) -> Triangulation {
+        match t {
+            TriangulationArg::Delaunay => Triangulation::Delaunay,
+            TriangulationArg::App => Triangulation::App,
+        }
+    }
+}
+
+/// Reads and meshes `input` (the embedded Miura-ori when `None`), reading FOLD frame `frame`,
+/// with this project's mesh rules.
 pub fn load(input: Option<&Path>, frame: usize) -> Result<Loaded, AppError> {
+    load_with(input, frame, Triangulation::Delaunay)
+}
+
+/// As [`load`], meshing by `triangulation`'s rules.
+pub fn load_with(
+    input: Option<&Path>,
+    frame: usize,
+    triangulation: Triangulation,
+) -> Result<Loaded, AppError> {
     let read = ReadOptions {
         fold: FoldReadOptions::DEFAULT.with_frame(frame),
         ..ReadOptions::default()
@@ -100,13 +133,15 @@ pub fn load(input: Option<&Path>, frame: usize) -> Result<Loaded, AppError> {
         MeshOptions::for_svg()
     } else {
         MeshOptions::for_fold()
-    };
+    }
+    .with_triangulation(triangulation);
     let mesh = build_mesh(&pattern, &mopts, &name).map_err(|e| AppError::input(e.to_string()))?;
     Ok(Loaded {
         name,
         path: input.map(Path::to_path_buf),
         pattern,
         mesh,
+        triangulation,
     })
 }
 

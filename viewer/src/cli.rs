@@ -1,6 +1,6 @@
 //! The `origami` command line: `info`, `fold`, `render`, `animate`, `sweep`, `view`.
 
-use crate::app::{self, AppError, Exit, Run};
+use crate::app::{self, AppError, Exit, Run, TriangulationArg};
 use crate::backend::{Backend, Method, SolverChoice};
 use crate::export::{self, ExportOptions};
 pub use crate::render::View;
@@ -30,6 +30,10 @@ pub enum Command {
         /// FOLD frame to read.
         #[arg(long, default_value_t = 0)]
         frame: usize,
+        /// Whose rules mesh the pattern: delaunay (this project's) or app (Origami
+        /// Simulator's, for the app's own mesh).
+        #[arg(long, value_enum, default_value_t = TriangulationArg::Delaunay)]
+        triangulation: TriangulationArg,
     },
     /// Fold a pattern and write the result (.fold, .svg, .obj, .stl, .png by extension).
     Fold {
@@ -119,6 +123,10 @@ pub enum Command {
         /// (lavapipe), where the CPU solver is faster; gpu / cpu: that one.
         #[arg(long, value_enum, default_value_t = SolverChoice::Auto)]
         solver: SolverChoice,
+        /// Whose rules mesh the pattern (and every file opened in the window): delaunay
+        /// (this project's) or app (Origami Simulator's).
+        #[arg(long, value_enum, default_value_t = TriangulationArg::Delaunay)]
+        triangulation: TriangulationArg,
     },
 }
 
@@ -163,6 +171,10 @@ pub struct FoldArgs {
     /// FOLD frame to read.
     #[arg(long, default_value_t = 0)]
     pub frame: usize,
+    /// Whose rules mesh the pattern: delaunay (this project's: well-shaped triangles, holes)
+    /// or app (Origami Simulator's, so that a file gives the app's own mesh).
+    #[arg(long, value_enum, default_value_t = TriangulationArg::Delaunay)]
+    pub triangulation: TriangulationArg,
     /// explicit: Origami Simulator's dynamics; implicit: Newton's method on the energy
     /// (stiff and rigid sheets in tens of iterations; with --solver gpu its conjugate
     /// gradients run on the GPU).
@@ -328,7 +340,12 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 /// Runs a parsed command; returns the process exit code.
 pub fn run(cli: Cli) -> Result<(), AppError> {
     match cli.command {
-        Command::Info { input, json, frame } => info(input.as_deref(), json, frame),
+        Command::Info {
+            input,
+            json,
+            frame,
+            triangulation,
+        } => info(input.as_deref(), json, frame, triangulation.into()),
         Command::Fold {
             input,
             fold,
@@ -398,6 +415,7 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             input,
             screenshot_after,
             solver,
+            triangulation,
         } => {
             let shot = match screenshot_after.as_slice() {
                 [] => None,
@@ -409,13 +427,18 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
                 )),
                 _ => return Err(AppError::input("--screenshot-after takes N FILE")),
             };
-            crate::window::run(input, shot, solver)
+            crate::window::run(input, shot, solver, triangulation.into())
         }
     }
 }
 
-fn info(input: Option<&Path>, json: bool, frame: usize) -> Result<(), AppError> {
-    let l = app::load(input, frame)?;
+fn info(
+    input: Option<&Path>,
+    json: bool,
+    frame: usize,
+    triangulation: crease_mesh::Triangulation,
+) -> Result<(), AppError> {
+    let l = app::load_with(input, frame, triangulation)?;
     let cp = &l.pattern;
     let r = &l.mesh.report;
     let counts = cp.count_by_assignment();
@@ -541,7 +564,7 @@ pub fn fold(
     args.check()?;
     let run = args.run()?;
     let params = args.params();
-    let l = app::load(input, args.frame)?;
+    let l = app::load_with(input, args.frame, args.triangulation.into())?;
     let model = l.model()?;
     let mut warnings = l.warnings();
     let (backend, report, implicit) = match args.method {

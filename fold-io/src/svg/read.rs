@@ -61,6 +61,33 @@ struct Reader<'a> {
     stages: Vec<Option<u32>>,
     ignored_colors: BTreeMap<String, usize>,
     ignored_elements: BTreeMap<String, usize>,
+    /// Per vertex, [`CreasePattern::vertex_import_rank`].
+    rank: Vec<[u64; 2]>,
+    /// Crease-coloured geometry elements met so far.
+    elements: u64,
+}
+
+/// The rank of a point in Origami Simulator's import order (see
+/// [`CreasePattern::vertex_import_rank`]): stroke type (3 bits), element kind (3 bits),
+/// document order (34 bits), point within the element (24 bits).
+fn import_rank(assignment: Assignment, kind: &str, element: u64, point: u64) -> u64 {
+    let t = match assignment {
+        Assignment::Border => 0,
+        Assignment::Mountain => 1,
+        Assignment::Valley => 2,
+        Assignment::Cut => 3,
+        Assignment::Flat | Assignment::Join => 4,
+        Assignment::Unassigned => 5,
+    };
+    let k = match kind {
+        "path" => 0,
+        "line" => 1,
+        "rect" => 2,
+        "polygon" => 3,
+        "polyline" => 4,
+        _ => 5,
+    };
+    (t << 61) | (k << 58) | (element.min((1 << 34) - 1) << 24) | point.min((1 << 24) - 1)
 }
 
 const GEOMETRY: [&str; 7] = [
@@ -122,14 +149,17 @@ impl Reader<'_> {
         props
     }
 
-    fn add_vertex(&mut self, p: [f64; 2]) -> usize {
+    fn add_vertex(&mut self, p: [f64; 2], rank: u64) -> usize {
         // SVG's y axis points down; flip it so faces read counter-clockwise from +z.
         let q = [p[0], if p[1] == 0.0 { 0.0 } else { -p[1] }];
         let key = (q[0].to_bits(), q[1].to_bits());
         if let Some(&i) = self.vertex_index.get(&key) {
+            let r = &mut self.rank[i];
+            *r = [r[0].min(rank), r[1].max(rank)];
             return i;
         }
         self.vertices.push([q[0], q[1], 0.0]);
+        self.rank.push([rank, rank]);
         self.vertex_index.insert(key, self.vertices.len() - 1);
         self.vertices.len() - 1
     }
@@ -252,6 +282,10 @@ impl Reader<'_> {
             _ => None,
         };
         let polylines = self.polylines(node)?;
+        let element = self.elements;
+        self.elements += 1;
+        // Points in the element's order (a closing point repeats the first: same rank).
+        let mut point = 0u64;
         for pl in polylines {
             let pts: Vec<[f64; 2]> = pl.iter().map(|p| apply(&inh.transform, *p)).collect();
             if pts.iter().flatten().any(|x| !x.is_finite()) {
@@ -260,9 +294,11 @@ impl Reader<'_> {
                     "a coordinate overflows to infinity after the transforms".into(),
                 ));
             }
-            for w in pts.windows(2) {
-                let a = self.add_vertex(w[0]);
-                let b = self.add_vertex(w[1]);
+            let first = point;
+            for (k, w) in pts.windows(2).enumerate() {
+                let rank = |i: u64| import_rank(assignment, &node.name, element, i);
+                let a = self.add_vertex(w[0], rank(first + k as u64));
+                let b = self.add_vertex(w[1], rank(first + k as u64 + 1));
                 if self.edges.len() >= self.options.max_segments {
                     return Err(Error::invalid(
                         self.file,
@@ -279,6 +315,7 @@ impl Reader<'_> {
                 });
                 self.stages.push(inh.stage);
             }
+            point += pts.len() as u64;
         }
         Ok(())
     }
@@ -378,6 +415,8 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
         stages: Vec::new(),
         ignored_colors: BTreeMap::new(),
         ignored_elements: BTreeMap::new(),
+        rank: Vec::new(),
+        elements: 0,
     };
     let top = Inherited {
         transform: IDENTITY,
@@ -434,6 +473,7 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
     }
     cp.vertices = reader.vertices;
     cp.edges = reader.edges;
+    cp.vertex_import_rank = reader.rank;
     if reader.stages.iter().any(Option::is_some) {
         crate::origami_fields::check_stages(&reader.stages, "data-stage", file)?;
         cp.edge_fold_stage = reader.stages;

@@ -508,7 +508,7 @@ pub fn command(
     for o in outputs {
         OutputKind::of(o)?;
     }
-    let l = app::load(input, fold.frame)?;
+    let l = app::load_with(input, fold.frame, fold.triangulation.into())?;
     let anim = record(&l, fold, a, Console::Terminal)?;
     let times = write(&l, &anim, outputs, look, a.fps, None)?;
     let steps: u64 = anim.steps.iter().sum();

@@ -206,7 +206,7 @@ impl Gfx {
 
     /// Loads a pattern (the embedded one for `None`) onto this window's device.
     fn load_model(&self, path: Option<&std::path::Path>) -> Result<Model3d, AppError> {
-        let l = app::load(path, 0)?;
+        let l = app::load_with(path, 0, self.model.loaded.triangulation)?;
         let core = GfxCore {
             device: &self.device,
             queue: &self.queue,

@@ -35,6 +35,7 @@ pub fn run(
     input: Option<PathBuf>,
     screenshot: Option<(u64, PathBuf)>,
     solver: SolverChoice,
+    triangulation: crease_mesh::Triangulation,
 ) -> Result<(), AppError> {
     #[cfg(all(unix, not(target_os = "macos")))]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
@@ -42,7 +43,7 @@ pub fn run(
             "no display (neither DISPLAY nor WAYLAND_DISPLAY is set): the window needs one; use `origami render --out image.png` or `origami fold --out result.fold` headless",
         ));
     }
-    let loaded = app::load(input.as_deref(), 0)?;
+    let loaded = app::load_with(input.as_deref(), 0, triangulation)?;
     let event_loop = EventLoop::new().map_err(|e| {
         AppError::input(format!(
             "cannot open a window: {e}; use `origami render` or `origami fold` headless"
