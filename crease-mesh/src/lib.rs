@@ -46,6 +46,7 @@
 
 mod assemble;
 mod cleanup;
+mod ear;
 mod faces;
 mod given_faces;
 mod graph;

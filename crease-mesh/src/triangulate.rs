@@ -71,6 +71,18 @@ pub(crate) fn triangulate(
             vec![[o[1], o[2], o[3]], [o[1], o[3], o[0]]]
         });
     }
+    if let (true, Some(key)) = (simple && o.len() >= 5, app_order) {
+        // The app's list of this face: ours (counter-clockwise here, clockwise in the SVG's
+        // own y) turned so that its corner first in the app's vertex order is second to
+        // last; its coordinates with the SVG's y.
+        let n = o.len();
+        let first = (0..n).min_by_key(|&k| key[o[k]]).unwrap_or(0);
+        let ring: Vec<usize> = (0..n).map(|k| o[(first + 2 + k) % n]).collect();
+        let xy: Vec<[f64; 2]> = ring.iter().map(|&v| [pts[v][0], -pts[v][1]]).collect();
+        if let Some(t) = crate::ear::triangulate(&xy) {
+            return Ok(t.iter().map(|t| t.map(|k| ring[k])).collect());
+        }
+    }
     cdt(pts, face)
 }
 
