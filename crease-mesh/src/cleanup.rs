@@ -202,10 +202,17 @@ impl Grid {
 /// Splits edges at proper crossings (a new vertex) and at T-junctions (an endpoint of one edge
 /// within `tol` of another's interior). Cost grows with the number of edge pairs that share a
 /// grid cell, not with E².
-pub(crate) fn split_crossings(g: &mut Graph, tol: f64, report: &mut CleanupReport) {
+/// Splits crossings and T-junctions. Returns, per new crossing point (in the order they are
+/// appended to `g.pts`), the input edges (`origin`s) of the two edges that made it.
+pub(crate) fn split_crossings(
+    g: &mut Graph,
+    tol: f64,
+    report: &mut CleanupReport,
+) -> Vec<(usize, usize)> {
+    let mut made: Vec<(usize, usize)> = Vec::new();
     let ne = g.edges.len();
     if ne < 2 {
-        return;
+        return made;
     }
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for p in &g.pts {
@@ -281,6 +288,7 @@ pub(crate) fn split_crossings(g: &mut Graph, tol: f64, report: &mut CleanupRepor
                 if t * l1 > tol && (1.0 - t) * l1 > tol && u * l2 > tol && (1.0 - u) * l2 > tol {
                     let v = base + new_pts.len();
                     new_pts.push([p[0] + t * d1[0], p[1] + t * d1[1]]);
+                    made.push((ei.origin, ej.origin));
                     splits[i as usize].push((t, v));
                     splits[j as usize].push((u, v));
                     report.crossings_split += 1;
@@ -289,7 +297,7 @@ pub(crate) fn split_crossings(g: &mut Graph, tol: f64, report: &mut CleanupRepor
         }
     }
     if new_pts.is_empty() && splits.iter().all(Vec::is_empty) {
-        return;
+        return made;
     }
     g.pts.extend(new_pts);
     let mut edges = Vec::with_capacity(ne * 2);
@@ -316,11 +324,72 @@ pub(crate) fn split_crossings(g: &mut Graph, tol: f64, report: &mut CleanupRepor
         }
     }
     g.edges = edges;
+    made
 }
 
 /// Removes degree-2 vertices whose two edges are collinear (within `tol`) and have the same
 /// assignment and angle, joining the two edges. Returns how many were removed (the vertex
 /// stays in the array, isolated, and is dropped with the others).
+/// Origami Simulator's removal of redundant vertices: in the order `order`, a vertex on
+/// exactly two edges of the same assignment whose directions to its two neighbours are
+/// within `|cos + 1| < 0.01` of opposite (about 8°) is removed and its edges joined; the
+/// joined edge's angle is the mean of the two angles that are not zero (the first's when
+/// both are). Returns how many were removed.
+pub(crate) fn merge_redundant_app(g: &mut Graph, order: &[usize]) -> usize {
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); g.pts.len()];
+    for (i, e) in g.edges.iter().enumerate() {
+        inc[e.a].push(i);
+        inc[e.b].push(i);
+    }
+    let mut dead = vec![false; g.edges.len()];
+    let mut removed = 0;
+    for &v in order {
+        if inc[v].len() != 2 {
+            continue;
+        }
+        let (i, j) = (inc[v][0], inc[v][1]);
+        let (ei, ej) = (g.edges[i], g.edges[j]);
+        if ei.assignment != ej.assignment {
+            continue;
+        }
+        let a = if ei.a == v { ei.b } else { ei.a };
+        let b = if ej.a == v { ej.b } else { ej.a };
+        if a == b {
+            continue;
+        }
+        let (u0, u1) = (sub(g.pts[a], g.pts[v]), sub(g.pts[b], g.pts[v]));
+        let cos = dot(u0, u1) / (dot(u0, u0) * dot(u1, u1)).sqrt();
+        if !((cos + 1.0).abs() < 0.01) {
+            continue;
+        }
+        let nonzero: Vec<f64> = [ei.angle, ej.angle]
+            .into_iter()
+            .flatten()
+            .filter(|&x| x != 0.0)
+            .collect();
+        let angle = if nonzero.is_empty() {
+            ei.angle
+        } else {
+            Some(nonzero.iter().sum::<f64>() / nonzero.len() as f64)
+        };
+        g.edges[i] = GraphEdge { a, b, angle, ..ei };
+        dead[j] = true;
+        removed += 1;
+        for x in inc[b].iter_mut() {
+            if *x == j {
+                *x = i;
+            }
+        }
+        inc[v].clear();
+    }
+    let mut k = 0;
+    g.edges.retain(|_| {
+        k += 1;
+        !dead[k - 1]
+    });
+    removed
+}
+
 pub(crate) fn merge_collinear(g: &mut Graph, tol: f64) -> usize {
     let mut removed = 0;
     {

@@ -74,10 +74,36 @@ pub(crate) fn from_graph(
     report.vertices_merged = map.iter().enumerate().filter(|(i, m)| *i != **m).count();
     let edges = cleanup::remap_edges(&edges, &map, &mut report, file);
     let mut g = cleanup::Graph { pts, edges };
-    cleanup::split_crossings(&mut g, tol, &mut report);
+    let made = cleanup::split_crossings(&mut g, tol, &mut report);
     // Crossing points of three or more lines land near each other: merge the new ones.
     let mut chain: Vec<usize> = map.clone();
-    if g.pts.len() > n_in {
+    if options.triangulation == Triangulation::App && g.pts.len() > n_in {
+        // The app walks its edge list from the end (the later edge of a pair outer, the
+        // earlier inner) and makes a point where two edges cross; the edges split there, so
+        // a crossing of a third edge near it finds a split end within the tolerance and
+        // takes that point: a cluster of crossings lies where its first pair crosses.
+        let ranks = &cp.edge_import_rank;
+        let rank = |e: usize| ranks.get(e).copied().unwrap_or(e as u64);
+        let mut new: Vec<usize> = (n_in..g.pts.len()).collect();
+        new.sort_by_key(|&i| {
+            let (a, b) = made[i - n_in];
+            let (lo, hi) = (rank(a).min(rank(b)), rank(a).max(rank(b)));
+            (std::cmp::Reverse(hi), std::cmp::Reverse(lo), i)
+        });
+        let mut order: Vec<usize> = (0..n_in).filter(|&i| map[i] == i).collect();
+        let vranks = &cp.vertex_import_rank;
+        if vranks.len() == n_in {
+            order.sort_by_key(|&i| (vranks[i][0], i));
+        }
+        order.extend(new);
+        let m2 = cleanup::merge_map_app(&g.pts, tol, &order);
+        let extra = order.iter().filter(|&&i| m2[i] != i).count();
+        report.vertices_merged += extra;
+        g.edges = cleanup::remap_edges(&g.edges, &m2, &mut report, file);
+        for c in chain.iter_mut() {
+            *c = m2[*c];
+        }
+    } else if g.pts.len() > n_in {
         let m2 = cleanup::merge_map(&g.pts, tol, n_in);
         let extra = m2.iter().enumerate().filter(|(i, m)| *i != **m).count();
         report.vertices_merged += extra;
@@ -86,7 +112,19 @@ pub(crate) fn from_graph(
             *c = m2[*c];
         }
     }
-    if options.merge_collinear {
+    // A vertex's place in Origami Simulator's vertex order: an input vertex (its cluster's
+    // first point) as the app's importer meets it; crossing points after them all.
+    let ranks = &cp.vertex_import_rank;
+    let app_key = |i: usize| match ranks.get(i) {
+        Some(r) if i < n_in => r[0],
+        _ if i < n_in => i as u64,
+        _ => (6 << 61) + (i - n_in) as u64,
+    };
+    if options.triangulation == Triangulation::App {
+        let mut order: Vec<usize> = (0..g.pts.len()).collect();
+        order.sort_by_key(|&i| (app_key(i), i));
+        report.collinear_vertices_merged = cleanup::merge_redundant_app(&mut g, &order);
+    } else if options.merge_collinear {
         report.collinear_vertices_merged = cleanup::merge_collinear(&mut g, tol.max(1e-12 * size));
     }
     // Drop vertices on no edge; keep order.
@@ -104,11 +142,7 @@ pub(crate) fn from_graph(
         if used[i] {
             compact[i] = pts.len();
             pts.push(*p);
-            app_order.push(match cp.vertex_import_rank.get(i) {
-                Some(r) if i < n_in => r[0],
-                _ if i < n_in => i as u64,
-                _ => (6 << 61) + (i - n_in) as u64,
-            });
+            app_order.push(app_key(i));
         }
     }
     report.isolated_vertices_dropped = (0..n_in).filter(|&i| chain[i] == i && !used[i]).count();

@@ -134,6 +134,10 @@ pub struct CreasePattern {
     /// order; then the point's order within the element), the first and the last time, for
     /// crease-mesh's app-compatible vertex merging. Empty for FOLD input.
     pub vertex_import_rank: Vec<[u64; 2]>,
+    /// SVG input: per edge, its rank in Origami Simulator's edge list (borders, mountains,
+    /// valleys, facets, undriven, cuts; then as for [`Self::vertex_import_rank`], the
+    /// segment's order within its element last). Empty for FOLD input.
+    pub edge_import_rank: Vec<u64>,
     /// SVG `viewBox` (min x, min y, width, height) in SVG coordinates, when read from SVG.
     pub view_box: Option<[f64; 4]>,
     /// What was filled in or ignored while reading, one message each, naming the file.

@@ -63,6 +63,8 @@ struct Reader<'a> {
     ignored_elements: BTreeMap<String, usize>,
     /// Per vertex, [`CreasePattern::vertex_import_rank`].
     rank: Vec<[u64; 2]>,
+    /// Per edge, [`CreasePattern::edge_import_rank`].
+    edge_rank: Vec<u64>,
     /// Crease-coloured geometry elements met so far.
     elements: u64,
 }
@@ -79,6 +81,24 @@ fn import_rank(assignment: Assignment, kind: &str, element: u64, point: u64) -> 
         Assignment::Flat | Assignment::Join => 4,
         Assignment::Unassigned => 5,
     };
+    rank_bits(t, kind, element, point)
+}
+
+/// An edge's rank in the app's edge list: its groups come in another order than the points'
+/// (cuts last).
+fn edge_import_rank(assignment: Assignment, kind: &str, element: u64, segment: u64) -> u64 {
+    let t = match assignment {
+        Assignment::Border => 0,
+        Assignment::Mountain => 1,
+        Assignment::Valley => 2,
+        Assignment::Flat | Assignment::Join => 3,
+        Assignment::Unassigned => 4,
+        Assignment::Cut => 5,
+    };
+    rank_bits(t, kind, element, segment)
+}
+
+fn rank_bits(t: u64, kind: &str, element: u64, point: u64) -> u64 {
     let k = match kind {
         "path" => 0,
         "line" => 1,
@@ -313,6 +333,12 @@ impl Reader<'_> {
                     assignment,
                     fold_angle,
                 });
+                self.edge_rank.push(edge_import_rank(
+                    assignment,
+                    &node.name,
+                    element,
+                    first + k as u64,
+                ));
                 self.stages.push(inh.stage);
             }
             point += pts.len() as u64;
@@ -416,6 +442,7 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
         ignored_colors: BTreeMap::new(),
         ignored_elements: BTreeMap::new(),
         rank: Vec::new(),
+        edge_rank: Vec::new(),
         elements: 0,
     };
     let top = Inherited {
@@ -474,6 +501,7 @@ pub fn read_svg(text: &str, file: &str, options: &SvgReadOptions) -> Result<Crea
     cp.vertices = reader.vertices;
     cp.edges = reader.edges;
     cp.vertex_import_rank = reader.rank;
+    cp.edge_import_rank = reader.edge_rank;
     if reader.stages.iter().any(Option::is_some) {
         crate::origami_fields::check_stages(&reader.stages, "data-stage", file)?;
         cp.edge_fold_stage = reader.stages;
