@@ -169,3 +169,146 @@ fn every_shipped_svg_meshes_as_origami_simulator_meshes_it() {
     }
     assert!(same >= 24, "{same} files give the app's mesh");
 }
+
+/// The app's mesh of an SVG and the bar-and-hinge model on it, by the app's rules.
+fn app_model(cp: &fold_io::CreasePattern, name: &str) -> (crease_mesh::Mesh, bar_hinge::Model) {
+    let options = MeshOptions::for_svg().with_triangulation(Triangulation::App);
+    let mesh = build_mesh(cp, &options, name).unwrap();
+    let model = bar_hinge::Model::new(&mesh, &Default::default()).unwrap();
+    (mesh, model)
+}
+
+/// For each of `want` (flat positions, our y), the index of our vertex at it, asserting a
+/// one-to-one match within 1e-6 of `size`.
+fn match_vertices(ours: &[[f64; 2]], want: &[[f64; 2]], size: f64) -> Vec<usize> {
+    let m: Vec<usize> = want
+        .iter()
+        .map(|p| {
+            let (j, d) = ours
+                .iter()
+                .enumerate()
+                .map(|(j, q)| (j, (p[0] - q[0]).hypot(p[1] - q[1])))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert!(d < 1e-6 * size, "no vertex of ours at {p:?} ({d})");
+            j
+        })
+        .collect();
+    assert_eq!(m.iter().collect::<BTreeSet<_>>().len(), want.len());
+    assert_eq!(ours.len(), want.len());
+    m
+}
+
+/// Largest distance between the app's nodes `want` (its frame) and ours mapped to them.
+fn deviation(pos: &[glam::Vec3], map: &[usize], want: &[[f64; 3]]) -> f64 {
+    want.iter()
+        .zip(map)
+        .map(|(w, &j)| {
+            let p = pos[j].as_dvec3();
+            let app = [p.x, p.z, -p.y];
+            (0..3).map(|k| (app[k] - w[k]).powi(2)).sum::<f64>().sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+fn xyz(v: &Value) -> Vec<[f64; 3]> {
+    let a = v.as_array().unwrap();
+    if a.first().is_some_and(Value::is_array) {
+        a.iter()
+            .map(|p| [0, 1, 2].map(|k| p[k].as_f64().unwrap()))
+            .collect()
+    } else {
+        a.chunks(3)
+            .map(|c| [0, 1, 2].map(|k| c[k].as_f64().unwrap()))
+            .collect()
+    }
+}
+
+/// The shared oracle cases folded from their SVG (not from the app's mesh as FOLD): the
+/// app's positions within 1e-4 of the radius after 1, 2, 10, 100 and 1,000 steps. From the
+/// app's own mesh the solver agrees to about 1e-5 (bar-hinge's oracle test); the mesh from
+/// the SVG adds only its vertices' f32-against-f64 difference (about 1e-7 of the size).
+#[test]
+fn the_oracle_cases_folded_from_their_svg_give_the_app_s_positions() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/patterns/oracle");
+    for name in ["birdBase_p100", "singleCrease_p50"] {
+        let exp: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{name}.expect.json"))).unwrap(),
+        )
+        .unwrap();
+        // The SVG the app read: a shipped file, or the text the oracle carries.
+        let svg = match exp["source"].as_str() {
+            Some(s) => {
+                std::fs::read_to_string(shared().join(s.trim_start_matches("assets/"))).unwrap()
+            }
+            None => exp["source"]["text"].as_str().unwrap().to_string(),
+        };
+        let cp = fold_io::read_svg(&svg, name, &Default::default()).unwrap();
+        let (mesh, model) = app_model(&cp, name);
+        let oracle =
+            fold_io::read_file(&dir.join(format!("{name}.fold")), &Default::default()).unwrap();
+        let want: Vec<[f64; 2]> = oracle.vertices.iter().map(|p| [p[0], p[1]]).collect();
+        // The sheet's width, for the matching tolerance.
+        let size = want.iter().map(|p| p[0]).fold(f64::MIN, f64::max)
+            - want.iter().map(|p| p[0]).fold(f64::MAX, f64::min);
+        let map = match_vertices(&mesh.flat, &want, size);
+        let scale = exp["scale"].as_f64().unwrap();
+        assert!((model.scale - scale).abs() < 1e-9 * scale);
+        let p = &exp["params"];
+        let params = bar_hinge::Params {
+            axial_stiffness: p["axialStiffness"].as_f64().unwrap() as f32,
+            face_stiffness: p["faceStiffness"].as_f64().unwrap() as f32,
+            fold_stiffness: p["creaseStiffness"].as_f64().unwrap() as f32,
+            facet_stiffness: p["panelStiffness"].as_f64().unwrap() as f32,
+            damping: p["percentDamping"].as_f64().unwrap() as f32,
+            fold_percent: exp["percent"].as_f64().unwrap() as f32,
+        };
+        let mut s = bar_hinge::CpuSolver::new(model, params).unwrap();
+        let mut marks: Vec<(u64, Vec<[f64; 3]>)> = exp["snapshots"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(k, v)| (k.parse().unwrap(), xyz(v)))
+            .filter(|(k, _)| *k <= 1000)
+            .collect();
+        marks.sort_by_key(|m| m.0);
+        assert!(marks.last().is_some_and(|m| m.0 == 1000));
+        for (steps, want) in marks {
+            use bar_hinge::Solver;
+            s.step(steps - s.state().steps).unwrap();
+            let d = deviation(&s.state().pos, &map, &want);
+            eprintln!("{name} from its SVG, after {steps} steps: {d:.2e}");
+            assert!(d < 1e-4, "{name} after {steps} steps: {d:e}");
+        }
+    }
+}
+
+/// `huffmanWaterbomb.svg` at 100 %, the defaults, from flat: after 3,000 steps within 1e-3 of
+/// the radius of the app's own state after 3,000 steps (`tests/app-meshes`, dumped by the app;
+/// a golden's settings and tolerance). With this project's own mesh rules it ended 7.8e-3
+/// away (issue #18).
+#[test]
+fn huffman_waterbomb_from_its_svg_folds_as_in_the_app() {
+    use bar_hinge::Solver;
+    let stored = Path::new(env!("CARGO_MANIFEST_DIR")).join("app-meshes");
+    let read = |f: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(stored.join(f)).unwrap()).unwrap()
+    };
+    let app_mesh = read("huffmanWaterbomb.json");
+    let state = read("huffmanWaterbomb_p100_3000.json");
+    let path = shared().join("Tessellations/huffmanWaterbomb.svg");
+    let cp = fold_io::read_file(&path, &Default::default()).unwrap();
+    let (mesh, model) = app_model(&cp, "huffmanWaterbomb.svg");
+    let want: Vec<[f64; 2]> = app_mesh["vertices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), -p[1].as_f64().unwrap()])
+        .collect();
+    let map = match_vertices(&mesh.flat, &want, 2261.0);
+    let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT).unwrap();
+    s.step(state["steps"].as_u64().unwrap()).unwrap();
+    let d = deviation(&s.state().pos, &map, &xyz(&state["positions"]));
+    eprintln!("huffmanWaterbomb.svg after 3,000 steps: {d:.2e} of the radius from the app");
+    assert!(d < 1e-3, "{d:e}");
+}
