@@ -359,7 +359,9 @@ pub(crate) fn merge_redundant_app(g: &mut Graph, order: &[usize]) -> usize {
         }
         let (u0, u1) = (sub(g.pts[a], g.pts[v]), sub(g.pts[b], g.pts[v]));
         let cos = dot(u0, u1) / (dot(u0, u0) * dot(u1, u1)).sqrt();
-        if !((cos + 1.0).abs() < 0.01) {
+        // NaN (a zero-length neighbour) is not straight either.
+        let straight = (cos + 1.0).abs() < 0.01;
+        if !straight {
             continue;
         }
         let nonzero: Vec<f64> = [ei.angle, ej.angle]

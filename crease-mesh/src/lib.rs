@@ -21,11 +21,57 @@
 //!    paper on their other side is a **hole**; a component floating inside a face of another
 //!    (a border loop, or loose creases) becomes an inner loop of that face.
 //! 3. **Triangulation**: triangles stay; quads split along the shorter diagonal (as Origami
-//!    Simulator does); larger polygons, non-convex ones and faces with holes by a constrained
+//!    Simulator does; a tie goes to the diagonal that continues a crease); larger polygons, non-convex ones and faces with holes by a constrained
 //!    Delaunay triangulation (spade). Every added edge is a facet crease (`F`, target 0).
 //! 4. **Cuts**: each cut (`C`) edge becomes two border edges, and the vertices along it are
 //!    duplicated so its sides separate; where a cut ends inside the paper, the end vertex stays
 //!    shared.
+//!
+//! ## Origami Simulator's mesh ([`Triangulation::App`], `--triangulation app`)
+//!
+//! The same SVG gives Origami Simulator's own mesh, so that a pattern folds here as it does
+//! in the app (results depend on the triangulation). The app's rules, read from its
+//! behaviour (its meshes of every shipped SVG, dumped by the app itself, are in the test
+//! data) and from its source, and followed here:
+//!
+//! * **Import order.** The app meets the SVG's points grouped by stroke type (borders,
+//!   mountains, valleys, cuts, facets, undriven), within a type by element kind (paths,
+//!   lines, rects, polygons, polylines), then in document order, then in each element's own
+//!   order (fold-io records this as `CreasePattern::vertex_import_rank`; its edge list
+//!   groups cuts last, `edge_import_rank`).
+//! * **Merging** (3 user units). Points are taken in that order; each joins the first
+//!   cluster whose first point lies closer than the tolerance, looked up in a grid of cells
+//!   as wide as the tolerance keyed by rounding, searching the cell's x, then x − 1, then
+//!   x + 1, each with its y, y − 1, y + 1; otherwise it starts a cluster. A cluster's vertex
+//!   lands on its **last** point, not its first.
+//! * **Crossings.** The app splits edges where they cross, walking its edge list from the
+//!   end; a crossing near a split end (within the tolerance along either edge) takes that
+//!   end, so a cluster of nearly concurrent crossings lies where its first pair crosses in
+//!   that walk. (A crossing within the tolerance of an edge's end splits the other edge at
+//!   that end in the app; here, an end within the tolerance of another edge does: the same
+//!   splits on every shipped file but one.)
+//! * **Redundant vertices.** A vertex on exactly two edges of one assignment whose
+//!   directions are within `|cos θ + 1| < 0.01` of opposite (about 8° from straight) is
+//!   removed and the edges joined, in the app's vertex order, the joined angle the mean of the
+//!   non-zero ones.
+//! * **Quads.** The diagonal of smaller squared length as computed; on an exact tie (a
+//!   square, a rectangle) the diagonal through the face's corner that comes first in the
+//!   app's vertex order.
+//! * **Larger faces.** Ear clipping as the app's `earcut` does it: the app's list of the
+//!   face (this mesh's ring turned so that its first corner in the app's order is second to
+//!   last, in the SVG's own y), linked forward when its signed area is positive; an ear is a
+//!   strictly convex corner with no reflex or straight corner in its triangle; after a cut
+//!   the next candidate skips one corner; a failed turn drops repeated and collinear corners
+//!   and tries again (the module `ear` has the details). Where the app would go on to its
+//!   repair passes, the face is triangulated as by default.
+//!
+//! Not followed (the app's mesh differs on these shipped files): the app drops curve
+//! commands in paths (this reader flattens them, `Leafy_Opus_T-69.svg`), opens cuts its own
+//! way (`honeycombKiri.svg`, `housePopup.svg`), and one file's crossings near vertices
+//! (`huffmanTower.svg`, 6 of 1,471 edges). Faces with holes, which the app cannot mesh, are
+//! triangulated as by default. The default stays [`Triangulation::Delaunay`]: its
+//! triangles are well shaped wherever a face is large or non-convex, it meshes holes, and
+//! its merge keeps each cluster's first vertex where the file put it.
 //!
 //! ## Example
 //!

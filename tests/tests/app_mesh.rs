@@ -167,7 +167,7 @@ fn every_shipped_svg_meshes_as_origami_simulator_meshes_it() {
             }
         }
     }
-    assert!(same >= 24, "{same} files give the app's mesh");
+    assert!(same >= 25, "{same} files give the app's mesh");
 }
 
 /// The app's mesh of an SVG and the bar-and-hinge model on it, by the app's rules.

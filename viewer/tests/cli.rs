@@ -750,6 +750,66 @@ fn implicit_method_runs_its_conjugate_gradients_on_the_gpu() {
 }
 
 #[test]
+fn triangulation_app_is_one_flag_away_on_every_subcommand() {
+    // The frog base: the app removes its four nearly straight degree-2 vertices and meshes
+    // 25 vertices and 56 edges (its own dump, tests/app-meshes/frogBase.json); by default
+    // they stay (29, 68).
+    let frog = shared("origami-simulator/Bases/frogBase.svg");
+    let counts = |t: &str| {
+        let out = origami()
+            .args(["info", "--json", "--triangulation", t])
+            .arg(&frog)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v = json_of(&out.stdout);
+        (
+            v["mesh_vertices"].as_u64().unwrap(),
+            v["mesh_edges"].as_u64().unwrap(),
+        )
+    };
+    assert_eq!(counts("app"), (25, 56));
+    assert_eq!(counts("delaunay"), (29, 68));
+    // fold, render and animate take it with the other fold options; view parses it too
+    // (its error here is the missing display, not the flag).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.fold");
+    let r = origami()
+        .arg("fold")
+        .arg(&frog)
+        .args(["--steps", "0", "--triangulation", "app", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let folded: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(folded["vertices_coords"].as_array().unwrap().len(), 25);
+    for sub in ["render", "animate"] {
+        let r = origami().args([sub, "--help"]).output().unwrap();
+        assert!(
+            String::from_utf8_lossy(&r.stdout).contains("--triangulation"),
+            "{sub}"
+        );
+    }
+    let r = origami()
+        .args(["view", "--triangulation", "app"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+}
+
+#[test]
 fn info_counts_the_fold_stages() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("staged.fold");
