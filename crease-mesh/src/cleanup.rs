@@ -204,10 +204,17 @@ impl Grid {
 /// grid cell, not with E².
 /// Splits crossings and T-junctions. Returns, per new crossing point (in the order they are
 /// appended to `g.pts`), the input edges (`origin`s) of the two edges that made it.
+///
+/// With `app`, each pair is classified as Origami Simulator's `findIntersections` does: by
+/// where the two lines cross, measured along each edge; a crossing within `tol` of an edge's
+/// ends but inside the other splits the other at that end (a T-junction), one inside both
+/// makes a point; an end merely near another edge, its line crossing elsewhere, splits
+/// nothing.
 pub(crate) fn split_crossings(
     g: &mut Graph,
     tol: f64,
     report: &mut CleanupReport,
+    app: bool,
 ) -> Vec<(usize, usize)> {
     let mut made: Vec<(usize, usize)> = Vec::new();
     let ne = g.edges.len();
@@ -249,6 +256,51 @@ pub(crate) fn split_crossings(
                     continue;
                 }
                 let (ei, ej) = (g.edges[i as usize], g.edges[j as usize]);
+                if app {
+                    let (p, q, r, s) = (g.pts[ei.a], g.pts[ei.b], g.pts[ej.a], g.pts[ej.b]);
+                    let den = (s[1] - r[1]) * (q[0] - p[0]) - (s[0] - r[0]) * (q[1] - p[1]);
+                    if den == 0.0 {
+                        continue;
+                    }
+                    let ua = ((s[0] - r[0]) * (p[1] - r[1]) - (s[1] - r[1]) * (p[0] - r[0])) / den;
+                    let ub = ((q[0] - p[0]) * (p[1] - r[1]) - (q[1] - p[1]) * (p[0] - r[0])) / den;
+                    let (l1, l2) = (
+                        dot(sub(q, p), sub(q, p)).sqrt(),
+                        dot(sub(s, r), sub(s, r)).sqrt(),
+                    );
+                    let (d1, d2) = (ua * l1, ub * l2);
+                    if d1 < -tol || d1 > l1 + tol || d2 < -tol || d2 > l2 + tol {
+                        continue;
+                    }
+                    let in1 = d1 > tol && d1 < l1 - tol;
+                    let in2 = d2 > tol && d2 < l2 - tol;
+                    match (in1, in2) {
+                        (true, true) => {
+                            let v = base + new_pts.len();
+                            new_pts.push([p[0] + ua * (q[0] - p[0]), p[1] + ua * (q[1] - p[1])]);
+                            made.push((ei.origin, ej.origin));
+                            splits[i as usize].push((ua, v));
+                            splits[j as usize].push((ub, v));
+                            report.crossings_split += 1;
+                        }
+                        (true, false) => {
+                            let v = if d2 <= tol { ej.a } else { ej.b };
+                            if v != ei.a && v != ei.b {
+                                splits[i as usize].push((ua, v));
+                                report.t_junctions_split += 1;
+                            }
+                        }
+                        (false, true) => {
+                            let v = if d1 <= tol { ei.a } else { ei.b };
+                            if v != ej.a && v != ej.b {
+                                splits[j as usize].push((ub, v));
+                                report.t_junctions_split += 1;
+                            }
+                        }
+                        (false, false) => {}
+                    }
+                    continue;
+                }
                 // T-junctions: each endpoint against the other edge's interior.
                 for (e, idx, other) in [(ei, i, ej), (ej, j, ei)] {
                     let (p, q) = (g.pts[e.a], g.pts[e.b]);

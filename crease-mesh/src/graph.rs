@@ -74,7 +74,8 @@ pub(crate) fn from_graph(
     report.vertices_merged = map.iter().enumerate().filter(|(i, m)| *i != **m).count();
     let edges = cleanup::remap_edges(&edges, &map, &mut report, file);
     let mut g = cleanup::Graph { pts, edges };
-    let made = cleanup::split_crossings(&mut g, tol, &mut report);
+    let app = options.triangulation == Triangulation::App;
+    let made = cleanup::split_crossings(&mut g, tol, &mut report, app);
     // Crossing points of three or more lines land near each other: merge the new ones.
     let mut chain: Vec<usize> = map.clone();
     if options.triangulation == Triangulation::App && g.pts.len() > n_in {

@@ -38,7 +38,10 @@
 //!   mountains, valleys, cuts, facets, undriven), within a type by element kind (paths,
 //!   lines, rects, polygons, polylines), then in document order, then in each element's own
 //!   order (fold-io records this as `CreasePattern::vertex_import_rank`; its edge list
-//!   groups cuts last, `edge_import_rank`).
+//!   groups cuts last, `edge_import_rank`). It reads `line`, `rect`, `polygon` and
+//!   `polyline` coordinates through the browser's SVG DOM, in `f32`, and path data in `f64`
+//!   (fold-io's `SvgReadOptions::app_precision`, which `--triangulation app` turns on): the
+//!   rounding can tip a quad's diagonal.
 //! * **Merging** (3 user units). Points are taken in that order; each joins the first
 //!   cluster whose first point lies closer than the tolerance, looked up in a grid of cells
 //!   as wide as the tolerance keyed by rounding, searching the cell's x, then x − 1, then
@@ -47,9 +50,11 @@
 //! * **Crossings.** The app splits edges where they cross, walking its edge list from the
 //!   end; a crossing near a split end (within the tolerance along either edge) takes that
 //!   end, so a cluster of nearly concurrent crossings lies where its first pair crosses in
-//!   that walk. (A crossing within the tolerance of an edge's end splits the other edge at
-//!   that end in the app; here, an end within the tolerance of another edge does: the same
-//!   splits on every shipped file but one.)
+//!   that walk. Pairs are classified by where their lines cross, measured along each edge:
+//!   inside both (farther than the tolerance from the ends) makes a point; inside one and
+//!   within the tolerance of an end of the other splits the first at that end (a
+//!   T-junction); an end merely near another edge, its line crossing elsewhere, splits
+//!   nothing (the default splits there).
 //! * **Redundant vertices.** A vertex on exactly two edges of one assignment whose
 //!   directions are within `|cos θ + 1| < 0.01` of opposite (about 8° from straight) is
 //!   removed and the edges joined, in the app's vertex order, the joined angle the mean of the
@@ -67,8 +72,9 @@
 //!
 //! Not followed (the app's mesh differs on these shipped files): the app drops curve
 //! commands in paths (this reader flattens them, `Leafy_Opus_T-69.svg`), opens cuts its own
-//! way (`honeycombKiri.svg`, `housePopup.svg`), and one file's crossings near vertices
-//! (`huffmanTower.svg`, 6 of 1,471 edges). Faces with holes, which the app cannot mesh, are
+//! way (`honeycombKiri.svg`, `housePopup.svg`), and a mountain crease that runs along the
+//! border in `huffmanTower.svg`, which the app keeps as a boundary edge of the sheet and
+//! this mesh leaves off the paper (4 of its 1,471 edges). Faces with holes, which the app cannot mesh, are
 //! triangulated as by default. The default stays [`Triangulation::Delaunay`]: its
 //! triangles are well shaped wherever a face is large or non-convex, it meshes holes, and
 //! its merge keeps each cluster's first vertex where the file put it.

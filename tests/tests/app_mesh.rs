@@ -36,6 +36,14 @@ const DIFFERENT: [(&str, &str); 4] = [
     ),
 ];
 
+/// Reading as the app does (its SVG DOM's f32 coordinates).
+fn app_read() -> fold_io::ReadOptions {
+    fold_io::ReadOptions {
+        svg: fold_io::SvgReadOptions::DEFAULT.with_app_precision(true),
+        ..Default::default()
+    }
+}
+
 fn shared() -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/patterns/origami-simulator");
     assert!(p.exists(), "missing {}", p.display());
@@ -60,7 +68,7 @@ fn svgs(dir: &Path, out: &mut Vec<PathBuf>) {
 /// How far our mesh is from the app's: (largest vertex distance / sheet size, whether the
 /// nearest-vertex matching is one to one, edges only the app has, edges only we have).
 fn compare(path: &Path, app: &Value) -> (f64, bool, usize, usize) {
-    let cp = fold_io::read_file(path, &Default::default()).unwrap();
+    let cp = fold_io::read_file(path, &app_read()).unwrap();
     let options = MeshOptions::for_svg().with_triangulation(Triangulation::App);
     let mesh = build_mesh(&cp, &options, &path.display().to_string()).unwrap();
     let av: Vec<[f64; 2]> = app["vertices"]
@@ -243,7 +251,7 @@ fn the_oracle_cases_folded_from_their_svg_give_the_app_s_positions() {
             }
             None => exp["source"]["text"].as_str().unwrap().to_string(),
         };
-        let cp = fold_io::read_svg(&svg, name, &Default::default()).unwrap();
+        let cp = fold_io::read_svg(&svg, name, &app_read().svg).unwrap();
         let (mesh, model) = app_model(&cp, name);
         let oracle =
             fold_io::read_file(&dir.join(format!("{name}.fold")), &Default::default()).unwrap();
@@ -297,7 +305,7 @@ fn huffman_waterbomb_from_its_svg_folds_as_in_the_app() {
     let app_mesh = read("huffmanWaterbomb.json");
     let state = read("huffmanWaterbomb_p100_3000.json");
     let path = shared().join("Tessellations/huffmanWaterbomb.svg");
-    let cp = fold_io::read_file(&path, &Default::default()).unwrap();
+    let cp = fold_io::read_file(&path, &app_read()).unwrap();
     let (mesh, model) = app_model(&cp, "huffmanWaterbomb.svg");
     let want: Vec<[f64; 2]> = app_mesh["vertices"]
         .as_array()

@@ -115,7 +115,8 @@ pub fn load_with(
 ) -> Result<Loaded, AppError> {
     let read = ReadOptions {
         fold: FoldReadOptions::DEFAULT.with_frame(frame),
-        ..ReadOptions::default()
+        svg: fold_io::SvgReadOptions::DEFAULT
+            .with_app_precision(triangulation == Triangulation::App),
     };
     let (name, pattern, is_svg) = match input {
         None => (

@@ -18,6 +18,11 @@ pub struct SvgReadOptions {
     /// Refuse files with more segments than this (bounded memory on hostile input).
     /// Default 2,000,000.
     pub max_segments: usize,
+    /// Read coordinates as Origami Simulator does, through a browser's SVG DOM: those of
+    /// `line`, `rect`, `polygon` and `polyline` rounded to `f32` (path data is parsed in
+    /// `f64`), before transforms. For crease-mesh's app-compatible meshing, whose quad
+    /// diagonals compare lengths that this rounding can tip. Default false.
+    pub app_precision: bool,
 }
 
 impl SvgReadOptions {
@@ -25,7 +30,14 @@ impl SvgReadOptions {
     pub const DEFAULT: SvgReadOptions = SvgReadOptions {
         curve_tolerance: 0.2,
         max_segments: 2_000_000,
+        app_precision: false,
     };
+
+    /// Sets [`Self::app_precision`].
+    pub fn with_app_precision(mut self, on: bool) -> Self {
+        self.app_precision = on;
+        self
+    }
 
     /// Sets [`Self::curve_tolerance`].
     pub fn with_curve_tolerance(mut self, tolerance: f64) -> Self {
@@ -301,7 +313,14 @@ impl Reader<'_> {
             Assignment::Flat => Some(0.0),
             _ => None,
         };
-        let polylines = self.polylines(node)?;
+        let mut polylines = self.polylines(node)?;
+        if self.options.app_precision
+            && matches!(node.name.as_str(), "line" | "rect" | "polygon" | "polyline")
+        {
+            for p in polylines.iter_mut().flatten() {
+                *p = p.map(|x| x as f32 as f64);
+            }
+        }
         let element = self.elements;
         self.elements += 1;
         // Points in the element's order (a closing point repeats the first: same rank).
