@@ -32,7 +32,7 @@ const DIFFERENT: [(&str, &str); 4] = [
     ("housePopup", "cuts: the app opens cut edges its own way"),
     (
         "huffmanTower",
-        "crossing points near vertices: the app's findIntersections is not followed",
+        "a mountain crease along the border: the app keeps it as the sheet's edge",
     ),
 ];
 
