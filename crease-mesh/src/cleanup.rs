@@ -388,11 +388,7 @@ pub(crate) fn split_crossings(
 /// joined edge's angle is the mean of the two angles that are not zero (the first's when
 /// both are). Returns how many were removed.
 pub(crate) fn merge_redundant_app(g: &mut Graph, order: &[usize]) -> usize {
-    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); g.pts.len()];
-    for (i, e) in g.edges.iter().enumerate() {
-        inc[e.a].push(i);
-        inc[e.b].push(i);
-    }
+    let mut inc = incidence(g);
     let mut dead = vec![false; g.edges.len()];
     let mut removed = 0;
     for &v in order {
@@ -427,31 +423,47 @@ pub(crate) fn merge_redundant_app(g: &mut Graph, order: &[usize]) -> usize {
             Some(nonzero.iter().sum::<f64>() / nonzero.len() as f64)
         };
         g.edges[i] = GraphEdge { a, b, angle, ..ei };
-        dead[j] = true;
+        join(&mut inc, &mut dead, v, b, i, j);
         removed += 1;
-        for x in inc[b].iter_mut() {
-            if *x == j {
-                *x = i;
-            }
-        }
-        inc[v].clear();
     }
+    drop_dead(g, &dead);
+    removed
+}
+
+/// Per vertex, the edges on it.
+fn incidence(g: &Graph) -> Vec<Vec<usize>> {
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); g.pts.len()];
+    for (i, e) in g.edges.iter().enumerate() {
+        inc[e.a].push(i);
+        inc[e.b].push(i);
+    }
+    inc
+}
+
+/// After edge `i` (from v's other neighbour) was extended over `v` to `b`, replacing edge
+/// `j` (v–b): `j` is dead, `b` sees `i`, `v` has no edges.
+fn join(inc: &mut [Vec<usize>], dead: &mut [bool], v: usize, b: usize, i: usize, j: usize) {
+    dead[j] = true;
+    for x in inc[b].iter_mut() {
+        if *x == j {
+            *x = i;
+        }
+    }
+    inc[v].clear();
+}
+
+fn drop_dead(g: &mut Graph, dead: &[bool]) {
     let mut k = 0;
     g.edges.retain(|_| {
         k += 1;
         !dead[k - 1]
     });
-    removed
 }
 
 pub(crate) fn merge_collinear(g: &mut Graph, tol: f64) -> usize {
     let mut removed = 0;
     {
-        let mut inc: Vec<Vec<usize>> = vec![Vec::new(); g.pts.len()];
-        for (i, e) in g.edges.iter().enumerate() {
-            inc[e.a].push(i);
-            inc[e.b].push(i);
-        }
+        let mut inc = incidence(g);
         let mut dead = vec![false; g.edges.len()];
         for v in 0..g.pts.len() {
             if inc[v].len() != 2 {
@@ -481,20 +493,10 @@ pub(crate) fn merge_collinear(g: &mut Graph, tol: f64) -> usize {
                 continue;
             }
             g.edges[i] = GraphEdge { a, b, ..ei };
-            dead[j] = true;
+            join(&mut inc, &mut dead, v, b, i, j);
             removed += 1;
-            for x in inc[b].iter_mut() {
-                if *x == j {
-                    *x = i;
-                }
-            }
-            inc[v].clear();
         }
-        let mut k = 0;
-        g.edges.retain(|_| {
-            k += 1;
-            !dead[k - 1]
-        });
+        drop_dead(g, &dead);
     }
     removed
 }

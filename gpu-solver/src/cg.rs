@@ -13,6 +13,7 @@
 //! and GL do not): [`GpuCg::new`] refuses a device without it, saying so.
 
 use crate::error::GpuError;
+use crate::readback::read_mapped;
 use bar_hinge::{CgReport, CgSettings, ElementSystem};
 use bytemuck::{Pod, Zeroable};
 
@@ -385,24 +386,4 @@ pub fn cg_bindings(entry: &str) -> &'static [u32] {
         "start" | "update" | "direction" => &[0, 5, 6],
         _ => &[0, 6],
     }
-}
-
-/// Maps a buffer that a submitted copy writes, waits, and returns its bytes.
-fn read_mapped(device: &wgpu::Device, buf: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buf.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Readback(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| GpuError::Readback(e.to_string()))?
-        .map_err(|e| GpuError::Readback(e.to_string()))?;
-    let data = buf
-        .get_mapped_range(..)
-        .map_err(|e| GpuError::Readback(e.to_string()))?
-        .to_vec();
-    buf.unmap();
-    Ok(data)
 }

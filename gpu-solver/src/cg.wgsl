@@ -81,38 +81,43 @@ fn running() -> bool {
     return scal[S_DONE] == 0.0lf;
 }
 
-// Block row-major at o, times v (or its transpose times v).
-fn mul_face(o: u32, v: vec3<f64>, t: bool) -> vec3<f64> {
+// A 3×3 block, row-major, times v (or its transpose times v).
+fn mul3(m: array<f64, 9>, v: vec3<f64>, t: bool) -> vec3<f64> {
     if t {
         return vec3<f64>(
-            face_blocks[o] * v.x + face_blocks[o + 3u] * v.y + face_blocks[o + 6u] * v.z,
-            face_blocks[o + 1u] * v.x + face_blocks[o + 4u] * v.y + face_blocks[o + 7u] * v.z,
-            face_blocks[o + 2u] * v.x + face_blocks[o + 5u] * v.y + face_blocks[o + 8u] * v.z);
+            m[0] * v.x + m[3] * v.y + m[6] * v.z,
+            m[1] * v.x + m[4] * v.y + m[7] * v.z,
+            m[2] * v.x + m[5] * v.y + m[8] * v.z);
     }
     return vec3<f64>(
-        face_blocks[o] * v.x + face_blocks[o + 1u] * v.y + face_blocks[o + 2u] * v.z,
-        face_blocks[o + 3u] * v.x + face_blocks[o + 4u] * v.y + face_blocks[o + 5u] * v.z,
-        face_blocks[o + 6u] * v.x + face_blocks[o + 7u] * v.y + face_blocks[o + 8u] * v.z);
+        m[0] * v.x + m[1] * v.y + m[2] * v.z,
+        m[3] * v.x + m[4] * v.y + m[5] * v.z,
+        m[6] * v.x + m[7] * v.y + m[8] * v.z);
 }
 
-fn mul_crease(o: u32, v: vec3<f64>, t: bool) -> vec3<f64> {
-    if t {
-        return vec3<f64>(
-            crease_blocks[o] * v.x + crease_blocks[o + 3u] * v.y + crease_blocks[o + 6u] * v.z,
-            crease_blocks[o + 1u] * v.x + crease_blocks[o + 4u] * v.y + crease_blocks[o + 7u] * v.z,
-            crease_blocks[o + 2u] * v.x + crease_blocks[o + 5u] * v.y + crease_blocks[o + 8u] * v.z);
+// The 3×3 block at offset o of each block array.
+fn bar_block(o: u32) -> array<f64, 9> {
+    var m: array<f64, 9>;
+    for (var q = 0u; q < 9u; q++) {
+        m[q] = bar_blocks[o + q];
     }
-    return vec3<f64>(
-        crease_blocks[o] * v.x + crease_blocks[o + 1u] * v.y + crease_blocks[o + 2u] * v.z,
-        crease_blocks[o + 3u] * v.x + crease_blocks[o + 4u] * v.y + crease_blocks[o + 5u] * v.z,
-        crease_blocks[o + 6u] * v.x + crease_blocks[o + 7u] * v.y + crease_blocks[o + 8u] * v.z);
+    return m;
 }
 
-fn mul_bar(o: u32, v: vec3<f64>) -> vec3<f64> {
-    return vec3<f64>(
-        bar_blocks[o] * v.x + bar_blocks[o + 1u] * v.y + bar_blocks[o + 2u] * v.z,
-        bar_blocks[o + 3u] * v.x + bar_blocks[o + 4u] * v.y + bar_blocks[o + 5u] * v.z,
-        bar_blocks[o + 6u] * v.x + bar_blocks[o + 7u] * v.y + bar_blocks[o + 8u] * v.z);
+fn face_block(o: u32) -> array<f64, 9> {
+    var m: array<f64, 9>;
+    for (var q = 0u; q < 9u; q++) {
+        m[q] = face_blocks[o + q];
+    }
+    return m;
+}
+
+fn crease_block(o: u32) -> array<f64, 9> {
+    var m: array<f64, 9>;
+    for (var q = 0u; q < 9u; q++) {
+        m[q] = crease_blocks[o + q];
+    }
+    return m;
 }
 
 // Node i's rows of (A + μ I) v, v being vector `src`.
@@ -123,7 +128,7 @@ fn row(i: u32, src: u32) -> vec3<f64> {
         let item = topo[dims.nb_items + k];
         let bar = item >> 1u;
         let other = topo[dims.bars + 2u * bar + 1u - (item & 1u)];
-        y += mul_bar(9u * bar, xi - load(src, other));
+        y += mul3(bar_block(9u * bar), xi - load(src, other), false);
     }
     for (var k = topo[dims.nf_off + i]; k < topo[dims.nf_off + i + 1u]; k++) {
         let item = topo[dims.nf_items + k];
@@ -132,7 +137,7 @@ fn row(i: u32, src: u32) -> vec3<f64> {
         for (var b = 0u; b < 3u; b++) {
             let j = topo[dims.faces + 3u * f + b];
             let o = 54u * f + 9u * block_index(3u, min(a, b), max(a, b));
-            y += mul_face(o, load(src, j), a > b);
+            y += mul3(face_block(o), load(src, j), a > b);
         }
     }
     for (var k = topo[dims.nc_off + i]; k < topo[dims.nc_off + i + 1u]; k++) {
@@ -142,7 +147,7 @@ fn row(i: u32, src: u32) -> vec3<f64> {
         for (var b = 0u; b < 4u; b++) {
             let j = topo[dims.creases + 4u * c + b];
             let o = 90u * c + 9u * block_index(4u, min(a, b), max(a, b));
-            y += mul_crease(o, load(src, j), a > b);
+            y += mul3(crease_block(o), load(src, j), a > b);
         }
     }
     return y + scal[S_MU] * xi;
@@ -211,25 +216,25 @@ fn precond(@builtin(global_invocation_id) gid: vec3<u32>) {
         m[k] = 0.0lf;
     }
     for (var k = topo[dims.nb_off + i]; k < topo[dims.nb_off + i + 1u]; k++) {
-        let o = 9u * (topo[dims.nb_items + k] >> 1u);
+        let b = bar_block(9u * (topo[dims.nb_items + k] >> 1u));
         for (var q = 0u; q < 9u; q++) {
-            m[q] += bar_blocks[o + q];
+            m[q] += b[q];
         }
     }
     for (var k = topo[dims.nf_off + i]; k < topo[dims.nf_off + i + 1u]; k++) {
         let item = topo[dims.nf_items + k];
         let a = item & 3u;
-        let o = 54u * (item >> 2u) + 9u * block_index(3u, a, a);
+        let b = face_block(54u * (item >> 2u) + 9u * block_index(3u, a, a));
         for (var q = 0u; q < 9u; q++) {
-            m[q] += face_blocks[o + q];
+            m[q] += b[q];
         }
     }
     for (var k = topo[dims.nc_off + i]; k < topo[dims.nc_off + i + 1u]; k++) {
         let item = topo[dims.nc_items + k];
         let a = item & 3u;
-        let o = 90u * (item >> 2u) + 9u * block_index(4u, a, a);
+        let b = crease_block(90u * (item >> 2u) + 9u * block_index(4u, a, a));
         for (var q = 0u; q < 9u; q++) {
-            m[q] += crease_blocks[o + q];
+            m[q] += b[q];
         }
     }
     let mu = scal[S_MU];

@@ -65,6 +65,15 @@ fn svgs(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// Our vertex nearest to `p`, and its distance.
+fn nearest(ours: &[[f64; 2]], p: [f64; 2]) -> (usize, f64) {
+    ours.iter()
+        .enumerate()
+        .map(|(j, q)| (j, (p[0] - q[0]).hypot(p[1] - q[1])))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap()
+}
+
 /// How far our mesh is from the app's: (largest vertex distance / sheet size, whether the
 /// nearest-vertex matching is one to one, edges only the app has, edges only we have).
 fn compare(path: &Path, app: &Value) -> (f64, bool, usize, usize) {
@@ -92,12 +101,7 @@ fn compare(path: &Path, app: &Value) -> (f64, bool, usize, usize) {
     let matched: Vec<usize> = av
         .iter()
         .map(|p| {
-            let (j, d) = ours
-                .iter()
-                .enumerate()
-                .map(|(j, q)| (j, (p[0] - q[0]).hypot(p[1] - q[1])))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .unwrap();
+            let (j, d) = nearest(&ours, *p);
             worst = worst.max(d / size);
             j
         })
@@ -192,12 +196,7 @@ fn match_vertices(ours: &[[f64; 2]], want: &[[f64; 2]], size: f64) -> Vec<usize>
     let m: Vec<usize> = want
         .iter()
         .map(|p| {
-            let (j, d) = ours
-                .iter()
-                .enumerate()
-                .map(|(j, q)| (j, (p[0] - q[0]).hypot(p[1] - q[1])))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .unwrap();
+            let (j, d) = nearest(ours, *p);
             assert!(d < 1e-6 * size, "no vertex of ours at {p:?} ({d})");
             j
         })
