@@ -40,7 +40,7 @@
 //!   order (fold-io records this as `CreasePattern::vertex_import_rank`; its edge list
 //!   groups cuts last, `edge_import_rank`). It reads `line`, `rect`, `polygon` and
 //!   `polyline` coordinates through the browser's SVG DOM, in `f32`, and path data in `f64`
-//!   (fold-io's `SvgReadOptions::app_precision`, which `--triangulation app` turns on): the
+//!   (fold-io's `SvgReadOptions::app_compatible`, which `--triangulation app` turns on): the
 //!   rounding can tip a quad's diagonal.
 //! * **Merging** (3 user units). Points are taken in that order; each joins the first
 //!   cluster whose first point lies closer than the tolerance, looked up in a grid of cells
@@ -70,9 +70,16 @@
 //!   and tries again (the module `ear` has the details). Where the app would go on to its
 //!   repair passes, the face is triangulated as by default.
 //!
-//! Not followed (the app's mesh differs on these shipped files): the app drops curve
-//! commands in paths (this reader flattens them, `Leafy_Opus_T-69.svg`), opens cuts its own
-//! way (`honeycombKiri.svg`, `housePopup.svg`), and a mountain crease that runs along the
+//! Paths are walked as the app walks them (fold-io's `SvgReadOptions::app_compatible`):
+//! curves and arcs give nothing, and a relative command after one, or after a close-path,
+//! starts from the last point kept.
+//!
+//! Not followed (the app's mesh differs on these shipped files): the triangulation of the
+//! large non-convex faces of `Leafy_Opus_T-69.svg` (its vertices and edge count match; 11 of
+//! its 100 edges, all added facets, differ: the corner the app's list starts from is not
+//! found), the app's way of opening cuts (`honeycombKiri.svg`, `housePopup.svg`: it opens
+//! them before triangulating, then removes the straight vertices that leaves), and a
+//! mountain crease that runs along the
 //! border in `huffmanTower.svg`, which the app keeps as a boundary edge of the sheet and
 //! this mesh leaves off the paper (4 of its 1,471 edges). Faces with holes, which the app cannot mesh, are
 //! triangulated as by default. The default stays [`Triangulation::Delaunay`]: its

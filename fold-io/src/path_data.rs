@@ -1,5 +1,6 @@
 //! SVG path data (`d` attributes) in `f64`: every command, absolute and relative, with
-//! curves and arcs flattened by lyon_geom to a tolerance.
+//! curves and arcs flattened by lyon_geom to a tolerance; or walked as Origami Simulator
+//! walks it ([`parse_path_as_app`]).
 
 use lyon_geom::{
     point, vector, Angle, ArcFlags, CubicBezierSegment, LineSegment, Point, QuadraticBezierSegment,
@@ -283,9 +284,153 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
     Ok(out)
 }
 
+/// Path data as Origami Simulator reads it: moves and straight lines only. Curves and arcs
+/// give no point and no segment (their numbers are read and dropped); a relative command
+/// is taken from the last point kept, also after a curve or a close-path (the app does not
+/// return to the subpath's start there); a close-path adds the segment back to the start
+/// of its subpath. Chains as for [`parse_path`].
+pub(crate) fn parse_path_as_app(d: &str) -> Result<Vec<Vec<[f64; 2]>>, PathError> {
+    let mut c = Cursor {
+        s: d.as_bytes(),
+        i: 0,
+    };
+    let mut out: Vec<Vec<[f64; 2]>> = Vec::new();
+    let mut cur: Vec<[f64; 2]> = Vec::new();
+    let mut last: Option<[f64; 2]> = None;
+    let mut start: Option<[f64; 2]> = None;
+    let mut cmd: Option<u8> = None;
+    let finish = |cur: &mut Vec<[f64; 2]>, out: &mut Vec<Vec<[f64; 2]>>| {
+        if cur.len() > 1 {
+            out.push(std::mem::take(cur));
+        } else {
+            cur.clear();
+        }
+    };
+    loop {
+        c.skip_ws();
+        if c.i >= c.s.len() {
+            break;
+        }
+        let ch = c.s[c.i];
+        let this = if ch.is_ascii_alphabetic() {
+            c.i += 1;
+            ch
+        } else {
+            match cmd {
+                None => return Err(c.error("path data must start with a move-to (M or m)")),
+                Some(b'M') => b'L',
+                Some(b'm') => b'l',
+                Some(b'Z' | b'z') => return Err(c.error("numbers after a close-path (Z)")),
+                Some(k) => k,
+            }
+        };
+        let first = cmd.is_none();
+        if first && !matches!(this, b'M' | b'm') {
+            return Err(c.error("path data must start with a move-to (M or m)"));
+        }
+        // Relative to the last point kept (a first `m` is absolute).
+        let rel = this.is_ascii_lowercase() && !first;
+        let from = last.unwrap_or([0.0, 0.0]);
+        let at = |x: f64, y: f64| {
+            if rel {
+                [from[0] + x, from[1] + y]
+            } else {
+                [x, y]
+            }
+        };
+        match this.to_ascii_uppercase() {
+            b'M' => {
+                let q = c.point()?;
+                let q = at(q.x, q.y);
+                finish(&mut cur, &mut out);
+                cur.push(q);
+                last = Some(q);
+                start = Some(q);
+            }
+            b'L' | b'H' | b'V' => {
+                let q = match this.to_ascii_uppercase() {
+                    b'L' => {
+                        let q = c.point()?;
+                        at(q.x, q.y)
+                    }
+                    b'H' => {
+                        let x = c.number()?;
+                        [if rel { from[0] + x } else { x }, from[1]]
+                    }
+                    _ => {
+                        let y = c.number()?;
+                        [from[0], if rel { from[1] + y } else { y }]
+                    }
+                };
+                if cur.is_empty() {
+                    cur.push(from);
+                }
+                cur.push(q);
+                last = Some(q);
+            }
+            b'Z' => {
+                if let (Some(s), Some(l)) = (start.take(), last) {
+                    if cur.is_empty() {
+                        cur.push(l);
+                    }
+                    cur.push(s);
+                    finish(&mut cur, &mut out);
+                    // The next segment starts where the app's last point is: before the Z.
+                    cur.push(l);
+                }
+            }
+            b'C' => (0..3).try_for_each(|_| c.point().map(drop))?,
+            b'S' | b'Q' => (0..2).try_for_each(|_| c.point().map(drop))?,
+            b'T' => c.point().map(drop)?,
+            b'A' => {
+                c.number()?;
+                c.number()?;
+                c.number()?;
+                c.flag()?;
+                c.flag()?;
+                c.point()?;
+            }
+            other => {
+                return Err(PathError {
+                    offset: c.i - 1,
+                    message: format!("unknown path command {:?}", other as char),
+                })
+            }
+        }
+        cmd = Some(this);
+        if matches!(this, b'Z' | b'z') && c.at_number() {
+            return Err(c.error("numbers after a close-path (Z)"));
+        }
+    }
+    finish(&mut cur, &mut out);
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_app_s_walk_drops_curves_and_stays_at_the_last_point() {
+        // A curve gives nothing, and the relative line after it starts from (10, 0), the
+        // last point kept; after the Z the next relative line also starts there.
+        let d = "M0,0 L10,0 c5,5 10,5 10,0 l0,10 Z l5,0";
+        let got = parse_path_as_app(d).unwrap();
+        assert_eq!(
+            got,
+            vec![
+                vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 0.0]],
+                vec![[10.0, 10.0], [15.0, 10.0]],
+            ]
+        );
+        // Without curves, the same chains as the standard walk.
+        let plain = "M1,2 3,4 h5 v-2 z";
+        assert_eq!(
+            parse_path_as_app(plain).unwrap()[0],
+            parse_path(plain, 0.1).unwrap()[0]
+        );
+        assert!(parse_path_as_app("L1,2").is_err());
+    }
 
     #[test]
     fn lines_absolute_relative_and_implicit() {

@@ -26,7 +26,7 @@ const NO_DUMP: [(&str, &str); 2] = [
 const DIFFERENT: [(&str, &str); 4] = [
     (
         "Leafy_Opus_T-69",
-        "the app drops curve commands; we flatten curves",
+        "11 added facets of its large non-convex faces (the app's ring start)",
     ),
     ("honeycombKiri", "cuts: the app opens cut edges its own way"),
     ("housePopup", "cuts: the app opens cut edges its own way"),
@@ -39,7 +39,7 @@ const DIFFERENT: [(&str, &str); 4] = [
 /// Reading as the app does (its SVG DOM's f32 coordinates).
 fn app_read() -> fold_io::ReadOptions {
     fold_io::ReadOptions {
-        svg: fold_io::SvgReadOptions::DEFAULT.with_app_precision(true),
+        svg: fold_io::SvgReadOptions::DEFAULT.with_app_compatible(true),
         ..Default::default()
     }
 }

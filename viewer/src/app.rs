@@ -116,7 +116,7 @@ pub fn load_with(
     let read = ReadOptions {
         fold: FoldReadOptions::DEFAULT.with_frame(frame),
         svg: fold_io::SvgReadOptions::DEFAULT
-            .with_app_precision(triangulation == Triangulation::App),
+            .with_app_compatible(triangulation == Triangulation::App),
     };
     let (name, pattern, is_svg) = match input {
         None => (

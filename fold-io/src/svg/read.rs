@@ -18,11 +18,13 @@ pub struct SvgReadOptions {
     /// Refuse files with more segments than this (bounded memory on hostile input).
     /// Default 2,000,000.
     pub max_segments: usize,
-    /// Read coordinates as Origami Simulator does, through a browser's SVG DOM: those of
-    /// `line`, `rect`, `polygon` and `polyline` rounded to `f32` (path data is parsed in
-    /// `f64`), before transforms. For crease-mesh's app-compatible meshing, whose quad
-    /// diagonals compare lengths that this rounding can tip. Default false.
-    pub app_precision: bool,
+    /// Read the geometry as Origami Simulator does, for crease-mesh's app-compatible
+    /// meshing: the coordinates of `line`, `rect`, `polygon` and `polyline` rounded to `f32`
+    /// as a browser's SVG DOM stores them (path data stays `f64`; the rounding can tip a
+    /// quad's diagonal), and path data walked as the app walks it: curves and arcs dropped
+    /// (no point, no segment), and a relative command after one, or after a close-path,
+    /// taken from the last point the app kept. Default false.
+    pub app_compatible: bool,
 }
 
 impl SvgReadOptions {
@@ -30,12 +32,12 @@ impl SvgReadOptions {
     pub const DEFAULT: SvgReadOptions = SvgReadOptions {
         curve_tolerance: 0.2,
         max_segments: 2_000_000,
-        app_precision: false,
+        app_compatible: false,
     };
 
-    /// Sets [`Self::app_precision`].
-    pub fn with_app_precision(mut self, on: bool) -> Self {
-        self.app_precision = on;
+    /// Sets [`Self::app_compatible`].
+    pub fn with_app_compatible(mut self, on: bool) -> Self {
+        self.app_compatible = on;
         self
     }
 
@@ -181,19 +183,25 @@ impl Reader<'_> {
         props
     }
 
-    fn add_vertex(&mut self, p: [f64; 2], rank: u64) -> usize {
+    /// The vertex at `p`; `rank` is its point's place in the app's order, `fresh` false for
+    /// a point that only repeats one the element gave (a closing point, a chain restarting
+    /// after a close-path), which the app does not meet again.
+    fn add_vertex(&mut self, p: [f64; 2], rank: u64, fresh: bool) -> usize {
         // SVG's y axis points down; flip it so faces read counter-clockwise from +z.
         let q = [p[0], if p[1] == 0.0 { 0.0 } else { -p[1] }];
         let key = (q[0].to_bits(), q[1].to_bits());
         if let Some(&i) = self.vertex_index.get(&key) {
-            let r = &mut self.rank[i];
-            *r = [r[0].min(rank), r[1].max(rank)];
+            if fresh {
+                let r = &mut self.rank[i];
+                *r = [r[0].min(rank), r[1].max(rank)];
+            }
             return i;
         }
         self.vertices.push([q[0], q[1], 0.0]);
         self.rank.push([rank, rank]);
-        self.vertex_index.insert(key, self.vertices.len() - 1);
-        self.vertices.len() - 1
+        let i = self.vertices.len() - 1;
+        self.vertex_index.insert(key, i);
+        i
     }
 
     /// Walks the tree from the root in document order with an explicit stack (no recursion:
@@ -314,7 +322,7 @@ impl Reader<'_> {
             _ => None,
         };
         let mut polylines = self.polylines(node)?;
-        if self.options.app_precision
+        if self.options.app_compatible
             && matches!(node.name.as_str(), "line" | "rect" | "polygon" | "polyline")
         {
             for p in polylines.iter_mut().flatten() {
@@ -323,6 +331,7 @@ impl Reader<'_> {
         }
         let element = self.elements;
         self.elements += 1;
+        let mut previous_end: Option<[f64; 2]> = None;
         // Points in the element's order (a closing point repeats the first: same rank).
         let mut point = 0u64;
         for pl in polylines {
@@ -334,10 +343,18 @@ impl Reader<'_> {
                 ));
             }
             let first = point;
+            let n = pts.len();
+            // A chain restarting where the last one ended, or closing on its first point,
+            // repeats a point the app met once.
+            let fresh = |k: usize| {
+                !((k == 0 && previous_end == Some(pts[0]))
+                    || (k + 1 == n && k > 0 && pts[k] == pts[0]))
+            };
             for (k, w) in pts.windows(2).enumerate() {
-                let rank = |i: u64| import_rank(assignment, &node.name, element, i);
-                let a = self.add_vertex(w[0], rank(first + k as u64));
-                let b = self.add_vertex(w[1], rank(first + k as u64 + 1));
+                let rank =
+                    |i: usize| import_rank(assignment, &node.name, element, first + i as u64);
+                let a = self.add_vertex(w[0], rank(k), fresh(k));
+                let b = self.add_vertex(w[1], rank(k + 1), fresh(k + 1));
                 if self.edges.len() >= self.options.max_segments {
                     return Err(Error::invalid(
                         self.file,
@@ -361,6 +378,7 @@ impl Reader<'_> {
                 self.stages.push(inh.stage);
             }
             point += pts.len() as u64;
+            previous_end = pts.last().copied();
         }
         Ok(())
     }
@@ -423,8 +441,23 @@ impl Reader<'_> {
                 pl.push(pl[0]);
                 vec![pl]
             }
+            "path" if self.options.app_compatible => self.app_path(node)?,
             "path" => self.path(node, tol)?,
             _ => Vec::new(),
+        })
+    }
+
+    fn app_path(&self, node: &Node) -> Result<Vec<Vec<[f64; 2]>>> {
+        let d = node.attr("d").unwrap_or("");
+        crate::path_data::parse_path_as_app(d).map_err(|e| {
+            let (line, column) = line_col(d, e.offset.min(d.len()));
+            self.err(
+                node,
+                format!(
+                    "bad path data at line {line} column {column} of its d attribute: {}",
+                    e.message
+                ),
+            )
         })
     }
 
