@@ -71,20 +71,20 @@
 //!   repair passes, the face is triangulated as by default.
 //!
 //! Paths are walked as the app walks them (fold-io's `SvgReadOptions::app_compatible`):
-//! curves and arcs give nothing, and a relative command after one, or after a close-path,
-//! starts from the last point kept.
+//! curves and arcs give nothing, a relative command after one, or after a close-path,
+//! starts from the last point kept, and a move-to followed by curves only is still a point
+//! the app meets (it can decide its cluster's place in the order; with no edge it is then
+//! dropped as isolated).
 //!
-//! Not followed (the app's mesh differs on these shipped files): the triangulation of the
-//! large non-convex faces of `Leafy_Opus_T-69.svg` (its vertices and edge count match; 11 of
-//! its 100 edges, all added facets, differ: the corner the app's list starts from is not
-//! found), the app's way of opening cuts (`honeycombKiri.svg`, `housePopup.svg`: it opens
-//! them before triangulating, then removes the straight vertices that leaves), and a
-//! mountain crease that runs along the
+//! Not followed (the app's mesh differs on these shipped files): the app's way of opening
+//! cuts (`honeycombKiri.svg`, `housePopup.svg`: it opens them before triangulating, then
+//! removes the straight vertices that leaves), and a mountain crease that runs along the
 //! border in `huffmanTower.svg`, which the app keeps as a boundary edge of the sheet and
-//! this mesh leaves off the paper (4 of its 1,471 edges). Faces with holes, which the app cannot mesh, are
-//! triangulated as by default. The default stays [`Triangulation::Delaunay`]: its
-//! triangles are well shaped wherever a face is large or non-convex, it meshes holes, and
-//! its merge keeps each cluster's first vertex where the file put it.
+//! this mesh leaves off the paper (4 of its 1,471 edges). Faces with holes, which the app
+//! cannot mesh, are triangulated as by default. The default stays
+//! [`Triangulation::Delaunay`]: its triangles are well shaped wherever a face is large or
+//! non-convex, it meshes holes, and its merge keeps each cluster's first vertex where the
+//! file put it.
 //!
 //! ## Example
 //!

@@ -288,7 +288,9 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
 /// give no point and no segment (their numbers are read and dropped); a relative command
 /// is taken from the last point kept, also after a curve or a close-path (the app does not
 /// return to the subpath's start there); a close-path adds the segment back to the start
-/// of its subpath. Chains as for [`parse_path`].
+/// of its subpath. Chains as for [`parse_path`], and also a move-to followed by no line
+/// (a lone point: the app still meets it, and it can decide its cluster's place in the
+/// app's vertex order).
 pub(crate) fn parse_path_as_app(d: &str) -> Result<Vec<Vec<[f64; 2]>>, PathError> {
     let mut c = Cursor {
         s: d.as_bytes(),
@@ -300,10 +302,8 @@ pub(crate) fn parse_path_as_app(d: &str) -> Result<Vec<Vec<[f64; 2]>>, PathError
     let mut start: Option<[f64; 2]> = None;
     let mut cmd: Option<u8> = None;
     let finish = |cur: &mut Vec<[f64; 2]>, out: &mut Vec<Vec<[f64; 2]>>| {
-        if cur.len() > 1 {
+        if !cur.is_empty() {
             out.push(std::mem::take(cur));
-        } else {
-            cur.clear();
         }
     };
     loop {
@@ -423,11 +423,21 @@ mod tests {
                 vec![[10.0, 10.0], [15.0, 10.0]],
             ]
         );
+        // A move-to and a curve only: the lone point the app meets.
+        assert_eq!(
+            parse_path_as_app("M3,4 c1,1 2,2 3,0").unwrap(),
+            vec![vec![[3.0, 4.0]]]
+        );
         // Without curves, the same chains as the standard walk.
         let plain = "M1,2 3,4 h5 v-2 z";
         assert_eq!(
             parse_path_as_app(plain).unwrap()[0],
             parse_path(plain, 0.1).unwrap()[0]
+        );
+        assert_eq!(
+            parse_path_as_app(plain).unwrap().len(),
+            2,
+            "and the point after the Z"
         );
         assert!(parse_path_as_app("L1,2").is_err());
     }

@@ -23,11 +23,7 @@ const NO_DUMP: [(&str, &str); 2] = [
 ];
 
 /// Files whose app mesh is not reproduced yet, and why (see crease-mesh's crate doc).
-const DIFFERENT: [(&str, &str); 4] = [
-    (
-        "Leafy_Opus_T-69",
-        "11 added facets of its large non-convex faces (the app's ring start)",
-    ),
+const DIFFERENT: [(&str, &str); 3] = [
     ("honeycombKiri", "cuts: the app opens cut edges its own way"),
     ("housePopup", "cuts: the app opens cut edges its own way"),
     (
@@ -179,7 +175,7 @@ fn every_shipped_svg_meshes_as_origami_simulator_meshes_it() {
             }
         }
     }
-    assert!(same >= 25, "{same} files give the app's mesh");
+    assert!(same >= 26, "{same} files give the app's mesh");
 }
 
 /// The app's mesh of an SVG and the bar-and-hinge model on it, by the app's rules.

@@ -350,9 +350,13 @@ impl Reader<'_> {
                 !((k == 0 && previous_end == Some(pts[0]))
                     || (k + 1 == n && k > 0 && pts[k] == pts[0]))
             };
+            let rank = |i: usize| import_rank(assignment, &node.name, element, first + i as u64);
+            if n == 1 {
+                // A lone point (app-compatible paths only): it has its place in the app's
+                // order; with no edge, crease-mesh drops it as isolated.
+                self.add_vertex(pts[0], rank(0), fresh(0));
+            }
             for (k, w) in pts.windows(2).enumerate() {
-                let rank =
-                    |i: usize| import_rank(assignment, &node.name, element, first + i as u64);
                 let a = self.add_vertex(w[0], rank(k), fresh(k));
                 let b = self.add_vertex(w[1], rank(k + 1), fresh(k + 1));
                 if self.edges.len() >= self.options.max_segments {
