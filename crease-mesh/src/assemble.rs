@@ -152,7 +152,9 @@ pub(crate) fn assemble(t: Triangulated<'_>, file: &str) -> Result<Mesh, MeshErro
             let Some(ts) = around.get(&v) else { continue };
             let mut uf: Vec<usize> = (0..ts.len()).collect();
             // Triangles around v sharing an edge (v, w) that is not a cut are one fan.
-            let mut by_w: HashMap<usize, Vec<usize>> = HashMap::new();
+            // Ordered, so that which fan keeps v (and which get copies) never depends on a
+            // hash order.
+            let mut by_w: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
             for (k, &t) in ts.iter().enumerate() {
                 for &w in &tris[t] {
                     if w != v {

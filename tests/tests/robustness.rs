@@ -264,3 +264,19 @@ fn a_100000_line_svg_is_bounded() {
         "{e}"
     );
 }
+
+/// The same file gives the same mesh every time: a kirigami pattern whose cuts open by
+/// copying vertices (which fan of triangles keeps a vertex must not follow a hash order).
+#[test]
+fn meshing_a_cut_pattern_is_deterministic() {
+    let path = patterns().join("origami-simulator/Popup/housePopup.svg");
+    let first = load(&path).1;
+    for _ in 0..4 {
+        assert_eq!(
+            load(&path).1,
+            first,
+            "{} meshed differently",
+            path.display()
+        );
+    }
+}
