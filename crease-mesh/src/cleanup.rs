@@ -13,24 +13,51 @@ pub(crate) struct Graph {
 
 /// Greedy merge in index order: each vertex joins the first earlier representative within
 /// `tol`, found through a hash grid of cell `tol` (so only the 3×3 neighbouring cells are
-/// searched). Returns the map old index → representative index (into the same array).
+/// searched); vertices before `from` are only representatives. Returns the map old index →
+/// representative index (into the same array).
 pub(crate) fn merge_map(pts: &[[f64; 2]], tol: f64, from: usize) -> Vec<usize> {
+    let order: Vec<usize> = (0..pts.len()).collect();
+    cluster(pts, tol, &order, from, false)
+}
+
+/// Origami Simulator's merge (fold.js `collapseNearbyVertices`): vertices taken in the
+/// order `order`; each joins the first earlier representative closer than `tol` (strictly),
+/// searched in the cells of a grid of cell `tol` keyed by rounding (half up), in the order
+/// x, x − 1, x + 1 (outer) by y, y − 1, y + 1 (inner), each cell in insertion order, with the
+/// SVG's own y (ours negated); otherwise it becomes a representative, keeping its position.
+pub(crate) fn merge_map_app(pts: &[[f64; 2]], tol: f64, order: &[usize]) -> Vec<usize> {
+    cluster(pts, tol, order, 0, true)
+}
+
+/// The greedy merge of both: this project's rule (cells by flooring, searched −1, 0, 1,
+/// within `tol` inclusive) or, with `app`, the app's (above).
+fn cluster(pts: &[[f64; 2]], tol: f64, order: &[usize], from: usize, app: bool) -> Vec<usize> {
     let mut map: Vec<usize> = (0..pts.len()).collect();
     if tol <= 0.0 {
         return map;
     }
-    let cell = |p: [f64; 2]| ((p[0] / tol).floor() as i64, (p[1] / tol).floor() as i64);
+    let cell = |p: [f64; 2]| {
+        if app {
+            let r = |v: f64| (v / tol + 0.5).floor() as i64;
+            (r(p[0]), r(-p[1]))
+        } else {
+            ((p[0] / tol).floor() as i64, (p[1] / tol).floor() as i64)
+        }
+    };
+    let steps: [i64; 3] = if app { [0, -1, 1] } else { [-1, 0, 1] };
+    let near = |d: f64| if app { d < tol } else { d <= tol };
     let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (i, p) in pts.iter().enumerate() {
-        let (cx, cy) = cell(*p);
+    for &i in order {
+        let p = pts[i];
+        let (cx, cy) = cell(p);
         let mut found = None;
         if i >= from {
-            'search: for dx in -1..=1 {
-                for dy in -1..=1 {
+            'search: for dx in steps {
+                for dy in steps {
                     if let Some(list) = grid.get(&(cx.saturating_add(dx), cy.saturating_add(dy))) {
                         for &j in list {
                             let q = pts[j];
-                            if (p[0] - q[0]).hypot(p[1] - q[1]) <= tol {
+                            if near((p[0] - q[0]).hypot(p[1] - q[1])) {
                                 found = Some(j);
                                 break 'search;
                             }
@@ -42,46 +69,6 @@ pub(crate) fn merge_map(pts: &[[f64; 2]], tol: f64, from: usize) -> Vec<usize> {
         match found {
             Some(j) => map[i] = j,
             None => grid.entry((cx, cy)).or_default().push(i),
-        }
-    }
-    map
-}
-
-/// Origami Simulator's merge (fold.js `collapseNearbyVertices`): vertices taken in the
-/// order `order`; each joins the first earlier representative closer than `tol` (strictly),
-/// searched in the cells of a grid of cell `tol` keyed by rounding (half up), in the order
-/// x, x − 1, x + 1 (outer) by y, y − 1, y + 1 (inner), each cell in insertion order, with the
-/// SVG's own y (ours negated); otherwise it becomes a representative, keeping its position.
-pub(crate) fn merge_map_app(pts: &[[f64; 2]], tol: f64, order: &[usize]) -> Vec<usize> {
-    let mut map: Vec<usize> = (0..pts.len()).collect();
-    if tol <= 0.0 {
-        return map;
-    }
-    let key = |p: [f64; 2]| {
-        let r = |v: f64| (v / tol + 0.5).floor() as i64;
-        (r(p[0]), r(-p[1]))
-    };
-    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for &i in order {
-        let p = pts[i];
-        let (kx, ky) = key(p);
-        let mut found = None;
-        'search: for dx in [0i64, -1, 1] {
-            for dy in [0i64, -1, 1] {
-                if let Some(list) = grid.get(&(kx.saturating_add(dx), ky.saturating_add(dy))) {
-                    for &j in list {
-                        let q = pts[j];
-                        if tol > (p[0] - q[0]).hypot(p[1] - q[1]) {
-                            found = Some(j);
-                            break 'search;
-                        }
-                    }
-                }
-            }
-        }
-        match found {
-            Some(j) => map[i] = j,
-            None => grid.entry((kx, ky)).or_default().push(i),
         }
     }
     map
@@ -201,9 +188,8 @@ impl Grid {
 
 /// Splits edges at proper crossings (a new vertex) and at T-junctions (an endpoint of one edge
 /// within `tol` of another's interior). Cost grows with the number of edge pairs that share a
-/// grid cell, not with E².
-/// Splits crossings and T-junctions. Returns, per new crossing point (in the order they are
-/// appended to `g.pts`), the input edges (`origin`s) of the two edges that made it.
+/// grid cell, not with E². Returns, per new crossing point (in the order they are appended to
+/// `g.pts`), the input edges (`origin`s) of the two edges that made it.
 ///
 /// With `app`, each pair is classified as Origami Simulator's `findIntersections` does: by
 /// where the two lines cross, measured along each edge; a crossing within `tol` of an edge's

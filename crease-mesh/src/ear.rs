@@ -64,7 +64,6 @@ pub(crate) fn triangulate(xy: &[[f64; 2]]) -> Option<Vec<[usize; 3]>> {
     let mut tris: Vec<[usize; 3]> = Vec::with_capacity(n - 2);
     for pass in 0..2 {
         let mut stop = ear;
-        let mut done = false;
         while prev[ear] != next[ear] {
             let (a, b, c) = (prev[ear], ear, next[ear]);
             let is_ear = area(at(a), at(b), at(c)) < 0.0 && {
@@ -94,9 +93,6 @@ pub(crate) fn triangulate(xy: &[[f64; 2]]) -> Option<Vec<[usize; 3]>> {
             }
         }
         if prev[ear] == next[ear] {
-            done = true;
-        }
-        if done {
             break;
         }
         if pass == 1 {

@@ -44,75 +44,10 @@ pub(crate) fn from_graph(
         Tolerance::Relative(r) => r * size,
     }
     .max(0.0);
-    let pts: Vec<[f64; 2]> = cp.vertices.iter().map(|p| [p[0], p[1]]).collect();
+    let mut pts: Vec<[f64; 2]> = cp.vertices.iter().map(|p| [p[0], p[1]]).collect();
     let n_in = pts.len();
     let edges = graph_edges(cp);
-    let mut pts = pts;
-    let map = match options.triangulation {
-        Triangulation::App => {
-            let ranks = &cp.vertex_import_rank;
-            let ranked = ranks.len() == pts.len();
-            let mut order: Vec<usize> = (0..pts.len()).collect();
-            if ranked {
-                order.sort_by_key(|&i| (ranks[i][0], i));
-            }
-            let map = cleanup::merge_map_app(&pts, tol, &order);
-            // The app's merged vertex takes the position of the last point (in its order)
-            // that joined it.
-            let mut last = order.clone();
-            if ranked {
-                last.sort_by_key(|&i| (ranks[i][1], i));
-            }
-            let original = pts.clone();
-            for &i in &last {
-                pts[map[i]] = original[i];
-            }
-            map
-        }
-        Triangulation::Delaunay => cleanup::merge_map(&pts, tol, 0),
-    };
-    report.vertices_merged = map.iter().enumerate().filter(|(i, m)| *i != **m).count();
-    let edges = cleanup::remap_edges(&edges, &map, &mut report, file);
-    let mut g = cleanup::Graph { pts, edges };
     let app = options.triangulation == Triangulation::App;
-    let made = cleanup::split_crossings(&mut g, tol, &mut report, app);
-    // Crossing points of three or more lines land near each other: merge the new ones.
-    let mut chain: Vec<usize> = map.clone();
-    if options.triangulation == Triangulation::App && g.pts.len() > n_in {
-        // The app walks its edge list from the end (the later edge of a pair outer, the
-        // earlier inner) and makes a point where two edges cross; the edges split there, so
-        // a crossing of a third edge near it finds a split end within the tolerance and
-        // takes that point: a cluster of crossings lies where its first pair crosses.
-        let ranks = &cp.edge_import_rank;
-        let rank = |e: usize| ranks.get(e).copied().unwrap_or(e as u64);
-        let mut new: Vec<usize> = (n_in..g.pts.len()).collect();
-        new.sort_by_key(|&i| {
-            let (a, b) = made[i - n_in];
-            let (lo, hi) = (rank(a).min(rank(b)), rank(a).max(rank(b)));
-            (std::cmp::Reverse(hi), std::cmp::Reverse(lo), i)
-        });
-        let mut order: Vec<usize> = (0..n_in).filter(|&i| map[i] == i).collect();
-        let vranks = &cp.vertex_import_rank;
-        if vranks.len() == n_in {
-            order.sort_by_key(|&i| (vranks[i][0], i));
-        }
-        order.extend(new);
-        let m2 = cleanup::merge_map_app(&g.pts, tol, &order);
-        let extra = order.iter().filter(|&&i| m2[i] != i).count();
-        report.vertices_merged += extra;
-        g.edges = cleanup::remap_edges(&g.edges, &m2, &mut report, file);
-        for c in chain.iter_mut() {
-            *c = m2[*c];
-        }
-    } else if g.pts.len() > n_in {
-        let m2 = cleanup::merge_map(&g.pts, tol, n_in);
-        let extra = m2.iter().enumerate().filter(|(i, m)| *i != **m).count();
-        report.vertices_merged += extra;
-        g.edges = cleanup::remap_edges(&g.edges, &m2, &mut report, file);
-        for c in chain.iter_mut() {
-            *c = m2[*c];
-        }
-    }
     // A vertex's place in Origami Simulator's vertex order: an input vertex (its cluster's
     // first point) as the app's importer meets it; crossing points after them all.
     let ranks = &cp.vertex_import_rank;
@@ -121,9 +56,60 @@ pub(crate) fn from_graph(
         _ if i < n_in => i as u64,
         _ => (6 << 61) + (i - n_in) as u64,
     };
-    if options.triangulation == Triangulation::App {
-        let mut order: Vec<usize> = (0..g.pts.len()).collect();
-        order.sort_by_key(|&i| (app_key(i), i));
+    let in_app_order = |mut v: Vec<usize>| {
+        v.sort_by_key(|&i| (app_key(i), i));
+        v
+    };
+    let map = if app {
+        let order = in_app_order((0..n_in).collect());
+        let map = cleanup::merge_map_app(&pts, tol, &order);
+        // The app's merged vertex takes the position of the last point (in its order)
+        // that joined it.
+        let mut last = order;
+        last.sort_by_key(|&i| (ranks.get(i).map_or(i as u64, |r| r[1]), i));
+        let original = pts.clone();
+        for &i in &last {
+            pts[map[i]] = original[i];
+        }
+        map
+    } else {
+        cleanup::merge_map(&pts, tol, 0)
+    };
+    report.vertices_merged = map.iter().enumerate().filter(|(i, m)| *i != **m).count();
+    let edges = cleanup::remap_edges(&edges, &map, &mut report, file);
+    let mut g = cleanup::Graph { pts, edges };
+    let made = cleanup::split_crossings(&mut g, tol, &mut report, app);
+    // Crossing points of three or more lines land near each other: merge the new ones.
+    let mut chain: Vec<usize> = map.clone();
+    if g.pts.len() > n_in {
+        let m2 = if app {
+            // The app walks its edge list from the end (the later edge of a pair outer, the
+            // earlier inner) and makes a point where two edges cross; the edges split there,
+            // so a crossing of a third edge near it finds a split end within the tolerance
+            // and takes that point: a cluster of crossings lies where its first pair crosses.
+            let edge_ranks = &cp.edge_import_rank;
+            let rank = |e: usize| edge_ranks.get(e).copied().unwrap_or(e as u64);
+            let mut new: Vec<usize> = (n_in..g.pts.len()).collect();
+            new.sort_by_key(|&i| {
+                let (a, b) = made[i - n_in];
+                let (lo, hi) = (rank(a).min(rank(b)), rank(a).max(rank(b)));
+                (std::cmp::Reverse(hi), std::cmp::Reverse(lo), i)
+            });
+            let mut order = in_app_order((0..n_in).filter(|&i| map[i] == i).collect());
+            order.extend(new);
+            cleanup::merge_map_app(&g.pts, tol, &order)
+        } else {
+            cleanup::merge_map(&g.pts, tol, n_in)
+        };
+        let extra = m2.iter().enumerate().filter(|(i, m)| *i != **m).count();
+        report.vertices_merged += extra;
+        g.edges = cleanup::remap_edges(&g.edges, &m2, &mut report, file);
+        for c in chain.iter_mut() {
+            *c = m2[*c];
+        }
+    }
+    if app {
+        let order = in_app_order((0..g.pts.len()).collect());
         report.collinear_vertices_merged = cleanup::merge_redundant_app(&mut g, &order);
     } else if options.merge_collinear {
         report.collinear_vertices_merged = cleanup::merge_collinear(&mut g, tol.max(1e-12 * size));
@@ -175,8 +161,7 @@ pub(crate) fn from_graph(
     let continues =
         |a: usize, b: usize| continues_edge(&pts, &nbrs, a, b) || continues_edge(&pts, &nbrs, b, a);
     for f in &traced.faces {
-        let app = (options.triangulation == Triangulation::App).then_some(&app_order[..]);
-        match triangulate::triangulate(&pts, f, &continues, app) {
+        match triangulate::triangulate(&pts, f, &continues, app.then_some(&app_order[..])) {
             Ok(t) => {
                 tri_face.extend(std::iter::repeat_n(nfaces, t.len()));
                 tris.extend(t);
