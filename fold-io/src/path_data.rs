@@ -33,6 +33,43 @@ impl Cursor<'_> {
         self.i < self.s.len() && matches!(self.s[self.i], b'0'..=b'9' | b'-' | b'+' | b'.')
     }
 
+    /// The next command letter (an implicit repeat of `previous` where numbers follow, a
+    /// line-to after a move-to), or `None` at the end; the first must be a move-to.
+    fn command(&mut self, previous: Option<u8>) -> Result<Option<u8>, PathError> {
+        self.skip_ws();
+        if self.i >= self.s.len() {
+            return Ok(None);
+        }
+        let ch = self.s[self.i];
+        let this = if ch.is_ascii_alphabetic() {
+            self.i += 1;
+            ch
+        } else {
+            match previous {
+                None => {
+                    return Err(self.error(format!(
+                        "path data must start with a move-to (M or m), found {:?}",
+                        ch as char
+                    )))
+                }
+                Some(b'M') => b'L',
+                Some(b'm') => b'l',
+                Some(b'Z' | b'z') => return Err(self.error("numbers after a close-path (Z)")),
+                Some(k) => k,
+            }
+        };
+        if previous.is_none() && !matches!(this, b'M' | b'm') {
+            return Err(PathError {
+                offset: self.i - 1,
+                message: format!(
+                    "path data must start with a move-to (M or m), found {:?}",
+                    this as char
+                ),
+            });
+        }
+        Ok(Some(this))
+    }
+
     fn error(&self, message: impl Into<String>) -> PathError {
         PathError {
             offset: self.i,
@@ -133,38 +170,7 @@ pub(crate) fn parse_path(d: &str, tolerance: f64) -> Result<Vec<Vec<[f64; 2]>>, 
         }
     }
 
-    loop {
-        c.skip_ws();
-        if c.i >= c.s.len() {
-            break;
-        }
-        let ch = c.s[c.i];
-        let this = if ch.is_ascii_alphabetic() {
-            c.i += 1;
-            ch
-        } else {
-            match cmd {
-                None => {
-                    return Err(c.error(format!(
-                        "path data must start with a move-to (M or m), found {:?}",
-                        ch as char
-                    )))
-                }
-                Some(b'M') => b'L',
-                Some(b'm') => b'l',
-                Some(b'Z' | b'z') => return Err(c.error("numbers after a close-path (Z)")),
-                Some(k) => k,
-            }
-        };
-        if cmd.is_none() && !matches!(this, b'M' | b'm') {
-            return Err(PathError {
-                offset: c.i - 1,
-                message: format!(
-                    "path data must start with a move-to (M or m), found {:?}",
-                    this as char
-                ),
-            });
-        }
+    while let Some(this) = c.command(cmd)? {
         let rel = this.is_ascii_lowercase();
         let base = if rel { pos } else { point(0.0, 0.0) };
         let abs = |q: Point<f64>| {
@@ -306,28 +312,8 @@ pub(crate) fn parse_path_as_app(d: &str) -> Result<Vec<Vec<[f64; 2]>>, PathError
             out.push(std::mem::take(cur));
         }
     };
-    loop {
-        c.skip_ws();
-        if c.i >= c.s.len() {
-            break;
-        }
-        let ch = c.s[c.i];
-        let this = if ch.is_ascii_alphabetic() {
-            c.i += 1;
-            ch
-        } else {
-            match cmd {
-                None => return Err(c.error("path data must start with a move-to (M or m)")),
-                Some(b'M') => b'L',
-                Some(b'm') => b'l',
-                Some(b'Z' | b'z') => return Err(c.error("numbers after a close-path (Z)")),
-                Some(k) => k,
-            }
-        };
+    while let Some(this) = c.command(cmd)? {
         let first = cmd.is_none();
-        if first && !matches!(this, b'M' | b'm') {
-            return Err(c.error("path data must start with a move-to (M or m)"));
-        }
         // Relative to the last point kept (a first `m` is absolute).
         let rel = this.is_ascii_lowercase() && !first;
         let from = last.unwrap_or([0.0, 0.0]);

@@ -445,29 +445,19 @@ impl Reader<'_> {
                 pl.push(pl[0]);
                 vec![pl]
             }
-            "path" if self.options.app_compatible => self.app_path(node)?,
             "path" => self.path(node, tol)?,
             _ => Vec::new(),
         })
     }
 
-    fn app_path(&self, node: &Node) -> Result<Vec<Vec<[f64; 2]>>> {
-        let d = node.attr("d").unwrap_or("");
-        crate::path_data::parse_path_as_app(d).map_err(|e| {
-            let (line, column) = line_col(d, e.offset.min(d.len()));
-            self.err(
-                node,
-                format!(
-                    "bad path data at line {line} column {column} of its d attribute: {}",
-                    e.message
-                ),
-            )
-        })
-    }
-
     fn path(&self, node: &Node, tol: f64) -> Result<Vec<Vec<[f64; 2]>>> {
         let d = node.attr("d").unwrap_or("");
-        crate::path_data::parse_path(d, tol).map_err(|e| {
+        let parsed = if self.options.app_compatible {
+            crate::path_data::parse_path_as_app(d)
+        } else {
+            crate::path_data::parse_path(d, tol)
+        };
+        parsed.map_err(|e| {
             let (line, column) = line_col(d, e.offset.min(d.len()));
             self.err(
                 node,
