@@ -472,6 +472,7 @@ impl ImplicitSolver {
     /// a solve would add: what [`LinearSolver::Cg`] solves, for testing and timing linear
     /// solvers. `None` unless the linear solver is conjugate gradients.
     pub fn newton_system(&mut self) -> Option<(ElementSystem, Vec<f64>, f64)> {
+        self.system.elements.as_ref()?;
         let lambda = self.at_load;
         let (g, _) = self.assemble(lambda, None, true);
         let mu = self.regularisation();

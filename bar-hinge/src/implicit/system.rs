@@ -36,6 +36,22 @@ pub struct System {
     pub elements: Option<ElementSystem>,
 }
 
+/// The free index of each degree of freedom `3 node + axis` (`u32::MAX` for the nodes
+/// `fixed`), and how many are free.
+fn free_indices(fixed: &[bool]) -> (Vec<u32>, usize) {
+    let mut free_of = vec![u32::MAX; 3 * fixed.len()];
+    let mut n = 0;
+    for (i, &f) in fixed.iter().enumerate() {
+        if !f {
+            for c in 0..3 {
+                free_of[3 * i + c] = n as u32;
+                n += 1;
+            }
+        }
+    }
+    (free_of, n)
+}
+
 /// Why a linear solve failed.
 #[derive(Debug)]
 pub struct NotPositiveDefinite;
@@ -49,16 +65,7 @@ impl System {
         elements: impl Iterator<Item = &'a [u32]>,
     ) -> System {
         let elements: Vec<&[u32]> = elements.collect();
-        let mut free_of = vec![u32::MAX; 3 * nodes];
-        let mut n = 0;
-        for i in 0..nodes {
-            if !fixed[i] {
-                for c in 0..3 {
-                    free_of[3 * i + c] = n as u32;
-                    n += 1;
-                }
-            }
-        }
+        let (free_of, n) = free_indices(&fixed[..nodes]);
         // Node neighbours (itself included), from every element's node set.
         let mut nbrs: Vec<Vec<u32>> = (0..nodes as u32).map(|i| vec![i]).collect();
         for e in &elements {
@@ -119,16 +126,7 @@ impl System {
     /// compressed columns, no factorisation; [`ElementSystem::solve_cg`] gathers over the
     /// element blocks.
     pub fn matrix_free(model: &Model, fixed: &[bool]) -> System {
-        let mut free_of = vec![u32::MAX; 3 * model.nodes()];
-        let mut n = 0;
-        for (i, &f) in fixed.iter().enumerate() {
-            if !f {
-                for c in 0..3 {
-                    free_of[3 * i + c] = n as u32;
-                    n += 1;
-                }
-            }
-        }
+        let (free_of, n) = free_indices(&fixed[..model.nodes()]);
         System {
             free_of,
             n,
