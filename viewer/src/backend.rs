@@ -42,7 +42,8 @@ pub enum Method {
     Implicit,
 }
 
-fn gpu_error(name: &str, e: GpuError) -> AppError {
+/// A GPU failure as the CLI's error: no adapter as it is, the rest naming the input.
+pub(crate) fn gpu_error(name: &str, e: GpuError) -> AppError {
     match e {
         GpuError::Solver(s) => solver_error(name, s),
         GpuError::NoAdapter(_) => AppError::new(Exit::Gpu, e.to_string()),

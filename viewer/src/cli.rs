@@ -693,9 +693,9 @@ pub fn implicit_solver(
         // measured (BENCHMARKS.md).
         return Ok(s);
     }
-    let ctx = gpu_solver::GpuContext::new().map_err(|e| AppError::new(Exit::Gpu, e.to_string()))?;
-    let cg = gpu_solver::GpuCg::new(&ctx.device, &ctx.queue)
-        .map_err(|e| AppError::new(Exit::Gpu, format!("{}: {e}", l.name)))?;
+    let gpu_error = |e| crate::backend::gpu_error(&l.name, e);
+    let ctx = gpu_solver::GpuContext::new().map_err(gpu_error)?;
+    let cg = gpu_solver::GpuCg::new(&ctx.device, &ctx.queue).map_err(gpu_error)?;
     Ok(s.with_cg_backend(ctx.info.name.clone(), cg.into_backend()))
 }
 
