@@ -4,7 +4,7 @@
 mod common;
 
 use assert_cmd::Command;
-use common::{origami, xdg};
+use common::{origami, succeeded, xdg};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -32,11 +32,7 @@ fn info_json_has_the_documented_fields() {
         .arg(shared("origami-simulator/Bases/birdBase.svg"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let v = json_of(&out.stdout);
     for k in [
         "vertices",
@@ -74,11 +70,7 @@ fn auto_solver_takes_a_hardware_gpu_only() {
         .env_remove("WGPU_ADAPTER_NAME")
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let solver = json_of(&out.stdout)["solver"].as_str().unwrap().to_string();
     let err = String::from_utf8_lossy(&out.stderr);
     match adapter {
@@ -113,11 +105,7 @@ fn fold_writes_every_format_and_they_read_back() {
         .arg(f("a.stl"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let v = json_of(&out.stdout);
     for k in [
         "vertices",
@@ -614,11 +602,7 @@ fn implicit_method_folds_and_writes_a_load_curve() {
         .args(["fold", "--method", "implicit", "--json"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let v = json_of(&out.stdout);
     assert_eq!(v["method"], "implicit");
     assert_eq!(v["converged"], true);
@@ -665,11 +649,7 @@ fn implicit_method_folds_and_writes_a_load_curve() {
         .arg(&folded)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let lines: Vec<Value> = std::fs::read_to_string(&curve)
         .unwrap()
         .lines()
@@ -761,11 +741,7 @@ fn triangulation_app_is_one_flag_away_on_every_subcommand() {
             .arg(&frog)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
         let v = json_of(&out.stdout);
         (
             v["mesh_vertices"].as_u64().unwrap(),
@@ -785,7 +761,7 @@ fn triangulation_app_is_one_flag_away_on_every_subcommand() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    succeeded(&r);
     let folded: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(folded["vertices_coords"].as_array().unwrap().len(), 25);
     for sub in ["render", "animate"] {
@@ -822,11 +798,7 @@ fn info_counts_the_fold_stages() {
     )
     .unwrap();
     let out = origami().args(["info", "--json"]).arg(&f).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     assert_eq!(json_of(&out.stdout)["fold_stages"], 1);
     let out = origami()
         .args(["info", "--json"])

@@ -4,7 +4,7 @@
 mod common;
 
 use assert_cmd::Command;
-use common::origami;
+use common::{origami, succeeded};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -118,7 +118,7 @@ fn runs_are_inputs_times_the_grid_in_order_and_each_equals_origami_fold() {
         .current_dir(dir.path())
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeded(&o);
     let direct = without_timings(serde_json::from_slice(&o.stdout).unwrap());
     let swept = without_timings(l.clone());
     for (k, v) in direct.as_object().unwrap() {
@@ -349,11 +349,7 @@ fn a_dry_run_lists_every_run_and_runs_none() {
         .current_dir(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let runs: Vec<Value> = String::from_utf8(out.stdout)
         .unwrap()
         .lines()

@@ -3,6 +3,7 @@
 
 use assert_cmd::Command;
 use std::path::PathBuf;
+use std::process::Output;
 
 /// The `origami` binary of this build.
 pub fn origami() -> Command {
@@ -21,4 +22,13 @@ pub fn xdg() -> PathBuf {
         let _ = std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o700));
     }
     d
+}
+
+/// Asserts that a run of the binary succeeded, showing its stderr when it did not.
+pub fn succeeded(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
