@@ -40,14 +40,19 @@ fn main() {
             tolerance: 0.0,
             max_iterations: k,
         };
-        // Per iteration: 60 iterations minus 10 (the set-up and first readback cancel).
+        // Per iteration: m more iterations against 10 (set-up, the first read-back and the
+        // few extra submissions cancel), m from 500 down to 20 with the size; the faster of
+        // two tries.
+        let m = (2_000_000 / nodes).clamp(20, 500) as u64;
         let time = |f: &mut dyn FnMut(u64)| {
-            let t = Instant::now();
-            f(10);
-            let a = t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            f(60);
-            (t.elapsed().as_secs_f64() - a) / 50.0
+            let once = |f: &mut dyn FnMut(u64), k: u64| {
+                let t = Instant::now();
+                f(k);
+                t.elapsed().as_secs_f64()
+            };
+            (0..2)
+                .map(|_| (once(f, 10 + m) - once(f, 10)) / m as f64)
+                .fold(f64::INFINITY, f64::min)
         };
         let cpu = time(&mut |k| {
             let mut b = rhs.clone();
