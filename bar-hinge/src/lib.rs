@@ -98,6 +98,7 @@
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 mod coefficients;
+pub mod contact;
 pub mod convergence;
 mod cpu;
 mod divergence;
@@ -130,6 +131,7 @@ pub use implicit::matrix_free::{CgSettings, ElementSystem};
 pub use implicit::system::CgReport;
 pub use implicit::{
     CgBackend, HessianMode, ImplicitOptions, ImplicitReport, ImplicitSolver, LinearSolver, Loads,
+    Observer,
 };
 pub use kernels::Kernels;
 pub use metrics::{energy, node_strain, Energy};

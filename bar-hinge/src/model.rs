@@ -15,7 +15,7 @@ pub struct Csr {
 }
 
 impl Csr {
-    fn build(n: usize, pairs: &[(u32, u32)]) -> Csr {
+    pub(crate) fn build(n: usize, pairs: &[(u32, u32)]) -> Csr {
         let mut counts = vec![0u32; n + 1];
         for &(node, _) in pairs {
             counts[node as usize + 1] += 1;

@@ -65,7 +65,8 @@ const MAX_BATCH: u64 = 512;
 
 /// One model's buffers on the device.
 struct Resident {
-    key: (Vec<u32>, usize, usize, usize),
+    /// The fixed set and the topology (contact pairs come and go among the creases).
+    key: (Vec<u32>, usize, usize, Vec<[u32; 4]>),
     nodes: usize,
     groups: u32,
     bar_blocks: wgpu::Buffer,
@@ -166,7 +167,7 @@ impl GpuCg {
             sys.free.clone(),
             sys.bars.len(),
             sys.faces.len(),
-            sys.creases.len(),
+            sys.creases.clone(),
         );
         if self.resident.as_ref().is_some_and(|r| r.key == key) {
             return Ok(());

@@ -320,3 +320,16 @@ pub fn folded_pattern(loaded: &Loaded, state: &FoldedState, facets_as_join: bool
     );
     cp
 }
+
+/// The tolerance of [`intersecting_pairs`]: 1e-6 model radii, about 16 times the rounding
+/// of an `f32` coordinate at radius 1, so that layers lying flat on each other (a
+/// contact-free flat fold) do not count, and any real crossing does.
+pub const INTERSECTION_TOLERANCE: f64 = 1e-6;
+
+/// The pairs of vertex-disjoint triangles of `model` at `pos` that pass through each other
+/// ([`bar_hinge::contact::intersect::intersecting_pairs`]).
+pub fn intersecting_pairs(model: &Model, pos: &[glam::Vec3]) -> usize {
+    let x: Vec<[f64; 3]> = pos.iter().map(|p| p.as_dvec3().to_array()).collect();
+    bar_hinge::contact::intersect::intersecting_pairs(&x, &model.faces, INTERSECTION_TOLERANCE)
+        .len()
+}

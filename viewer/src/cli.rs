@@ -201,9 +201,30 @@ pub struct FoldArgs {
     /// CPU solver threads (default: every core; `origami sweep` runs each fold on one).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Self-contact: layers never pass through each other (a barrier between elements
+    /// closer than the thickness; every step limited by continuous collision detection).
+    /// Implicit method only, so far.
+    #[arg(long)]
+    pub contact: bool,
+    /// With --contact: the sheet thickness, in the input's length units (default 0.4 % of
+    /// the pattern's radius; 0 turns contact off).
+    #[arg(long, allow_negative_numbers = true, value_name = "X")]
+    pub thickness: Option<f64>,
 }
 
 impl FoldArgs {
+    /// The contact these options ask for, in model units (`scale`: the model's
+    /// normalisation): `None` without `--contact` or with `--thickness 0`.
+    pub fn contact_options(&self, scale: f64) -> Option<bar_hinge::contact::ContactOptions> {
+        let o = bar_hinge::contact::ContactOptions::DEFAULT;
+        match (self.contact, self.thickness) {
+            (false, _) => None,
+            (true, Some(0.0)) => None,
+            (true, Some(h)) => Some(o.with_thickness(h * scale)),
+            (true, None) => Some(o),
+        }
+    }
+
     /// The solver parameters these options give (defaults where not given).
     pub fn params(&self) -> Params {
         let mut p = Params::DEFAULT.with_fold_percent(self.percent);
@@ -244,6 +265,18 @@ impl FoldArgs {
                 "--method implicit --solver gpu runs conjugate gradients on the GPU (the direct solve is CPU-only): drop --linear direct, or use --solver cpu",
             ));
         }
+        if self.contact && self.method == Method::Explicit {
+            return Err(AppError::new(
+                Exit::Usage,
+                "--contact needs --method implicit: contact in the explicit solver is not built yet",
+            ));
+        }
+        if self.thickness.is_some() && !self.contact {
+            return Err(AppError::new(
+                Exit::Usage,
+                "--thickness belongs to --contact",
+            ));
+        }
         if self.method == Method::Explicit && self.linear.is_some() {
             return Err(AppError::new(
                 Exit::Usage,
@@ -265,6 +298,14 @@ impl FoldArgs {
                 return Err(AppError::new(
                     Exit::Usage,
                     format!("--time-step {h}: give a time step > 0"),
+                ));
+            }
+        }
+        if let Some(h) = self.thickness {
+            if !(h.is_finite() && h >= 0.0) {
+                return Err(AppError::new(
+                    Exit::Usage,
+                    format!("--thickness {h}: give a thickness >= 0 (0 turns contact off)"),
                 ));
             }
         }
@@ -661,6 +702,20 @@ pub fn fold(
         v["line_search_cuts"] = json!(i.line_search_cuts);
         v["energy"] = json!(i.energy);
     }
+    if let Some(c) = args.contact_options(model.scale) {
+        let s = model.scale;
+        v["thickness"] = json!(c.thickness / s);
+        if let Some(i) = &implicit {
+            v["contact_pairs"] = json!(i.contact_pairs);
+            v["min_distance"] = json!(if i.min_distance.is_finite() {
+                Some(i.min_distance / s)
+            } else {
+                None
+            });
+            v["contact_limited_steps"] = json!(i.contact_limited_steps);
+        }
+    }
+    v["intersecting_pairs"] = json!(crate::app::intersecting_pairs(model, &state.pos));
     Ok(v)
 }
 
@@ -682,6 +737,7 @@ pub fn implicit_solver(
     if args.linear == Some(Linear::Cg) {
         o = o.with_linear(bar_hinge::LinearSolver::CG);
     }
+    o = o.with_contact(args.contact_options(model.scale));
     let loads = bar_hinge::Loads::of_mesh(&l.mesh, &model);
     let err = |e| app::solver_error(&l.name, e);
     let s = bar_hinge::ImplicitSolver::new(model, params, o)

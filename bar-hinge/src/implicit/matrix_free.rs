@@ -95,6 +95,32 @@ impl ElementSystem {
         }
     }
 
+    /// [`ElementSystem::new`] with the contact pairs `contacts` (4 nodes each) appended to
+    /// the creases: the same blocks, gathered the same way, so that every backend handles
+    /// them with no change.
+    pub fn with_contacts(model: &Model, fixed: &[bool], contacts: &[[u32; 4]]) -> ElementSystem {
+        let mut s = ElementSystem::new(model, fixed);
+        if contacts.is_empty() {
+            return s;
+        }
+        s.creases.extend_from_slice(contacts);
+        let mut items: Vec<(u32, u32)> = Vec::with_capacity(4 * s.creases.len());
+        for i in 0..model.nodes() {
+            for &item in model.node_creases.of(i) {
+                items.push((i as u32, item));
+            }
+        }
+        let first = model.creases.len() as u32;
+        for (k, q) in contacts.iter().enumerate() {
+            for (role, &n) in q.iter().enumerate() {
+                items.push((n, (first + k as u32) << 2 | role as u32));
+            }
+        }
+        s.node_creases = Csr::build(model.nodes(), &items);
+        s.crease_blocks = vec![0.0; CREASE_BLOCK * s.creases.len()];
+        s
+    }
+
     /// Nodes.
     pub fn nodes(&self) -> usize {
         self.free.len()

@@ -65,6 +65,7 @@ pub mod matrix_free;
 pub mod real;
 pub mod system;
 
+use crate::contact::{Contact, ContactOptions, Pair};
 use crate::convergence::{Convergence, ConvergenceReport, StopReason};
 use crate::error::SolverError;
 use crate::metrics;
@@ -85,6 +86,10 @@ use system::{CgReport, System};
 /// [`ElementSystem::solve_cg`] does. An `Err` is a message: the solve is reported as failed.
 pub type CgBackend =
     Box<dyn FnMut(&ElementSystem, &mut [f64], &CgSettings) -> Result<CgReport, String> + Send>;
+
+/// Shown the positions (model units) of every state the solver moves to: after each
+/// accepted line-search step and each accepted prediction.
+pub type Observer = Box<dyn FnMut(&[[f64; 3]]) + Send>;
 
 /// How the implicit solver runs. Every default is documented on its field.
 #[derive(Clone, Debug, PartialEq)]
@@ -124,6 +129,9 @@ pub struct ImplicitOptions {
     pub hessian: HessianMode,
     /// How each Newton step's linear system is solved. Default [`LinearSolver::Direct`].
     pub linear: LinearSolver,
+    /// Self-contact ([`crate::contact`]): the barrier enters the energy and every step is
+    /// limited by continuous collision detection. Default `None` (off).
+    pub contact: Option<ContactOptions>,
 }
 
 /// The linear solver of each Newton step.
@@ -190,6 +198,7 @@ impl ImplicitOptions {
         load_steps: 1,
         hessian: HessianMode::Auto,
         linear: LinearSolver::Direct,
+        contact: None,
     };
 
     /// Sets [`Self::max_iterations`].
@@ -213,6 +222,12 @@ impl ImplicitOptions {
     /// Sets [`Self::linear`].
     pub fn with_linear(mut self, linear: LinearSolver) -> Self {
         self.linear = linear;
+        self
+    }
+
+    /// Sets [`Self::contact`].
+    pub fn with_contact(mut self, contact: Option<ContactOptions>) -> Self {
+        self.contact = contact;
         self
     }
 
@@ -303,6 +318,12 @@ pub struct ImplicitReport {
     pub warnings: Vec<String>,
     /// What was regularised and why (no fixed vertex: rigid-body modes; free hinges).
     pub notes: Vec<String>,
+    /// With contact: the pairs within the thickness at the end.
+    pub contact_pairs: usize,
+    /// With contact: their smallest distance (model units; infinite when there is none).
+    pub min_distance: f64,
+    /// With contact: Newton steps that continuous collision detection cut short.
+    pub contact_limited_steps: u64,
 }
 
 /// Coefficients in `f64`, from the model and the parameters, exactly as the explicit solver
@@ -365,12 +386,29 @@ pub struct ImplicitSolver {
     solve_start: u64,
     /// Where conjugate gradients run, if not here, and its name.
     backend: Option<(String, CgBackend)>,
+    /// Shown every state a step moves to.
+    observer: Option<Observer>,
+    /// The contact model, when contact is on.
+    contact: Option<Contact>,
+    /// The pairs [`Self::energy_at`] sums: those that can matter for the motion under test.
+    contact_pairs: Vec<Pair>,
+    /// The contact pairs the linear system's pattern holds (after the model's elements, in
+    /// this order), and where each is.
+    contact_slots: std::collections::HashMap<[u32; 4], usize>,
+    contact_quads: Vec<[u32; 4]>,
 }
 
 /// [`HessianMode::Auto`] switches to the exact Hessian only under this relative residual:
 /// above it, on stiff sheets, slow progress is the nonlinearity of rotations followed along
 /// straight steps, which the exact Hessian does not speed up but makes dearer.
 const SWITCH_BELOW: f64 = 1e-3;
+
+/// With contact, an increment has converged at this relative residual (unless
+/// [`ImplicitOptions::tolerance`] is looser): where layers press on each other the barrier's
+/// Hessian, projected to positive semidefinite, loses its negative curvature term and Newton
+/// converges linearly, stalling between 1e-8 and 1e-7 on `frogBase.svg` at 100 %; 1e-6 of
+/// the element forces is still far below what moves a node visibly.
+pub const CONTACT_TOLERANCE: f64 = 1e-6;
 
 /// What one increment's Newton iterations did.
 struct Newton {
@@ -389,9 +427,20 @@ impl ImplicitSolver {
         let x: Vec<[f64; 3]> = model.rest.iter().map(|p| p.as_dvec3().to_array()).collect();
         let theta = model.initial_theta(0.0).iter().map(|&t| t as f64).collect();
         let fixed = model.fixed.clone();
-        let system = Self::pattern(&model, &fixed, options.linear);
+        let system = Self::pattern(&model, &fixed, options.linear, &[]);
+        let contact = options.contact.map(|c| {
+            Contact::new(
+                &model,
+                Contact::barrier_of(&c, params.fold_stiffness as f64),
+            )
+        });
         Ok(ImplicitSolver {
             backend: None,
+            observer: None,
+            contact,
+            contact_pairs: Vec::new(),
+            contact_slots: Default::default(),
+            contact_quads: Vec::new(),
             coef: Coef::new(&model, &params),
             held: vec![false; model.nodes()],
             load_origin: x.clone(),
@@ -455,10 +504,28 @@ impl ImplicitSolver {
     pub fn with_cg_backend(mut self, name: impl Into<String>, backend: CgBackend) -> Self {
         if self.options.linear == LinearSolver::Direct {
             self.options.linear = LinearSolver::CG;
-            self.system = Self::pattern(&self.model, &self.fixed, self.options.linear);
+            self.system = Self::pattern(
+                &self.model,
+                &self.fixed,
+                self.options.linear,
+                &self.contact_quads,
+            );
         }
         self.backend = Some((name.into(), backend));
         self
+    }
+
+    /// Shows `observer` every state the solver moves to (see [`Observer`]): for checking
+    /// what a run passes through, not only where it ends.
+    pub fn with_observer(mut self, observer: Observer) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    fn observe(&mut self) {
+        if let Some(o) = &mut self.observer {
+            o(&self.x);
+        }
     }
 
     /// The name of the backend conjugate gradients run through ([`Self::with_cg_backend`]),
@@ -485,14 +552,68 @@ impl ImplicitSolver {
         Some((self.system.elements.clone()?, rhs, mu))
     }
 
-    fn pattern(model: &Model, fixed: &[bool], linear: LinearSolver) -> System {
+    /// The linear system's pattern: the model's elements, then the contact pairs `quads`.
+    fn pattern(model: &Model, fixed: &[bool], linear: LinearSolver, quads: &[[u32; 4]]) -> System {
         if let LinearSolver::Cg { .. } = linear {
-            return System::matrix_free(model, fixed);
+            return System::matrix_free(model, fixed, quads);
         }
         let bars = model.bars.iter().map(|b| &b[..]);
         let faces = model.faces.iter().map(|f| &f[..]);
         let creases = model.creases.iter().map(|c| &c[..]);
-        System::new(model.nodes(), fixed, bars.chain(faces).chain(creases))
+        let contacts = quads.iter().map(|c| &c[..]);
+        System::new(
+            model.nodes(),
+            fixed,
+            bars.chain(faces).chain(creases).chain(contacts),
+        )
+    }
+
+    /// Makes sure the pattern holds every pair of `pairs`: rebuilt over them when one is
+    /// missing (the pairs near now, so that it lasts a few iterations).
+    fn ensure_contact_pattern(&mut self, pairs: &[Pair]) {
+        if pairs
+            .iter()
+            .all(|p| self.contact_slots.contains_key(&p.nodes))
+        {
+            return;
+        }
+        self.contact_quads = pairs.iter().map(|p| p.nodes).collect();
+        self.contact_slots = self
+            .contact_quads
+            .iter()
+            .enumerate()
+            .map(|(k, &q)| (q, k))
+            .collect();
+        self.system = Self::pattern(
+            &self.model,
+            &self.fixed,
+            self.options.linear,
+            &self.contact_quads,
+        );
+    }
+
+    /// For a motion `d` of every node from the current state: sets the pairs the energy
+    /// sums to every pair that can come within `h` along it, and returns the largest
+    /// fraction of it that keeps every pair out of the barrier's core (1 without contact).
+    fn limit_motion(&mut self, d: &[[f64; 3]]) -> f64 {
+        let Some(c) = &self.contact else {
+            return 1.0;
+        };
+        let pairs = c.pairs(&self.x, Some(d), c.barrier.thickness);
+        let t = c.max_step(&self.x, d, &pairs);
+        self.contact_pairs = pairs;
+        t
+    }
+
+    /// The free-degree-of-freedom vector `d` as a motion per node.
+    fn motion_of(&self, d: &[f64], scale: f64) -> Vec<[f64; 3]> {
+        let mut out = vec![[0.0; 3]; self.model.nodes()];
+        for (dof, &k) in self.system.free_of.iter().enumerate() {
+            if k != u32::MAX {
+                out[dof / 3][dof % 3] = scale * d[k as usize];
+            }
+        }
+        out
     }
 
     /// Recomputes the fixed set (model, held, prescribed) and the pattern when it changed.
@@ -506,7 +627,12 @@ impl ImplicitSolver {
             })
             .collect();
         if fixed != self.fixed {
-            self.system = Self::pattern(&self.model, &fixed, self.options.linear);
+            self.system = Self::pattern(
+                &self.model,
+                &fixed,
+                self.options.linear,
+                &self.contact_quads,
+            );
             self.fixed = fixed;
         }
     }
@@ -552,6 +678,9 @@ impl ImplicitSolver {
                 e -= lambda * (0..3).map(|a| f[a] * x[i][a]).sum::<f64>();
             }
         }
+        if let Some(c) = &self.contact {
+            e += c.energy(x, &self.contact_pairs);
+        }
         if let (Some(h), Some(xh)) = (self.options.time_step, x_hat) {
             let s: f64 = x
                 .iter()
@@ -574,6 +703,18 @@ impl ImplicitSolver {
         let n = self.model.nodes();
         let mut g = vec![0.0; 3 * n];
         let mut scale = 0.0;
+        // The contact pairs active now (closer than h), and the pattern made to hold the
+        // pairs near (within 1.5 h).
+        let mut active = Vec::new();
+        if let Some(c) = &self.contact {
+            let h = c.barrier.thickness;
+            let near = c.pairs(&self.x, None, 1.5 * h);
+            active = c.active(&self.x, &near).unwrap_or_default();
+            self.contact_pairs = near.clone();
+            if hessian {
+                self.ensure_contact_pattern(&near);
+            }
+        }
         if hessian {
             self.system.clear();
         }
@@ -651,6 +792,17 @@ impl ImplicitSolver {
                         }
                     }
                 }
+            }
+        }
+        let base = nb + nf + m.creases.len();
+        for (pair, jet) in &active {
+            let ge: [[f64; 3]; 4] =
+                std::array::from_fn(|a| std::array::from_fn(|c| jet.g[3 * a + c]));
+            add(&mut g, &mut scale, &pair.nodes, &ge);
+            if hessian {
+                let h = crate::contact::barrier::projected_hessian(jet);
+                let slot = self.contact_slots[&pair.nodes];
+                self.system.add_element(base + slot, &pair.nodes, &h);
             }
         }
         for (i, f) in self.loads.force.iter().enumerate() {
@@ -737,7 +889,7 @@ impl ImplicitSolver {
                 }
             }
             self.report.residual_history.push(rel);
-            if rel <= self.options.tolerance {
+            if rel <= self.tolerance() {
                 return Newton {
                     converged: true,
                     iterations: it,
@@ -788,6 +940,15 @@ impl ImplicitSolver {
                     iterations: it,
                 };
             }
+        }
+    }
+
+    /// The relative residual an increment must reach: [`ImplicitOptions::tolerance`], and
+    /// with contact at most [`CONTACT_TOLERANCE`].
+    fn tolerance(&self) -> f64 {
+        match self.contact {
+            Some(_) => self.options.tolerance.max(CONTACT_TOLERANCE),
+            None => self.options.tolerance,
         }
     }
 
@@ -865,6 +1026,10 @@ impl ImplicitSolver {
         lambda: f64,
         x_hat: Option<&[[f64; 3]]>,
     ) -> Option<f64> {
+        // With contact, no step goes past what continuous collision detection allows, and
+        // the energy sums every pair the step can bring within h.
+        let motion = self.motion_of(d, 1.0);
+        let alpha_max = self.limit_motion(&motion);
         let e0 = self.energy_at(&self.x, lambda, x_hat);
         let slope: f64 = gf.iter().zip(d).map(|(a, b)| a * b).sum();
         let free: Vec<usize> = (0..3 * self.model.nodes())
@@ -873,7 +1038,10 @@ impl ImplicitSolver {
         let mut trial = self.x.clone();
         let armijo =
             |e: f64, alpha: f64| e.is_finite() && e <= e0 + 1e-4 * alpha * slope + 1e-14 * e0.abs();
-        let mut alpha = 1.0;
+        let mut alpha = alpha_max;
+        if alpha < 1.0 {
+            self.report.contact_limited_steps += 1;
+        }
         for _ in 0..40 {
             for (k, &dof) in free.iter().enumerate() {
                 trial[dof / 3][dof % 3] = self.x[dof / 3][dof % 3] + alpha * d[k];
@@ -883,12 +1051,27 @@ impl ImplicitSolver {
             if armijo(e, alpha) {
                 self.x = trial;
                 self.accept_theta();
+                self.observe();
                 return Some(alpha);
             }
             alpha *= 0.5;
             self.report.line_search_cuts += 1;
         }
         None
+    }
+
+    /// Sets the contact pairs to those within `h` now, and reports the smallest distance.
+    fn refresh_contact(&mut self) {
+        if let Some(c) = &self.contact {
+            self.contact_pairs = c.pairs(&self.x, None, c.barrier.thickness);
+            self.report.contact_pairs = self.contact_pairs.len();
+            self.report.min_distance = c.min_distance(&self.x, &self.contact_pairs);
+        }
+    }
+
+    /// The contact model, when contact is on.
+    pub fn contact(&self) -> Option<&Contact> {
+        self.contact.as_ref()
     }
 
     /// Unwraps every crease's θ against its last accepted value at the current positions.
@@ -985,6 +1168,7 @@ impl ImplicitSolver {
         if reached && self.options.time_step.is_some() {
             reached = self.settle_dynamically();
         }
+        self.refresh_contact();
         self.report.energy = self.energy_at(&self.x, self.at_load, None);
         self.report.notes = self.regularisation_notes();
         self.report.iterations = self.iterations - start_iterations;
@@ -1034,17 +1218,27 @@ impl ImplicitSolver {
             return;
         }
         let s = (next - self.at_percent) / span;
-        let mut trial = self.x.clone();
-        for (i, p) in trial.iter_mut().enumerate() {
-            if !self.fixed[i] {
-                for c in 0..3 {
-                    p[c] += s * (self.x[i][c] - px[i][c]);
+        let motion: Vec<[f64; 3]> = (0..self.x.len())
+            .map(|i| {
+                if self.fixed[i] {
+                    [0.0; 3]
+                } else {
+                    std::array::from_fn(|c| s * (self.x[i][c] - px[i][c]))
                 }
+            })
+            .collect();
+        // Cut short where it would bring layers into each other's core.
+        let limit = self.limit_motion(&motion);
+        let mut trial = self.x.clone();
+        for (p, m) in trial.iter_mut().zip(&motion) {
+            for c in 0..3 {
+                p[c] += limit * m[c];
             }
         }
         if self.energy_at(&trial, lambda, None) < self.energy_at(&self.x, lambda, None) {
             self.x = trial;
             self.accept_theta();
+            self.observe();
         }
     }
 

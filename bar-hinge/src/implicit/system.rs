@@ -125,7 +125,8 @@ impl System {
     /// The matrix-free system of `model`'s elements with the nodes `fixed` eliminated: no
     /// compressed columns, no factorisation; [`ElementSystem::solve_cg`] gathers over the
     /// element blocks.
-    pub fn matrix_free(model: &Model, fixed: &[bool]) -> System {
+    /// The contact pairs `contacts` are 4-node elements after the creases.
+    pub fn matrix_free(model: &Model, fixed: &[bool], contacts: &[[u32; 4]]) -> System {
         let (free_of, n) = free_indices(&fixed[..model.nodes()]);
         System {
             free_of,
@@ -137,7 +138,7 @@ impl System {
             factor: None,
             slots: Vec::new(),
             slot_start: Vec::new(),
-            elements: Some(ElementSystem::new(model, fixed)),
+            elements: Some(ElementSystem::with_contacts(model, fixed, contacts)),
         }
     }
 

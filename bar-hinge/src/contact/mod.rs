@@ -1,0 +1,384 @@
+//! Self-contact: a sheet of thickness `h` whose layers never pass through each other.
+//!
+//! ## The model
+//!
+//! Contact acts between primitives that are not neighbours in the mesh: a node against a
+//! triangle ([`PairKind::VertexFace`]) and an edge against an edge ([`PairKind::EdgeEdge`]),
+//! the four nodes of a pair all different. Two more kinds of pair are left out, because the
+//! sheet's own elasticity keeps them apart and a barrier would fight a legitimate fold:
+//! pairs whose four nodes lie on the two triangles of one hinge (a crease folded flat lays
+//! them on top of each other), and pairs closer than `h` on the flat, unfolded sheet
+//! (neighbours on the paper; in the rest state nothing else is within `h`, so the flat sheet
+//! feels no contact at all).
+//!
+//! Each pair has the energy of [`barrier`]: zero at distances of `h` and beyond, growing
+//! without bound as the distance falls to `h / 2` (the thickness offset of codimensional
+//! IPC: half the thickness is the paper's incompressible core, the other half its
+//! compliant surface), with stiffness `κ = stiffness · k_fold · h`
+//! ([`ContactOptions::stiffness`]: at the default, a pair halfway into the barrier pushes
+//! with about 2.4 `k_fold`, the order of a crease's own forces). Distances are classified
+//! by their closest features and differentiated exactly to second order ([`distance`],
+//! [`jet`]); the Hessian of each pair is projected to positive semidefinite.
+//!
+//! ## Intersection-free by construction
+//!
+//! Every motion a solver makes is first limited by continuous collision detection
+//! ([`ccd`]): no pair's distance can reach `h / 2` along it. The candidates for that are
+//! found by a broad phase over the boxes the primitives sweep ([`broad`], a uniform grid),
+//! so a primitive that would cross another within one step is found even when it started
+//! far from it.
+//!
+//! ## Counting crossings
+//!
+//! [`intersect::intersecting_pairs`] counts the vertex-disjoint triangles of any state that
+//! pass through each other, contact on or off: the measure the tests and `origami fold
+//! --json` report.
+
+// Coordinates are indexed by axis (0..3) throughout, as in the implicit solver.
+#![allow(clippy::needless_range_loop)]
+
+pub mod barrier;
+pub mod broad;
+pub mod ccd;
+pub mod distance;
+pub mod intersect;
+pub mod jet;
+
+use crate::model::Model;
+pub use barrier::{Barrier, PairKind};
+use broad::{Aabb, Grid};
+use std::collections::HashSet;
+
+/// How contact is modelled. Every default is documented on its field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactOptions {
+    /// The sheet thickness `h`, model units (the pattern scaled to radius 1). Default
+    /// [`ContactOptions::DEFAULT_THICKNESS`].
+    pub thickness: f64,
+    /// `κ / (k_fold h)`. Default 1.
+    pub stiffness: f64,
+}
+
+impl ContactOptions {
+    /// The default thickness: 0.4 % of the pattern's radius (0.4 mm on a sheet of 141 mm
+    /// radius, a 20 cm square: thick paper; thin enough that a crane's twenty-odd layers
+    /// stack to a few per cent of its size).
+    pub const DEFAULT_THICKNESS: f64 = 0.004;
+
+    /// The defaults.
+    pub const DEFAULT: ContactOptions = ContactOptions {
+        thickness: Self::DEFAULT_THICKNESS,
+        stiffness: 1.0,
+    };
+
+    /// With thickness `h` (model units).
+    pub fn with_thickness(mut self, h: f64) -> Self {
+        self.thickness = h;
+        self
+    }
+
+    /// With stiffness factor `s`.
+    pub fn with_stiffness(mut self, s: f64) -> Self {
+        self.stiffness = s;
+        self
+    }
+}
+
+impl Default for ContactOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// One contact pair: its kind, its nodes (the point or first edge first) and, for
+/// edge–edge pairs, the mollifier's threshold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pair {
+    /// What touches what.
+    pub kind: PairKind,
+    /// The four nodes.
+    pub nodes: [u32; 4],
+    /// [`barrier::mollifier_threshold`] (0 for vertex–face pairs).
+    pub eps: f64,
+}
+
+/// The contact model of one mesh: its primitives, its exclusions and its barrier.
+#[derive(Clone, Debug)]
+pub struct Contact {
+    /// The barrier.
+    pub barrier: Barrier,
+    faces: Vec<[u32; 3]>,
+    edges: Vec<[u32; 2]>,
+    rest: Vec<[f64; 3]>,
+    /// The sorted nodes of each pair of triangles that share an edge.
+    hinges: HashSet<[u32; 4]>,
+}
+
+fn sorted(mut n: [u32; 4]) -> [u32; 4] {
+    n.sort_unstable();
+    n
+}
+
+impl Contact {
+    /// The contact model of `model` with the barrier `barrier` (model units).
+    pub fn new(model: &Model, barrier: Barrier) -> Contact {
+        let mut by_edge: std::collections::HashMap<[u32; 2], Vec<usize>> = Default::default();
+        for (f, t) in model.faces.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                by_edge.entry([a.min(b), a.max(b)]).or_default().push(f);
+            }
+        }
+        let mut hinges = HashSet::new();
+        for (e, fs) in &by_edge {
+            for (i, &f) in fs.iter().enumerate() {
+                for &g in &fs[i + 1..] {
+                    let other = |t: [u32; 3]| t.into_iter().find(|v| !e.contains(v));
+                    if let (Some(p), Some(q)) = (other(model.faces[f]), other(model.faces[g])) {
+                        hinges.insert(sorted([e[0], e[1], p, q]));
+                    }
+                }
+            }
+        }
+        Contact {
+            barrier,
+            faces: model.faces.clone(),
+            edges: model.bars.clone(),
+            rest: model.rest.iter().map(|p| p.as_dvec3().to_array()).collect(),
+            hinges,
+        }
+    }
+
+    /// The barrier of `options` for fold stiffness `k_fold`.
+    pub fn barrier_of(options: &ContactOptions, k_fold: f64) -> Barrier {
+        Barrier {
+            thickness: options.thickness,
+            stiffness: options.stiffness * k_fold * options.thickness,
+        }
+    }
+
+    fn at(x: &[[f64; 3]], nodes: [u32; 4]) -> [[f64; 3]; 4] {
+        nodes.map(|i| x[i as usize])
+    }
+
+    /// Whether a pair is left out (see the module doc).
+    fn excluded(&self, kind: PairKind, nodes: [u32; 4]) -> bool {
+        let rest = Self::at(&self.rest, nodes);
+        let h = self.barrier.thickness;
+        barrier::pair_squared_distance(kind, &rest) < h * h || self.hinges.contains(&sorted(nodes))
+    }
+
+    fn pair(&self, kind: PairKind, nodes: [u32; 4]) -> Pair {
+        let eps = match kind {
+            PairKind::VertexFace => 0.0,
+            PairKind::EdgeEdge => barrier::mollifier_threshold(&Self::at(&self.rest, nodes)),
+        };
+        Pair { kind, nodes, eps }
+    }
+
+    /// The pairs within `reach` of each other at `x`, or, with `motion` (`x` moving to
+    /// `x + motion`), every pair whose swept boxes come within `reach`: all the pairs that
+    /// can matter along that motion. Vertex–face pairs first, then edge–edge, each in
+    /// ascending order.
+    pub fn pairs(&self, x: &[[f64; 3]], motion: Option<&[[f64; 3]]>, reach: f64) -> Vec<Pair> {
+        let end = |i: u32| -> [f64; 3] {
+            let p = x[i as usize];
+            match motion {
+                Some(d) => std::array::from_fn(|c| p[c] + d[i as usize][c]),
+                None => p,
+            }
+        };
+        let sweep = |nodes: &[u32]| {
+            Aabb::of(
+                nodes
+                    .iter()
+                    .flat_map(|&i| [x[i as usize], end(i)])
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let mut out = Vec::new();
+        let mut near = Vec::new();
+        let faces = Grid::new(
+            self.faces
+                .iter()
+                .map(|t| sweep(t).inflated(reach))
+                .collect(),
+        );
+        for v in 0..x.len() as u32 {
+            faces.query(&sweep(&[v]), &mut near);
+            for &f in &near {
+                let t = self.faces[f as usize];
+                if t.contains(&v) {
+                    continue;
+                }
+                let nodes = [v, t[0], t[1], t[2]];
+                if motion.is_none() {
+                    let s =
+                        barrier::pair_squared_distance(PairKind::VertexFace, &Self::at(x, nodes));
+                    if s >= reach * reach {
+                        continue;
+                    }
+                }
+                if !self.excluded(PairKind::VertexFace, nodes) {
+                    out.push(self.pair(PairKind::VertexFace, nodes));
+                }
+            }
+        }
+        let boxes: Vec<Aabb> = self
+            .edges
+            .iter()
+            .map(|e| sweep(e).inflated(reach))
+            .collect();
+        let edges = Grid::new(boxes.clone());
+        for (e, b) in boxes.iter().enumerate() {
+            edges.query(b, &mut near);
+            let [a0, a1] = self.edges[e];
+            for &f in near.iter().filter(|&&f| f as usize > e) {
+                let [b0, b1] = self.edges[f as usize];
+                if a0 == b0 || a0 == b1 || a1 == b0 || a1 == b1 {
+                    continue;
+                }
+                let nodes = [a0, a1, b0, b1];
+                if motion.is_none() {
+                    let s = barrier::pair_squared_distance(PairKind::EdgeEdge, &Self::at(x, nodes));
+                    if s >= reach * reach {
+                        continue;
+                    }
+                }
+                if !self.excluded(PairKind::EdgeEdge, nodes) {
+                    out.push(self.pair(PairKind::EdgeEdge, nodes));
+                }
+            }
+        }
+        out
+    }
+
+    /// The barrier energy of `pairs` at `x`: infinite where one is within the core.
+    pub fn energy(&self, x: &[[f64; 3]], pairs: &[Pair]) -> f64 {
+        pairs
+            .iter()
+            .map(|p| barrier::pair_energy(p.kind, &Self::at(x, p.nodes), p.eps, &self.barrier))
+            .sum()
+    }
+
+    /// The smallest distance of `pairs` at `x` (infinite when there is none).
+    pub fn min_distance(&self, x: &[[f64; 3]], pairs: &[Pair]) -> f64 {
+        pairs
+            .iter()
+            .map(|p| barrier::pair_squared_distance(p.kind, &Self::at(x, p.nodes)))
+            .fold(f64::INFINITY, f64::min)
+            .sqrt()
+    }
+
+    /// The largest fraction of the motion `d` (per node) from `x` that keeps every pair of
+    /// `pairs` out of the core ([`ccd::time_of_impact`]).
+    pub fn max_step(&self, x: &[[f64; 3]], d: &[[f64; 3]], pairs: &[Pair]) -> f64 {
+        pairs
+            .iter()
+            .map(|p| {
+                ccd::time_of_impact(
+                    p.kind,
+                    &Self::at(x, p.nodes),
+                    &Self::at(d, p.nodes),
+                    self.barrier.core(),
+                )
+            })
+            .fold(1.0, f64::min)
+    }
+
+    /// Each pair's energy jet at `x` where it is active (closer than `h`): the pair and
+    /// its energy with gradient and Hessian. `None` when one is within the core.
+    pub fn active(&self, x: &[[f64; 3]], pairs: &[Pair]) -> Option<Vec<(Pair, jet::Jet)>> {
+        let mut out = Vec::new();
+        for p in pairs {
+            let j = barrier::pair_jet(p.kind, &Self::at(x, p.nodes), p.eps, &self.barrier)?;
+            if j.v != 0.0 || j.g.iter().any(|&v| v != 0.0) {
+                out.push((*p, j));
+            }
+        }
+        Some(out)
+    }
+
+    /// The triangles.
+    pub fn faces(&self) -> &[[u32; 3]] {
+        &self.faces
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two unit squares (two triangles each) 0.05 apart, one above the other, and their
+    /// contact model with thickness 0.02.
+    fn two_sheets(gap: f64) -> (Model, Vec<[f64; 3]>) {
+        let mut m = Model::default();
+        let mut x = Vec::new();
+        for z in [0.0, gap] {
+            let base = x.len() as u32;
+            for p in [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]] {
+                x.push([p[0], p[1], z]);
+            }
+            m.faces.push([base, base + 1, base + 2]);
+            m.faces.push([base, base + 2, base + 3]);
+            for e in [[0, 1], [1, 2], [2, 3], [3, 0], [0, 2]] {
+                m.bars.push([base + e[0], base + e[1]]);
+            }
+        }
+        // At rest the sheets lie far apart: nothing is excluded for being near.
+        m.rest = x
+            .iter()
+            .enumerate()
+            .map(|(i, p)| glam::Vec3::new(p[0] as f32 + 5.0 * (i / 4) as f32, p[1] as f32, 0.0))
+            .collect();
+        (m, x)
+    }
+
+    #[test]
+    fn pairs_are_found_by_distance_and_left_out_by_rule() {
+        let (m, x) = two_sheets(0.015);
+        let c = Contact::new(
+            &m,
+            Barrier {
+                thickness: 0.02,
+                stiffness: 1.0,
+            },
+        );
+        let pairs = c.pairs(&x, None, 0.02);
+        // Every node of one sheet against the triangles of the other it lies over: both for
+        // the two nodes on the diagonal, one for the other two (6 per sheet); nothing within
+        // one sheet (its pairs are hinge pairs or far apart).
+        let vf = pairs
+            .iter()
+            .filter(|p| p.kind == PairKind::VertexFace)
+            .count();
+        assert_eq!(vf, 12);
+        for p in &pairs {
+            let upper = p.nodes.map(|n| n >= 4);
+            assert!(
+                upper.iter().any(|&u| u) && upper.iter().any(|&u| !u),
+                "{p:?}"
+            );
+        }
+        assert!(c.min_distance(&x, &pairs) >= 0.015 - 1e-15);
+        // Farther than h: none.
+        let (m, x) = two_sheets(0.03);
+        let c = Contact::new(
+            &m,
+            Barrier {
+                thickness: 0.02,
+                stiffness: 1.0,
+            },
+        );
+        assert!(c.pairs(&x, None, 0.02).is_empty());
+        // But a motion that brings them through each other finds them.
+        let d: Vec<[f64; 3]> = (0..8)
+            .map(|i| if i >= 4 { [0.0, 0.0, -0.06] } else { [0.0; 3] })
+            .collect();
+        let swept = c.pairs(&x, Some(&d), 0.02);
+        assert!(!swept.is_empty());
+        let t = c.max_step(&x, &d, &swept);
+        // The core (0.01) is reached at t = (0.03 − 0.01) / 0.06 = ⅓.
+        assert!(t > 0.0 && t < 1.0 / 3.0, "{t}");
+    }
+}

@@ -1,0 +1,161 @@
+//! Self-contact in the implicit solver: real flat-folding patterns fold at 100 % with no
+//! layer passing through another in any state the solve passes through, every pair at
+//! least half the thickness apart, and still folded (fold-angle error within 10° of the
+//! contact-free run's, far below the flat sheet's).
+
+use bar_hinge::contact::intersect::{intersecting_pairs, triangles_cross};
+use bar_hinge::contact::{Contact, ContactOptions};
+use bar_hinge::{metrics, ImplicitOptions, ImplicitSolver, Model, ModelOptions, Params, Solver};
+use std::sync::{Arc, Mutex};
+use tests::*;
+
+/// What the observer saw over a whole solve.
+#[derive(Debug, Default)]
+struct Seen {
+    states: usize,
+    crossing_states: usize,
+    /// The smallest distance between contact pairs (model units) in any state.
+    min_distance: f64,
+}
+
+/// Every vertex-disjoint triangle pair tested: the brute-force count the grid's must equal.
+fn brute_force_crossings(x: &[[f64; 3]], faces: &[[u32; 3]], tol: f64) -> usize {
+    let mut n = 0;
+    for f in 0..faces.len() {
+        for g in f + 1..faces.len() {
+            if faces[f].iter().any(|v| faces[g].contains(v)) {
+                continue;
+            }
+            let t = |f: usize| faces[f].map(|i| x[i as usize]);
+            n += triangles_cross(&t(f), &t(g), tol) as usize;
+        }
+    }
+    n
+}
+
+/// The tolerance of the crossing count: 1e-9 model radii (f64 states; a real crossing is
+/// of the order of the thickness, 4e-3).
+const TOL: f64 = 1e-9;
+
+fn fold(model: &Model, contact: Option<ContactOptions>) -> (ImplicitSolver, Arc<Mutex<Seen>>) {
+    let seen = Arc::new(Mutex::new(Seen {
+        min_distance: f64::INFINITY,
+        ..Seen::default()
+    }));
+    let o = ImplicitOptions::DEFAULT.with_contact(contact);
+    let watch = Arc::clone(&seen);
+    let faces = model.faces.clone();
+    let check = contact.map(|c| {
+        Contact::new(
+            model,
+            Contact::barrier_of(&c, Params::DEFAULT.fold_stiffness as f64),
+        )
+    });
+    let small = faces.len() <= 64;
+    let s = ImplicitSolver::new(model.clone(), Params::DEFAULT, o)
+        .unwrap()
+        .with_observer(Box::new(move |x| {
+            let mut w = watch.lock().unwrap();
+            w.states += 1;
+            let crossing = intersecting_pairs(x, &faces, TOL).len();
+            if small {
+                assert_eq!(crossing, brute_force_crossings(x, &faces, TOL));
+            }
+            w.crossing_states += (crossing > 0) as usize;
+            if let Some(c) = &check {
+                let pairs = c.pairs(x, None, c.barrier.thickness);
+                w.min_distance = w.min_distance.min(c.min_distance(x, &pairs));
+            }
+        }));
+    (s, seen)
+}
+
+fn positions(s: &ImplicitSolver) -> Vec<[f64; 3]> {
+    s.positions().to_vec()
+}
+
+#[test]
+fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    let mut crossed_without = 0;
+    for name in [
+        "Bases/birdBase.svg",
+        "Bases/squareBase.svg",
+        "Bases/frogBase.svg",
+        "Bases/waterbombBase.svg",
+    ] {
+        let path = patterns().join("origami-simulator").join(name);
+        let (_, mesh) = load(&path);
+        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+        let (mut free, _) = fold(&model, None);
+        assert!(free.solve().unwrap().converged, "{name} without contact");
+        let free_rms = free.fold_angle_rms_error_deg().unwrap();
+        crossed_without += intersecting_pairs(&positions(&free), &model.faces, TOL).len();
+
+        let (mut s, seen) = fold(&model, Some(ContactOptions::DEFAULT));
+        let r = s.solve().unwrap().clone();
+        assert!(r.converged, "{name}: {:?}", r.warnings);
+        let seen = seen.lock().unwrap();
+        assert!(seen.states >= r.iterations as usize, "{name}: {seen:?}");
+        assert_eq!(seen.crossing_states, 0, "{name}: {seen:?}");
+        assert!(seen.min_distance >= 0.5 * h, "{name}: {seen:?}");
+        // Contact really acted: layers came within the thickness.
+        assert!(r.contact_pairs > 0 && r.min_distance < h, "{name}: {r:?}");
+        let rms = s.fold_angle_rms_error_deg().unwrap();
+        let flat =
+            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
+        assert!(
+            rms <= free_rms + 10.0,
+            "{name}: {rms}° against {free_rms}° without contact"
+        );
+        assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
+    }
+    // Without contact the frog base's layers pass through each other (164 pairs measured):
+    // the count is not vacuous.
+    assert!(crossed_without > 0);
+}
+
+/// A 4 × 1 strip folded in half along a valley at x = 2 (each half two squares): at 100 %
+/// the two halves are pressed flat on each other by the crease. Without contact they
+/// coincide; with it they stay apart by at least half the thickness, and within it.
+#[test]
+fn a_sheet_folded_onto_itself_keeps_its_layers_apart() {
+    let fold = r#"{
+      "file_spec": 1.1,
+      "vertices_coords": [[0,0],[1,0],[2,0],[3,0],[4,0],[0,1],[1,1],[2,1],[3,1],[4,1]],
+      "edges_vertices": [[0,1],[1,2],[2,3],[3,4],[5,6],[6,7],[7,8],[8,9],[0,5],[4,9],
+                         [1,6],[2,7],[3,8]],
+      "edges_assignment": ["B","B","B","B","B","B","B","B","B","B","F","V","F"],
+      "edges_foldAngle": [null,null,null,null,null,null,null,null,null,null,0,180,0]
+    }"#;
+    let cp = fold_io::read_fold(fold, "strip.fold", &fold_io::FoldReadOptions::DEFAULT).unwrap();
+    let mesh =
+        crease_mesh::build_mesh(&cp, &crease_mesh::MeshOptions::for_fold(), "strip").unwrap();
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let h = 0.02;
+    let contact = ContactOptions::DEFAULT.with_thickness(h);
+    let mut free =
+        ImplicitSolver::new(model.clone(), Params::DEFAULT, ImplicitOptions::DEFAULT).unwrap();
+    free.solve().unwrap();
+    let c = Contact::new(&model, Contact::barrier_of(&contact, 0.7));
+    let all = c.pairs(free.positions(), None, h);
+    // Without contact the halves lie on each other.
+    assert!(c.min_distance(free.positions(), &all) < 1e-3 * h);
+    let o = ImplicitOptions::DEFAULT.with_contact(Some(contact));
+    let mut s = ImplicitSolver::new(model.clone(), Params::DEFAULT, o).unwrap();
+    let r = s.solve().unwrap().clone();
+    assert!(r.converged, "{r:?}");
+    let pairs = c.pairs(s.positions(), None, h);
+    let d = c.min_distance(s.positions(), &pairs);
+    assert!(d >= 0.5 * h && d < h, "{d} for thickness {h}");
+    // The sheet is still folded in half: the crease within a few degrees of flat.
+    let crease = model
+        .edge_crease
+        .iter()
+        .flatten()
+        .copied()
+        .find(|&k| model.crease_target[k as usize] > 3.0)
+        .unwrap();
+    let theta = s.read_state().unwrap().theta[crease as usize].to_degrees();
+    assert!(theta > 170.0, "{theta}");
+}
