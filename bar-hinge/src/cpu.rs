@@ -51,6 +51,8 @@ pub struct CpuSolver {
     /// Where the parallel step splits the nodes: chunk boundaries (threads + 1 of them),
     /// moved after each call toward the threads' measured speeds (empty: not yet split).
     split: Vec<usize>,
+    /// Self-contact, when on ([`CpuSolver::with_contact`]).
+    contact: Option<crate::contact::explicit::ExplicitContact>,
 }
 
 impl CpuSolver {
@@ -91,6 +93,7 @@ impl CpuSolver {
                 .map_err(|e| SolverError::Threads(e.to_string()))?,
             skipped_creases: 0,
             split: Vec::new(),
+            contact: None,
         })
     }
 
@@ -202,6 +205,30 @@ impl CpuSolver {
     /// Crease-steps skipped by the guards (a collapsed crease is skipped for that step).
     pub fn skipped_creases(&self) -> u64 {
         self.skipped_creases
+    }
+
+    /// Turns self-contact on ([`crate::contact`], [`crate::contact::explicit`]): every step
+    /// adds the barrier's force and limits each node's displacement so that no layer passes
+    /// through another. Steps are then taken one at a time; `None` turns it off.
+    pub fn with_contact(mut self, options: Option<crate::contact::ContactOptions>) -> Self {
+        self.set_contact(options);
+        self
+    }
+
+    /// [`CpuSolver::with_contact`] in place.
+    pub fn set_contact(&mut self, options: Option<crate::contact::ContactOptions>) {
+        self.contact = options.map(|o| {
+            let b = crate::contact::Contact::barrier_of(&o, self.params.fold_stiffness as f64);
+            crate::contact::explicit::ExplicitContact::new(crate::contact::Contact::new(
+                &self.model,
+                b,
+            ))
+        });
+    }
+
+    /// The contact state, when contact is on.
+    pub fn contact(&self) -> Option<&crate::contact::explicit::ExplicitContact> {
+        self.contact.as_ref()
     }
 
     /// One explicit step: normals and face-angle forces per face → fold angles, crease
@@ -391,7 +418,24 @@ impl Solver for CpuSolver {
     fn advance(&mut self, n: u64) -> Result<Probe, SolverError> {
         let threads = (self.model.nodes() / PARALLEL_THRESHOLD)
             .clamp(1, self.pool.current_num_threads().max(1));
-        self.steps_on(n, threads);
+        match self.contact.take() {
+            None => self.steps_on(n, threads),
+            Some(mut c) => {
+                let dt = self.coef.dt;
+                for _ in 0..n {
+                    let x0 = self.state.pos.clone();
+                    self.steps_on(1, threads);
+                    c.correct(
+                        &x0,
+                        &mut self.state.pos,
+                        &mut self.state.vel,
+                        &self.fixed,
+                        dt,
+                    );
+                }
+                self.contact = Some(c);
+            }
+        }
         self.check()
     }
 

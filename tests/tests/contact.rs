@@ -159,3 +159,55 @@ fn a_sheet_folded_onto_itself_keeps_its_layers_apart() {
     let theta = s.read_state().unwrap().theta[crease as usize].to_degrees();
     assert!(theta > 170.0, "{theta}");
 }
+
+/// The explicit CPU solver with contact at its defaults: checked every 100 steps, no
+/// crossing pair and no pair closer than h/2, and the result still folded. Contact-free,
+/// the bird base crosses (8 pairs at convergence, measured).
+#[test]
+fn the_explicit_solver_folds_bases_without_crossings() {
+    use bar_hinge::{Convergence, CpuSolver};
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    let mut crossed_without = 0;
+    for name in [
+        "Bases/birdBase.svg",
+        "Bases/squareBase.svg",
+        "Bases/waterbombBase.svg",
+    ] {
+        let path = patterns().join("origami-simulator").join(name);
+        let (_, mesh) = load(&path);
+        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+        let mut free = CpuSolver::new(model.clone(), Params::DEFAULT).unwrap();
+        free.until_converged(&Convergence::default()).unwrap();
+        let free_rms = free.fold_angle_rms_error_deg().unwrap();
+        let x = |s: &CpuSolver| -> Vec<[f64; 3]> {
+            s.state()
+                .pos
+                .iter()
+                .map(|p| p.as_dvec3().to_array())
+                .collect()
+        };
+        crossed_without += intersecting_pairs(&x(&free), &model.faces, 1e-6).len();
+
+        let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_contact(Some(ContactOptions::DEFAULT));
+        let check = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
+        let mut min = f64::INFINITY;
+        for k in 0..150 {
+            s.step(100).unwrap();
+            let y = x(&s);
+            // f32 states: the crossing tolerance is 1e-6 (INTERSECTION_TOLERANCE's).
+            let crossing = intersecting_pairs(&y, &model.faces, 1e-6).len();
+            assert_eq!(crossing, 0, "{name} at step {}", 100 * (k + 1));
+            let pairs = check.pairs(&y, None, h);
+            min = min.min(check.min_distance(&y, &pairs));
+        }
+        assert!(min >= 0.5 * h && min < h, "{name}: {min}");
+        let rms = s.fold_angle_rms_error_deg().unwrap();
+        let flat =
+            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
+        assert!(rms <= free_rms + 10.0, "{name}: {rms}° against {free_rms}°");
+        assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
+    }
+    assert!(crossed_without > 0);
+}

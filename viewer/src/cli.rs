@@ -265,10 +265,10 @@ impl FoldArgs {
                 "--method implicit --solver gpu runs conjugate gradients on the GPU (the direct solve is CPU-only): drop --linear direct, or use --solver cpu",
             ));
         }
-        if self.contact && self.method == Method::Explicit {
+        if self.contact && self.method == Method::Explicit && self.solver == SolverChoice::Gpu {
             return Err(AppError::new(
                 Exit::Usage,
-                "--contact needs --method implicit: contact in the explicit solver is not built yet",
+                "--contact runs on the CPU so far: the GPU solver has no contact yet (use --solver cpu)",
             ));
         }
         if self.thickness.is_some() && !self.contact {
@@ -618,7 +618,16 @@ pub fn fold(
             (b, r, Some(i))
         }
         Method::Explicit => {
-            let (mut backend, note) = Backend::new(args.solver, model, params, &l.name)?;
+            let contact = args.contact_options(model.scale);
+            // Contact is on the CPU solver only, so far.
+            let choice = match contact {
+                Some(_) => SolverChoice::Cpu,
+                None => args.solver,
+            };
+            let (mut backend, note) = Backend::new(choice, model, params, &l.name)?;
+            if let Backend::Cpu(s) = &mut backend {
+                s.set_contact(contact);
+            }
             if let Some(t) = args.threads {
                 backend = backend.with_threads(t);
             }
@@ -713,6 +722,16 @@ pub fn fold(
                 None
             });
             v["contact_limited_steps"] = json!(i.contact_limited_steps);
+        } else {
+            let x: Vec<[f64; 3]> = state.pos.iter().map(|p| p.as_dvec3().to_array()).collect();
+            let c = bar_hinge::contact::Contact::new(
+                model,
+                bar_hinge::contact::Contact::barrier_of(&c, params.fold_stiffness as f64),
+            );
+            let pairs = c.pairs(&x, None, c.barrier.thickness);
+            let d = c.min_distance(&x, &pairs);
+            v["contact_pairs"] = json!(pairs.len());
+            v["min_distance"] = json!(if d.is_finite() { Some(d / s) } else { None });
         }
     }
     v["intersecting_pairs"] = json!(crate::app::intersecting_pairs(model, &state.pos));

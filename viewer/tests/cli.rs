@@ -807,3 +807,63 @@ fn info_counts_the_fold_stages() {
         .unwrap();
     assert_eq!(json_of(&out.stdout)["fold_stages"], 0);
 }
+
+#[test]
+fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
+    let bird = shared("origami-simulator/Bases/birdBase.svg");
+    let run = |args: &[&str]| -> Value {
+        let out = origami()
+            .arg("fold")
+            .arg(&bird)
+            .args(args)
+            .arg("--json")
+            .output()
+            .unwrap();
+        succeeded(&out);
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    for method in ["implicit", "explicit"] {
+        let v = run(&["--method", method, "--contact", "--solver", "cpu"]);
+        assert_eq!(v["intersecting_pairs"], 0, "{method}: {v}");
+        let h = v["thickness"].as_f64().unwrap();
+        let d = v["min_distance"].as_f64().unwrap();
+        // Input units (the SVG's): the default thickness is 0.4 % of the radius.
+        assert!(d >= 0.5 * h && d < h, "{method}: {d} for {h}");
+        assert!(v["contact_pairs"].as_u64().unwrap() > 0, "{method}: {v}");
+        // A thicker sheet stays thicker apart.
+        let w = run(&[
+            "--method",
+            method,
+            "--contact",
+            "--thickness",
+            &format!("{}", 2.0 * h),
+        ]);
+        assert!(w["min_distance"].as_f64().unwrap() >= h, "{method}: {w}");
+    }
+    // --thickness 0 is contact off: the same fold as without --contact.
+    let off = run(&["--method", "implicit", "--contact", "--thickness", "0"]);
+    let plain = run(&["--method", "implicit"]);
+    assert_eq!(
+        off["fold_angle_rms_error_deg"],
+        plain["fold_angle_rms_error_deg"]
+    );
+    assert_eq!(off["iterations"], plain["iterations"]);
+    // Without contact the explicit dynamics let layers cross: the count is not vacuous.
+    assert!(run(&[])["intersecting_pairs"].as_u64().unwrap() > 0);
+    // Usage errors: the GPU has no contact yet; --thickness needs --contact; a negative one.
+    for (args, says) in [
+        (&["--contact", "--solver", "gpu"][..], "--solver cpu"),
+        (&["--thickness", "1"][..], "--contact"),
+        (&["--contact", "--thickness", "-1"][..], "--thickness"),
+    ] {
+        let out = origami()
+            .arg("fold")
+            .arg(&bird)
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{err}");
+    }
+}

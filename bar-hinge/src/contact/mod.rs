@@ -4,12 +4,17 @@
 //!
 //! Contact acts between primitives that are not neighbours in the mesh: a node against a
 //! triangle ([`PairKind::VertexFace`]) and an edge against an edge ([`PairKind::EdgeEdge`]),
-//! the four nodes of a pair all different. Two more kinds of pair are left out, because the
-//! sheet's own elasticity keeps them apart and a barrier would fight a legitimate fold:
-//! pairs whose four nodes lie on the two triangles of one hinge (a crease folded flat lays
-//! them on top of each other), and pairs closer than `h` on the flat, unfolded sheet
-//! (neighbours on the paper; in the rest state nothing else is within `h`, so the flat sheet
-//! feels no contact at all).
+//! the four nodes of a pair all different. Pairs closer than `h` on the flat, unfolded sheet
+//! are left out too: they are neighbours on the paper, kept apart by its own elasticity, and
+//! with them gone nothing is within `h` in the rest state, so the flat sheet feels no contact
+//! at all.
+//!
+//! Pairs across one crease's own two triangles are kept, although the issue that asked for
+//! contact (#15) proposed leaving them out: left out, nothing stops a crease from folding
+//! past flat, and then the triangles around it pass through each other (the explicit solver
+//! on `birdBase.svg` did so at step 2,561, four crossing pairs; with them kept, none). Kept,
+//! they are what stops a flat fold just short of 180°, as a real sheet's thickness does: a
+//! wing node at distance `r` from its hinge stays about `h / (2r)` radians short.
 //!
 //! Each pair has the energy of [`barrier`]: zero at distances of `h` and beyond, growing
 //! without bound as the distance falls to `h / 2` (the thickness offset of codimensional
@@ -41,13 +46,13 @@ pub mod barrier;
 pub mod broad;
 pub mod ccd;
 pub mod distance;
+pub mod explicit;
 pub mod intersect;
 pub mod jet;
 
 use crate::model::Model;
 pub use barrier::{Barrier, PairKind};
 use broad::{Aabb, Grid};
-use std::collections::HashSet;
 
 /// How contact is modelled. Every default is documented on its field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -110,42 +115,16 @@ pub struct Contact {
     faces: Vec<[u32; 3]>,
     edges: Vec<[u32; 2]>,
     rest: Vec<[f64; 3]>,
-    /// The sorted nodes of each pair of triangles that share an edge.
-    hinges: HashSet<[u32; 4]>,
-}
-
-fn sorted(mut n: [u32; 4]) -> [u32; 4] {
-    n.sort_unstable();
-    n
 }
 
 impl Contact {
     /// The contact model of `model` with the barrier `barrier` (model units).
     pub fn new(model: &Model, barrier: Barrier) -> Contact {
-        let mut by_edge: std::collections::HashMap<[u32; 2], Vec<usize>> = Default::default();
-        for (f, t) in model.faces.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                by_edge.entry([a.min(b), a.max(b)]).or_default().push(f);
-            }
-        }
-        let mut hinges = HashSet::new();
-        for (e, fs) in &by_edge {
-            for (i, &f) in fs.iter().enumerate() {
-                for &g in &fs[i + 1..] {
-                    let other = |t: [u32; 3]| t.into_iter().find(|v| !e.contains(v));
-                    if let (Some(p), Some(q)) = (other(model.faces[f]), other(model.faces[g])) {
-                        hinges.insert(sorted([e[0], e[1], p, q]));
-                    }
-                }
-            }
-        }
         Contact {
             barrier,
             faces: model.faces.clone(),
             edges: model.bars.clone(),
             rest: model.rest.iter().map(|p| p.as_dvec3().to_array()).collect(),
-            hinges,
         }
     }
 
@@ -165,7 +144,7 @@ impl Contact {
     fn excluded(&self, kind: PairKind, nodes: [u32; 4]) -> bool {
         let rest = Self::at(&self.rest, nodes);
         let h = self.barrier.thickness;
-        barrier::pair_squared_distance(kind, &rest) < h * h || self.hinges.contains(&sorted(nodes))
+        barrier::pair_squared_distance(kind, &rest) < h * h
     }
 
     fn pair(&self, kind: PairKind, nodes: [u32; 4]) -> Pair {
@@ -347,7 +326,7 @@ mod tests {
         let pairs = c.pairs(&x, None, 0.02);
         // Every node of one sheet against the triangles of the other it lies over: both for
         // the two nodes on the diagonal, one for the other two (6 per sheet); nothing within
-        // one sheet (its pairs are hinge pairs or far apart).
+        // one sheet (its pairs are far apart).
         let vf = pairs
             .iter()
             .filter(|p| p.kind == PairKind::VertexFace)

@@ -1,0 +1,230 @@
+//! Contact in the explicit step: the barrier's force added to the step's own, and a
+//! per-step displacement limit that keeps every pair out of the barrier's core.
+//!
+//! The explicit step is semi-implicit Euler, `v += F Δt`, `x += v Δt`; the barrier's force
+//! at the step's starting positions enters as `v += F_c Δt`, `x += F_c Δt²` after the
+//! step's own update, which is the same step with `F + F_c`. Then each node's displacement
+//! is limited to 0.45 of the smallest gap (distance minus `h / 2`) of any pair it is in: a
+//! pair's distance falls by at most the sum of its two sides' displacements, so it keeps
+//! at least a tenth of its gap, whatever the directions (the barrier's stiffness grows
+//! without bound, no fixed Δt could be stable near the core; the limit is). A node that was
+//! limited gets the velocity of the motion it made.
+//!
+//! The pairs are those within `h` plus a margin of `h` of the positions where they were last
+//! found; no node moves by more than a quarter of the margin in a step, and they are found
+//! again once some node has drifted by a quarter, so a pair that is not listed is always
+//! farther apart than `h` (and cannot cross).
+
+use super::barrier::{self, PairKind};
+use super::distance::{point_triangle, segment_segment, squared};
+use super::{Contact, Pair};
+use crate::implicit::real::{Dual, V3};
+use glam::Vec3;
+
+/// Contact for an explicit solver: the pairs kept between searches, and what the last step
+/// did.
+#[derive(Clone, Debug)]
+pub struct ExplicitContact {
+    /// The contact model.
+    pub contact: Contact,
+    pairs: Vec<Pair>,
+    anchor: Vec<[f64; 3]>,
+    /// Nodes whose displacement the last step limited.
+    pub limited: usize,
+    /// Pair searches so far.
+    pub searches: u64,
+}
+
+impl ExplicitContact {
+    /// Contact for `contact`'s mesh; the pairs are found at the first step.
+    pub fn new(contact: Contact) -> ExplicitContact {
+        ExplicitContact {
+            contact,
+            pairs: Vec::new(),
+            anchor: Vec::new(),
+            limited: 0,
+            searches: 0,
+        }
+    }
+
+    fn margin(&self) -> f64 {
+        self.contact.barrier.thickness
+    }
+
+    /// The pairs listed now.
+    pub fn pairs(&self) -> &[Pair] {
+        &self.pairs
+    }
+
+    fn refresh(&mut self, x: &[[f64; 3]]) {
+        let limit = 0.25 * self.margin();
+        let drifted = self.anchor.len() != x.len()
+            || x.iter()
+                .zip(&self.anchor)
+                .any(|(p, a)| (0..3).map(|c| (p[c] - a[c]).powi(2)).sum::<f64>() > limit * limit);
+        if drifted {
+            let reach = self.contact.barrier.thickness + self.margin();
+            self.pairs = self.contact.pairs(x, None, reach);
+            self.anchor = x.to_vec();
+            self.searches += 1;
+        }
+    }
+
+    /// The barrier's force on each node at `x` (`−∇E`, model units) over the listed pairs.
+    pub fn forces(&self, x: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        let mut f = vec![[0.0; 3]; x.len()];
+        for p in &self.pairs {
+            let g = pair_gradient(p, &p.nodes.map(|i| x[i as usize]), &self.contact.barrier);
+            for (a, &n) in p.nodes.iter().enumerate() {
+                for c in 0..3 {
+                    f[n as usize][c] -= g[a][c];
+                }
+            }
+        }
+        f
+    }
+
+    /// After an unconstrained step from `x0` to `pos`, `vel` (time step `dt`): adds the
+    /// barrier's force at `x0` and limits every free node's displacement (see the module
+    /// doc). Fixed nodes are left alone.
+    pub fn correct(
+        &mut self,
+        x0: &[Vec3],
+        pos: &mut [Vec3],
+        vel: &mut [Vec3],
+        fixed: &[bool],
+        dt: f32,
+    ) {
+        let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
+        self.refresh(&x);
+        let f = self.forces(&x);
+        let core = self.contact.barrier.core();
+        let mut cap = vec![0.25 * self.margin(); x.len()];
+        for p in &self.pairs {
+            let y = p.nodes.map(|i| x[i as usize]);
+            let gap = barrier::pair_squared_distance(p.kind, &y).sqrt() - core;
+            for &n in &p.nodes {
+                cap[n as usize] = cap[n as usize].min(0.45 * gap.max(0.0));
+            }
+        }
+        let dt = dt as f64;
+        self.limited = 0;
+        for i in 0..x.len() {
+            if fixed[i] {
+                continue;
+            }
+            let mut v = vel[i].as_dvec3();
+            let fi = glam::DVec3::from(f[i]);
+            v += fi * dt;
+            let start = x0[i].as_dvec3();
+            let mut d = pos[i].as_dvec3() - start + fi * dt * dt;
+            let len = d.length();
+            if len > cap[i] {
+                d *= cap[i] / len;
+                v = d / dt;
+                self.limited += 1;
+            }
+            pos[i] = (start + d).as_vec3();
+            vel[i] = v.as_vec3();
+        }
+    }
+}
+
+/// A pair's barrier gradient over its four nodes (zero beyond `h`; the energy is infinite
+/// inside the core, where the gradient is left zero: the displacement limit keeps every
+/// pair out of it).
+pub fn pair_gradient(p: &Pair, x: &[[f64; 3]; 4], b: &barrier::Barrier) -> [[f64; 3]; 4] {
+    let mut g = [[0.0; 3]; 4];
+    let (feature, s) = match p.kind {
+        PairKind::VertexFace => point_triangle(x),
+        PairKind::EdgeEdge => segment_segment(x),
+    };
+    let Some((e, e1, _)) = b.of_squared(s) else {
+        return g;
+    };
+    if e1 == 0.0 {
+        return g;
+    }
+    // ∂s along each coordinate, by dual numbers; for edges, the mollifier's factor and its
+    // gradient too.
+    let cross_sq = |y: &[V3<Dual>; 4]| (y[1] - y[0]).cross(y[3] - y[2]).length_squared();
+    for a in 0..4 {
+        for c in 0..3 {
+            let y: [V3<Dual>; 4] = std::array::from_fn(|k| {
+                V3(std::array::from_fn(|j| {
+                    Dual::new(x[k][j], if k == a && j == c { 1.0 } else { 0.0 })
+                }))
+            });
+            let ds = squared(feature, &y).d;
+            g[a][c] = match p.kind {
+                PairKind::VertexFace => e1 * ds,
+                PairKind::EdgeEdge => {
+                    let cs = cross_sq(&y);
+                    let (m, m1) = mollify(cs.v, p.eps);
+                    m * e1 * ds + m1 * cs.d * e
+                }
+            };
+        }
+    }
+    g
+}
+
+fn mollify(c: f64, eps: f64) -> (f64, f64) {
+    if c >= eps || eps <= 0.0 {
+        return (1.0, 0.0);
+    }
+    let r = c / eps;
+    ((2.0 - r) * r, (2.0 - 2.0 * r) / eps)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::barrier::{pair_jet, Barrier};
+    use crate::test_rng::Rng;
+
+    #[test]
+    fn the_explicit_gradient_is_the_jets() {
+        let b = Barrier {
+            thickness: 0.1,
+            stiffness: 2.0,
+        };
+        let mut rng = Rng(31);
+        let mut checked = 0;
+        while checked < 60 {
+            let kind = if checked % 2 == 0 {
+                PairKind::VertexFace
+            } else {
+                PairKind::EdgeEdge
+            };
+            let mut x: [[f64; 3]; 4] =
+                std::array::from_fn(|_| std::array::from_fn(|_| rng.unit() - 0.5));
+            for p in x.iter_mut() {
+                p[2] *= 0.05;
+            }
+            x[0][2] += 0.07;
+            x[1][2] += 0.07 * (kind == PairKind::EdgeEdge) as u8 as f64;
+            let eps = barrier::mollifier_threshold(&x);
+            let Some(j) = pair_jet(kind, &x, eps, &b) else {
+                continue;
+            };
+            if j.v == 0.0 {
+                continue;
+            }
+            let p = Pair {
+                kind,
+                nodes: [0, 1, 2, 3],
+                eps,
+            };
+            let g = pair_gradient(&p, &x, &b);
+            let scale = j.g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for k in 0..12 {
+                assert!(
+                    (g[k / 3][k % 3] - j.g[k]).abs() <= 1e-12 * scale,
+                    "{kind:?} {k}"
+                );
+            }
+            checked += 1;
+        }
+    }
+}
