@@ -64,6 +64,15 @@
 //! on its total energy, in `f64`: for stiff and rigid sheets, where the explicit Δt shrinks
 //! with √EA. It implements [`Solver`] too (its `until_converged` is the whole solve).
 //!
+//! ## Contact
+//!
+//! [`contact`] (its own manual) gives the sheet a thickness: a barrier between non-neighbouring
+//! node–triangle and edge–edge pairs, its Hessian exact on second-order jets, continuous
+//! collision detection, a grid broad phase and a count of crossing triangles. The implicit
+//! solver takes it through [`ImplicitOptions::contact`] (the barrier in its energy, every
+//! Newton step limited by CCD), the CPU solver through [`CpuSolver::with_contact`] (the
+//! barrier's force and a per-step displacement limit).
+//!
 //! ## Files
 //!
 //! One concept each: `model` ([`Model`]), `params` ([`Params`] and their ranges),
@@ -71,7 +80,7 @@
 //! [`convergence`], [`metrics`], [`reference`](mod@reference) (the scalar per-element functions), [`math`],
 //! [`lanes`], [`order`], `plan` (the step's layout), `parallel` (shared views and the barrier),
 //! `step` (the passes), `kernels`, `cpu` ([`CpuSolver`]), [`implicit`] (its own manual),
-//! [`sequence`] (fold stages: each crease's target along a sequence).
+//! [`sequence`] (fold stages: each crease's target along a sequence), [`contact`].
 //!
 //! ## Example
 //!

@@ -10,8 +10,8 @@
 //! without bound, no fixed Δt could be stable near the core; the limit is). A node that was
 //! limited gets the velocity of the motion it made.
 //!
-//! The pairs are those within `h` plus a margin of `h` of the positions where they were last
-//! found; no node moves by more than a quarter of the margin in a step, and they are found
+//! The pairs are those within `h` plus a margin ([`MARGIN`] `h`) of the positions where they
+//! were last found; no node moves by more than a quarter of the margin in a step, and they are found
 //! again once some node has drifted by a quarter, so a pair that is not listed is always
 //! farther apart than `h` (and cannot cross).
 
@@ -20,6 +20,10 @@ use super::distance::{point_triangle, segment_segment, squared};
 use super::{Contact, Pair};
 use crate::implicit::real::{Dual, V3};
 use glam::Vec3;
+
+/// The search margin in thicknesses: pairs within `(1 + MARGIN) h` are listed, and found
+/// again once a node has drifted by `MARGIN h / 4`.
+pub const MARGIN: f64 = 1.0;
 
 /// Contact for an explicit solver: the pairs kept between searches, and what the last step
 /// did.
@@ -48,7 +52,7 @@ impl ExplicitContact {
     }
 
     fn margin(&self) -> f64 {
-        self.contact.barrier.thickness
+        MARGIN * self.contact.barrier.thickness
     }
 
     /// The pairs listed now.

@@ -60,7 +60,9 @@ pub struct ContactOptions {
     /// The sheet thickness `h`, model units (the pattern scaled to radius 1). Default
     /// [`ContactOptions::DEFAULT_THICKNESS`].
     pub thickness: f64,
-    /// `κ / (k_fold h)`. Default 1.
+    /// `κ / (k_fold h)`. Default 1. A solver's κ follows its `k_fold` when its parameters
+    /// change; with `k_fold = 0` the barrier has no force, and the step limits alone keep
+    /// the layers apart.
     pub stiffness: f64,
 }
 

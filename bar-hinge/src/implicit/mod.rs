@@ -1394,6 +1394,13 @@ impl Solver for ImplicitSolver {
 
     fn set_params(&mut self, params: Params) -> Result<(), SolverError> {
         params.validate()?;
+        if let Some(c) = &mut self.contact {
+            // κ follows k_fold (ContactOptions::stiffness).
+            let old = self.params.fold_stiffness as f64;
+            if old > 0.0 {
+                c.barrier.stiffness *= params.fold_stiffness as f64 / old;
+            }
+        }
         self.params = params;
         // The targets of the equilibrium the state is at stay until the next solve moves them.
         let at = self.at_percent;
