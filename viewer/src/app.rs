@@ -333,3 +333,20 @@ pub fn intersecting_pairs(model: &Model, pos: &[glam::Vec3]) -> usize {
     bar_hinge::contact::intersect::intersecting_pairs(&x, &model.faces, INTERSECTION_TOLERANCE)
         .len()
 }
+
+/// The pairs of vertex-disjoint triangles of a mesh as it was read (a folded FOLD file's own
+/// 3D positions; 0 for a flat pattern) that pass through each other, with
+/// [`INTERSECTION_TOLERANCE`] of the mesh's size.
+pub fn mesh_intersecting_pairs(mesh: &Mesh) -> usize {
+    let faces: Vec<[u32; 3]> = mesh.triangles.iter().map(|t| t.map(|i| i as u32)).collect();
+    let Some((lo, hi)) = fold_io::bounding_box(&mesh.vertices) else {
+        return 0;
+    };
+    let size = (0..3).map(|c| (hi[c] - lo[c]).powi(2)).sum::<f64>().sqrt();
+    bar_hinge::contact::intersect::intersecting_pairs(
+        &mesh.vertices,
+        &faces,
+        INTERSECTION_TOLERANCE * size.max(f64::MIN_POSITIVE),
+    )
+    .len()
+}

@@ -523,6 +523,7 @@ fn info(
             "edges_off_paper": r.edges_off_paper,
             "min_triangle_angle_deg": r.min_triangle_angle_deg,
             "bbox": {"min": lo, "max": hi},
+            "intersecting_pairs": app::mesh_intersecting_pairs(&l.mesh),
             "frames": frame,
             "warnings": warnings,
         });
@@ -618,16 +619,7 @@ pub fn fold(
             (b, r, Some(i))
         }
         Method::Explicit => {
-            let contact = args.contact_options(model.scale);
-            // Contact is on the CPU solver only, so far.
-            let choice = match contact {
-                Some(_) => SolverChoice::Cpu,
-                None => args.solver,
-            };
-            let (mut backend, note) = Backend::new(choice, model, params, &l.name)?;
-            if let Backend::Cpu(s) = &mut backend {
-                s.set_contact(contact);
-            }
+            let (mut backend, note) = explicit_backend(args, model, params, &l.name)?;
             if let Some(t) = args.threads {
                 backend = backend.with_threads(t);
             }
@@ -738,7 +730,26 @@ pub fn fold(
     Ok(v)
 }
 
-/// Folds with the implicit solver: the whole solve (increments, loads) timed as the run.
+/// The explicit solver these options ask for ([`Backend::new`]), with contact when
+/// `--contact` asks for it (on the CPU solver, the only one with contact so far).
+pub fn explicit_backend(
+    args: &FoldArgs,
+    model: bar_hinge::Model,
+    params: Params,
+    name: &str,
+) -> Result<(Backend, Option<String>), AppError> {
+    let contact = args.contact_options(model.scale);
+    let choice = match contact {
+        Some(_) => SolverChoice::Cpu,
+        None => args.solver,
+    };
+    let (mut backend, note) = Backend::new(choice, model, params, name)?;
+    if let Backend::Cpu(s) = &mut backend {
+        s.set_contact(contact);
+    }
+    Ok((backend, note))
+}
+
 /// The implicit solver these options ask for, with the file's loads.
 pub fn implicit_solver(
     args: &FoldArgs,

@@ -867,3 +867,46 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
         assert!(err.contains(says), "{err}");
     }
 }
+
+#[test]
+fn info_counts_the_crossing_layers_of_a_folded_fold_file() {
+    let bird = shared("origami-simulator/Bases/birdBase.svg");
+    let dir = tempfile::tempdir().unwrap();
+    let mut counts = Vec::new();
+    for (name, extra) in [("free.fold", &[][..]), ("contact.fold", &["--contact"][..])] {
+        let out_path = dir.path().join(name);
+        let out = origami()
+            .arg("fold")
+            .arg(&bird)
+            .args(extra)
+            .arg("--out")
+            .arg(&out_path)
+            .arg("--json")
+            .output()
+            .unwrap();
+        succeeded(&out);
+        let folded = json_of(&out.stdout)["intersecting_pairs"].as_u64().unwrap();
+        let info = origami()
+            .arg("info")
+            .arg(&out_path)
+            .arg("--json")
+            .output()
+            .unwrap();
+        succeeded(&info);
+        // The folded file, read back, has the crossings the fold reported.
+        let read = json_of(&info.stdout)["intersecting_pairs"]
+            .as_u64()
+            .unwrap();
+        assert_eq!(read, folded, "{name}");
+        counts.push(read);
+    }
+    assert!(counts[0] > 0 && counts[1] == 0, "{counts:?}");
+    // A flat pattern has none.
+    let flat = origami()
+        .arg("info")
+        .arg(&bird)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(json_of(&flat.stdout)["intersecting_pairs"], 0);
+}

@@ -302,7 +302,7 @@ pub fn record(
             fold, l, model, params,
         )?)),
         Method::Explicit => {
-            let (b, note) = Backend::new(fold.solver, model, params, &l.name)?;
+            let (b, note) = crate::cli::explicit_backend(fold, model, params, &l.name)?;
             if let Some(note) = note.filter(|_| console == Console::Terminal) {
                 eprintln!("origami: {note}");
             }
