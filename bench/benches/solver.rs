@@ -491,10 +491,61 @@ fn import_and_mesh(c: &mut Criterion) {
     g.finish();
 }
 
+/// Contact's cost: the explicit step with and without contact at the app's 625 and 4,225
+/// nodes (Miura-ori, all threads, 100 steps an iteration, warmed 200 steps), and the broad
+/// phase (`Contact::pairs` at the thickness, on the flat sheet of a Miura-ori) against the
+/// number of triangles up to `CONTACT_MAX_TRIANGLES` (default 1,000,000).
+fn contact(c: &mut Criterion) {
+    use bar_hinge::contact::{Contact, ContactOptions};
+    let mut g = c.benchmark_group("contact/explicit_step");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    for nodes in [625, 4225] {
+        for on in [false, true] {
+            let model = model_of(&miura_with_nodes(nodes).pattern);
+            let mut s = CpuSolver::new(model, Params::DEFAULT)
+                .unwrap()
+                .with_contact(on.then_some(ContactOptions::DEFAULT));
+            s.step(200).unwrap();
+            g.throughput(Throughput::Elements(nodes as u64 * 100));
+            let id = format!("{}/{nodes}", if on { "with" } else { "without" });
+            g.bench_function(id, |b| b.iter(|| s.step(100).unwrap()));
+        }
+    }
+    g.finish();
+    let max: usize = std::env::var("CONTACT_MAX_TRIANGLES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1_000_000);
+    let mut g = c.benchmark_group("contact/broad_phase");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(200))
+        .measurement_time(Duration::from_secs(2));
+    for triangles in [10_000, 100_000, 1_000_000]
+        .into_iter()
+        .filter(|&t| t <= max)
+    {
+        let model = model_of(&miura_with_nodes(triangles / 2).pattern);
+        let tris = model.faces.len();
+        let x: Vec<[f64; 3]> = model.rest.iter().map(|p| p.as_dvec3().to_array()).collect();
+        let contact = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
+        g.throughput(Throughput::Elements(tris as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(tris), &tris, |b, _| {
+            b.iter(|| {
+                contact
+                    .pairs(&x, None, ContactOptions::DEFAULT_THICKNESS)
+                    .len()
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     // No plots: BENCHMARKS.md's report draws its own (and criterion's need system fonts).
     config = Criterion::default().without_plots();
-    targets = vs_origami_simulator, input_order, cpu_steps, gpu_steps, converge, implicit, import_and_mesh
+    targets = vs_origami_simulator, input_order, cpu_steps, gpu_steps, converge, implicit, import_and_mesh, contact
 }
 criterion_main!(benches);

@@ -11,9 +11,11 @@
 //! limited gets the velocity of the motion it made.
 //!
 //! The pairs are those within `h` plus a margin ([`MARGIN`] `h`) of the positions where they
-//! were last found; no node moves by more than a quarter of the margin in a step, and they are found
-//! again once some node has drifted by a quarter, so a pair that is not listed is always
-//! farther apart than `h` (and cannot cross).
+//! were last found; no node moves by more than a quarter of the margin in a step, and they
+//! are found again once some node has drifted by a quarter, so a pair that is not listed is
+//! always farther apart than `h` (and cannot cross). Between searches a listed pair is
+//! measured again only when its distance when found, less twice the largest drift since,
+//! no longer keeps it beyond `h`.
 
 use super::barrier::{self, PairKind};
 use super::distance::{point_triangle, segment_segment, squared};
@@ -23,7 +25,7 @@ use glam::Vec3;
 
 /// The search margin in thicknesses: pairs within `(1 + MARGIN) h` are listed, and found
 /// again once a node has drifted by `MARGIN h / 4`.
-pub const MARGIN: f64 = 1.0;
+pub const MARGIN: f64 = 4.0;
 
 /// Contact for an explicit solver: the pairs kept between searches, and what the last step
 /// did.
@@ -32,6 +34,8 @@ pub struct ExplicitContact {
     /// The contact model.
     pub contact: Contact,
     pairs: Vec<Pair>,
+    /// Each pair's distance when it was found.
+    found_at: Vec<f64>,
     anchor: Vec<[f64; 3]>,
     /// Nodes whose displacement the last step limited.
     pub limited: usize,
@@ -45,6 +49,7 @@ impl ExplicitContact {
         ExplicitContact {
             contact,
             pairs: Vec::new(),
+            found_at: Vec::new(),
             anchor: Vec::new(),
             limited: 0,
             searches: 0,
@@ -60,30 +65,39 @@ impl ExplicitContact {
         &self.pairs
     }
 
-    fn refresh(&mut self, x: &[[f64; 3]]) {
+    /// Finds the pairs again when some node has drifted by a quarter of the margin since
+    /// they were found; returns the largest drift since then.
+    fn refresh(&mut self, x: &[[f64; 3]]) -> f64 {
         let limit = 0.25 * self.margin();
-        let drifted = self.anchor.len() != x.len()
-            || x.iter()
+        let drift = if self.anchor.len() == x.len() {
+            x.iter()
                 .zip(&self.anchor)
-                .any(|(p, a)| (0..3).map(|c| (p[c] - a[c]).powi(2)).sum::<f64>() > limit * limit);
-        if drifted {
-            let reach = self.contact.barrier.thickness + self.margin();
-            self.pairs = self.contact.pairs(x, None, reach);
-            self.anchor = x.to_vec();
-            self.searches += 1;
+                .map(|(p, a)| (0..3).map(|c| (p[c] - a[c]).powi(2)).sum::<f64>())
+                .fold(0.0, f64::max)
+                .sqrt()
+        } else {
+            f64::INFINITY
+        };
+        if drift <= limit {
+            return drift;
         }
+        let reach = self.contact.barrier.thickness + self.margin();
+        self.pairs = self.contact.pairs(x, None, reach);
+        self.found_at = self
+            .pairs
+            .iter()
+            .map(|p| barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt())
+            .collect();
+        self.anchor = x.to_vec();
+        self.searches += 1;
+        0.0
     }
 
     /// The barrier's force on each node at `x` (`−∇E`, model units) over the listed pairs.
     pub fn forces(&self, x: &[[f64; 3]]) -> Vec<[f64; 3]> {
         let mut f = vec![[0.0; 3]; x.len()];
         for p in &self.pairs {
-            let g = pair_gradient(p, &p.nodes.map(|i| x[i as usize]), &self.contact.barrier);
-            for (a, &n) in p.nodes.iter().enumerate() {
-                for c in 0..3 {
-                    f[n as usize][c] -= g[a][c];
-                }
-            }
+            add_force(&mut f, p, x, &self.contact.barrier);
         }
         f
     }
@@ -91,6 +105,10 @@ impl ExplicitContact {
     /// After an unconstrained step from `x0` to `pos`, `vel` (time step `dt`): adds the
     /// barrier's force at `x0` and limits every free node's displacement (see the module
     /// doc). Fixed nodes are left alone.
+    ///
+    /// A pair found at distance `d₀` is at least `d₀ − 2 δ` apart once no node has drifted
+    /// by more than `δ`: only the pairs that bound lets within `h` are measured again (their
+    /// force and their exact gap); for the others the bound is their gap.
     pub fn correct(
         &mut self,
         x0: &[Vec3],
@@ -100,15 +118,20 @@ impl ExplicitContact {
         dt: f32,
     ) {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
-        self.refresh(&x);
-        let f = self.forces(&x);
-        let core = self.contact.barrier.core();
+        let drift = self.refresh(&x);
+        let b = self.contact.barrier;
+        let core = b.core();
+        let mut f = vec![[0.0; 3]; x.len()];
         let mut cap = vec![0.25 * self.margin(); x.len()];
-        for p in &self.pairs {
-            let y = p.nodes.map(|i| x[i as usize]);
-            let gap = barrier::pair_squared_distance(p.kind, &y).sqrt() - core;
+        for (p, &d0) in self.pairs.iter().zip(&self.found_at) {
+            let mut d = d0 - 2.0 * drift;
+            if d < b.thickness {
+                d = barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt();
+                add_force(&mut f, p, &x, &b);
+            }
+            let gap = (d - core).max(0.0);
             for &n in &p.nodes {
-                cap[n as usize] = cap[n as usize].min(0.45 * gap.max(0.0));
+                cap[n as usize] = cap[n as usize].min(0.45 * gap);
             }
         }
         let dt = dt as f64;
@@ -130,6 +153,15 @@ impl ExplicitContact {
             }
             pos[i] = (start + d).as_vec3();
             vel[i] = v.as_vec3();
+        }
+    }
+}
+
+fn add_force(f: &mut [[f64; 3]], p: &Pair, x: &[[f64; 3]], b: &barrier::Barrier) {
+    let g = pair_gradient(p, &p.nodes.map(|i| x[i as usize]), b);
+    for (a, &n) in p.nodes.iter().enumerate() {
+        for c in 0..3 {
+            f[n as usize][c] -= g[a][c];
         }
     }
 }
