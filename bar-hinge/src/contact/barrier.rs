@@ -86,7 +86,8 @@ pub fn pair_squared_distance(kind: PairKind, x: &[[f64; 3]; 4]) -> f64 {
     closest(kind, x).1
 }
 
-fn mollifier(c: f64, eps: f64) -> (f64, f64, f64) {
+/// IPC's mollifier `m(c)` and its first two derivatives (see the module doc).
+pub(crate) fn mollifier(c: f64, eps: f64) -> (f64, f64, f64) {
     if c >= eps || eps <= 0.0 {
         return (1.0, 0.0, 0.0);
     }

@@ -196,21 +196,13 @@ pub fn pair_gradient(p: &Pair, x: &[[f64; 3]; 4], b: &barrier::Barrier) -> [[f64
                 PairKind::VertexFace => e1 * ds,
                 PairKind::EdgeEdge => {
                     let cs = cross_sq(&y);
-                    let (m, m1) = mollify(cs.v, p.eps);
+                    let (m, m1, _) = barrier::mollifier(cs.v, p.eps);
                     m * e1 * ds + m1 * cs.d * e
                 }
             };
         }
     }
     g
-}
-
-fn mollify(c: f64, eps: f64) -> (f64, f64) {
-    if c >= eps || eps <= 0.0 {
-        return (1.0, 0.0);
-    }
-    let r = c / eps;
-    ((2.0 - r) * r, (2.0 - 2.0 * r) / eps)
 }
 
 #[cfg(test)]
