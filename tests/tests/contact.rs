@@ -70,10 +70,6 @@ fn fold(model: &Model, contact: Option<ContactOptions>) -> (ImplicitSolver, Arc<
     (s, seen)
 }
 
-fn positions(s: &ImplicitSolver) -> Vec<[f64; 3]> {
-    s.positions().to_vec()
-}
-
 #[test]
 fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
     let h = ContactOptions::DEFAULT_THICKNESS;
@@ -90,7 +86,7 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
         let (mut free, _) = fold(&model, None);
         assert!(free.solve().unwrap().converged, "{name} without contact");
         let free_rms = free.fold_angle_rms_error_deg().unwrap();
-        crossed_without += intersecting_pairs(&positions(&free), &model.faces, TOL).len();
+        crossed_without += intersecting_pairs(free.positions(), &model.faces, TOL).len();
 
         let (mut s, seen) = fold(&model, Some(ContactOptions::DEFAULT));
         let r = s.solve().unwrap().clone();

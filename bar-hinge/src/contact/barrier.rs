@@ -10,7 +10,7 @@
 //! vertex–triangle pairs that cover them, and their (singular) line–line distance never
 //! matters.
 
-use super::distance::{point_triangle, segment_segment, squared_jet, Closest};
+use super::distance::{point_triangle, segment_segment, squared_jet, variables, Closest};
 use super::jet::{Jet, VARS};
 use crate::implicit::real::V3;
 
@@ -130,8 +130,7 @@ pub fn pair_jet(kind: PairKind, x: &[[f64; 3]; 4], eps: f64, b: &Barrier) -> Opt
     if m1 == 0.0 && m2 == 0.0 {
         return Some(e);
     }
-    let vars: [V3<Jet>; 4] =
-        std::array::from_fn(|a| V3(std::array::from_fn(|k| Jet::variable(x[a][k], 3 * a + k))));
+    let vars = variables(x);
     let cj = (vars[1] - vars[0])
         .cross(vars[3] - vars[2])
         .length_squared();
@@ -206,11 +205,10 @@ mod tests {
             let mut x: [[f64; 3]; 4] =
                 std::array::from_fn(|_| std::array::from_fn(|_| rng.unit() - 0.5));
             // Pull node 0 (and 1, for edges) close to the other primitive.
-            let shift = rng.unit() * 0.2;
             for a in 0..4 {
                 x[a][2] *= 0.05;
             }
-            x[0][2] += 0.06 + 0.03 * rng.unit() - shift * 0.0;
+            x[0][2] += 0.06 + 0.03 * rng.unit();
             if kind == PairKind::EdgeEdge {
                 x[1][2] = x[0][2] + 0.02 * (rng.unit() - 0.5);
             }

@@ -4,7 +4,7 @@
 //! that its derivatives on [`Jet`]s are exact where the classification holds (the approach
 //! of Incremental Potential Contact, Li et al. 2020). All distances are squared.
 
-use super::jet::{Jet, VARS};
+use super::jet::Jet;
 use crate::implicit::real::{Real, V3};
 
 /// Which features of a pair are closest, with the pair's local node numbers (0..4): the
@@ -137,18 +137,20 @@ pub fn segment_segment(x: &[[f64; 3]; 4]) -> (Closest, f64) {
     ])
 }
 
+/// The pair's nodes `x` as [`Jet`] variables, coordinate `3 node + axis`.
+pub fn variables(x: &[[f64; 3]; 4]) -> [V3<Jet>; 4] {
+    std::array::from_fn(|a| V3(std::array::from_fn(|c| Jet::variable(x[a][c], 3 * a + c))))
+}
+
 /// The squared distance of `kind` at `x` as a [`Jet`] over the pair's 12 coordinates.
 pub fn squared_jet(kind: Closest, x: &[[f64; 3]; 4]) -> Jet {
-    let v: [V3<Jet>; 4] =
-        std::array::from_fn(|a| V3(std::array::from_fn(|c| Jet::variable(x[a][c], 3 * a + c))));
-    let s = squared(kind, &v);
-    debug_assert_eq!(s.g.len(), VARS);
-    s
+    squared(kind, &variables(x))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::jet::VARS;
     use crate::test_rng::Rng;
 
     /// The distance from a point to a triangle, by sampling the triangle densely: an

@@ -93,15 +93,6 @@ impl ExplicitContact {
         0.0
     }
 
-    /// The barrier's force on each node at `x` (`−∇E`, model units) over the listed pairs.
-    pub fn forces(&self, x: &[[f64; 3]]) -> Vec<[f64; 3]> {
-        let mut f = vec![[0.0; 3]; x.len()];
-        for p in &self.pairs {
-            add_force(&mut f, p, x, &self.contact.barrier);
-        }
-        f
-    }
-
     /// After an unconstrained step from `x0` to `pos`, `vel` (time step `dt`): adds the
     /// barrier's force at `x0` and limits every free node's displacement (see the module
     /// doc). Fixed nodes are left alone.

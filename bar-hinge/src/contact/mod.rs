@@ -67,8 +67,8 @@ pub struct ContactOptions {
 }
 
 impl ContactOptions {
-    /// The default thickness: 0.4 % of the pattern's radius (0.4 mm on a sheet of 141 mm
-    /// radius, a 20 cm square: thick paper; thin enough that a crane's twenty-odd layers
+    /// The default thickness: 0.4 % of the pattern's radius (0.57 mm on a 20 cm square,
+    /// radius 141 mm: thick paper; thin enough that a crane's twenty-odd layers
     /// stack to a few per cent of its size).
     pub const DEFAULT_THICKNESS: f64 = 0.004;
 
@@ -169,14 +169,7 @@ impl Contact {
                 None => p,
             }
         };
-        let sweep = |nodes: &[u32]| {
-            Aabb::of(
-                nodes
-                    .iter()
-                    .flat_map(|&i| [x[i as usize], end(i)])
-                    .collect::<Vec<_>>(),
-            )
-        };
+        let sweep = |nodes: &[u32]| Aabb::of(nodes.iter().flat_map(|&i| [x[i as usize], end(i)]));
         let mut out = Vec::new();
         let mut near = Vec::new();
         let faces = Grid::new(
@@ -278,11 +271,6 @@ impl Contact {
             }
         }
         Some(out)
-    }
-
-    /// The triangles.
-    pub fn faces(&self) -> &[[u32; 3]] {
-        &self.faces
     }
 }
 

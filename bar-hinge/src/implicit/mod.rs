@@ -606,11 +606,11 @@ impl ImplicitSolver {
     }
 
     /// The free-degree-of-freedom vector `d` as a motion per node.
-    fn motion_of(&self, d: &[f64], scale: f64) -> Vec<[f64; 3]> {
+    fn motion_of(&self, d: &[f64]) -> Vec<[f64; 3]> {
         let mut out = vec![[0.0; 3]; self.model.nodes()];
         for (dof, &k) in self.system.free_of.iter().enumerate() {
             if k != u32::MAX {
-                out[dof / 3][dof % 3] = scale * d[k as usize];
+                out[dof / 3][dof % 3] = d[k as usize];
             }
         }
         out
@@ -710,10 +710,10 @@ impl ImplicitSolver {
             let h = c.barrier.thickness;
             let near = c.pairs(&self.x, None, 1.5 * h);
             active = c.active(&self.x, &near).unwrap_or_default();
-            self.contact_pairs = near.clone();
             if hessian {
                 self.ensure_contact_pattern(&near);
             }
+            self.contact_pairs = near;
         }
         if hessian {
             self.system.clear();
@@ -1028,8 +1028,13 @@ impl ImplicitSolver {
     ) -> Option<f64> {
         // With contact, no step goes past what continuous collision detection allows, and
         // the energy sums every pair the step can bring within h.
-        let motion = self.motion_of(d, 1.0);
-        let alpha_max = self.limit_motion(&motion);
+        let alpha_max = match self.contact {
+            Some(_) => {
+                let motion = self.motion_of(d);
+                self.limit_motion(&motion)
+            }
+            None => 1.0,
+        };
         let e0 = self.energy_at(&self.x, lambda, x_hat);
         let slope: f64 = gf.iter().zip(d).map(|(a, b)| a * b).sum();
         let free: Vec<usize> = (0..3 * self.model.nodes())
