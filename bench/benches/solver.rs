@@ -493,8 +493,9 @@ fn import_and_mesh(c: &mut Criterion) {
 
 /// Contact's cost: the explicit step with and without contact at the app's 625 and 4,225
 /// nodes (Miura-ori, all threads, 100 steps an iteration, warmed 200 steps), and the broad
-/// phase (`Contact::pairs` at the thickness, on the flat sheet of a Miura-ori) against the
-/// number of triangles up to `CONTACT_MAX_TRIANGLES` (default 1,000,000).
+/// phase (`Contact::pairs` at the thickness, on the flat sheet of a Miura-ori, at the default
+/// thickness and at one proportional to the mesh spacing) against the number of triangles up
+/// to `CONTACT_MAX_TRIANGLES` (default 1,000,000).
 fn contact(c: &mut Criterion) {
     use bar_hinge::contact::{Contact, ContactOptions};
     let mut g = c.benchmark_group("contact/explicit_step");
@@ -529,15 +530,23 @@ fn contact(c: &mut Criterion) {
         let model = model_of(&miura_with_nodes(triangles / 2).pattern);
         let tris = model.faces.len();
         let x: Vec<[f64; 3]> = model.rest.iter().map(|p| p.as_dvec3().to_array()).collect();
-        let contact = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
-        g.throughput(Throughput::Elements(tris as u64));
-        g.bench_with_input(BenchmarkId::from_parameter(tris), &tris, |b, _| {
-            b.iter(|| {
-                contact
-                    .pairs(&x, None, ContactOptions::DEFAULT_THICKNESS)
-                    .len()
-            })
-        });
+        // At the default thickness, and at a thickness that keeps its ratio to the mesh
+        // spacing (the default's at 9,800 triangles): the work per triangle grows with
+        // (h / spacing)² in the first, and stays flat in the second if the grid is linear.
+        for (name, h) in [
+            ("default_h", ContactOptions::DEFAULT_THICKNESS),
+            (
+                "h_per_spacing",
+                ContactOptions::DEFAULT_THICKNESS * (9800.0 / tris as f64).sqrt(),
+            ),
+        ] {
+            let options = ContactOptions::DEFAULT.with_thickness(h);
+            let contact = Contact::new(&model, Contact::barrier_of(&options, 0.7));
+            g.throughput(Throughput::Elements(tris as u64));
+            g.bench_with_input(BenchmarkId::new(name, tris), &tris, |b, _| {
+                b.iter(|| contact.pairs(&x, None, h).len())
+            });
+        }
     }
     g.finish();
 }

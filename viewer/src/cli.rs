@@ -127,6 +127,14 @@ pub enum Command {
         /// (this project's) or app (Origami Simulator's).
         #[arg(long, value_enum, default_value_t = TriangulationArg::Delaunay)]
         triangulation: TriangulationArg,
+        /// Start with self-contact on (the window's "contact" box; the explicit method then
+        /// runs on the CPU solver).
+        #[arg(long)]
+        contact: bool,
+        /// With --contact: the sheet thickness, in the input's length units (default 0.4 %
+        /// of the pattern's radius; the window's slider shows it in per cent of the radius).
+        #[arg(long, allow_negative_numbers = true, value_name = "X")]
+        thickness: Option<f64>,
     },
 }
 
@@ -203,7 +211,7 @@ pub struct FoldArgs {
     pub threads: Option<usize>,
     /// Self-contact: layers never pass through each other (a barrier between elements
     /// closer than the thickness; every step limited by continuous collision detection).
-    /// Implicit method only, so far.
+    /// Either method; the explicit one on the CPU solver only, so far.
     #[arg(long)]
     pub contact: bool,
     /// With --contact: the sheet thickness, in the input's length units (default 0.4 % of
@@ -457,7 +465,25 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             screenshot_after,
             solver,
             triangulation,
+            contact,
+            thickness,
         } => {
+            let contact = match (contact, thickness) {
+                (false, None) => None,
+                (false, Some(_)) => {
+                    return Err(AppError::new(
+                        Exit::Usage,
+                        "--thickness belongs to --contact",
+                    ))
+                }
+                (true, Some(h)) if !(h.is_finite() && h > 0.0) => {
+                    return Err(AppError::new(
+                        Exit::Usage,
+                        format!("--thickness {h}: give a thickness > 0 (the window's box turns contact off)"),
+                    ))
+                }
+                (true, h) => Some(h),
+            };
             let shot = match screenshot_after.as_slice() {
                 [] => None,
                 [n, file] => Some((
@@ -468,7 +494,7 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
                 )),
                 _ => return Err(AppError::input("--screenshot-after takes N FILE")),
             };
-            crate::window::run(input, shot, solver, triangulation.into())
+            crate::window::run(input, shot, solver, triangulation.into(), contact)
         }
     }
 }

@@ -505,16 +505,12 @@ fn fold_png_output_and_view_without_display() {
     assert!(err.contains("render") && err.contains("fold"), "{err}");
 }
 
-/// The window, for real: under Xvfb with Mesa's software Vulkan (CI runs the tests under
-/// `xvfb-run`), `view --screenshot-after N FILE` saves the window's contents and exits; with
-/// `--solver gpu` the mesh is drawn from the GPU solver's own position buffer, with `cpu` from
-/// positions uploaded each frame, and the two pictures agree.
-#[test]
-fn window_screenshot_shows_the_model() {
+/// A command that runs the window: directly when there is a display, under `xvfb-run`
+/// (Debian's `xvfb` package) when there is none; `None` when neither (a failure when
+/// `ORIGAMI_REQUIRE_GPU=1`).
+fn window_command() -> Option<Command> {
     let has_display =
         std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
-    // Without a display, start a virtual one with xvfb-run (Debian's `xvfb` package) if
-    // it is installed.
     let xvfb = !has_display
         && std::process::Command::new("xvfb-run")
             .arg("--help")
@@ -526,55 +522,70 @@ fn window_screenshot_shows_the_model() {
             "ORIGAMI_REQUIRE_GPU=1 but there is no display and no xvfb-run to make one"
         );
         eprintln!("skipped: no display and no xvfb-run");
-        return;
+        return None;
     }
+    Some(if xvfb {
+        let mut c = Command::new("xvfb-run");
+        c.args(["-a", "-s", "-screen 0 1280x1024x24"])
+            .arg(assert_cmd::cargo::cargo_bin("origami"))
+            .env("XDG_RUNTIME_DIR", xdg());
+        c
+    } else {
+        origami()
+    })
+}
+
+/// Runs `origami view ARGS --screenshot-after 20 SHOT` and checks that the picture shows the
+/// model (not blank, the model's front or back colour on more than 500 pixels); returns the
+/// run's stderr and the picture.
+fn window_shot(mut cmd: Command, args: &[&str], shot: &Path) -> (String, (u32, u32, Vec<[u8; 3]>)) {
+    let o = cmd
+        .arg("view")
+        .args(args)
+        .args(["--screenshot-after", "20"])
+        .arg(shot)
+        .timeout(std::time::Duration::from_secs(120))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{args:?}: {err}");
+    let (w, h, px) = png_pixels(shot);
+    assert!(w > 100 && h > 100);
+    let first = px[0];
+    assert!(px.iter().any(|p| *p != first), "{args:?}: blank screenshot");
+    let magenta = px
+        .iter()
+        .filter(|p| p[0] > 120 && p[1] < 40 && p[2] > 60 && p[2] < p[0])
+        .count();
+    let grey = px
+        .iter()
+        .filter(|p| p[0] > 150 && p[0] == p[1] && p[1] == p[2] && p[0] < 235)
+        .count();
+    assert!(
+        magenta + grey > 500,
+        "{args:?}: no model colour in the screenshot ({magenta} front, {grey} back pixels)"
+    );
+    (err, (w, h, px))
+}
+
+/// The window, for real: under Xvfb with Mesa's software Vulkan (CI runs the tests under
+/// `xvfb-run`), `view --screenshot-after N FILE` saves the window's contents and exits; with
+/// `--solver gpu` the mesh is drawn from the GPU solver's own position buffer, with `cpu` from
+/// positions uploaded each frame, and the two pictures agree.
+#[test]
+fn window_screenshot_shows_the_model() {
     let dir = tempfile::tempdir().unwrap();
     let shoot = |solver: &str| {
+        let cmd = window_command()?;
         let shot = dir.path().join(format!("window-{solver}.png"));
-        let mut cmd = if xvfb {
-            let mut c = Command::new("xvfb-run");
-            c.args(["-a", "-s", "-screen 0 1280x1024x24"])
-                .arg(assert_cmd::cargo::cargo_bin("origami"))
-                .env("XDG_RUNTIME_DIR", xdg());
-            c
-        } else {
-            origami()
-        };
         // The bird base's vertices are listed in an order the solvers renumber
         // (bar_hinge::order), so the GPU's position buffer goes through its model-order copy.
-        let o = cmd
-            .arg("view")
-            .arg(shared("origami-simulator/Bases/birdBase.svg"))
-            .args(["--solver", solver, "--screenshot-after", "20"])
-            .arg(&shot)
-            .timeout(std::time::Duration::from_secs(120))
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{solver}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let (w, h, px) = png_pixels(&shot);
-        assert!(w > 100 && h > 100);
-        let first = px[0];
-        assert!(px.iter().any(|p| *p != first), "{solver}: blank screenshot");
-        let magenta = px
-            .iter()
-            .filter(|p| p[0] > 120 && p[1] < 40 && p[2] > 60 && p[2] < p[0])
-            .count();
-        let grey = px
-            .iter()
-            .filter(|p| p[0] > 150 && p[0] == p[1] && p[1] == p[2] && p[0] < 235)
-            .count();
-        assert!(
-            magenta + grey > 500,
-            "{solver}: no model colour in the screenshot ({magenta} front, {grey} back pixels)"
-        );
-        (w, h, px)
+        let bird = shared("origami-simulator/Bases/birdBase.svg");
+        let bird = bird.to_str().unwrap();
+        Some(window_shot(cmd, &[bird, "--solver", solver], &shot).1)
     };
-    let gpu = shoot("gpu");
-    let cpu = shoot("cpu");
+    let Some(gpu) = shoot("gpu") else { return };
+    let cpu = shoot("cpu").unwrap();
     assert_eq!((gpu.0, gpu.1), (cpu.0, cpu.1));
     // Same steps on both (the frames step a fixed count), positions within f32 rounding of
     // each other: only pixels on an edge may differ (measured: 0.12 % of them). A position
@@ -591,6 +602,47 @@ fn window_screenshot_shows_the_model() {
         differ * 200 < gpu.2.len(),
         "{differ} of {} pixels differ between the GPU and the CPU solver's pictures",
         gpu.2.len()
+    );
+}
+
+/// The window with `--contact`: it starts with contact on, folds on the CPU solver (and
+/// says so when the GPU was asked for) and draws the model; `--thickness` needs `--contact`
+/// and a positive value, checked before any window opens.
+#[test]
+fn window_starts_with_contact_on_the_cpu_solver() {
+    for (args, want) in [
+        (
+            &["--thickness", "0.5"][..],
+            "--thickness belongs to --contact",
+        ),
+        (
+            &["--contact", "--thickness", "-1"][..],
+            "give a thickness > 0",
+        ),
+    ] {
+        let o = origami().arg("view").args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: a usage error");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    let Some(cmd) = window_command() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let crane = shared("origami-simulator/Origami/traditionalCrane.svg");
+    let (err, _) = window_shot(
+        cmd,
+        &[
+            crane.to_str().unwrap(),
+            "--contact",
+            "--thickness",
+            "2",
+            "--solver",
+            "gpu",
+        ],
+        &dir.path().join("contact.png"),
+    );
+    assert!(
+        err.contains("contact: the explicit method runs on the CPU solver"),
+        "{err}"
     );
 }
 

@@ -198,10 +198,11 @@ impl Contact {
                 }
             }
         }
+        // Two edges' boxes inflated by half the reach each overlap when they are within it.
         let boxes: Vec<Aabb> = self
             .edges
             .iter()
-            .map(|e| sweep(e).inflated(reach))
+            .map(|e| sweep(e).inflated(0.5 * reach))
             .collect();
         let edges = Grid::new(boxes.clone());
         for (e, b) in boxes.iter().enumerate() {

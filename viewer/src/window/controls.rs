@@ -1,6 +1,7 @@
 //! The window's controls: what they edit ([`Controls`]), the panels that draw them, and the
 //! [`Action`]s a frame's clicks ask for (carried out by the window after the UI pass).
 
+use bar_hinge::contact::ContactOptions;
 use bar_hinge::Params;
 use std::path::PathBuf;
 
@@ -19,6 +20,11 @@ pub struct Controls {
     pub status: String,
     /// Fold with the implicit solver (Newton on the energy, CPU) instead of the dynamics.
     pub implicit: bool,
+    /// Self-contact on (the explicit method then runs on the CPU solver).
+    pub contact: bool,
+    /// The sheet thickness with contact, in per cent of the pattern's radius (model units
+    /// × 100); default 0.4, [`bar_hinge::contact::ContactOptions::DEFAULT_THICKNESS`].
+    pub thickness_percent: f64,
     /// The pattern's number of fold stages, when it has any (the timeline slider).
     pub stage_count: Option<usize>,
     /// Where the timeline is: 0 flat … `stage_count` all stages folded.
@@ -40,12 +46,23 @@ impl Controls {
             open_path: String::new(),
             status: String::new(),
             implicit: false,
+            contact: false,
+            thickness_percent: 100.0 * ContactOptions::DEFAULT_THICKNESS,
             stage_count: None,
             stage_position: 0.0,
             recorded: None,
         }
     }
+
+    /// The contact the controls ask for, in model units: `None` when off (or at thickness 0).
+    pub fn contact_options(&self) -> Option<ContactOptions> {
+        (self.contact && self.thickness_percent > 0.0)
+            .then(|| ContactOptions::DEFAULT.with_thickness(self.thickness_percent / 100.0))
+    }
 }
+
+/// The thickness slider's range, per cent of the radius (a start value outside it widens it).
+pub const THICKNESS_PERCENT: std::ops::RangeInclusive<f64> = 0.05..=2.0;
 
 /// What a click asks for.
 pub enum Action {
@@ -89,6 +106,24 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
             ui.radio_value(&mut c.implicit, false, "explicit");
             ui.radio_value(&mut c.implicit, true, "implicit (Newton)");
             if c.implicit != before {
+                actions.push(Action::Reset);
+            }
+        });
+        // Contact starts from the flat sheet: layers that already pass through each other
+        // cannot be untangled by a barrier, so a change folds again from the start.
+        ui.horizontal(|ui| {
+            if ui.checkbox(&mut c.contact, "contact").changed() {
+                actions.push(Action::Reset);
+            }
+            let range = THICKNESS_PERCENT.start().min(c.thickness_percent)
+                ..=THICKNESS_PERCENT.end().max(c.thickness_percent);
+            let r = ui.add_enabled(
+                c.contact,
+                egui::Slider::new(&mut c.thickness_percent, range)
+                    .logarithmic(true)
+                    .text("thickness % of radius"),
+            );
+            if c.contact && (r.drag_stopped() || (r.changed() && !r.dragged())) {
                 actions.push(Action::Reset);
             }
         });
@@ -176,4 +211,26 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
         ui.label(status_line);
     });
     actions
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contact_options_follow_the_box_and_the_slider() {
+        let mut c = Controls::new(Params::DEFAULT);
+        assert_eq!(c.contact_options(), None, "off by default");
+        c.contact = true;
+        // The default slider position is the library's default thickness (to rounding).
+        let d = c.contact_options().unwrap();
+        assert!((d.thickness - ContactOptions::DEFAULT_THICKNESS).abs() < 1e-15);
+        assert_eq!(d.stiffness, ContactOptions::DEFAULT.stiffness);
+        // Per cent of the radius to model units (radius 1).
+        c.thickness_percent = 1.5;
+        let h = c.contact_options().unwrap().thickness;
+        assert!((h - 0.015).abs() < 1e-9, "{h}");
+        c.thickness_percent = 0.0;
+        assert_eq!(c.contact_options(), None, "thickness 0 is off");
+    }
 }

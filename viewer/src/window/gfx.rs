@@ -80,6 +80,7 @@ impl Gfx {
         event_loop: &ActiveEventLoop,
         loaded: Loaded,
         solver: SolverChoice,
+        contact: Option<Option<f64>>,
     ) -> Result<Gfx, AppError> {
         let attrs = Window::default_attributes()
             .with_title(format!("origami — {}", loaded.name))
@@ -149,6 +150,14 @@ impl Gfx {
         let egui_renderer =
             egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
         let params = Params::DEFAULT;
+        let mut controls = Controls::new(params);
+        if let Some(h) = contact {
+            // The thickness in input units becomes per cent of the radius (model units).
+            controls.contact = true;
+            if let Some(h) = h {
+                controls.thickness_percent = 100.0 * h * loaded.model()?.scale;
+            }
+        }
         let model = Model3d::new(
             &GfxCore {
                 device: &ctx.device,
@@ -161,6 +170,7 @@ impl Gfx {
             loaded,
             params,
             false,
+            controls.contact_options(),
         )?;
         let mut camera = Camera::for_view(render::View::Iso, &model.positions);
         camera.fit(&model.positions, config.width as f32 / config.height as f32);
@@ -187,7 +197,7 @@ impl Gfx {
             camera,
             camera_buf,
             model,
-            controls: Controls::new(params),
+            controls,
             frames: 0,
             input: Input::default(),
             stats: FrameStats {
@@ -215,7 +225,13 @@ impl Gfx {
             renderer: &self.renderer,
             camera_buf: &self.camera_buf,
         };
-        Model3d::new(&core, l, self.controls.params, self.controls.implicit)
+        Model3d::new(
+            &core,
+            l,
+            self.controls.params,
+            self.controls.implicit,
+            self.controls.contact_options(),
+        )
     }
 
     /// The crease targets at the timeline's position.
@@ -473,8 +489,15 @@ impl Gfx {
     }
 
     fn ui(&mut self, ui: &mut egui::Ui) -> Vec<Action> {
+        let contact = match self.controls.contact_options() {
+            Some(c) => format!(
+                " · contact, thickness {:.2} % of radius",
+                100.0 * c.thickness
+            ),
+            None => String::new(),
+        };
         let status_line = format!(
-            "{} nodes · {:.0} steps/s · global error {:.3} % · {}",
+            "{} nodes · {:.0} steps/s · global error {:.3} % · {}{contact}",
             self.model.backend.solver().model().nodes(),
             self.stats.steps_per_second,
             self.stats.global_error,

@@ -30,12 +30,14 @@ use winit::window::WindowId;
 
 /// Opens the window on `input` (the embedded Miura-ori when `None`), stepping with `solver`
 /// (see [`SolverChoice::Auto`]). With `screenshot` `(n, file)` it runs `n` frames, saves the
-/// window's contents as a PNG and exits.
+/// window's contents as a PNG and exits. With `contact` `Some(thickness)` it starts with
+/// contact on, at that thickness in the input's units (`None`: the default thickness).
 pub fn run(
     input: Option<PathBuf>,
     screenshot: Option<(u64, PathBuf)>,
     solver: SolverChoice,
     triangulation: crease_mesh::Triangulation,
+    contact: Option<Option<f64>>,
 ) -> Result<(), AppError> {
     #[cfg(all(unix, not(target_os = "macos")))]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
@@ -53,6 +55,7 @@ pub fn run(
         loaded: Some(loaded),
         screenshot,
         solver,
+        contact,
         gfx: None,
         error: None,
     };
@@ -69,6 +72,7 @@ struct Handler {
     loaded: Option<Loaded>,
     screenshot: Option<(u64, PathBuf)>,
     solver: SolverChoice,
+    contact: Option<Option<f64>>,
     gfx: Option<Gfx>,
     error: Option<AppError>,
 }
@@ -81,7 +85,7 @@ impl ApplicationHandler for Handler {
         let Some(loaded) = self.loaded.take() else {
             return;
         };
-        match Gfx::new(event_loop, loaded, self.solver) {
+        match Gfx::new(event_loop, loaded, self.solver, self.contact) {
             Ok(g) => {
                 g.screen.window.request_redraw();
                 self.gfx = Some(g);

@@ -40,6 +40,7 @@ impl Model3d {
         loaded: Loaded,
         params: Params,
         implicit: bool,
+        contact: Option<bar_hinge::contact::ContactOptions>,
     ) -> Result<Model3d, AppError> {
         let model = loaded.model()?;
         let stages = crate::animate::Stages::of(&loaded, &model).ok();
@@ -48,21 +49,38 @@ impl Model3d {
             // Newton on the CPU; the window solves a little each frame.
             let loads = bar_hinge::Loads::of_mesh(&loaded.mesh, &model);
             let err = |e| crate::app::solver_error(&loaded.name, e);
-            let s = bar_hinge::ImplicitSolver::new(model, params, Default::default())
+            let options = bar_hinge::ImplicitOptions::DEFAULT.with_contact(contact);
+            let s = bar_hinge::ImplicitSolver::new(model, params, options)
                 .map_err(err)?
                 .with_loads(loads)
                 .map_err(err)?;
             (Backend::Implicit(Box::new(s)), None)
         } else {
-            Backend::on_device(
-                g.solver,
+            // Contact runs on the CPU solver only (as `origami fold --contact` does).
+            let (mut backend, note) = Backend::on_device(
+                if contact.is_some() {
+                    SolverChoice::Cpu
+                } else {
+                    g.solver
+                },
                 g.device,
                 g.queue,
                 g.info,
                 model,
                 params,
                 &loaded.name,
-            )?
+            )?;
+            if let Backend::Cpu(s) = &mut backend {
+                s.set_contact(contact);
+            }
+            let note = match (contact, g.solver) {
+                (Some(_), SolverChoice::Gpu | SolverChoice::Auto) => Some(
+                    "contact: the explicit method runs on the CPU solver (the GPU solver has no contact yet)"
+                        .to_string(),
+                ),
+                _ => note,
+            };
+            (backend, note)
         };
         if let Some(note) = note {
             eprintln!("origami: {note}");
