@@ -242,6 +242,13 @@ impl CpuSolver {
     /// element and node exactly as the sequential step does, so the result does not depend
     /// on `threads`.
     fn steps_on(&mut self, n: u64, threads: usize) {
+        self.limited_steps_on(n, threads, None);
+    }
+
+    /// [`CpuSolver::steps_on`], with `limit` (model order) each node's limit on its motion
+    /// from where the run starts ([`crate::step::RunLimit`]): ends early, once a node is
+    /// past half its limit. Returns the steps made.
+    fn limited_steps_on(&mut self, n: u64, threads: usize, limit: Option<&[f64]>) -> u64 {
         // θ into plan order (the padding lanes past the last crease are computed and dropped:
         // whatever they hold).
         for (t, &i) in self.theta.iter_mut().zip(&self.plan.crease_of) {
@@ -260,7 +267,26 @@ impl CpuSolver {
             self.split = even_split(chunks(self.fixed_plan.len()), threads);
         }
         let busy: Vec<std::sync::atomic::AtomicU64> = (0..threads).map(|_| 0.into()).collect();
+        let start: Vec<Vec3> = match limit {
+            Some(_) => self.pos.clone(),
+            None => Vec::new(),
+        };
+        let squared: Vec<f32> = match limit {
+            Some(l) => self
+                .plan
+                .node_of
+                .iter()
+                .map(|&i| (l[i as usize] * l[i as usize]) as f32)
+                .collect(),
+            None => Vec::new(),
+        };
         let job = StepJob {
+            limit: limit.map(|_| crate::step::RunLimit {
+                start: &start,
+                squared: &squared,
+                stop: false.into(),
+                done: 0.into(),
+            }),
             plan: &self.plan,
             pc: &self.plan_coef,
             dt: self.coef.dt,
@@ -284,8 +310,12 @@ impl CpuSolver {
         } else {
             self.pool.broadcast(|ctx| job.run(ctx.index()));
         }
+        let done = job
+            .limit
+            .as_ref()
+            .map_or(n, |l| l.done.load(std::sync::atomic::Ordering::Relaxed));
         self.skipped_creases += job.skipped.into_inner();
-        if threads > 1 && n >= 20 {
+        if threads > 1 && done >= 20 {
             let busy: Vec<u64> = busy
                 .iter()
                 .map(|b| b.load(std::sync::atomic::Ordering::Relaxed))
@@ -299,7 +329,8 @@ impl CpuSolver {
             self.state.pos[i as usize] = *p;
             self.state.vel[i as usize] = *v;
         }
-        self.state.steps += n;
+        self.state.steps += done;
+        done
     }
 
     /// Energies of the current state (f64 sums).
@@ -430,16 +461,32 @@ impl Solver for CpuSolver {
             None => self.steps_on(n, threads),
             Some(mut c) => {
                 let dt = self.coef.dt;
-                for _ in 0..n {
+                let mut left = n;
+                while left > 0 {
+                    // While no pair is within h, the barrier has no force: steps run as
+                    // without contact, limited so that none comes within h (a free run);
+                    // otherwise one step and its contact correction.
                     let x0 = self.state.pos.clone();
-                    self.steps_on(1, threads);
-                    c.correct(
-                        &x0,
-                        &mut self.state.pos,
-                        &mut self.state.vel,
-                        &self.fixed,
-                        dt,
-                    );
+                    let pool = &self.pool;
+                    match pool.install(|| c.free_run_limits(&x0, &self.fixed)) {
+                        Some(limit) if left > 1 => {
+                            left -= self.limited_steps_on(left, threads, Some(&limit));
+                        }
+                        _ => {
+                            self.steps_on(1, threads);
+                            let pool = &self.pool;
+                            pool.install(|| {
+                                c.correct(
+                                    &x0,
+                                    &mut self.state.pos,
+                                    &mut self.state.vel,
+                                    &self.fixed,
+                                    dt,
+                                )
+                            });
+                            left -= 1;
+                        }
+                    }
                 }
                 self.contact = Some(c);
             }

@@ -33,6 +33,49 @@ pub(crate) struct StepJob<'a> {
     pub split: &'a [usize],
     /// Nanoseconds each thread spent computing (barrier waits excluded), for the next split.
     pub busy: &'a [std::sync::atomic::AtomicU64],
+    /// A limited run (contact's, [`crate::contact::explicit`]), when set: see [`RunLimit`].
+    pub limit: Option<RunLimit<'a>>,
+}
+
+/// How far each node may move from where a run of steps started: after every step a node
+/// beyond its limit is pulled back onto it (its velocity made the motion it made), and once
+/// any node is past half its limit the run ends after that step. Plan order.
+pub(crate) struct RunLimit<'a> {
+    /// Where the run started.
+    pub start: &'a [Vec3],
+    /// Each node's squared limit.
+    pub squared: &'a [f32],
+    /// Set when the run ended early.
+    pub stop: std::sync::atomic::AtomicBool,
+    /// Steps the run made (written by thread 0).
+    pub done: std::sync::atomic::AtomicU64,
+}
+
+impl RunLimit<'_> {
+    /// Nodes `nodes` after a step (`p`, `v` their own positions and velocities): pulls back
+    /// those beyond their limit; whether the run must end.
+    fn apply(
+        &self,
+        nodes: std::ops::Range<usize>,
+        p: &mut [Vec3],
+        v: &mut [Vec3],
+        dt: f32,
+    ) -> bool {
+        let mut end = false;
+        for (k, i) in nodes.enumerate() {
+            let d = p[k] - self.start[i];
+            let (s, lim) = (d.length_squared(), self.squared[i]);
+            if s > 0.25 * lim {
+                end = true;
+                if s > lim {
+                    let before = p[k] - v[k] * dt;
+                    p[k] = self.start[i] + d * (lim / s).sqrt();
+                    v[k] = (p[k] - before) / dt;
+                }
+            }
+        }
+        end
+    }
 }
 
 /// `blocks` as the flat floats they are (see [`BLOCK`]).
@@ -128,8 +171,23 @@ impl StepJob<'_> {
                 let f = flat(self.forces.all());
                 let (p, v) = (self.pos.part(nodes.clone()), self.vel.part(nodes.clone()));
                 nodes_pass::<G>(pl, f, self.fixed, self.dt, nodes.clone(), p, v);
+                if let Some(l) = &self.limit {
+                    if l.apply(nodes.clone(), p, v, self.dt) {
+                        l.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                    }
+                }
             }
             self.wait(&mut t0, &mut busy);
+            if let Some(l) = &self.limit {
+                // Nobody sets `stop` again before every thread has read it here: the next
+                // pass 3 is two barriers away.
+                if t == 0 {
+                    l.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
+                if l.stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    break;
+                }
+            }
         }
         self.skipped
             .fetch_add(skip, std::sync::atomic::Ordering::Relaxed);

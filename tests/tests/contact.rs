@@ -207,3 +207,31 @@ fn the_explicit_solver_folds_bases_without_crossings() {
     }
     assert!(crossed_without > 0);
 }
+
+/// While no pair comes within h, contact changes nothing: the explicit solver's free runs
+/// (many steps in one go, each node limited to where no pair can enter h) give bit-for-bit
+/// the contact-free states. The Miura-ori at 40 % never brings two layers within h.
+#[test]
+fn free_runs_are_the_contact_free_dynamics_bit_for_bit() {
+    use bar_hinge::CpuSolver;
+    let (_, mesh) = load(&patterns().join("origami-simulator/Tessellations/miura-ori.svg"));
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let params = Params::DEFAULT.with_fold_percent(40.0);
+    let mut free = CpuSolver::new(model.clone(), params).unwrap();
+    let mut with = CpuSolver::new(model, params)
+        .unwrap()
+        .with_contact(Some(ContactOptions::DEFAULT));
+    for _ in 0..10 {
+        free.step(150).unwrap();
+        with.step(150).unwrap();
+        assert_eq!(free.state().pos, with.state().pos);
+        assert_eq!(free.state().vel, with.state().vel);
+    }
+    let c = with.contact().unwrap();
+    // Runs, not single steps: fewer runs than steps.
+    assert!(
+        c.free_runs > 0 && c.free_runs < 1500,
+        "{} runs",
+        c.free_runs
+    );
+}

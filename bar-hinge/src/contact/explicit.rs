@@ -10,12 +10,18 @@
 //! without bound, no fixed Δt could be stable near the core; the limit is). A node that was
 //! limited gets the velocity of the motion it made.
 //!
+//! While no listed pair is within `h` the barrier has no force, and the solver runs many
+//! steps in one go, exactly as without contact, each node limited to 0.45 of its pairs'
+//! smallest distance beyond `h` from where the run started
+//! ([`ExplicitContact::free_run_limits`]): no pair enters `h` during the run (the run ends
+//! once a node is past half its limit). Only steps with a pair within `h` go one at a time.
+//!
 //! The pairs are those within `h` plus a margin ([`MARGIN`] `h`) of the positions where they
-//! were last found; no node moves by more than a quarter of the margin in a step, and they
-//! are found again once some node has drifted by a quarter, so a pair that is not listed is
-//! always farther apart than `h` (and cannot cross). Between searches a listed pair is
-//! measured again only when its distance when found, less twice the largest drift since,
-//! no longer keeps it beyond `h`.
+//! were last found; no node moves by more than an eighth of the margin in a step or a run
+//! ([`STEP`]), and they are found again once some node has drifted by three eighths
+//! ([`REFRESH`]), so a pair that is not listed is always farther apart than `h` (and cannot
+//! cross). Between searches a listed pair is measured again only when its distance when
+//! found, less twice the largest drift since, no longer keeps it beyond `h`.
 
 use super::barrier::{self, PairKind};
 use super::distance::{point_triangle, segment_segment, squared};
@@ -24,8 +30,16 @@ use crate::implicit::real::{Dual, V3};
 use glam::Vec3;
 
 /// The search margin in thicknesses: pairs within `(1 + MARGIN) h` are listed, and found
-/// again once a node has drifted by `MARGIN h / 4`.
+/// again once a node has drifted by [`REFRESH`] of the margin.
 pub const MARGIN: f64 = 4.0;
+
+/// The drift (in margins) after which the pairs are found again.
+pub const REFRESH: f64 = 0.375;
+
+/// The most a node moves in one step, or in one free run, in margins: with [`REFRESH`], no
+/// node drifts by more than half the margin between searches, so two unlisted primitives
+/// (farther than `h` plus the margin when they were searched) stay farther than `h`.
+pub const STEP: f64 = 0.125;
 
 /// Contact for an explicit solver: the pairs kept between searches, and what the last step
 /// did.
@@ -41,6 +55,8 @@ pub struct ExplicitContact {
     pub limited: usize,
     /// Pair searches so far.
     pub searches: u64,
+    /// Free runs so far ([`ExplicitContact::free_run_limits`] that found no pair within `h`).
+    pub free_runs: u64,
 }
 
 impl ExplicitContact {
@@ -53,6 +69,7 @@ impl ExplicitContact {
             anchor: Vec::new(),
             limited: 0,
             searches: 0,
+            free_runs: 0,
         }
     }
 
@@ -68,7 +85,7 @@ impl ExplicitContact {
     /// Finds the pairs again when some node has drifted by a quarter of the margin since
     /// they were found; returns the largest drift since then.
     fn refresh(&mut self, x: &[[f64; 3]]) -> f64 {
-        let limit = 0.25 * self.margin();
+        let limit = REFRESH * self.margin();
         let drift = if self.anchor.len() == x.len() {
             x.iter()
                 .zip(&self.anchor)
@@ -93,6 +110,38 @@ impl ExplicitContact {
         0.0
     }
 
+    /// Before a free run from `x0` (steps without the barrier, [`crate::CpuSolver`]'s):
+    /// `None` when some listed pair is within `h` (its force is due: step by step then);
+    /// otherwise each node's limit on its motion over the run, 0.45 of the smallest
+    /// distance beyond `h` of its pairs (at most [`STEP`] margins). Within those limits no
+    /// pair comes within `h`, so the barrier's force stays zero all along the run, and the
+    /// run is the contact-free dynamics.
+    pub fn free_run_limits(&mut self, x0: &[Vec3], fixed: &[bool]) -> Option<Vec<f64>> {
+        let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
+        let drift = self.refresh(&x);
+        let h = self.contact.barrier.thickness;
+        let mut cap = vec![STEP * self.margin(); x.len()];
+        for (p, &d0) in self.pairs.iter().zip(&self.found_at) {
+            let mut d = d0 - 2.0 * drift;
+            if d < h {
+                d = barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt();
+                if d < h {
+                    return None;
+                }
+            }
+            for &n in &p.nodes {
+                cap[n as usize] = cap[n as usize].min(0.45 * (d - h));
+            }
+        }
+        for (c, &f) in cap.iter_mut().zip(fixed) {
+            if f {
+                *c = f64::INFINITY;
+            }
+        }
+        self.free_runs += 1;
+        Some(cap)
+    }
+
     /// After an unconstrained step from `x0` to `pos`, `vel` (time step `dt`): adds the
     /// barrier's force at `x0` and limits every free node's displacement (see the module
     /// doc). Fixed nodes are left alone.
@@ -113,7 +162,7 @@ impl ExplicitContact {
         let b = self.contact.barrier;
         let core = b.core();
         let mut f = vec![[0.0; 3]; x.len()];
-        let mut cap = vec![0.25 * self.margin(); x.len()];
+        let mut cap = vec![STEP * self.margin(); x.len()];
         for (p, &d0) in self.pairs.iter().zip(&self.found_at) {
             let mut d = d0 - 2.0 * drift;
             if d < b.thickness {

@@ -54,6 +54,9 @@ use crate::model::Model;
 pub use barrier::{Barrier, PairKind};
 use broad::{Aabb, Grid};
 
+/// Primitives per task of the pair search's parallel queries.
+const CHUNK: usize = 512;
+
 /// How contact is modelled. Every default is documented on its field.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactOptions {
@@ -160,8 +163,10 @@ impl Contact {
     /// The pairs within `reach` of each other at `x`, or, with `motion` (`x` moving to
     /// `x + motion`), every pair whose swept boxes come within `reach`: all the pairs that
     /// can matter along that motion. Vertex–face pairs first, then edge–edge, each in
-    /// ascending order.
+    /// ascending order. The queries run in parallel on the calling rayon pool (the global
+    /// one, or the one a solver installs); the list does not depend on the threads.
     pub fn pairs(&self, x: &[[f64; 3]], motion: Option<&[[f64; 3]]>, reach: f64) -> Vec<Pair> {
+        use rayon::prelude::*;
         let end = |i: u32| -> [f64; 3] {
             let p = x[i as usize];
             match motion {
@@ -170,62 +175,75 @@ impl Contact {
             }
         };
         let sweep = |nodes: &[u32]| Aabb::of(nodes.iter().flat_map(|&i| [x[i as usize], end(i)]));
-        let mut out = Vec::new();
-        let mut near = Vec::new();
+        // Within reach at `x` (without a motion; with one, every candidate counts).
+        let near_enough = |kind: PairKind, nodes: [u32; 4]| {
+            motion.is_some()
+                || barrier::pair_squared_distance(kind, &Self::at(x, nodes)) < reach * reach
+        };
         let faces = Grid::new(
             self.faces
-                .iter()
+                .par_iter()
                 .map(|t| sweep(t).inflated(reach))
                 .collect(),
         );
-        for v in 0..x.len() as u32 {
-            faces.query(&sweep(&[v]), &mut near);
-            for &f in &near {
-                let t = self.faces[f as usize];
-                if t.contains(&v) {
-                    continue;
-                }
-                let nodes = [v, t[0], t[1], t[2]];
-                if motion.is_none() {
-                    let s =
-                        barrier::pair_squared_distance(PairKind::VertexFace, &Self::at(x, nodes));
-                    if s >= reach * reach {
-                        continue;
+        // Queries in chunks on the calling rayon pool, joined in order: the same list, in
+        // the same order, on any number of threads.
+        let vertices: Vec<u32> = (0..x.len() as u32).collect();
+        let vf: Vec<Vec<Pair>> = vertices
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                let (mut out, mut near) = (Vec::new(), Vec::new());
+                for &v in chunk {
+                    faces.query(&sweep(&[v]), &mut near);
+                    for &f in &near {
+                        let t = self.faces[f as usize];
+                        if t.contains(&v) {
+                            continue;
+                        }
+                        let nodes = [v, t[0], t[1], t[2]];
+                        if near_enough(PairKind::VertexFace, nodes)
+                            && !self.excluded(PairKind::VertexFace, nodes)
+                        {
+                            out.push(self.pair(PairKind::VertexFace, nodes));
+                        }
                     }
                 }
-                if !self.excluded(PairKind::VertexFace, nodes) {
-                    out.push(self.pair(PairKind::VertexFace, nodes));
-                }
-            }
-        }
+                out
+            })
+            .collect();
         // Two edges' boxes inflated by half the reach each overlap when they are within it.
         let boxes: Vec<Aabb> = self
             .edges
-            .iter()
+            .par_iter()
             .map(|e| sweep(e).inflated(0.5 * reach))
             .collect();
         let edges = Grid::new(boxes.clone());
-        for (e, b) in boxes.iter().enumerate() {
-            edges.query(b, &mut near);
-            let [a0, a1] = self.edges[e];
-            for &f in near.iter().filter(|&&f| f as usize > e) {
-                let [b0, b1] = self.edges[f as usize];
-                if a0 == b0 || a0 == b1 || a1 == b0 || a1 == b1 {
-                    continue;
-                }
-                let nodes = [a0, a1, b0, b1];
-                if motion.is_none() {
-                    let s = barrier::pair_squared_distance(PairKind::EdgeEdge, &Self::at(x, nodes));
-                    if s >= reach * reach {
-                        continue;
+        let ee: Vec<Vec<Pair>> = boxes
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(k, chunk)| {
+                let (mut out, mut near) = (Vec::new(), Vec::new());
+                for (j, b) in chunk.iter().enumerate() {
+                    let e = k * CHUNK + j;
+                    edges.query(b, &mut near);
+                    let [a0, a1] = self.edges[e];
+                    for &f in near.iter().filter(|&&f| f as usize > e) {
+                        let [b0, b1] = self.edges[f as usize];
+                        if a0 == b0 || a0 == b1 || a1 == b0 || a1 == b1 {
+                            continue;
+                        }
+                        let nodes = [a0, a1, b0, b1];
+                        if near_enough(PairKind::EdgeEdge, nodes)
+                            && !self.excluded(PairKind::EdgeEdge, nodes)
+                        {
+                            out.push(self.pair(PairKind::EdgeEdge, nodes));
+                        }
                     }
                 }
-                if !self.excluded(PairKind::EdgeEdge, nodes) {
-                    out.push(self.pair(PairKind::EdgeEdge, nodes));
-                }
-            }
-        }
-        out
+                out
+            })
+            .collect();
+        vf.into_iter().chain(ee).flatten().collect()
     }
 
     /// The barrier energy of `pairs` at `x`: infinite where one is within the core.
