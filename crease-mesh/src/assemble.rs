@@ -97,6 +97,9 @@ pub(crate) struct Triangulated<'a> {
     pub vertex_map: Vec<Option<usize>>,
     /// How many edges the input had.
     pub n_input_edges: usize,
+    /// Input edges joined into longer border edges (Origami Simulator's cut opening): not
+    /// off the paper when no mesh edge is left of them.
+    pub joined_inputs: Vec<usize>,
     /// Whether the rest state is the file's 3D coordinates.
     pub from_3d: bool,
     /// What happened so far.
@@ -112,6 +115,7 @@ pub(crate) fn assemble(t: Triangulated<'_>, file: &str) -> Result<Mesh, MeshErro
         edges: gedges,
         vertex_map,
         n_input_edges,
+        joined_inputs,
         from_3d,
         mut report,
     } = t;
@@ -272,6 +276,9 @@ pub(crate) fn assemble(t: Triangulated<'_>, file: &str) -> Result<Mesh, MeshErro
     let mut in_graph = vec![false; n_input_edges];
     for g in gedges {
         in_graph[g.origin] = true;
+    }
+    for i in joined_inputs {
+        in_graph[i] = false;
     }
     let off: Vec<usize> = (0..n_input_edges)
         .filter(|&i| edge_map[i].is_empty() && in_graph[i])

@@ -103,7 +103,7 @@ pub(crate) fn from_faces(
             outer: (0..f.len()).collect(),
             inner: Vec::new(),
         };
-        match triangulate::triangulate(&local, &lf, &|_, _| false, None) {
+        match triangulate::triangulate(&local, &lf, &|_, _| false, None, &[]) {
             Ok(t) => {
                 for tri in t {
                     tris.push(tri.map(|k| f[k]));
@@ -137,6 +137,7 @@ pub(crate) fn from_faces(
             edges: &edges,
             vertex_map,
             n_input_edges: cp.edges.len(),
+            joined_inputs: Vec::new(),
             from_3d: keep_orientation,
             report,
         },

@@ -107,6 +107,12 @@ pub(crate) fn from_graph(
         for c in chain.iter_mut() {
             *c = m2[*c];
         }
+    } else {
+        // A T-junction split can still make an edge that another one already covers (a
+        // border split at a crease's end next to it, the crease running along that piece):
+        // keep one, as a merge does.
+        let identity: Vec<usize> = (0..g.pts.len()).collect();
+        g.edges = cleanup::remap_edges(&g.edges, &identity, &mut report, file);
     }
     if app {
         let order = in_app_order((0..g.pts.len()).collect());
@@ -150,6 +156,15 @@ pub(crate) fn from_graph(
             traced.dangling_edges
         ));
     }
+    // The app opens cuts before it triangulates, then removes each vertex copy left
+    // straight between two border edges: those faces lose that corner, and the two border
+    // edges become one.
+    let (dropped, joined) = if app {
+        app_cut_corners(&pts, &g.edges, &traced.faces, &app_order)
+    } else {
+        (vec![Vec::new(); traced.faces.len()], Vec::new())
+    };
+    report.collinear_vertices_merged += dropped.iter().map(Vec::len).sum::<usize>();
     let mut tris = Vec::new();
     let mut tri_face = Vec::new();
     let mut nfaces = 0;
@@ -160,8 +175,9 @@ pub(crate) fn from_graph(
     }
     let continues =
         |a: usize, b: usize| continues_edge(&pts, &nbrs, a, b) || continues_edge(&pts, &nbrs, b, a);
-    for f in &traced.faces {
-        match triangulate::triangulate(&pts, f, &continues, app.then_some(&app_order[..])) {
+    for (f, dropped) in traced.faces.iter().zip(&dropped) {
+        let app_order = app.then_some(&app_order[..]);
+        match triangulate::triangulate(&pts, f, &continues, app_order, dropped) {
             Ok(t) => {
                 tri_face.extend(std::iter::repeat_n(nfaces, t.len()));
                 tris.extend(t);
@@ -176,14 +192,18 @@ pub(crate) fn from_graph(
     }
     report.faces = nfaces;
     let rest: Vec<[f64; 3]> = pts.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    let mut edges = g.edges;
+    let joined_inputs: Vec<usize> = joined.iter().flat_map(|(_, inputs)| *inputs).collect();
+    edges.extend(joined.into_iter().map(|(e, _)| e));
     assemble(
         Triangulated {
             rest,
             tris,
             tri_face,
-            edges: &g.edges,
+            edges: &edges,
             vertex_map,
             n_input_edges: cp.edges.len(),
+            joined_inputs,
             from_3d: false,
             report,
         },
@@ -201,4 +221,97 @@ fn continues_edge(pts: &[[f64; 2]], nbrs: &[Vec<usize>], a: usize, b: usize) -> 
         let dt = u[0] * d[0] + u[1] * d[1];
         dt > 0.0 && cr.abs() <= 1e-6 * dt
     })
+}
+
+/// A border edge that joins the two sides of a corner the app removed, with the input
+/// edges of those two sides.
+type Joined = (GraphEdge, [usize; 2]);
+
+/// Origami Simulator's cut opening, as it changes the faces (see the crate doc): per face,
+/// the corners it loses, and the border edges that join the two sides of each lost corner
+/// (with the input edges of the two sides).
+///
+/// The app splits every vertex on a cut into one copy per fan of faces between cuts (and
+/// the outside), then removes every vertex with exactly two neighbours whose directions are
+/// within `|cos θ + 1| < 0.01` of opposite and whose edges have one assignment, in its
+/// vertex order. A copy has exactly two neighbours where its fan is a single face whose two
+/// sides at the corner are cut or border edges (a cut opens into two border edges); such a
+/// corner goes, and its two sides become one border edge. Faces are taken as the app keeps
+/// them (outer ring only; faces with holes or a ring through a vertex twice are left as
+/// they are), corners in the app's vertex order, each test on the ring as the earlier
+/// removals left it.
+fn app_cut_corners(
+    pts: &[[f64; 2]],
+    edges: &[GraphEdge],
+    faces: &[crate::faces::Face],
+    app_order: &[u64],
+) -> (Vec<Vec<usize>>, Vec<Joined>) {
+    use fold_io::Assignment;
+    use std::collections::HashMap;
+    let mut dropped = vec![Vec::new(); faces.len()];
+    let mut joined = Vec::new();
+    let on_cut = {
+        let mut on = vec![false; pts.len()];
+        for e in edges.iter().filter(|e| e.assignment == Assignment::Cut) {
+            on[e.a] = true;
+            on[e.b] = true;
+        }
+        on
+    };
+    if !on_cut.iter().any(|&c| c) {
+        return (dropped, joined);
+    }
+    let key = |a: usize, b: usize| (a.min(b), a.max(b));
+    // Sides that open into border edges (cuts and borders), with the input edge each came
+    // from.
+    let mut open: HashMap<(usize, usize), usize> = edges
+        .iter()
+        .filter(|e| matches!(e.assignment, Assignment::Cut | Assignment::Border))
+        .map(|e| (key(e.a, e.b), e.origin))
+        .collect();
+    for (f, lost) in faces.iter().zip(dropped.iter_mut()) {
+        let mut ring = f.outer.clone();
+        let mut unique = ring.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        if !f.inner.is_empty() || unique.len() != ring.len() {
+            continue;
+        }
+        let mut corners: Vec<usize> = ring.iter().copied().filter(|&v| on_cut[v]).collect();
+        corners.sort_by_key(|&v| (app_order[v], v));
+        for v in corners {
+            if ring.len() <= 3 {
+                break;
+            }
+            let n = ring.len();
+            let Some(k) = ring.iter().position(|&w| w == v) else {
+                continue;
+            };
+            let (a, b) = (ring[(k + n - 1) % n], ring[(k + 1) % n]);
+            let (Some(&origin), Some(&other)) = (open.get(&key(a, v)), open.get(&key(v, b))) else {
+                continue;
+            };
+            let u0 = [pts[a][0] - pts[v][0], pts[a][1] - pts[v][1]];
+            let u1 = [pts[b][0] - pts[v][0], pts[b][1] - pts[v][1]];
+            let d = |p: [f64; 2], q: [f64; 2]| p[0] * q[0] + p[1] * q[1];
+            let cos = d(u0, u1) / (d(u0, u0) * d(u1, u1)).sqrt();
+            if (cos + 1.0).abs() >= 0.01 || open.contains_key(&key(a, b)) {
+                continue;
+            }
+            ring.remove(k);
+            lost.push(v);
+            open.insert(key(a, b), origin);
+            joined.push((
+                GraphEdge {
+                    a,
+                    b,
+                    assignment: Assignment::Border,
+                    angle: None,
+                    origin,
+                },
+                [origin, other],
+            ));
+        }
+    }
+    (dropped, joined)
 }

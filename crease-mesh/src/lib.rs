@@ -76,11 +76,22 @@
 //! the app meets (it can decide its cluster's place in the order; with no edge it is then
 //! dropped as isolated).
 //!
-//! Not followed (the app's mesh differs on these shipped files): the app's way of opening
-//! cuts (`honeycombKiri.svg`, `housePopup.svg`: it opens them before triangulating, then
-//! removes the straight vertices that leaves), and a mountain crease that runs along the
-//! border in `huffmanTower.svg`, which the app keeps as a boundary edge of the sheet and
-//! this mesh leaves off the paper (4 of its 1,471 edges). Faces with holes, which the app
+//! * **Cuts** are opened before the faces are triangulated, and that changes the faces: the
+//!   app gives every vertex on a cut one copy per fan of faces between cuts, then removes
+//!   every vertex (copies included) whose only two neighbours lie within `|cos θ + 1| <
+//!   0.01` of opposite directions along edges of one assignment. A cut opens into two border
+//!   edges, so a copy whose fan is a single face with a cut or border edge on both sides of
+//!   the corner, straight, goes: that face loses the corner (its list keeps its turn, the
+//!   corner is taken out where it stood) and its two sides become one border edge. Those
+//!   corners are counted in `CleanupReport::collinear_vertices_merged`.
+//! * **Duplicates after splitting.** A border split at a crease's end (a T-junction) can
+//!   leave a piece that a crease already covers (`huffmanTower.svg`, whose border runs
+//!   0.9 units from such an end): one edge stays, the crease (both modes).
+//!
+//! Not followed: a crease dangling inside a face (`housePopup.svg` has one of 4.9 units):
+//! the app's ear clipping drops its free end, which then hangs on its one bar outside every
+//! triangle; this mesh triangulates the face around it, with two facet creases more
+//! than the app's (the only shipped SVG whose mesh differs). Faces with holes, which the app
 //! cannot mesh, are triangulated as by default. The default stays
 //! [`Triangulation::Delaunay`]: its triangles are well shaped wherever a face is large or
 //! non-convex, it meshes holes, and its merge keeps each cluster's first vertex where the

@@ -24,12 +24,20 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// With `app_order` (Origami Simulator's rules, [`crate::Triangulation::App`]), a quad takes
 /// the diagonal whose squared length is smaller, exactly as computed, and on an exact tie
 /// the one through its corner first in the app's vertex order.
+///
+/// `dropped` (app rules only) lists corners that the app removes from this face after
+/// opening its cuts (a vertex left straight between two border edges on this side of a
+/// cut): the face's list is turned by its full ring, then they are taken out of it.
 pub(crate) fn triangulate(
     pts: &[[f64; 2]],
     face: &Face,
     continues: &dyn Fn(usize, usize) -> bool,
     app_order: Option<&[u64]>,
+    dropped: &[usize],
 ) -> Result<Vec<[usize; 3]>, String> {
+    if let (Some(key), false) = (app_order, dropped.is_empty()) {
+        return triangulate_app_dropped(pts, face, key, dropped);
+    }
     let o = &face.outer;
     let mut unique = o.clone();
     unique.sort_unstable();
@@ -84,6 +92,61 @@ pub(crate) fn triangulate(
         }
     }
     cdt(pts, face)
+}
+
+/// The app's triangulation of a face some of whose corners it removed after opening cuts:
+/// the list the app keeps for the face (turned by the whole ring, so that its corner first
+/// in the app's order is second to last), the dropped corners taken out where they stood;
+/// a quad along its smaller squared diagonal, 0–2 on a tie; five corners or more by the
+/// app's ear clipping. Anything else (holes, a ring through a vertex twice, ear clipping
+/// stuck) is triangulated as by default, without the dropped corners.
+fn triangulate_app_dropped(
+    pts: &[[f64; 2]],
+    face: &Face,
+    key: &[u64],
+    dropped: &[usize],
+) -> Result<Vec<[usize; 3]>, String> {
+    let o = &face.outer;
+    let n = o.len();
+    let first = (0..n).min_by_key(|&k| key[o[k]]).unwrap_or(0);
+    let list: Vec<usize> = (0..n)
+        .map(|k| o[(first + 2 + k) % n])
+        .filter(|v| !dropped.contains(v))
+        .collect();
+    let mut unique = list.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    let simple = face.inner.is_empty() && unique.len() == list.len();
+    let l = &list;
+    if simple && l.len() == 3 {
+        return Ok(vec![[l[0], l[1], l[2]]]);
+    }
+    if simple && l.len() == 4 {
+        let p: Vec<[f64; 2]> = l.iter().map(|&v| pts[v]).collect();
+        let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
+        let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
+        let sq = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+        let use02 = match (ok02, ok13) {
+            (true, true) => sq(p[1], p[3]) >= sq(p[0], p[2]),
+            (a, _) => a,
+        };
+        return Ok(if use02 {
+            vec![[l[0], l[1], l[2]], [l[0], l[2], l[3]]]
+        } else {
+            vec![[l[1], l[2], l[3]], [l[1], l[3], l[0]]]
+        });
+    }
+    if simple && l.len() >= 5 {
+        let xy: Vec<[f64; 2]> = l.iter().map(|&v| [pts[v][0], -pts[v][1]]).collect();
+        if let Some(t) = crate::ear::triangulate(&xy) {
+            return Ok(t.iter().map(|t| t.map(|k| l[k])).collect());
+        }
+    }
+    let reduced = Face {
+        outer: o.iter().copied().filter(|v| !dropped.contains(v)).collect(),
+        inner: face.inner.clone(),
+    };
+    cdt(pts, &reduced)
 }
 
 fn cdt(pts: &[[f64; 2]], face: &Face) -> Result<Vec<[usize; 3]>, String> {
@@ -191,7 +254,7 @@ mod tests {
             outer: vec![0, 1, 2, 3],
             inner: vec![],
         };
-        let t = triangulate(&pts, &f, &|_, _| false, None).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false, None, &[]).unwrap();
         // 1–3 has length √5 < 0–2's √17.
         assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
         // A non-convex quad uses the diagonal inside it.
@@ -204,6 +267,7 @@ mod tests {
             },
             &|_, _| false,
             None,
+            &[],
         )
         .unwrap();
         assert!((total_area(&pts, &t) - 0.5 * 2.0 * 0.5 * 2.0).abs() < 1e-12);
@@ -214,9 +278,16 @@ mod tests {
             outer: vec![0, 1, 2, 3],
             inner: vec![],
         };
-        let t = triangulate(&pts, &f, &|a, b| (a, b) == (1, 3) || (a, b) == (3, 1), None).unwrap();
+        let t = triangulate(
+            &pts,
+            &f,
+            &|a, b| (a, b) == (1, 3) || (a, b) == (3, 1),
+            None,
+            &[],
+        )
+        .unwrap();
         assert!(t.iter().all(|tri| tri.contains(&1) && tri.contains(&3)));
-        let t = triangulate(&pts, &f, &|_, _| false, None).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false, None, &[]).unwrap();
         assert!(t.iter().all(|tri| tri.contains(&0) && tri.contains(&2)));
     }
 
@@ -238,7 +309,7 @@ mod tests {
             outer: vec![0, 1, 2, 3, 4, 5],
             inner: vec![vec![6, 7, 8, 9]],
         };
-        let t = triangulate(&pts, &f, &|_, _| false, None).unwrap();
+        let t = triangulate(&pts, &f, &|_, _| false, None, &[]).unwrap();
         assert!((total_area(&pts, &t) - (12.0 - 1.0)).abs() < 1e-12);
         assert!(t
             .iter()

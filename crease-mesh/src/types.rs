@@ -138,7 +138,9 @@ pub struct CleanupReport {
     pub t_junctions_split: usize,
     /// Vertices on no edge, dropped.
     pub isolated_vertices_dropped: usize,
-    /// Collinear degree-2 vertices removed (only with [`MeshOptions::merge_collinear`]).
+    /// Collinear degree-2 vertices removed (with [`MeshOptions::merge_collinear`], or by
+    /// Origami Simulator's rules with [`Triangulation::App`], cut copies left straight
+    /// included).
     pub collinear_vertices_merged: usize,
     /// Faces (polygons) found.
     pub faces: usize,

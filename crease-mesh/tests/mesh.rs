@@ -283,6 +283,77 @@ fn a_slit_opens_and_a_full_cut_separates() {
 }
 
 #[test]
+fn the_app_s_cut_opening_drops_a_corner_left_straight_between_two_border_edges() {
+    // A cut from the left border along y = 5 through (5, 5) to (7, 5), a valley on to the
+    // right border, a mountain down from (5, 5). Above the cut, (5, 5)'s copy has only the
+    // two halves of the cut: straight, both border edges once opened, so the app removes it
+    // and the face above has one border edge from (0, 5) to (7, 5). Below, (5, 5) stays.
+    let cp = square_with(&[
+        ([0.0, 5.0], [5.0, 5.0], Assignment::Cut),
+        ([5.0, 5.0], [7.0, 5.0], Assignment::Cut),
+        ([7.0, 5.0], [10.0, 5.0], Assignment::Valley),
+        ([5.0, 5.0], [5.0, 0.0], Assignment::Mountain),
+    ]);
+    let at = |m: &Mesh, p: [f64; 2]| (0..m.flat.len()).filter(|&v| m.flat[v] == p).count();
+    let border_between = |m: &Mesh, p: [f64; 2], q: [f64; 2]| {
+        m.edges
+            .iter()
+            .filter(|e| {
+                let (a, b) = (m.flat[e.vertices[0]], m.flat[e.vertices[1]]);
+                e.assignment == Assignment::Border && ((a, b) == (p, q) || (a, b) == (q, p))
+            })
+            .count()
+    };
+    let app = build_mesh(&cp, &opts().with_triangulation(Triangulation::App), "app").unwrap();
+    assert_eq!(at(&app, [5.0, 5.0]), 1, "one (5, 5): the lower side's");
+    assert_eq!(border_between(&app, [0.0, 5.0], [7.0, 5.0]), 1);
+    assert_eq!(border_between(&app, [0.0, 5.0], [5.0, 5.0]), 1);
+    assert_eq!(border_between(&app, [5.0, 5.0], [7.0, 5.0]), 1);
+    assert_eq!(app.report.edges_off_paper, 0, "{:?}", app.report.warnings);
+    assert!(app.report.min_triangle_angle_deg > 1.0);
+    check_planar_invariants(&app, "app cut");
+    // The default keeps both copies of (5, 5) and both sides of the cut as they are.
+    let default = build_mesh(&cp, &opts(), "default").unwrap();
+    assert_eq!(at(&default, [5.0, 5.0]), 2);
+    assert_eq!(border_between(&default, [0.0, 5.0], [7.0, 5.0]), 0);
+    assert_eq!(border_between(&default, [0.0, 5.0], [5.0, 5.0]), 2);
+    check_planar_invariants(&default, "default cut");
+}
+
+#[test]
+fn a_crease_along_a_split_border_piece_keeps_one_edge_the_crease() {
+    // A mountain from (0, 4) to (0.5, 6), 0.5 from the left border, and a valley from
+    // (0.5, 6) into the sheet: with a merge tolerance of 1, the border splits at (0.5, 6)
+    // (a T-junction), and its piece from there to (0, 4) runs where the mountain does.
+    let cp = square_with(&[
+        ([0.0, 4.0], [0.5, 6.0], Assignment::Mountain),
+        ([0.5, 6.0], [5.0, 6.0], Assignment::Valley),
+        ([0.0, 4.0], [5.0, 4.0], Assignment::Valley),
+    ]);
+    for t in [Triangulation::Delaunay, Triangulation::App] {
+        let options = MeshOptions::DEFAULT
+            .with_merge_tolerance(Tolerance::Absolute(1.0))
+            .with_triangulation(t);
+        let m = build_mesh(&cp, &options, "border").unwrap();
+        assert_eq!(
+            m.report.edges_off_paper, 0,
+            "{t:?}: {:?}",
+            m.report.warnings
+        );
+        assert_eq!(m.report.duplicate_edges_dropped, 1, "{t:?}");
+        let mountains: Vec<&MeshEdge> = m
+            .edges
+            .iter()
+            .filter(|e| e.assignment == Assignment::Mountain)
+            .collect();
+        assert_eq!(mountains.len(), 1, "{t:?}");
+        // It bounds the sheet: one triangle.
+        assert!(mountains[0].right.is_none(), "{t:?}");
+        check_planar_invariants(&m, &format!("{t:?}"));
+    }
+}
+
+#[test]
 fn merge_tolerance_and_input_order() {
     // A FOLD-like pattern that needs no change keeps every index.
     let cp = square_with(&[([0.0, 0.0], [10.0, 10.0], Assignment::Mountain)]);

@@ -23,14 +23,11 @@ const NO_DUMP: [(&str, &str); 2] = [
 ];
 
 /// Files whose app mesh is not reproduced yet, and why (see crease-mesh's crate doc).
-const DIFFERENT: [(&str, &str); 3] = [
-    ("honeycombKiri", "cuts: the app opens cut edges its own way"),
-    ("housePopup", "cuts: the app opens cut edges its own way"),
-    (
-        "huffmanTower",
-        "a mountain crease along the border: the app keeps it as the sheet's edge",
-    ),
-];
+const DIFFERENT: [(&str, &str); 1] = [(
+    "housePopup",
+    "a 4.9-unit crease dangling inside a face: the app leaves its free end on no triangle, \
+     held by that one bar; this mesh triangulates the face around it (2 facet creases more)",
+)];
 
 /// Reading as the app does (its SVG DOM's f32 coordinates).
 fn app_read() -> fold_io::ReadOptions {
@@ -70,8 +67,8 @@ fn nearest(ours: &[[f64; 2]], p: [f64; 2]) -> (usize, f64) {
         .unwrap()
 }
 
-/// How far our mesh is from the app's: (largest vertex distance / sheet size, whether the
-/// nearest-vertex matching is one to one, edges only the app has, edges only we have).
+/// How far our mesh is from the app's: (largest vertex distance / sheet size, whether every
+/// position holds as many vertices in both, edges only the app has, edges only we have).
 fn compare(path: &Path, app: &Value) -> (f64, bool, usize, usize) {
     let cp = fold_io::read_file(path, &app_read()).unwrap();
     let options = MeshOptions::for_svg().with_triangulation(Triangulation::App);
@@ -93,48 +90,79 @@ fn compare(path: &Path, app: &Value) -> (f64, bool, usize, usize) {
     let size = (hi[0] - lo[0]).max(hi[1] - lo[1]);
     // Ours in the SVG's own y.
     let ours: Vec<[f64; 2]> = mesh.flat.iter().map(|p| [p[0], -p[1]]).collect();
-    let mut worst = 0.0f64;
-    let matched: Vec<usize> = av
+    // Where a cut was opened, several vertices share a position (one copy per side), so
+    // vertices are compared by position class: the first app vertex at that position
+    // (within 1e-6 of the size); each class must hold as many of our vertices as of the
+    // app's, and edges are compared as multisets of (class, class, assignment).
+    let close = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) < 1e-6 * size;
+    let app_class: Vec<usize> = (0..av.len())
+        .map(|i| (0..=i).find(|&j| close(av[j], av[i])).unwrap())
+        .collect();
+    let mut worst = av
+        .iter()
+        .map(|p| nearest(&ours, *p).1 / size)
+        .fold(0.0f64, f64::max);
+    let our_class: Vec<usize> = ours
         .iter()
         .map(|p| {
-            let (j, d) = nearest(&ours, *p);
+            let (j, d) = nearest(&av, *p);
             worst = worst.max(d / size);
-            j
+            app_class[j]
         })
         .collect();
-    let one_to_one =
-        av.len() == ours.len() && matched.iter().collect::<BTreeSet<_>>().len() == av.len();
+    let count = |classes: &[usize]| {
+        let mut c = BTreeMap::new();
+        for &k in classes {
+            *c.entry(k).or_insert(0usize) += 1;
+        }
+        c
+    };
+    let one_to_one = count(&app_class) == count(&our_class);
     let key = |a: usize, b: usize| (a.min(b), a.max(b));
-    let app_edges: BTreeMap<(usize, usize), String> = app["edges"]
+    let mut app_edges: BTreeMap<(usize, usize, String), usize> = BTreeMap::new();
+    for (e, s) in app["edges"]
         .as_array()
         .unwrap()
         .iter()
         .zip(app["assignments"].as_array().unwrap())
-        .map(|(e, s)| {
-            let (a, b) = (
-                e[0].as_u64().unwrap() as usize,
-                e[1].as_u64().unwrap() as usize,
-            );
-            (key(matched[a], matched[b]), s.as_str().unwrap().to_string())
-        })
-        .collect();
-    let our_edges: BTreeMap<(usize, usize), String> = mesh
-        .edges
-        .iter()
-        .map(|e| {
-            let s = e.assignment.letter().to_string();
-            // The app writes added facet creases as F, as we do.
-            (key(e.vertices[0], e.vertices[1]), s)
-        })
-        .collect();
-    let only_app = app_edges
-        .iter()
-        .filter(|(k, s)| our_edges.get(k) != Some(s))
-        .count();
-    let only_ours = our_edges
-        .iter()
-        .filter(|(k, s)| app_edges.get(k) != Some(s))
-        .count();
+    {
+        let (a, b) = (
+            app_class[e[0].as_u64().unwrap() as usize],
+            app_class[e[1].as_u64().unwrap() as usize],
+        );
+        let k = key(a, b);
+        *app_edges
+            .entry((k.0, k.1, s.as_str().unwrap().to_string()))
+            .or_default() += 1;
+    }
+    let mut our_edges: BTreeMap<(usize, usize, String), usize> = BTreeMap::new();
+    for e in &mesh.edges {
+        // The app writes added facet creases as F, as we do.
+        let k = key(our_class[e.vertices[0]], our_class[e.vertices[1]]);
+        *our_edges
+            .entry((k.0, k.1, e.assignment.letter().to_string()))
+            .or_default() += 1;
+    }
+    let excess = |x: &BTreeMap<(usize, usize, String), usize>,
+                  y: &BTreeMap<(usize, usize, String), usize>| {
+        x.iter()
+            .map(|(k, &n)| n.saturating_sub(y.get(k).copied().unwrap_or(0)))
+            .sum::<usize>()
+    };
+    let only_app = excess(&app_edges, &our_edges);
+    let only_ours = excess(&our_edges, &app_edges);
+    if std::env::var("APP_MESH_DEBUG").is_ok_and(|v| path.to_string_lossy().contains(&v)) {
+        for (k, &n) in &app_edges {
+            if our_edges.get(k).copied().unwrap_or(0) < n {
+                eprintln!("  app {} {:?} {:?}", k.2, av[k.0], av[k.1]);
+            }
+        }
+        for (k, &n) in &our_edges {
+            if app_edges.get(k).copied().unwrap_or(0) < n {
+                eprintln!("  ours {} {:?} {:?}", k.2, av[k.0], av[k.1]);
+            }
+        }
+    }
     (worst, one_to_one, only_app, only_ours)
 }
 
@@ -175,7 +203,7 @@ fn every_shipped_svg_meshes_as_origami_simulator_meshes_it() {
             }
         }
     }
-    assert!(same >= 26, "{same} files give the app's mesh");
+    assert!(same >= 28, "{same} files give the app's mesh");
 }
 
 /// The app's mesh of an SVG and the bar-and-hinge model on it, by the app's rules.
