@@ -314,32 +314,95 @@ fn the_oracle_cases_folded_from_their_svg_give_the_app_s_positions() {
     }
 }
 
-/// `huffmanWaterbomb.svg` at 100 %, the defaults, from flat: after 3,000 steps within 1e-3 of
-/// the radius of the app's own state after 3,000 steps (`tests/app-meshes`, dumped by the app;
-/// a golden's settings and tolerance). With this project's own mesh rules it ended 7.8e-3
-/// away (issue #18).
+/// For each app vertex, the index of ours at its position (within 1e-6 of `size`); where
+/// several of ours share it (the copies of an opened cut), the one with the most neighbours
+/// at the positions of the app vertex's neighbours, which must be a unique best. Asserts a
+/// one-to-one match.
+fn match_by_neighbours(
+    mesh: &crease_mesh::Mesh,
+    app_mesh: &Value,
+    want: &[[f64; 2]],
+    size: f64,
+) -> Vec<usize> {
+    let close = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) < 1e-6 * size;
+    let mut app_nb = vec![Vec::new(); want.len()];
+    for e in app_mesh["edges"].as_array().unwrap() {
+        let (a, b) = (
+            e[0].as_u64().unwrap() as usize,
+            e[1].as_u64().unwrap() as usize,
+        );
+        app_nb[a].push(b);
+        app_nb[b].push(a);
+    }
+    let mut our_nb = vec![Vec::new(); mesh.flat.len()];
+    for e in &mesh.edges {
+        let [a, b] = e.vertices;
+        our_nb[a].push(b);
+        our_nb[b].push(a);
+    }
+    let m: Vec<usize> = (0..want.len())
+        .map(|i| {
+            let candidates: Vec<usize> = (0..mesh.flat.len())
+                .filter(|&k| close(mesh.flat[k], want[i]))
+                .collect();
+            assert!(!candidates.is_empty(), "no vertex of ours at {:?}", want[i]);
+            let score = |k: usize| {
+                app_nb[i]
+                    .iter()
+                    .filter(|&&a| our_nb[k].iter().any(|&b| close(want[a], mesh.flat[b])))
+                    .count()
+            };
+            let mut scored: Vec<(usize, usize)> =
+                candidates.iter().map(|&k| (score(k), k)).collect();
+            scored.sort_unstable_by(|x, y| y.cmp(x));
+            assert!(
+                scored.len() == 1 || scored[0].0 > scored[1].0,
+                "the copies at {:?} cannot be told apart",
+                want[i]
+            );
+            scored[0].1
+        })
+        .collect();
+    assert_eq!(m.iter().collect::<BTreeSet<_>>().len(), want.len());
+    assert_eq!(mesh.flat.len(), want.len());
+    m
+}
+
+/// From flat at 100 %, the defaults, after 3,000 steps within 1e-3 of the radius of the
+/// app's own state after 3,000 steps (`tests/app-meshes`, dumped by the app; a golden's
+/// settings and tolerance): `huffmanWaterbomb.svg` (with this project's own mesh rules it
+/// ended 7.8e-3 away, issue #18) and the kirigami `honeycombKiri.svg`, whose cuts the app
+/// opens its own way.
 #[test]
-fn huffman_waterbomb_from_its_svg_folds_as_in_the_app() {
+fn svgs_fold_as_in_the_app_from_the_app_s_mesh_rules() {
     use bar_hinge::Solver;
     let stored = Path::new(env!("CARGO_MANIFEST_DIR")).join("app-meshes");
     let read = |f: &str| -> Value {
         serde_json::from_str(&std::fs::read_to_string(stored.join(f)).unwrap()).unwrap()
     };
-    let app_mesh = read("huffmanWaterbomb.json");
-    let state = read("huffmanWaterbomb_p100_3000.json");
-    let path = shared().join("Tessellations/huffmanWaterbomb.svg");
-    let cp = fold_io::read_file(&path, &app_read()).unwrap();
-    let (mesh, model) = app_model(&cp, "huffmanWaterbomb.svg");
-    let want: Vec<[f64; 2]> = app_mesh["vertices"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| [p[0].as_f64().unwrap(), -p[1].as_f64().unwrap()])
-        .collect();
-    let map = match_vertices(&mesh.flat, &want, 2261.0);
-    let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT).unwrap();
-    s.step(state["steps"].as_u64().unwrap()).unwrap();
-    let d = deviation(&s.state().pos, &map, &xyz(&state["positions"]));
-    eprintln!("huffmanWaterbomb.svg after 3,000 steps: {d:.2e} of the radius from the app");
-    assert!(d < 1e-3, "{d:e}");
+    for (name, file) in [
+        ("huffmanWaterbomb", "Tessellations/huffmanWaterbomb.svg"),
+        ("honeycombKiri", "Kirigami/honeycombKiri.svg"),
+    ] {
+        let app_mesh = read(&format!("{name}.json"));
+        let state = read(&format!("{name}_p100_3000.json"));
+        let path = shared().join(file);
+        let cp = fold_io::read_file(&path, &app_read()).unwrap();
+        let (mesh, model) = app_model(&cp, file);
+        let want: Vec<[f64; 2]> = app_mesh["vertices"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| [p[0].as_f64().unwrap(), -p[1].as_f64().unwrap()])
+            .collect();
+        let size = fold_io::bounding_box(&mesh.vertices)
+            .map(|(lo, hi)| (hi[0] - lo[0]).max(hi[1] - lo[1]))
+            .unwrap();
+        let map = match_by_neighbours(&mesh, &app_mesh, &want, size);
+        let mut s = bar_hinge::CpuSolver::new(model, bar_hinge::Params::DEFAULT).unwrap();
+        s.step(state["steps"].as_u64().unwrap()).unwrap();
+        let d = deviation(&s.state().pos, &map, &xyz(&state["positions"]));
+        eprintln!("{file} after 3,000 steps: {d:.2e} of the radius from the app");
+        assert!(d < 1e-3, "{file}: {d:e}");
+    }
 }
