@@ -235,3 +235,35 @@ fn free_runs_are_the_contact_free_dynamics_bit_for_bit() {
         c.free_runs
     );
 }
+
+/// The explicit solver with contact gives the same bits on any number of threads: the pairs
+/// are measured and their gradients taken in parallel, but forces are summed in the pairs'
+/// order (the Miura-ori folding flat at 100 %, with pairs within the thickness: the
+/// barrier's forces and limits at work).
+#[test]
+fn explicit_contact_is_the_same_on_any_thread_count() {
+    use bar_hinge::CpuSolver;
+    let (_, mesh) = load(&patterns().join("origami-simulator/Tessellations/miura-ori.svg"));
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let run = |threads: usize| {
+        let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_threads(threads)
+            .with_contact(Some(ContactOptions::DEFAULT));
+        s.step(6000).unwrap();
+        let c = s.contact().unwrap();
+        let x: Vec<[f64; 3]> = s
+            .state()
+            .pos
+            .iter()
+            .map(|p| p.as_dvec3().to_array())
+            .collect();
+        let within = c.contact.pairs(&x, None, c.contact.barrier.thickness).len();
+        (s.state().pos.clone(), within, c.searches)
+    };
+    let one = run(1);
+    assert!(one.1 > 0, "no pair within the thickness");
+    for threads in [2, 3] {
+        assert_eq!(run(threads), one, "{threads} threads");
+    }
+}

@@ -74,7 +74,7 @@ pub fn mollifier_threshold(rest: &[[f64; 3]; 4]) -> f64 {
     1e-3 * l(0, 1) * l(2, 3)
 }
 
-fn closest(kind: PairKind, x: &[[f64; 3]; 4]) -> (Closest, f64) {
+pub(crate) fn closest(kind: PairKind, x: &[[f64; 3]; 4]) -> (Closest, f64) {
     match kind {
         PairKind::VertexFace => point_triangle(x),
         PairKind::EdgeEdge => segment_segment(x),

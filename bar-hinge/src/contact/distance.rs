@@ -57,6 +57,60 @@ pub fn squared<T: Real>(kind: Closest, x: &[V3<T>; 4]) -> T {
     }
 }
 
+/// The gradient of [`squared`] for `kind` at `x` over the pair's four nodes, in closed form:
+/// each formula is the squared length of `r`, from the closest point of one feature to
+/// that of the other, whose parameters are stationary, so the gradient on a node is `±2 r`
+/// times that node's weight in its closest point (the same values as the jets, at a
+/// fraction of their cost).
+pub fn squared_gradient(kind: Closest, x: &[[f64; 3]; 4]) -> [[f64; 3]; 4] {
+    let mut g = [[0.0; 3]; 4];
+    let mut put = |k: usize, w: f64, r: [f64; 3]| {
+        for c in 0..3 {
+            g[k][c] += 2.0 * w * r[c];
+        }
+    };
+    match kind {
+        Closest::PointPoint(i, j) => {
+            let r = sub(x[i], x[j]);
+            put(i, 1.0, r);
+            put(j, -1.0, r);
+        }
+        Closest::PointLine(p, a, b) => {
+            let e = sub(x[b], x[a]);
+            let t = dot(sub(x[p], x[a]), e) / dot(e, e);
+            let q: [f64; 3] = std::array::from_fn(|c| x[a][c] + t * e[c]);
+            let r = sub(x[p], q);
+            put(p, 1.0, r);
+            put(a, -(1.0 - t), r);
+            put(b, -t, r);
+        }
+        Closest::PointPlane => {
+            let (e1, e2) = (sub(x[2], x[1]), sub(x[3], x[1]));
+            let n = cross(e1, e2);
+            let nn = dot(n, n);
+            let w = sub(x[0], x[1]);
+            let (b2, b3) = (dot(cross(w, e2), n) / nn, dot(cross(e1, w), n) / nn);
+            let r = n.map(|c| c * dot(w, n) / nn);
+            put(0, 1.0, r);
+            put(1, -(1.0 - b2 - b3), r);
+            put(2, -b2, r);
+            put(3, -b3, r);
+        }
+        Closest::LineLine => {
+            let (u, v, w) = (sub(x[1], x[0]), sub(x[3], x[2]), sub(x[0], x[2]));
+            let (a, b, c, d, e) = (dot(u, u), dot(u, v), dot(v, v), dot(u, w), dot(v, w));
+            let den = a * c - b * b;
+            let (s, t) = ((b * e - c * d) / den, (a * e - b * d) / den);
+            let r: [f64; 3] = std::array::from_fn(|k| w[k] + s * u[k] - t * v[k]);
+            put(0, 1.0 - s, r);
+            put(1, s, r);
+            put(2, -(1.0 - t), r);
+            put(3, -t, r);
+        }
+    }
+    g
+}
+
 /// Point `p` to the segment `a b`: the closest features and the squared distance.
 fn point_segment(x: &[[f64; 3]; 4], p: usize, a: usize, b: usize) -> (Closest, f64) {
     let e = sub(x[b], x[a]);
@@ -243,6 +297,35 @@ mod tests {
         ];
         let (_, s) = point_triangle(&x);
         assert!((s.sqrt() - 0.2).abs() < 1e-15, "{s}");
+    }
+
+    #[test]
+    fn the_closed_form_gradient_is_the_jets() {
+        let mut rng = Rng(11);
+        for case in 0..100 {
+            for kind in [
+                Closest::PointPoint(1, 3),
+                Closest::PointLine(2, 0, 3),
+                Closest::PointPlane,
+                Closest::LineLine,
+            ] {
+                let x = random(&mut rng);
+                let j = squared_jet(kind, &x);
+                let g = squared_gradient(kind, &x);
+                let scale = j.g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for k in 0..VARS {
+                    // Both are exact derivatives of one formula, computed in different
+                    // orders: they agree to rounding (relative to the largest component;
+                    // divisions by a small |n|² or denominator cost digits, hence 1e-9).
+                    assert!(
+                        (g[k / 3][k % 3] - j.g[k]).abs() <= 1e-9 * scale,
+                        "{case} {kind:?} {k}: {} vs {}",
+                        g[k / 3][k % 3],
+                        j.g[k]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

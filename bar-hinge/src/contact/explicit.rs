@@ -20,13 +20,19 @@
 //! were last found; no node moves by more than an eighth of the margin in a step or a run
 //! ([`STEP`]), and they are found again once some node has drifted by three eighths
 //! ([`REFRESH`]), so a pair that is not listed is always farther apart than `h` (and cannot
-//! cross). Between searches a listed pair is measured again only when its distance when
-//! found, less twice the largest drift since, no longer keeps it beyond `h`.
+//! cross). Between searches a listed pair is measured again only when its distance when it
+//! was last measured, less twice the largest displacement of its four nodes since then, no
+//! longer keeps it beyond `h` (a pair's distance falls by at most the largest displacement
+//! of each side's nodes): a settled flat fold, whose layers jitter in place, re-measures only
+//! its pairs near `h` and those of the nodes that really move. The pairs are measured, and
+//! their barrier gradients taken, in parallel on the solver's pool; forces are summed in the
+//! pairs' order, so the result does not depend on the thread count.
 
 use super::barrier::{self, PairKind};
-use super::distance::{point_triangle, segment_segment, squared};
+use super::distance::{
+    cross, dot, point_triangle, segment_segment, squared_gradient, sub, Closest,
+};
 use super::{Contact, Pair};
-use crate::implicit::real::{Dual, V3};
 use glam::Vec3;
 
 /// The search margin in thicknesses: pairs within `(1 + MARGIN) h` are listed, and found
@@ -48,8 +54,8 @@ pub struct ExplicitContact {
     /// The contact model.
     pub contact: Contact,
     pairs: Vec<Pair>,
-    /// Each pair's distance when it was found.
-    found_at: Vec<f64>,
+    /// Each pair's distance when it was last measured, and its nodes' positions then.
+    measured: Vec<(f64, [Vec3; 4])>,
     anchor: Vec<[f64; 3]>,
     /// Nodes whose displacement the last step limited.
     pub limited: usize,
@@ -65,8 +71,9 @@ impl ExplicitContact {
         ExplicitContact {
             contact,
             pairs: Vec::new(),
-            found_at: Vec::new(),
+            measured: Vec::new(),
             anchor: Vec::new(),
+
             limited: 0,
             searches: 0,
             free_runs: 0,
@@ -82,11 +89,11 @@ impl ExplicitContact {
         &self.pairs
     }
 
-    /// Finds the pairs again when some node has drifted by a quarter of the margin since
-    /// they were found; returns the largest drift since then.
-    fn refresh(&mut self, x: &[[f64; 3]]) -> f64 {
+    /// Finds the pairs again when some node has drifted by [`REFRESH`] of the margin since
+    /// they were found.
+    fn refresh(&mut self, x: &[[f64; 3]], x0: &[Vec3]) {
         let limit = REFRESH * self.margin();
-        let drift = if self.anchor.len() == x.len() {
+        let largest = if self.anchor.len() == x.len() {
             x.iter()
                 .zip(&self.anchor)
                 .map(|(p, a)| (0..3).map(|c| (p[c] - a[c]).powi(2)).sum::<f64>())
@@ -95,19 +102,71 @@ impl ExplicitContact {
         } else {
             f64::INFINITY
         };
-        if drift <= limit {
-            return drift;
+        if largest <= limit {
+            return;
         }
         let reach = self.contact.barrier.thickness + self.margin();
         self.pairs = self.contact.pairs(x, None, reach);
-        self.found_at = self
+        self.measured = self
             .pairs
             .iter()
-            .map(|p| barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt())
+            .map(|p| {
+                let d = barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize]));
+                (d.sqrt(), p.nodes.map(|i| x0[i as usize]))
+            })
             .collect();
         self.anchor = x.to_vec();
         self.searches += 1;
-        0.0
+    }
+
+    /// For each listed pair at `x` (`x0` in `f32`; in parallel, in chunks): a lower bound on
+    /// its distance, measured again where the bound falls below `h`; with `gradients`, the
+    /// barrier's gradient of each measured pair within `h`, in the pairs' order.
+    fn bounds(
+        &mut self,
+        x: &[[f64; 3]],
+        x0: &[Vec3],
+        gradients: bool,
+    ) -> (Vec<f64>, Vec<(usize, Gradient)>) {
+        use rayon::prelude::*;
+        const CHUNK: usize = 256;
+        let b = self.contact.barrier;
+        let h = b.thickness;
+        let mut bound = vec![0.0; self.pairs.len()];
+        let grads: Vec<Vec<(usize, Gradient)>> = self
+            .pairs
+            .par_chunks(CHUNK)
+            .zip(self.measured.par_chunks_mut(CHUNK))
+            .zip(bound.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, ((pairs, measured), bound))| {
+                let mut grads = Vec::new();
+                let all = pairs.iter().zip(measured.iter_mut().zip(bound));
+                for (k, (p, (m, bd))) in all.enumerate() {
+                    let moved = (0..4)
+                        .map(|a| {
+                            let (q, r) = (x[p.nodes[a] as usize], m.1[a].as_dvec3());
+                            (q[0] - r.x).powi(2) + (q[1] - r.y).powi(2) + (q[2] - r.z).powi(2)
+                        })
+                        .fold(0.0, f64::max);
+                    let lower = m.0 - 2.0 * moved.sqrt();
+                    if lower >= h {
+                        *bd = lower;
+                        continue;
+                    }
+                    let y = p.nodes.map(|i| x[i as usize]);
+                    let (feature, s) = barrier::closest(p.kind, &y);
+                    let d = s.sqrt();
+                    *m = (d, p.nodes.map(|i| x0[i as usize]));
+                    *bd = d;
+                    if gradients && d < h {
+                        grads.push((c * CHUNK + k, gradient_at(p, &y, &b, feature, s)));
+                    }
+                }
+                grads
+            })
+            .collect();
+        (bound, grads.into_iter().flatten().collect())
     }
 
     /// Before a free run from `x0` (steps without the barrier, [`crate::CpuSolver`]'s):
@@ -118,16 +177,13 @@ impl ExplicitContact {
     /// run is the contact-free dynamics.
     pub fn free_run_limits(&mut self, x0: &[Vec3], fixed: &[bool]) -> Option<Vec<f64>> {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
-        let drift = self.refresh(&x);
+        self.refresh(&x, x0);
         let h = self.contact.barrier.thickness;
         let mut cap = vec![STEP * self.margin(); x.len()];
-        for (p, &d0) in self.pairs.iter().zip(&self.found_at) {
-            let mut d = d0 - 2.0 * drift;
+        let (bound, _) = self.bounds(&x, x0, false);
+        for (p, &d) in self.pairs.iter().zip(&bound) {
             if d < h {
-                d = barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt();
-                if d < h {
-                    return None;
-                }
+                return None;
             }
             for &n in &p.nodes {
                 cap[n as usize] = cap[n as usize].min(0.45 * (d - h));
@@ -146,9 +202,10 @@ impl ExplicitContact {
     /// barrier's force at `x0` and limits every free node's displacement (see the module
     /// doc). Fixed nodes are left alone.
     ///
-    /// A pair found at distance `d₀` is at least `d₀ − 2 δ` apart once no node has drifted
-    /// by more than `δ`: only the pairs that bound lets within `h` are measured again (their
-    /// force and their exact gap); for the others the bound is their gap.
+    /// A pair measured at distance `d₀` is at least `d₀ − 2 δ` apart while none of its
+    /// nodes is farther than `δ` from where it was then: only the pairs that bound lets
+    /// within `h` are measured again (their force and their exact gap); for the others the
+    /// bound is their gap.
     pub fn correct(
         &mut self,
         x0: &[Vec3],
@@ -158,20 +215,22 @@ impl ExplicitContact {
         dt: f32,
     ) {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
-        let drift = self.refresh(&x);
-        let b = self.contact.barrier;
-        let core = b.core();
+        self.refresh(&x, x0);
+        let core = self.contact.barrier.core();
         let mut f = vec![[0.0; 3]; x.len()];
         let mut cap = vec![STEP * self.margin(); x.len()];
-        for (p, &d0) in self.pairs.iter().zip(&self.found_at) {
-            let mut d = d0 - 2.0 * drift;
-            if d < b.thickness {
-                d = barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt();
-                add_force(&mut f, p, &x, &b);
-            }
+        let (bound, grads) = self.bounds(&x, x0, true);
+        for (p, &d) in self.pairs.iter().zip(&bound) {
             let gap = (d - core).max(0.0);
             for &n in &p.nodes {
                 cap[n as usize] = cap[n as usize].min(0.45 * gap);
+            }
+        }
+        for (k, g) in grads {
+            for (a, &n) in self.pairs[k].nodes.iter().enumerate() {
+                for c in 0..3 {
+                    f[n as usize][c] -= g[a][c];
+                }
             }
         }
         let dt = dt as f64;
@@ -197,52 +256,68 @@ impl ExplicitContact {
     }
 }
 
-fn add_force(f: &mut [[f64; 3]], p: &Pair, x: &[[f64; 3]], b: &barrier::Barrier) {
-    let g = pair_gradient(p, &p.nodes.map(|i| x[i as usize]), b);
-    for (a, &n) in p.nodes.iter().enumerate() {
-        for c in 0..3 {
-            f[n as usize][c] -= g[a][c];
-        }
-    }
-}
+/// A pair's barrier gradient: one vector per node.
+type Gradient = [[f64; 3]; 4];
 
 /// A pair's barrier gradient over its four nodes (zero beyond `h`; the energy is infinite
 /// inside the core, where the gradient is left zero: the displacement limit keeps every
 /// pair out of it).
 pub fn pair_gradient(p: &Pair, x: &[[f64; 3]; 4], b: &barrier::Barrier) -> [[f64; 3]; 4] {
-    let mut g = [[0.0; 3]; 4];
     let (feature, s) = match p.kind {
         PairKind::VertexFace => point_triangle(x),
         PairKind::EdgeEdge => segment_segment(x),
     };
+    gradient_at(p, x, b, feature, s)
+}
+
+/// [`pair_gradient`] with the pair's closest features and squared distance already found.
+fn gradient_at(
+    p: &Pair,
+    x: &[[f64; 3]; 4],
+    b: &barrier::Barrier,
+    feature: Closest,
+    s: f64,
+) -> [[f64; 3]; 4] {
+    let mut g = [[0.0; 3]; 4];
     let Some((e, e1, _)) = b.of_squared(s) else {
         return g;
     };
     if e1 == 0.0 {
         return g;
     }
-    // ∂s along each coordinate, by dual numbers; for edges, the mollifier's factor and its
-    // gradient too.
-    let cross_sq = |y: &[V3<Dual>; 4]| (y[1] - y[0]).cross(y[3] - y[2]).length_squared();
-    for a in 0..4 {
-        for c in 0..3 {
-            let y: [V3<Dual>; 4] = std::array::from_fn(|k| {
-                V3(std::array::from_fn(|j| {
-                    Dual::new(x[k][j], if k == a && j == c { 1.0 } else { 0.0 })
-                }))
-            });
-            let ds = squared(feature, &y).d;
-            g[a][c] = match p.kind {
-                PairKind::VertexFace => e1 * ds,
-                PairKind::EdgeEdge => {
-                    let cs = cross_sq(&y);
-                    let (m, m1, _) = barrier::mollifier(cs.v, p.eps);
-                    m * e1 * ds + m1 * cs.d * e
+    // ∂s in closed form; for edges, the mollifier's factor and its gradient too
+    // (∂|u × v|²/∂u = 2 |v|² u − 2 (u·v) v, u = x₁ − x₀, and likewise for v = x₃ − x₂).
+    let ds = squared_gradient(feature, x);
+    match p.kind {
+        PairKind::VertexFace => {
+            for a in 0..4 {
+                for c in 0..3 {
+                    g[a][c] = e1 * ds[a][c];
                 }
-            };
+            }
+        }
+        PairKind::EdgeEdge => {
+            let (u, v) = (sub(x[1], x[0]), sub(x[3], x[2]));
+            let (uu, uv, vv) = (dot(u, u), dot(u, v), dot(v, v));
+            let cs = cross_len_sq(u, v);
+            let (m, m1, _) = barrier::mollifier(cs, p.eps);
+            let du: [f64; 3] = std::array::from_fn(|c| 2.0 * (vv * u[c] - uv * v[c]));
+            let dv: [f64; 3] = std::array::from_fn(|c| 2.0 * (uu * v[c] - uv * u[c]));
+            let dcs = [du.map(|c| -c), du, dv.map(|c| -c), dv];
+            for a in 0..4 {
+                for c in 0..3 {
+                    g[a][c] = m * e1 * ds[a][c] + m1 * dcs[a][c] * e;
+                }
+            }
         }
     }
     g
+}
+
+/// |u × v|², as the jets compute it (the cross product's squared length).
+fn cross_len_sq(u: [f64; 3], v: [f64; 3]) -> f64 {
+    let n = cross(u, v);
+    dot(n, n)
 }
 
 #[cfg(test)]
