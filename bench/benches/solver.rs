@@ -492,7 +492,9 @@ fn import_and_mesh(c: &mut Criterion) {
 }
 
 /// Contact's cost: the explicit step with and without contact at the app's 625 and 4,225
-/// nodes (Miura-ori, all threads, 100 steps an iteration, warmed 200 steps), and the broad
+/// nodes (Miura-ori at 100 %, all threads; each solver folded 2,000 steps from flat first,
+/// and every iteration the same 100 steps from that state, restored by `write_state`, so
+/// that each sample times the same work), and the broad
 /// phase (`Contact::pairs` at the thickness, on the flat sheet of a Miura-ori, at the default
 /// thickness and at one proportional to the mesh spacing) against the number of triangles up
 /// to `CONTACT_MAX_TRIANGLES` (default 1,000,000).
@@ -508,10 +510,16 @@ fn contact(c: &mut Criterion) {
             let mut s = CpuSolver::new(model, Params::DEFAULT)
                 .unwrap()
                 .with_contact(on.then_some(ContactOptions::DEFAULT));
-            s.step(200).unwrap();
+            s.step(2000).unwrap();
+            let start = s.state().clone();
             g.throughput(Throughput::Elements(nodes as u64 * 100));
             let id = format!("{}/{nodes}", if on { "with" } else { "without" });
-            g.bench_function(id, |b| b.iter(|| s.step(100).unwrap()));
+            g.bench_function(id, |b| {
+                b.iter(|| {
+                    s.write_state(&start).unwrap();
+                    s.step(100).unwrap()
+                })
+            });
         }
     }
     g.finish();
