@@ -21,9 +21,10 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// rectangle, where paper folds along the continuation of its creases (the square base's
 /// missing diagonal, for example).
 ///
-/// With `app_order` (Origami Simulator's rules, [`crate::Triangulation::App`]), a quad takes
-/// the diagonal whose squared length is smaller, exactly as computed, and on an exact tie
-/// the one through its corner first in the app's vertex order.
+/// With `app_order` (Origami Simulator's rules, [`crate::Triangulation::App`]), the face is
+/// triangulated as the app does it (`triangulate_app`): a quad takes the diagonal whose
+/// squared length is smaller, exactly as computed, and on an exact tie the one through its
+/// corner first in the app's vertex order.
 ///
 /// `dropped` (app rules only) lists corners that the app removes from this face after
 /// opening its cuts (a vertex left straight between two border edges on this side of a
@@ -35,8 +36,8 @@ pub(crate) fn triangulate(
     app_order: Option<&[u64]>,
     dropped: &[usize],
 ) -> Result<Vec<[usize; 3]>, String> {
-    if let (Some(key), false) = (app_order, dropped.is_empty()) {
-        return triangulate_app_dropped(pts, face, key, dropped);
+    if let Some(key) = app_order {
+        return triangulate_app(pts, face, key, dropped);
     }
     let o = &face.outer;
     let mut unique = o.clone();
@@ -52,17 +53,6 @@ pub(crate) fn triangulate(
         let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
         let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
         let use02 = match (ok02, ok13) {
-            (true, true) if app_order.is_some() => {
-                let sq = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
-                let (d02, d13) = (sq(p[0], p[2]), sq(p[1], p[3]));
-                if d02 == d13 {
-                    let key = app_order.unwrap_or_default();
-                    let first = (0..4).min_by_key(|&k| key[o[k]]).unwrap_or(0);
-                    first % 2 == 0
-                } else {
-                    d02 < d13
-                }
-            }
             (true, true) => {
                 let (d02, d13) = (dist(p[0], p[2]), dist(p[1], p[3]));
                 if (d02 - d13).abs() <= 1e-9 * d02.max(d13) {
@@ -79,28 +69,17 @@ pub(crate) fn triangulate(
             vec![[o[1], o[2], o[3]], [o[1], o[3], o[0]]]
         });
     }
-    if let (true, Some(key)) = (simple && o.len() >= 5, app_order) {
-        // The app's list of this face: ours (counter-clockwise here, clockwise in the SVG's
-        // own y) turned so that its corner first in the app's vertex order is second to
-        // last; its coordinates with the SVG's y.
-        let n = o.len();
-        let first = (0..n).min_by_key(|&k| key[o[k]]).unwrap_or(0);
-        let ring: Vec<usize> = (0..n).map(|k| o[(first + 2 + k) % n]).collect();
-        let xy: Vec<[f64; 2]> = ring.iter().map(|&v| [pts[v][0], -pts[v][1]]).collect();
-        if let Some(t) = crate::ear::triangulate(&xy) {
-            return Ok(t.iter().map(|t| t.map(|k| ring[k])).collect());
-        }
-    }
     cdt(pts, face)
 }
 
-/// The app's triangulation of a face some of whose corners it removed after opening cuts:
-/// the list the app keeps for the face (turned by the whole ring, so that its corner first
-/// in the app's order is second to last), the dropped corners taken out where they stood;
-/// a quad along its smaller squared diagonal, 0–2 on a tie; five corners or more by the
-/// app's ear clipping. Anything else (holes, a ring through a vertex twice, ear clipping
-/// stuck) is triangulated as by default, without the dropped corners.
-fn triangulate_app_dropped(
+/// The app's triangulation of a face: the list the app keeps for it (this mesh's ring,
+/// counter-clockwise here and clockwise in the SVG's own y, turned so that its corner first
+/// in the app's vertex order is second to last), with the `dropped` corners taken out where
+/// they stood; a quad along its smaller squared diagonal as computed, 0–2 of the list on a
+/// tie (the diagonal through that first corner); five corners or more by the app's ear
+/// clipping on the SVG's coordinates. Anything else (holes, a ring through a vertex twice,
+/// ear clipping stuck) is triangulated as by default, without the dropped corners.
+fn triangulate_app(
     pts: &[[f64; 2]],
     face: &Face,
     key: &[u64],
