@@ -71,7 +71,9 @@
 //! collision detection, a grid broad phase and a count of crossing triangles. The implicit
 //! solver takes it through [`ImplicitOptions::contact`] (the barrier in its energy, every
 //! Newton step limited by CCD), the CPU solver through [`CpuSolver::with_contact`] (the
-//! barrier's force and a per-step displacement limit).
+//! barrier's force and a per-step displacement limit; while no pair is within the thickness,
+//! runs of plain steps, the same bits as without contact; the same result on any number of
+//! threads).
 //!
 //! ## Files
 //!
