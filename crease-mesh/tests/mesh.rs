@@ -498,6 +498,25 @@ fn every_shared_pattern_meshes_validly() {
         if !m.from_3d {
             check_planar_invariants(&m, &name);
         }
+        // The app's rules (its merge, crossings, cut opening and triangulation) give a valid
+        // mesh too, on every SVG (FOLD files with faces keep them either way).
+        if f.extension().is_some_and(|e| e == "svg") {
+            let app = options_for(&f).with_triangulation(Triangulation::App);
+            let cp = read_file(
+                &f,
+                &ReadOptions {
+                    svg: SvgReadOptions::DEFAULT.with_app_compatible(true),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let m = build_mesh(&cp, &app, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(
+                m.report.min_triangle_angle_deg > 0.0,
+                "{name} (app): degenerate triangle"
+            );
+            check_planar_invariants(&m, &format!("{name} (app)"));
+        }
     }
 }
 
