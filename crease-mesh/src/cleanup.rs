@@ -373,6 +373,15 @@ pub(crate) fn split_crossings(
 /// within `|cos + 1| < 0.01` of opposite (about 8°) is removed and its edges joined; the
 /// joined edge's angle is the mean of the two angles that are not zero (the first's when
 /// both are). Returns how many were removed.
+/// Origami Simulator's test for a vertex `v` that merely splits the line from `a` to `b`:
+/// the directions to its two neighbours within `|cos θ + 1| < 0.01` of opposite (about 8°
+/// from straight). NaN (a zero-length neighbour) is not straight.
+pub(crate) fn app_straight(pts: &[[f64; 2]], a: usize, v: usize, b: usize) -> bool {
+    let (u0, u1) = (sub(pts[a], pts[v]), sub(pts[b], pts[v]));
+    let cos = dot(u0, u1) / (dot(u0, u0) * dot(u1, u1)).sqrt();
+    (cos + 1.0).abs() < 0.01
+}
+
 pub(crate) fn merge_redundant_app(g: &mut Graph, order: &[usize]) -> usize {
     let mut inc = incidence(g);
     let mut dead = vec![false; g.edges.len()];
@@ -391,11 +400,7 @@ pub(crate) fn merge_redundant_app(g: &mut Graph, order: &[usize]) -> usize {
         if a == b {
             continue;
         }
-        let (u0, u1) = (sub(g.pts[a], g.pts[v]), sub(g.pts[b], g.pts[v]));
-        let cos = dot(u0, u1) / (dot(u0, u0) * dot(u1, u1)).sqrt();
-        // NaN (a zero-length neighbour) is not straight either.
-        let straight = (cos + 1.0).abs() < 0.01;
-        if !straight {
+        if !app_straight(&g.pts, a, v, b) {
             continue;
         }
         let nonzero: Vec<f64> = [ei.angle, ej.angle]

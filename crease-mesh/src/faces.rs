@@ -19,6 +19,15 @@ pub(crate) struct Traced {
     pub dangling_edges: usize,
 }
 
+/// Whether the ring visits each of its vertices once (a dangling edge makes a ring pass
+/// through its base twice).
+pub(crate) fn visits_each_once(ring: &[usize]) -> bool {
+    let mut unique = ring.to_vec();
+    unique.sort_unstable();
+    unique.dedup();
+    unique.len() == ring.len()
+}
+
 fn area(pts: &[[f64; 2]], cycle: &[usize]) -> f64 {
     let n = cycle.len();
     let mut a = 0.0;

@@ -80,40 +80,32 @@ pub(crate) fn from_graph(
     let mut g = cleanup::Graph { pts, edges };
     let made = cleanup::split_crossings(&mut g, tol, &mut report, app);
     // Crossing points of three or more lines land near each other: merge the new ones.
-    let mut chain: Vec<usize> = map.clone();
-    if g.pts.len() > n_in {
-        let m2 = if app {
-            // The app walks its edge list from the end (the later edge of a pair outer, the
-            // earlier inner) and makes a point where two edges cross; the edges split there,
-            // so a crossing of a third edge near it finds a split end within the tolerance
-            // and takes that point: a cluster of crossings lies where its first pair crosses.
-            let edge_ranks = &cp.edge_import_rank;
-            let rank = |e: usize| edge_ranks.get(e).copied().unwrap_or(e as u64);
-            let mut new: Vec<usize> = (n_in..g.pts.len()).collect();
-            new.sort_by_key(|&i| {
-                let (a, b) = made[i - n_in];
-                let (lo, hi) = (rank(a).min(rank(b)), rank(a).max(rank(b)));
-                (std::cmp::Reverse(hi), std::cmp::Reverse(lo), i)
-            });
-            let mut order = in_app_order((0..n_in).filter(|&i| map[i] == i).collect());
-            order.extend(new);
-            cleanup::merge_map_app(&g.pts, tol, &order)
-        } else {
-            cleanup::merge_map(&g.pts, tol, n_in)
-        };
-        let extra = m2.iter().enumerate().filter(|(i, m)| *i != **m).count();
-        report.vertices_merged += extra;
-        g.edges = cleanup::remap_edges(&g.edges, &m2, &mut report, file);
-        for c in chain.iter_mut() {
-            *c = m2[*c];
-        }
+    // Then one remap in every case: it also drops an edge that a split made twice (a border
+    // split at a crease's end next to it, the crease running along that piece).
+    let m2: Vec<usize> = if g.pts.len() == n_in {
+        (0..n_in).collect()
+    } else if app {
+        // The app walks its edge list from the end (the later edge of a pair outer, the
+        // earlier inner) and makes a point where two edges cross; the edges split there,
+        // so a crossing of a third edge near it finds a split end within the tolerance
+        // and takes that point: a cluster of crossings lies where its first pair crosses.
+        let edge_ranks = &cp.edge_import_rank;
+        let rank = |e: usize| edge_ranks.get(e).copied().unwrap_or(e as u64);
+        let mut new: Vec<usize> = (n_in..g.pts.len()).collect();
+        new.sort_by_key(|&i| {
+            let (a, b) = made[i - n_in];
+            let (lo, hi) = (rank(a).min(rank(b)), rank(a).max(rank(b)));
+            (std::cmp::Reverse(hi), std::cmp::Reverse(lo), i)
+        });
+        let mut order = in_app_order((0..n_in).filter(|&i| map[i] == i).collect());
+        order.extend(new);
+        cleanup::merge_map_app(&g.pts, tol, &order)
     } else {
-        // A T-junction split can still make an edge that another one already covers (a
-        // border split at a crease's end next to it, the crease running along that piece):
-        // keep one, as a merge does.
-        let identity: Vec<usize> = (0..g.pts.len()).collect();
-        g.edges = cleanup::remap_edges(&g.edges, &identity, &mut report, file);
-    }
+        cleanup::merge_map(&g.pts, tol, n_in)
+    };
+    report.vertices_merged += m2.iter().enumerate().filter(|(i, m)| *i != **m).count();
+    g.edges = cleanup::remap_edges(&g.edges, &m2, &mut report, file);
+    let chain: Vec<usize> = map.iter().map(|&c| m2[c]).collect();
     if app {
         let order = in_app_order((0..g.pts.len()).collect());
         report.collinear_vertices_merged = cleanup::merge_redundant_app(&mut g, &order);
@@ -270,13 +262,10 @@ fn app_cut_corners(
         .map(|e| (key(e.a, e.b), e.origin))
         .collect();
     for (f, lost) in faces.iter().zip(dropped.iter_mut()) {
-        let mut ring = f.outer.clone();
-        let mut unique = ring.clone();
-        unique.sort_unstable();
-        unique.dedup();
-        if !f.inner.is_empty() || unique.len() != ring.len() {
+        if !f.inner.is_empty() || !crate::faces::visits_each_once(&f.outer) {
             continue;
         }
+        let mut ring = f.outer.clone();
         let mut corners: Vec<usize> = ring.iter().copied().filter(|&v| on_cut[v]).collect();
         corners.sort_by_key(|&v| (app_order[v], v));
         for v in corners {
@@ -291,11 +280,7 @@ fn app_cut_corners(
             let (Some(&origin), Some(&other)) = (open.get(&key(a, v)), open.get(&key(v, b))) else {
                 continue;
             };
-            let u0 = [pts[a][0] - pts[v][0], pts[a][1] - pts[v][1]];
-            let u1 = [pts[b][0] - pts[v][0], pts[b][1] - pts[v][1]];
-            let d = |p: [f64; 2], q: [f64; 2]| p[0] * q[0] + p[1] * q[1];
-            let cos = d(u0, u1) / (d(u0, u0) * d(u1, u1)).sqrt();
-            if (cos + 1.0).abs() >= 0.01 || open.contains_key(&key(a, b)) {
+            if !crate::cleanup::app_straight(pts, a, v, b) || open.contains_key(&key(a, b)) {
                 continue;
             }
             ring.remove(k);

@@ -2,7 +2,7 @@
 //! Simulator does), anything larger (non-convex, with holes, with dangling edges) by a
 //! constrained Delaunay triangulation (spade) of its boundary, keeping the triangles inside.
 
-use crate::faces::Face;
+use crate::faces::{visits_each_once, Face};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 use std::collections::HashMap;
 
@@ -40,36 +40,43 @@ pub(crate) fn triangulate(
         return triangulate_app(pts, face, key, dropped);
     }
     let o = &face.outer;
-    let mut unique = o.clone();
-    unique.sort_unstable();
-    unique.dedup();
-    let simple = face.inner.is_empty() && unique.len() == o.len();
+    let simple = face.inner.is_empty() && visits_each_once(o);
     if simple && o.len() == 3 {
         return Ok(vec![[o[0], o[1], o[2]]]);
     }
     if simple && o.len() == 4 {
-        let p: Vec<[f64; 2]> = o.iter().map(|&v| pts[v]).collect();
-        // Diagonal 0–2 needs corners 1 and 3 on opposite sides; likewise 1–3.
-        let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
-        let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
-        let use02 = match (ok02, ok13) {
-            (true, true) => {
-                let (d02, d13) = (dist(p[0], p[2]), dist(p[1], p[3]));
-                if (d02 - d13).abs() <= 1e-9 * d02.max(d13) {
-                    !continues(o[1], o[3]) || continues(o[0], o[2])
-                } else {
-                    d02 < d13
-                }
+        return Ok(split_quad(pts, o, |p| {
+            let (d02, d13) = (dist(p[0], p[2]), dist(p[1], p[3]));
+            if (d02 - d13).abs() <= 1e-9 * d02.max(d13) {
+                !continues(o[1], o[3]) || continues(o[0], o[2])
+            } else {
+                d02 < d13
             }
-            (a, _) => a,
-        };
-        return Ok(if use02 {
-            vec![[o[0], o[1], o[2]], [o[0], o[2], o[3]]]
-        } else {
-            vec![[o[1], o[2], o[3]], [o[1], o[3], o[0]]]
-        });
+        }));
     }
     cdt(pts, face)
+}
+
+/// Quad `q` as two triangles, along 0–2 or 1–3: the one `prefer_02` picks (given the
+/// corners) where both diagonals lie inside, else the one that does (0–2 needs corners 1
+/// and 3 on opposite sides of it; likewise 1–3).
+fn split_quad(
+    pts: &[[f64; 2]],
+    q: &[usize],
+    prefer_02: impl FnOnce(&[[f64; 2]]) -> bool,
+) -> Vec<[usize; 3]> {
+    let p: Vec<[f64; 2]> = q.iter().map(|&v| pts[v]).collect();
+    let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
+    let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
+    let use02 = match (ok02, ok13) {
+        (true, true) => prefer_02(&p),
+        (a, _) => a,
+    };
+    if use02 {
+        vec![[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+    } else {
+        vec![[q[1], q[2], q[3]], [q[1], q[3], q[0]]]
+    }
 }
 
 /// The app's triangulation of a face: the list the app keeps for it (this mesh's ring,
@@ -92,28 +99,14 @@ fn triangulate_app(
         .map(|k| o[(first + 2 + k) % n])
         .filter(|v| !dropped.contains(v))
         .collect();
-    let mut unique = list.clone();
-    unique.sort_unstable();
-    unique.dedup();
-    let simple = face.inner.is_empty() && unique.len() == list.len();
+    let simple = face.inner.is_empty() && visits_each_once(&list);
     let l = &list;
     if simple && l.len() == 3 {
         return Ok(vec![[l[0], l[1], l[2]]]);
     }
     if simple && l.len() == 4 {
-        let p: Vec<[f64; 2]> = l.iter().map(|&v| pts[v]).collect();
-        let ok02 = orient(p[0], p[1], p[2]) > 0.0 && orient(p[0], p[2], p[3]) > 0.0;
-        let ok13 = orient(p[1], p[2], p[3]) > 0.0 && orient(p[1], p[3], p[0]) > 0.0;
         let sq = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
-        let use02 = match (ok02, ok13) {
-            (true, true) => sq(p[1], p[3]) >= sq(p[0], p[2]),
-            (a, _) => a,
-        };
-        return Ok(if use02 {
-            vec![[l[0], l[1], l[2]], [l[0], l[2], l[3]]]
-        } else {
-            vec![[l[1], l[2], l[3]], [l[1], l[3], l[0]]]
-        });
+        return Ok(split_quad(pts, l, |p| sq(p[1], p[3]) >= sq(p[0], p[2])));
     }
     if simple && l.len() >= 5 {
         let xy: Vec<[f64; 2]> = l.iter().map(|&v| [pts[v][0], -pts[v][1]]).collect();

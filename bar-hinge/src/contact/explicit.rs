@@ -73,7 +73,6 @@ impl ExplicitContact {
             pairs: Vec::new(),
             measured: Vec::new(),
             anchor: Vec::new(),
-
             limited: 0,
             searches: 0,
             free_runs: 0,
