@@ -74,6 +74,42 @@ pub struct GpuNodeRange {
     pub _pad: u32,
 }
 
+/// The contact block (`ContactParams` in the shader), model units.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuContactParams {
+    /// The sheet thickness `h`.
+    pub thickness: f32,
+    /// `h / 2`, the barrier's core.
+    pub core: f32,
+    /// `κ`, the barrier's energy scale.
+    pub stiffness: f32,
+    /// The most a node moves in one step.
+    pub step_cap: f32,
+    /// The farthest a node goes from where the pairs were found.
+    pub drift_cap: f32,
+    pub n_pairs: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// A contact pair (`ContactPair`): GPU node indices, [`VERTEX_FACE`] or [`EDGE_EDGE`], the
+/// edge–edge mollifier's threshold.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuContactPair {
+    pub nodes: [u32; 4],
+    pub kind: u32,
+    pub eps: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// `ContactPair::kind` of a node against a triangle.
+pub const VERTEX_FACE: u32 = 0;
+/// `ContactPair::kind` of two segments.
+pub const EDGE_EDGE: u32 = 1;
+
 /// Bit 31 of a node item: subtract the force (a bar's second node).
 pub const NEGATE: u32 = Model::NEGATE;
 /// Bits 29–30 of a node item: which force array it reads.
@@ -149,8 +185,20 @@ pub mod binding {
     pub const CREASE_FORCE: u32 = 14;
     /// `bar_force`.
     pub const BAR_FORCE: u32 = 15;
+    /// `contact`, the contact uniform block.
+    pub const CONTACT: u32 = 16;
+    /// `pairs`, the listed contact pairs.
+    pub const PAIRS: u32 = 17;
+    /// `pair_force`, four per pair (force on each node, gap in w).
+    pub const PAIR_FORCE: u32 = 18;
+    /// `contact_range`, each node's slice of `contact_items`.
+    pub const CONTACT_RANGE: u32 = 19;
+    /// `contact_items`, `4 × pair + slot`.
+    pub const CONTACT_ITEMS: u32 = 20;
+    /// `anchor`, where each node was when the pairs were found.
+    pub const ANCHOR: u32 = 21;
     /// Every binding by its name in the shader.
-    pub const ALL: [(&str, u32); 16] = [
+    pub const ALL: [(&str, u32); 22] = [
         ("params", PARAMS),
         ("pos", POS),
         ("vel", VEL),
@@ -167,11 +215,17 @@ pub mod binding {
         ("node_at", NODE_AT),
         ("crease_force", CREASE_FORCE),
         ("bar_force", BAR_FORCE),
+        ("contact", CONTACT),
+        ("pairs", PAIRS),
+        ("pair_force", PAIR_FORCE),
+        ("contact_range", CONTACT_RANGE),
+        ("contact_items", CONTACT_ITEMS),
+        ("anchor", ANCHOR),
     ];
 }
 
 /// The constants the shader declares with the same name and value (a naga test checks them).
-pub const SHADER_CONSTANTS: [(&str, u32); 7] = [
+pub const SHADER_CONSTANTS: [(&str, u32); 8] = [
     ("WG", WORKGROUP_SIZE),
     ("KIND_SHIFT", KIND_SHIFT),
     ("INDEX_MASK", INDEX_MASK),
@@ -179,6 +233,7 @@ pub const SHADER_CONSTANTS: [(&str, u32); 7] = [
     ("FACE_ITEM", FACE_ITEM),
     ("CREASE_ITEM", CREASE_ITEM),
     ("BAR_ITEM", BAR_ITEM),
+    ("VERTEX_FACE", VERTEX_FACE),
 ];
 
 /// Everything the kernels read, packed, in the solver's own order. Element forces live in three

@@ -93,6 +93,7 @@
 
 mod buffers;
 pub mod cg;
+pub mod contact;
 mod context;
 mod diagnostics;
 mod error;

@@ -28,6 +28,7 @@ pub struct GpuSolver {
     pub(crate) crease_force: wgpu::Buffer,
     pub(crate) bar_force: wgpu::Buffer,
     pub(crate) node_range: wgpu::Buffer,
+    pub(crate) node_items: wgpu::Buffer,
     pub(crate) partials: wgpu::Buffer,
     pub(crate) strain: wgpu::Buffer,
     pub(crate) elements: (wgpu::ComputePipeline, wgpu::BindGroup),
@@ -36,6 +37,8 @@ pub struct GpuSolver {
     /// Where the GPU renumbered the nodes: the positions in model order (for renderers) and
     /// the kernel that copies them there after every batch.
     pub(crate) published: Option<(wgpu::Buffer, wgpu::ComputePipeline, wgpu::BindGroup)>,
+    /// Self-contact, when on ([`GpuSolver::set_contact`]).
+    pub(crate) contact: Option<crate::contact::GpuContact>,
 }
 
 impl GpuSolver {
@@ -272,12 +275,14 @@ impl GpuSolver {
             crease_force,
             bar_force,
             node_range,
+            node_items,
             partials,
             strain,
             elements,
             nodes,
             reduce,
             published,
+            contact: None,
         })
     }
 
@@ -330,6 +335,9 @@ impl GpuSolver {
         let (ex, ey) = self.element_groups();
         let (nx, ny) = groups(self.model.nodes() as u32);
         for _ in 0..n {
+            if self.encode_contact_step(pass) {
+                continue;
+            }
             pass.set_pipeline(&self.elements.0);
             pass.set_bind_group(0, &self.elements.1, &[]);
             pass.dispatch_workgroups(ex, ey, 1);
@@ -381,10 +389,12 @@ impl Solver for GpuSolver {
     /// One uniform upload; nothing is rebuilt.
     fn set_params(&mut self, params: Params) -> Result<(), SolverError> {
         params.validate()?;
+        let old_fold = self.params.fold_stiffness as f64;
         self.params = params;
         let gp = gpu_params(&self.model, &params);
         self.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&gp));
+        self.contact_follow_params(old_fold);
         Ok(())
     }
 
@@ -410,7 +420,11 @@ impl Solver for GpuSolver {
     /// `batch` steps per submission, then one reduction on the GPU serves both the
     /// divergence check and the probe.
     fn advance(&mut self, n: u64) -> Result<Probe, SolverError> {
-        self.submit_steps(n);
+        if self.contact.is_some() {
+            self.advance_contact(n)?;
+        } else {
+            self.submit_steps(n);
+        }
         let s = self.stats()?;
         self.check(&s)?;
         Ok(s.probe())
@@ -449,6 +463,7 @@ impl Solver for GpuSolver {
                 .write_buffer(&self.theta, 0, bytemuck::cast_slice(&theta));
         }
         self.steps = state.steps;
+        self.contact_state_written();
         self.publish();
         Ok(())
     }

@@ -312,6 +312,14 @@ fn nodes(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
         vel[i] = vec4<f32>(0.0);
         return;
     }
+    let f = node_force(r);
+    let v = vel[i].xyz + f * params.dt;
+    vel[i] = vec4<f32>(v, 0.0);
+    pos[i] = vec4<f32>(pos[i].xyz + v * params.dt, 0.0);
+}
+
+// The sum of a node's items, in their order.
+fn node_force(r: NodeRange) -> vec3<f32> {
     var f = vec3<f32>(0.0);
     for (var k = r.begin; k < r.end; k = k + 1u) {
         let item = node_items[k];
@@ -322,9 +330,7 @@ fn nodes(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
             f = f + v;
         }
     }
-    let v = vel[i].xyz + f * params.dt;
-    vel[i] = vec4<f32>(v, 0.0);
-    pos[i] = vec4<f32>(pos[i].xyz + v * params.dt, 0.0);
+    return f;
 }
 
 var<workgroup> scratch: array<vec4<f32>, 256>;
@@ -392,4 +398,252 @@ fn publish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     if (i < params.n_nodes) {
         model_pos[i] = pos[node_at[i]];
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// Self-contact (bar-hinge's contact::explicit; the CPU twin of each piece is named there).
+//
+// Per step with contact, three dispatches: elements (as above), contact_pairs (a thread per
+// listed pair: its closest features, distance and barrier gradient at the step's starting
+// positions, into pair_force[4k + a] for its node a: the force in xyz, the pair's gap
+// d − h/2 in w), then nodes_contact (a thread per node: the step of `nodes`, plus the sum of
+// its pairs' forces, v += F_c dt, x += F_c dt², and its displacement limited to
+// 0.45 × its smallest gap, to step_cap, and to what keeps it within drift_cap of where the
+// pairs were found). The pairs come from the CPU (found every few batches); a node's pair
+// items are listed in contact_range/contact_items as 4 × pair + slot, in the pairs' order.
+
+struct ContactParams {
+    // The sheet thickness h (model units).
+    thickness: f32,
+    // h / 2: no pair comes closer.
+    core: f32,
+    // κ, the barrier's energy scale.
+    stiffness: f32,
+    // The most a node moves in one step.
+    step_cap: f32,
+    // The farthest a node goes from its anchor (where the pairs were found).
+    drift_cap: f32,
+    n_pairs: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// Node 0 against the triangle of nodes 1, 2, 3 (kind 0), or the segment of nodes 0, 1
+// against that of nodes 2, 3 (kind 1); eps is the edge–edge mollifier's threshold.
+struct ContactPair {
+    nodes: vec4<u32>,
+    kind: u32,
+    eps: f32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+@group(0) @binding(16) var<uniform> contact: ContactParams;
+@group(0) @binding(17) var<storage, read> pairs: array<ContactPair>;
+@group(0) @binding(18) var<storage, read_write> pair_force: array<vec4<f32>>;
+@group(0) @binding(19) var<storage, read> contact_range: array<vec2<u32>>;
+@group(0) @binding(20) var<storage, read> contact_items: array<u32>;
+@group(0) @binding(21) var<storage, read> anchor: array<vec4<f32>>;
+
+const VERTEX_FACE: u32 = 0u;
+// f32 stands for "no gap limit".
+const NO_GAP: f32 = 3.0e38;
+
+// The closest points of a pair: r runs from one feature's closest point to the other's,
+// r = Σ w[a] x[a], so the squared distance is |r|² and its gradient on node a is 2 w[a] r
+// (distance::squared_gradient's form).
+struct Near {
+    r: vec3<f32>,
+    w: vec4<f32>,
+}
+
+fn unit(i: u32) -> vec4<f32> {
+    return vec4<f32>(vec4<u32>(0u, 1u, 2u, 3u) == vec4<u32>(i));
+}
+
+// Point p (node ip) to the segment a b (nodes ia, ib): distance::point_segment.
+fn point_segment(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, ip: u32, ia: u32, ib: u32) -> Near {
+    let e = b - a;
+    let ee = dot(e, e);
+    var t = 0.0;
+    if (ee > 0.0) {
+        t = dot(p - a, e) / ee;
+    }
+    if (t <= 0.0) {
+        return Near(p - a, unit(ip) - unit(ia));
+    }
+    if (t >= 1.0) {
+        return Near(p - b, unit(ip) - unit(ib));
+    }
+    return Near((p - a) - t * e, unit(ip) - (1.0 - t) * unit(ia) - t * unit(ib));
+}
+
+// The nearer of two, the first on a tie (distance::nearest).
+fn nearer(a: Near, b: Near) -> Near {
+    if (dot(b.r, b.r) < dot(a.r, a.r)) {
+        return b;
+    }
+    return a;
+}
+
+// Node 0 to the triangle 1 2 3 (distance::point_triangle). The plane is taken where the
+// triangle is not degenerate (|n|² above 1e-12 of its longer edge's length⁴: f32's
+// threshold; f64's is 1e-24) and the projection falls inside.
+fn point_triangle(x0: vec3<f32>, x1: vec3<f32>, x2: vec3<f32>, x3: vec3<f32>) -> Near {
+    let e1 = x2 - x1;
+    let e2 = x3 - x1;
+    let n = cross(e1, e2);
+    let nn = dot(n, n);
+    let scale = max(dot(e1, e1), dot(e2, e2));
+    if (nn > 1e-12 * scale * scale) {
+        let w = x0 - x1;
+        let b2 = dot(cross(w, e2), n) / nn;
+        let b3 = dot(cross(e1, w), n) / nn;
+        if (b2 >= 0.0 && b3 >= 0.0 && b2 + b3 <= 1.0) {
+            return Near(n * (dot(w, n) / nn), vec4<f32>(1.0, -(1.0 - b2 - b3), -b2, -b3));
+        }
+    }
+    let a = point_segment(x0, x1, x2, 0u, 1u, 2u);
+    let b = point_segment(x0, x2, x3, 0u, 2u, 3u);
+    let c = point_segment(x0, x3, x1, 0u, 3u, 1u);
+    return nearer(nearer(a, b), c);
+}
+
+// Segment 0 1 to segment 2 3 (distance::segment_segment). Lines are taken where the
+// segments are not near parallel (sin² of their angle above 1e-6: f32's threshold; f64's
+// is 1e-12) and both closest points fall inside; otherwise an end is closest.
+fn segment_segment(x0: vec3<f32>, x1: vec3<f32>, x2: vec3<f32>, x3: vec3<f32>) -> Near {
+    let u = x1 - x0;
+    let v = x3 - x2;
+    let w = x0 - x2;
+    let a = dot(u, u);
+    let b = dot(u, v);
+    let c = dot(v, v);
+    let d = dot(u, w);
+    let e = dot(v, w);
+    let den = a * c - b * b;
+    if (den > 1e-6 * a * c) {
+        let s = (b * e - c * d) / den;
+        let t = (a * e - b * d) / den;
+        if (s > 0.0 && s < 1.0 && t > 0.0 && t < 1.0) {
+            return Near(w + s * u - t * v, vec4<f32>(1.0 - s, s, -(1.0 - t), -t));
+        }
+    }
+    let p = point_segment(x0, x2, x3, 0u, 2u, 3u);
+    let q = point_segment(x1, x2, x3, 1u, 2u, 3u);
+    let r = point_segment(x2, x0, x1, 2u, 0u, 1u);
+    let s = point_segment(x3, x0, x1, 3u, 0u, 1u);
+    return nearer(nearer(nearer(p, q), r), s);
+}
+
+// κ B and its derivative with respect to the squared distance s, for h/2 < d < h
+// (barrier::Barrier::of_squared).
+fn barrier_of_squared(s: f32, d: f32) -> vec2<f32> {
+    let gap = contact.thickness - contact.core;
+    let t = (d - contact.core) / gap;
+    let ln = log(t);
+    let b = -(t - 1.0) * (t - 1.0) * ln;
+    let b1 = -2.0 * (t - 1.0) * ln - (t - 1.0) * (t - 1.0) / t;
+    let t1 = 0.5 / (gap * d);
+    return vec2<f32>(contact.stiffness * b, contact.stiffness * b1 * t1);
+}
+
+// One listed pair at the step's starting positions (explicit::pair_gradient, negated).
+@compute @workgroup_size(WG)
+fn contact_pairs(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = index(gid, nwg);
+    if (k >= contact.n_pairs) {
+        return;
+    }
+    let p = pairs[k];
+    let x0 = p3(p.nodes.x);
+    let x1 = p3(p.nodes.y);
+    let x2 = p3(p.nodes.z);
+    let x3 = p3(p.nodes.w);
+    var near: Near;
+    if (p.kind == VERTEX_FACE) {
+        near = point_triangle(x0, x1, x2, x3);
+    } else {
+        near = segment_segment(x0, x1, x2, x3);
+    }
+    let s = dot(near.r, near.r);
+    let d = sqrt(s);
+    let gap = max(d - contact.core, 0.0);
+    var g = array<vec3<f32>, 4>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    if (d > contact.core && d < contact.thickness) {
+        let be = barrier_of_squared(s, d);
+        let ds = array<vec3<f32>, 4>(
+            2.0 * near.w.x * near.r,
+            2.0 * near.w.y * near.r,
+            2.0 * near.w.z * near.r,
+            2.0 * near.w.w * near.r,
+        );
+        if (p.kind == VERTEX_FACE) {
+            for (var a = 0u; a < 4u; a = a + 1u) {
+                g[a] = be.y * ds[a];
+            }
+        } else {
+            // IPC's mollifier m(c), c = |u × v|², and its gradient (barrier::mollifier).
+            let u = x1 - x0;
+            let v = x3 - x2;
+            let uu = dot(u, u);
+            let uv = dot(u, v);
+            let vv = dot(v, v);
+            let cu = cross(u, v);
+            let c = dot(cu, cu);
+            var m = 1.0;
+            var m1 = 0.0;
+            if (c < p.eps && p.eps > 0.0) {
+                let q = c / p.eps;
+                m = (2.0 - q) * q;
+                m1 = (2.0 - 2.0 * q) / p.eps;
+            }
+            let du = 2.0 * (vv * u - uv * v);
+            let dv = 2.0 * (uu * v - uv * u);
+            let dc = array<vec3<f32>, 4>(-du, du, -dv, dv);
+            for (var a = 0u; a < 4u; a = a + 1u) {
+                g[a] = m * be.y * ds[a] + m1 * dc[a] * be.x;
+            }
+        }
+    }
+    for (var a = 0u; a < 4u; a = a + 1u) {
+        pair_force[4u * k + a] = vec4<f32>(-g[a], gap);
+    }
+}
+
+// A node's step with contact (explicit::ExplicitContact::correct, with every pair measured).
+@compute @workgroup_size(WG)
+fn nodes_contact(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = index(gid, nwg);
+    if (i >= params.n_nodes) {
+        return;
+    }
+    let r = node_range[i];
+    if (r.fixed != 0u) {
+        vel[i] = vec4<f32>(0.0);
+        return;
+    }
+    let f = node_force(r);
+    let x0 = pos[i].xyz;
+    let v = vel[i].xyz + f * params.dt;
+    let x1 = x0 + v * params.dt;
+    var fc = vec3<f32>(0.0);
+    var gap = NO_GAP;
+    let cr = contact_range[i];
+    for (var k = cr.x; k < cr.y; k = k + 1u) {
+        let q = pair_force[contact_items[k]];
+        fc = fc + q.xyz;
+        gap = min(gap, q.w);
+    }
+    let drift = length(x0 - anchor[i].xyz);
+    let cap = max(min(min(contact.step_cap, 0.45 * gap), contact.drift_cap - drift), 0.0);
+    var vc = v + fc * params.dt;
+    var dx = (x1 - x0) + fc * params.dt * params.dt;
+    let len = length(dx);
+    if (len > cap) {
+        dx = dx * (cap / len);
+        vc = dx / params.dt;
+    }
+    vel[i] = vec4<f32>(vc, 0.0);
+    pos[i] = vec4<f32>(x0 + dx, 0.0);
 }

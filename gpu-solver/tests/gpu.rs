@@ -538,3 +538,145 @@ fn gpu_conjugate_gradients_refuse_a_device_without_f64() {
         "{msg}"
     );
 }
+
+/// One step with contact from a flat-folded state with pairs inside the barrier, on the GPU
+/// and on the CPU (bar-hinge's `contact::explicit`, the kernels' twin), from the same state.
+/// Compared: each node's contact share of its velocity change over the step (the step with
+/// contact less the same solver's step without), relative to the largest. (Near the
+/// contact's equilibrium the two shares nearly cancel the other forces, so the net change is
+/// a small difference, and not what the kernels are tested on.) The CPU
+/// takes the barrier in f64 from f32 positions; the GPU in f32: its distances are off by
+/// f32 rounding of the positions (about 1e-7 of the model size, 5e-5 of the barrier's
+/// width h/2 at the default thickness), and the bar forces by the usual f32 cancellation
+/// (1e-4 of the largest force, `TOL`); 1e-3 covers both, while a wrong sign, pair or node
+/// slot shows up at order 1 (the share is asserted to be of the order of the other forces).
+#[test]
+fn contact_kernels_match_their_cpu_twin() {
+    use bar_hinge::contact::ContactOptions;
+    let Some(ctx) = context() else { return };
+    let m = model("Bases/birdBase.svg");
+    let p = Params::DEFAULT;
+    let o = Some(ContactOptions::DEFAULT);
+    let mut fold = CpuSolver::new(m.clone(), p).unwrap().with_contact(o);
+    // Folded until some pair is inside the barrier (measured: from about step 2,500).
+    let within_h = |s: &CpuSolver| {
+        let c = s.contact().unwrap();
+        let h = c.contact.barrier.thickness;
+        let x: Vec<[f64; 3]> = s
+            .state()
+            .pos
+            .iter()
+            .map(|v| v.as_dvec3().to_array())
+            .collect();
+        let pairs = c.contact.pairs(&x, None, h);
+        c.contact.min_distance(&x, &pairs) < h
+    };
+    while !within_h(&fold) {
+        assert!(fold.steps() < 20_000, "no pair came within h");
+        fold.step(100).unwrap();
+    }
+    eprintln!("pairs within h from step {}", fold.steps());
+    fold.step(200).unwrap();
+    let start = fold.state().clone();
+
+    let dv =
+        |s: &State| -> Vec<Vec3> { s.vel.iter().zip(&start.vel).map(|(a, b)| *a - *b).collect() };
+    let mut cpu = CpuSolver::new(m.clone(), p).unwrap().with_contact(o);
+    cpu.write_state(&start).unwrap();
+    cpu.step(1).unwrap();
+    let mut gpu = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), p)
+        .unwrap()
+        .with_contact(o)
+        .unwrap();
+    gpu.write_state(&start).unwrap();
+    gpu.step(1).unwrap();
+    let mut free = CpuSolver::new(m.clone(), p).unwrap();
+    free.write_state(&start).unwrap();
+    free.step(1).unwrap();
+    let (c, g, f) = (
+        dv(cpu.state()),
+        dv(&gpu.read_state().unwrap()),
+        dv(free.state()),
+    );
+    let mut gpu_free = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), p).unwrap();
+    gpu_free.write_state(&start).unwrap();
+    gpu_free.step(1).unwrap();
+    let gf = dv(&gpu_free.read_state().unwrap());
+    // Each solver's contact share: its step with contact less its step without.
+    let share =
+        |a: &[Vec3], b: &[Vec3]| -> Vec<Vec3> { a.iter().zip(b).map(|(x, y)| *x - *y).collect() };
+    let (sc, sg) = (share(&c, &f), share(&g, &gf));
+    let d = rel_diff(&sg, &sc);
+    eprintln!(
+        "contact shares differ by {d:e} of the largest; steps without contact by {:e}",
+        rel_diff(&gf, &f)
+    );
+    assert!(d < 1e-3, "contact shares differ by {d:e} of the largest");
+    // Contact really acted: its share is of the order of the step's own forces.
+    let largest = |v: &[Vec3]| v.iter().map(|x| x.length()).fold(0.0, f32::max);
+    assert!(
+        largest(&sc) > 0.1 * largest(&f),
+        "contact's share is only {:e}",
+        largest(&sc)
+    );
+
+    // The displacement limits: every node thrown at twice the thickness per step in some
+    // direction, so that each is held to its pairs' gaps or to the step's cap. Compared:
+    // the displacements, relative to the largest (f32 gaps against f64 ones, as above).
+    let h = ContactOptions::DEFAULT.thickness as f32;
+    let dt = cpu.dt();
+    let mut thrown = start.clone();
+    for (i, v) in thrown.vel.iter_mut().enumerate() {
+        let a = i as f32 * 2.4;
+        *v = Vec3::new(a.cos(), a.sin(), 0.5 - (i % 2) as f32) * (2.0 * h / dt);
+    }
+    let moved = |s: &State| -> Vec<Vec3> {
+        s.pos
+            .iter()
+            .zip(&thrown.pos)
+            .map(|(a, b)| *a - *b)
+            .collect()
+    };
+    let mut cpu = CpuSolver::new(m.clone(), p).unwrap().with_contact(o);
+    cpu.write_state(&thrown).unwrap();
+    cpu.step(1).unwrap();
+    let mut gpu = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), p)
+        .unwrap()
+        .with_contact(o)
+        .unwrap();
+    gpu.write_state(&thrown).unwrap();
+    gpu.step(1).unwrap();
+    let limited = cpu.contact().unwrap().limited;
+    assert!(limited > m.nodes() / 2, "only {limited} nodes limited");
+    let d = rel_diff(&moved(&gpu.read_state().unwrap()), &moved(cpu.state()));
+    eprintln!("limited displacements differ by {d:e} of the largest");
+    assert!(
+        d < 1e-3,
+        "limited displacements differ by {d:e} of the largest"
+    );
+    // Both found their pairs at the same state: the same list.
+    assert_eq!(
+        gpu.contact().unwrap().pairs(),
+        cpu.contact().unwrap().pairs()
+    );
+}
+
+/// Contact turned off again gives the contact-free kernels' steps, bit for bit.
+#[test]
+fn contact_off_is_the_contact_free_step() {
+    use bar_hinge::contact::ContactOptions;
+    let Some(ctx) = context() else { return };
+    let m = model("Bases/birdBase.svg");
+    let p = Params::DEFAULT;
+    let mut a = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), p).unwrap();
+    let mut b = GpuSolver::new(&ctx.device, &ctx.queue, m, p)
+        .unwrap()
+        .with_contact(Some(ContactOptions::DEFAULT))
+        .unwrap();
+    b.step(10).unwrap();
+    b.set_contact(None).unwrap();
+    b.write_state(&a.read_state().unwrap()).unwrap();
+    a.step(500).unwrap();
+    b.step(500).unwrap();
+    assert_eq!(a.read_state().unwrap(), b.read_state().unwrap());
+}

@@ -21,7 +21,17 @@ fn solver_wgsl_validates() {
     v.validate(&m)
         .unwrap_or_else(|e| panic!("solver.wgsl: {}", e.emit_to_string(SOURCE)));
     let entries: Vec<&str> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
-    assert_eq!(entries, ["elements", "nodes", "reduce", "publish"]);
+    assert_eq!(
+        entries,
+        [
+            "elements",
+            "nodes",
+            "reduce",
+            "publish",
+            "contact_pairs",
+            "nodes_contact"
+        ]
+    );
 }
 
 /// (member name, offset) and span of a WGSL struct.
@@ -86,6 +96,18 @@ fn rust_structs_match_their_wgsl_twins() {
     );
     check!(m, "Face", GpuFace, [nodes, rest]);
     check!(m, "NodeRange", GpuNodeRange, [begin, end, fixed, _pad]);
+    check!(
+        m,
+        "ContactParams",
+        GpuContactParams,
+        [thickness, core, stiffness, step_cap, drift_cap, n_pairs, _pad0, _pad1]
+    );
+    check!(
+        m,
+        "ContactPair",
+        GpuContactPair,
+        [nodes, kind, eps, _pad0, _pad1]
+    );
 }
 
 /// The value of a `u32` constant of the shader.

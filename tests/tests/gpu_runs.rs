@@ -123,3 +123,79 @@ fn gpu_divergence_is_detected() {
     let e = g.step(2000).unwrap_err().to_string();
     assert!(e.contains("diverged"), "{e}");
 }
+
+/// The GPU's explicit solver with contact at its defaults, held to what the CPU's is held
+/// to (`contact.rs`): checked every 100 steps for 15,000 steps, no crossing pair and no
+/// pair closer than h/2, the result still folded (fold-angle error within 10° of the
+/// contact-free run's and under a tenth of the flat sheet's). Printed beside it: the CPU
+/// run's error and the RMS distance between the two final shapes after the best rigid
+/// motion. Whole runs with contact are not equal step for step: the displacement limit makes
+/// every collision path-dependent (the CPU's own runs part by up to 0.07 radii between
+/// 100-step and 500-step calls), so equality is tested one step at a time (gpu-solver's
+/// `contact_kernels_match_their_cpu_twin`).
+#[test]
+fn gpu_contact_runs_fold_bases_without_crossings() {
+    use bar_hinge::contact::intersect::intersecting_pairs;
+    use bar_hinge::contact::{Contact, ContactOptions};
+    use bar_hinge::metrics;
+    let Some(ctx) = context() else { return };
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    let o = Some(ContactOptions::DEFAULT);
+    for name in [
+        "Bases/birdBase.svg",
+        "Bases/squareBase.svg",
+        "Bases/waterbombBase.svg",
+    ] {
+        let model = shared_model(name);
+        let mut free = CpuSolver::new(model.clone(), Params::DEFAULT).unwrap();
+        free.step(15_000).unwrap();
+        let free_rms = free.fold_angle_rms_error_deg().unwrap();
+        let mut g = GpuSolver::new(&ctx.device, &ctx.queue, model.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_contact(o)
+            .unwrap();
+        let check = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
+        let x = |p: &[glam::Vec3]| -> Vec<[f64; 3]> {
+            p.iter().map(|v| v.as_dvec3().to_array()).collect()
+        };
+        let mut min = f64::INFINITY;
+        for k in 0..150 {
+            g.step(100).unwrap();
+            let y = x(&g.read_state().unwrap().pos);
+            // f32 states: the crossing tolerance is 1e-6 (as the CPU test's).
+            let crossing = intersecting_pairs(&y, &model.faces, 1e-6).len();
+            assert_eq!(crossing, 0, "{name} at step {}", 100 * (k + 1));
+            let pairs = check.pairs(&y, None, h);
+            min = min.min(check.min_distance(&y, &pairs));
+        }
+        assert!(min >= 0.5 * h && min < h, "{name}: {min}");
+        let rms = g.fold_angle_rms_error_deg().unwrap();
+        let flat =
+            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
+        assert!(rms <= free_rms + 10.0, "{name}: {rms}° against {free_rms}°");
+        assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
+        let mut c = CpuSolver::new(model.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_contact(o);
+        c.step(15_000).unwrap();
+        let shape = rms_after_alignment(&y_of(&g), &y_of_cpu(&c));
+        eprintln!(
+            "{name}: GPU {rms:.2}°, CPU {:.2}°, contact-free {free_rms:.2}°; shapes {shape:.2e} apart after alignment, min distance {:.2} h",
+            c.fold_angle_rms_error_deg().unwrap(),
+            min / h
+        );
+    }
+}
+
+fn y_of(g: &GpuSolver) -> Vec<[f64; 3]> {
+    let s = g.read_state().unwrap();
+    s.pos.iter().map(|v| v.as_dvec3().to_array()).collect()
+}
+
+fn y_of_cpu(c: &CpuSolver) -> Vec<[f64; 3]> {
+    c.state()
+        .pos
+        .iter()
+        .map(|v| v.as_dvec3().to_array())
+        .collect()
+}

@@ -168,4 +168,19 @@ impl Backend {
             Backend::Cpu(_) | Backend::Implicit(_) => None,
         }
     }
+
+    /// Turns self-contact on or off in an explicit solver, CPU or GPU (the implicit
+    /// solver takes contact in its options). `name` is the file's, for the error.
+    pub fn set_contact(
+        &mut self,
+        contact: Option<bar_hinge::contact::ContactOptions>,
+        name: &str,
+    ) -> Result<(), AppError> {
+        match self {
+            Backend::Cpu(s) => s.set_contact(contact),
+            Backend::Gpu(s, _) => s.set_contact(contact).map_err(|e| gpu_error(name, e))?,
+            Backend::Implicit(_) => {}
+        }
+        Ok(())
+    }
 }

@@ -127,8 +127,8 @@ pub enum Command {
         /// (this project's) or app (Origami Simulator's).
         #[arg(long, value_enum, default_value_t = TriangulationArg::Delaunay)]
         triangulation: TriangulationArg,
-        /// Start with self-contact on (the window's "contact" box; the explicit method then
-        /// runs on the CPU solver).
+        /// Start with self-contact on (the window's "contact" box; on either explicit
+        /// solver).
         #[arg(long)]
         contact: bool,
         /// With --contact: the sheet thickness, in the input's length units (default 0.4 %
@@ -211,7 +211,7 @@ pub struct FoldArgs {
     pub threads: Option<usize>,
     /// Self-contact: layers never pass through each other (a barrier between elements
     /// closer than the thickness; every step limited by continuous collision detection).
-    /// Either method; the explicit one on the CPU solver only, so far.
+    /// Either method, and either explicit solver (`--solver cpu|gpu`).
     #[arg(long)]
     pub contact: bool,
     /// With --contact: the sheet thickness, in the input's length units (default 0.4 % of
@@ -271,12 +271,6 @@ impl FoldArgs {
             return Err(AppError::new(
                 Exit::Usage,
                 "--method implicit --solver gpu runs conjugate gradients on the GPU (the direct solve is CPU-only): drop --linear direct, or use --solver cpu",
-            ));
-        }
-        if self.contact && self.method == Method::Explicit && self.solver == SolverChoice::Gpu {
-            return Err(AppError::new(
-                Exit::Usage,
-                "--contact runs on the CPU so far: the GPU solver has no contact yet (use --solver cpu)",
             ));
         }
         if self.thickness.is_some() && !self.contact {
@@ -757,7 +751,7 @@ pub fn fold(
 }
 
 /// The explicit solver these options ask for ([`Backend::new`]), with contact when
-/// `--contact` asks for it (on the CPU solver, the only one with contact so far).
+/// `--contact` asks for it (on either solver).
 pub fn explicit_backend(
     args: &FoldArgs,
     model: bar_hinge::Model,
@@ -765,14 +759,8 @@ pub fn explicit_backend(
     name: &str,
 ) -> Result<(Backend, Option<String>), AppError> {
     let contact = args.contact_options(model.scale);
-    let choice = match contact {
-        Some(_) => SolverChoice::Cpu,
-        None => args.solver,
-    };
-    let (mut backend, note) = Backend::new(choice, model, params, name)?;
-    if let Backend::Cpu(s) = &mut backend {
-        s.set_contact(contact);
-    }
+    let (mut backend, note) = Backend::new(args.solver, model, params, name)?;
+    backend.set_contact(contact, name)?;
     Ok((backend, note))
 }
 

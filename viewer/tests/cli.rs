@@ -605,11 +605,11 @@ fn window_screenshot_shows_the_model() {
     );
 }
 
-/// The window with `--contact`: it starts with contact on, folds on the CPU solver (and
-/// says so when the GPU was asked for) and draws the model; `--thickness` needs `--contact`
-/// and a positive value, checked before any window opens.
+/// The window with `--contact`: it starts with contact on, folds on the solver asked for
+/// (here the GPU's, without a note that it went to the CPU) and draws the model;
+/// `--thickness` needs `--contact` and a positive value, checked before any window opens.
 #[test]
-fn window_starts_with_contact_on_the_cpu_solver() {
+fn window_starts_with_contact_on() {
     for (args, want) in [
         (
             &["--thickness", "0.5"][..],
@@ -640,10 +640,7 @@ fn window_starts_with_contact_on_the_cpu_solver() {
         ],
         &dir.path().join("contact.png"),
     );
-    assert!(
-        err.contains("contact: the explicit method runs on the CPU solver"),
-        "{err}"
-    );
+    assert!(!err.contains("CPU solver"), "{err}");
 }
 
 #[test]
@@ -902,9 +899,8 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
     assert_eq!(off["iterations"], plain["iterations"]);
     // Without contact the explicit dynamics let layers cross: the count is not vacuous.
     assert!(run(&[])["intersecting_pairs"].as_u64().unwrap() > 0);
-    // Usage errors: the GPU has no contact yet; --thickness needs --contact; a negative one.
+    // Usage errors: --thickness needs --contact; a negative one.
     for (args, says) in [
-        (&["--contact", "--solver", "gpu"][..], "--solver cpu"),
         (&["--thickness", "1"][..], "--contact"),
         (&["--contact", "--thickness", "-1"][..], "--thickness"),
     ] {
@@ -918,6 +914,33 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(says), "{err}");
     }
+}
+
+/// `--contact --solver gpu`: the explicit method with contact on the GPU, no crossing pair,
+/// every pair at least h/2 apart, the adapter named.
+#[test]
+fn contact_folds_on_the_gpu_solver() {
+    let bird = shared("origami-simulator/Bases/birdBase.svg");
+    let out = origami()
+        .arg("fold")
+        .arg(&bird)
+        .args(["--contact", "--solver", "gpu", "--steps", "15000", "--json"])
+        .output()
+        .unwrap();
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        // No adapter (exit 4): fails only where a GPU is required.
+        assert_eq!(out.status.code(), Some(4), "{err}");
+        assert!(!gpu_required(), "ORIGAMI_REQUIRE_GPU=1 but: {err}");
+        return;
+    }
+    let v = json_of(&out.stdout);
+    assert!(v["solver"].as_str().unwrap().starts_with("gpu:"), "{v}");
+    assert_eq!(v["intersecting_pairs"], 0, "{v}");
+    let h = v["thickness"].as_f64().unwrap();
+    let d = v["min_distance"].as_f64().unwrap();
+    assert!(d >= 0.5 * h && d < h, "{d} for {h}");
+    assert!(v["contact_pairs"].as_u64().unwrap() > 0, "{v}");
 }
 
 #[test]

@@ -88,20 +88,61 @@ impl ExplicitContact {
         &self.pairs
     }
 
+    /// The largest distance of a node at `x` from where it was when the pairs were found
+    /// (infinite before the first search).
+    fn drift_of(&self, x: &[[f64; 3]]) -> f64 {
+        if self.anchor.len() != x.len() {
+            return f64::INFINITY;
+        }
+        x.iter()
+            .zip(&self.anchor)
+            .map(|(p, a)| (0..3).map(|c| (p[c] - a[c]).powi(2)).sum::<f64>())
+            .fold(0.0, f64::max)
+            .sqrt()
+    }
+
+    /// The largest distance of a node at `x0` from where it was when the pairs were found
+    /// (infinite before the first search).
+    pub fn drift(&self, x0: &[Vec3]) -> f64 {
+        let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
+        self.drift_of(&x)
+    }
+
+    /// Where the nodes were when the pairs were last found (model units, model order; empty
+    /// before the first search).
+    pub fn anchor(&self) -> &[[f64; 3]] {
+        &self.anchor
+    }
+
+    /// The most a node moves in one step: [`STEP`] margins.
+    pub fn step_cap(&self) -> f64 {
+        STEP * self.margin()
+    }
+
+    /// How far a node may go from [`Self::anchor`] with the pair list still holding every
+    /// pair within `h`: half the margin (two nodes each that far bring an unlisted pair from
+    /// beyond `h` plus the margin to `h`).
+    pub fn drift_cap(&self) -> f64 {
+        0.5 * self.margin()
+    }
+
+    /// For a solver that takes many steps between looks at the positions (the GPU's, in
+    /// `gpu-solver`): the pairs found again at `x0` when due, as before every step here
+    /// (some node has drifted by [`REFRESH`] of the margin); returns whether they were.
+    /// Between looks such a solver must keep every node within [`Self::drift_cap`] of
+    /// [`Self::anchor`].
+    pub fn refresh_at(&mut self, x0: &[Vec3]) -> bool {
+        let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
+        let before = self.searches;
+        self.refresh(&x, x0);
+        self.searches != before
+    }
+
     /// Finds the pairs again when some node has drifted by [`REFRESH`] of the margin since
     /// they were found.
     fn refresh(&mut self, x: &[[f64; 3]], x0: &[Vec3]) {
         let limit = REFRESH * self.margin();
-        let largest = if self.anchor.len() == x.len() {
-            x.iter()
-                .zip(&self.anchor)
-                .map(|(p, a)| (0..3).map(|c| (p[c] - a[c]).powi(2)).sum::<f64>())
-                .fold(0.0, f64::max)
-                .sqrt()
-        } else {
-            f64::INFINITY
-        };
-        if largest <= limit {
+        if self.drift_of(x) <= limit {
             return;
         }
         let reach = self.contact.barrier.thickness + self.margin();

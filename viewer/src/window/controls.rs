@@ -20,7 +20,7 @@ pub struct Controls {
     pub status: String,
     /// Fold with the implicit solver (Newton on the energy, CPU) instead of the dynamics.
     pub implicit: bool,
-    /// Self-contact on (the explicit method then runs on the CPU solver).
+    /// Self-contact on (in whichever solver folds).
     pub contact: bool,
     /// The sheet thickness with contact, in per cent of the pattern's radius (model units
     /// × 100); default 0.4, [`bar_hinge::contact::ContactOptions::DEFAULT_THICKNESS`].

@@ -56,13 +56,9 @@ impl Model3d {
                 .map_err(err)?;
             (Backend::Implicit(Box::new(s)), None)
         } else {
-            // Contact runs on the CPU solver only (as `origami fold --contact` does).
+            // Contact on either explicit solver (as `origami fold --contact` does).
             let (mut backend, note) = Backend::on_device(
-                if contact.is_some() {
-                    SolverChoice::Cpu
-                } else {
-                    g.solver
-                },
+                g.solver,
                 g.device,
                 g.queue,
                 g.info,
@@ -70,16 +66,7 @@ impl Model3d {
                 params,
                 &loaded.name,
             )?;
-            if let Backend::Cpu(s) = &mut backend {
-                s.set_contact(contact);
-            }
-            let note = match (contact, g.solver) {
-                (Some(_), SolverChoice::Gpu | SolverChoice::Auto) => Some(
-                    "contact: the explicit method runs on the CPU solver (the GPU solver has no contact yet)"
-                        .to_string(),
-                ),
-                _ => note,
-            };
+            backend.set_contact(contact, &loaded.name)?;
             (backend, note)
         };
         if let Some(note) = note {

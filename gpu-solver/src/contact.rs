@@ -1,0 +1,351 @@
+//! Self-contact in the GPU's explicit step: bar-hinge's [`ExplicitContact`] scheme with the
+//! barrier's forces and the displacement limits computed on the GPU, gather-only.
+//!
+//! The pairs (every vertex–triangle and edge–edge pair within `h` plus the margin) are found
+//! on the CPU by bar-hinge's broad phase, at the positions read back between batches, and
+//! uploaded with each node's list of its pair slots. Each step then runs `elements`,
+//! `contact_pairs` (a thread per pair: closest features, distance, the barrier's gradient at
+//! the step's start, written to its own four slots) and `nodes_contact` (a thread per node:
+//! the step of `nodes`, plus its pairs' forces summed in the pairs' order, and its
+//! displacement limited to 0.45 of its smallest gap and to [`ExplicitContact::step_cap`]):
+//! no float atomics. The CPU solver re-measures only pairs that may have come within `h`; the
+//! GPU measures every listed pair at every step, so its limits use exact distances.
+//!
+//! The CPU solver looks for pairs again before any step once a node has drifted by 3/8 of
+//! the margin; the GPU looks between batches. So that the list stays complete however long
+//! a batch is, a node never goes farther than [`ExplicitContact::drift_cap`] (half the
+//! margin) from where it was when the pairs were found: a node at that bound waits for the
+//! next look. Batches are sized from the fastest node's pace over the previous batch so that
+//! this rarely happens: `0.8 × (drift_cap − drift) / pace` steps, between 1 and the solver's
+//! batch ([`GpuSolver::set_batch`]), and [`FIRST_BATCH`] after a look with no pace yet.
+
+use crate::buffers::{groups, storage, to_gpu};
+use crate::error::GpuError;
+use crate::layout::*;
+use crate::solver::GpuSolver;
+use bar_hinge::contact::explicit::ExplicitContact;
+use bar_hinge::contact::{Contact, ContactOptions, PairKind};
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+/// Steps in the first batch after contact is turned on or the state is written.
+pub const FIRST_BATCH: u64 = 16;
+
+/// The GPU side of contact.
+pub(crate) struct GpuContact {
+    /// The pair list and its anchor (bar-hinge's explicit contact, used for its list only).
+    pub(crate) cpu: ExplicitContact,
+    uniform: wgpu::Buffer,
+    anchor: wgpu::Buffer,
+    pairs: wgpu::ComputePipeline,
+    nodes: wgpu::ComputePipeline,
+    lists: Option<Lists>,
+    /// The positions (model order) at the last look, and the steps since.
+    last: Vec<Vec3>,
+    since: u64,
+}
+
+/// The buffers that follow the pair list, and the bind groups over them.
+struct Lists {
+    n_pairs: u32,
+    pairs_bind: wgpu::BindGroup,
+    nodes_bind: wgpu::BindGroup,
+}
+
+impl GpuContact {
+    /// The uniform block for `cpu`'s barrier and `n_pairs` pairs.
+    fn params(cpu: &ExplicitContact, n_pairs: u32) -> GpuContactParams {
+        let b = cpu.contact.barrier;
+        GpuContactParams {
+            thickness: b.thickness as f32,
+            core: b.core() as f32,
+            stiffness: b.stiffness as f32,
+            step_cap: cpu.step_cap() as f32,
+            drift_cap: cpu.drift_cap() as f32,
+            n_pairs,
+            _pad0: 0,
+            _pad1: 0,
+        }
+    }
+}
+
+impl GpuSolver {
+    /// Turns self-contact on (bar-hinge's [`bar_hinge::contact`] model, the CPU solver's
+    /// explicit scheme: see this module's doc) or off (`None`: the steps are exactly the
+    /// contact-free ones again). The device must allow 11 storage buffers per shader stage
+    /// ([`GpuError::Unsupported`] otherwise; Vulkan, Metal and D3D12 adapters do).
+    pub fn set_contact(&mut self, options: Option<ContactOptions>) -> Result<(), GpuError> {
+        let Some(o) = options else {
+            self.contact = None;
+            return Ok(());
+        };
+        let have = self.device.limits().max_storage_buffers_per_shader_stage;
+        if have < 11 {
+            return Err(GpuError::Unsupported(format!(
+                "the device allows {have} storage buffers per shader stage and contact needs 11: open it with the adapter's limits (GpuContext does), or fold with contact on the CPU solver"
+            )));
+        }
+        let b = Contact::barrier_of(&o, self.params.fold_stiffness as f64);
+        let cpu = ExplicitContact::new(Contact::new(&self.model, b));
+        let uniform = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("contact"),
+                contents: bytemuck::bytes_of(&GpuContact::params(&cpu, 0)),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            });
+        let n = self.model.nodes();
+        let anchor = storage(
+            &self.device,
+            "anchor",
+            bytemuck::cast_slice(&vec![[0f32; 4]; n]),
+            wgpu::BufferUsages::empty(),
+        );
+        let module = self
+            .device
+            .create_shader_module(wgpu::include_wgsl!("solver.wgsl"));
+        let pipeline = |entry: &str| {
+            self.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+        };
+        let mut c = GpuContact {
+            cpu,
+            uniform,
+            anchor,
+            pairs: pipeline("contact_pairs"),
+            nodes: pipeline("nodes_contact"),
+            lists: None,
+            last: Vec::new(),
+            since: 0,
+        };
+        // The first pairs, at the positions now.
+        c.cpu.refresh_at(&self.read_nodes(&self.pos)?);
+        c.lists = Some(self.upload_pairs(&c));
+        self.contact = Some(c);
+        Ok(())
+    }
+
+    /// Builder form of [`Self::set_contact`].
+    pub fn with_contact(mut self, options: Option<ContactOptions>) -> Result<Self, GpuError> {
+        self.set_contact(options)?;
+        Ok(self)
+    }
+
+    /// The contact state (the pair list, its searches), when contact is on.
+    pub fn contact(&self) -> Option<&ExplicitContact> {
+        self.contact.as_ref().map(|c| &c.cpu)
+    }
+
+    /// κ follows `k_fold` (bar-hinge's `ContactOptions::stiffness`), as on the CPU.
+    pub(crate) fn contact_follow_params(&mut self, old_fold: f64) {
+        let new_fold = self.params.fold_stiffness as f64;
+        if let Some(c) = &mut self.contact {
+            if old_fold > 0.0 {
+                c.cpu.contact.barrier.stiffness *= new_fold / old_fold;
+            }
+            let n = c.lists.as_ref().map_or(0, |l| l.n_pairs);
+            self.queue.write_buffer(
+                &c.uniform,
+                0,
+                bytemuck::bytes_of(&GpuContact::params(&c.cpu, n)),
+            );
+        }
+    }
+
+    /// Forget the pace after a written state (the next batch is [`FIRST_BATCH`]).
+    pub(crate) fn contact_state_written(&mut self) {
+        if let Some(c) = &mut self.contact {
+            c.last.clear();
+            c.since = 0;
+        }
+    }
+
+    /// Uploads the pair list of `c.cpu` (GPU order) with each node's pair slots, the
+    /// anchor, and builds the bind groups over them.
+    fn upload_pairs(&self, c: &GpuContact) -> Lists {
+        let at = &self.packed.node_at;
+        let pairs: Vec<GpuContactPair> = c
+            .cpu
+            .pairs()
+            .iter()
+            .map(|p| GpuContactPair {
+                nodes: p.nodes.map(|i| at[i as usize]),
+                kind: match p.kind {
+                    PairKind::VertexFace => VERTEX_FACE,
+                    PairKind::EdgeEdge => EDGE_EDGE,
+                },
+                eps: p.eps as f32,
+                _pad0: 0,
+                _pad1: 0,
+            })
+            .collect();
+        // Each node's slots in the pairs' order (a counting sort by node).
+        let n = self.model.nodes();
+        let mut count = vec![0u32; n + 1];
+        for p in &pairs {
+            for &k in &p.nodes {
+                count[k as usize + 1] += 1;
+            }
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        let mut next = count.clone();
+        let mut items = vec![0u32; count[n] as usize];
+        for (j, p) in pairs.iter().enumerate() {
+            for (a, &k) in p.nodes.iter().enumerate() {
+                items[next[k as usize] as usize] = 4 * j as u32 + a as u32;
+                next[k as usize] += 1;
+            }
+        }
+        let range: Vec<[u32; 2]> = (0..n).map(|k| [count[k], count[k + 1]]).collect();
+        let none = wgpu::BufferUsages::empty();
+        let d = &self.device;
+        // (With no pair, one zeroed pair fills the binding; n_pairs stays 0.)
+        let one = [GpuContactPair::default()];
+        let listed = if pairs.is_empty() {
+            &one[..]
+        } else {
+            &pairs[..]
+        };
+        let pair_buf = storage(d, "pairs", bytemuck::cast_slice(listed), none);
+        let force = storage(
+            d,
+            "pair_force",
+            bytemuck::cast_slice(&vec![[0f32; 4]; 4 * pairs.len()]),
+            none,
+        );
+        let range_buf = storage(d, "contact_range", bytemuck::cast_slice(&range), none);
+        let items_buf = storage(d, "contact_items", bytemuck::cast_slice(&items), none);
+        let anchor: Vec<Vec3> = c
+            .cpu
+            .anchor()
+            .iter()
+            .map(|a| glam::DVec3::from(*a).as_vec3())
+            .collect();
+        let anchor = crate::buffers::vec4s(&to_gpu(&anchor, &self.packed.node_of));
+        self.queue
+            .write_buffer(&c.anchor, 0, bytemuck::cast_slice(&anchor));
+        self.queue.write_buffer(
+            &c.uniform,
+            0,
+            bytemuck::bytes_of(&GpuContact::params(&c.cpu, pairs.len() as u32)),
+        );
+        let bind = |pipeline: &wgpu::ComputePipeline, bindings: &[(u32, &wgpu::Buffer)]| {
+            let entries: Vec<wgpu::BindGroupEntry> = bindings
+                .iter()
+                .map(|(b, buf)| wgpu::BindGroupEntry {
+                    binding: *b,
+                    resource: buf.as_entire_binding(),
+                })
+                .collect();
+            d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("contact"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries,
+            })
+        };
+        let pairs_bind = bind(
+            &c.pairs,
+            &[
+                (binding::POS, &self.pos),
+                (binding::CONTACT, &c.uniform),
+                (binding::PAIRS, &pair_buf),
+                (binding::PAIR_FORCE, &force),
+            ],
+        );
+        let nodes_bind = bind(
+            &c.nodes,
+            &[
+                (binding::PARAMS, &self.uniform),
+                (binding::POS, &self.pos),
+                (binding::VEL, &self.vel),
+                (binding::FACE_FORCE, &self.face_force),
+                (binding::NODE_RANGE, &self.node_range),
+                (binding::NODE_ITEMS, &self.node_items),
+                (binding::CREASE_FORCE, &self.crease_force),
+                (binding::BAR_FORCE, &self.bar_force),
+                (binding::CONTACT, &c.uniform),
+                (binding::PAIR_FORCE, &force),
+                (binding::CONTACT_RANGE, &range_buf),
+                (binding::CONTACT_ITEMS, &items_buf),
+                (binding::ANCHOR, &c.anchor),
+            ],
+        );
+        Lists {
+            n_pairs: pairs.len() as u32,
+            pairs_bind,
+            nodes_bind,
+        }
+    }
+
+    /// Records one step with contact (`elements`, `contact_pairs`, `nodes_contact`) and
+    /// returns true, or records nothing and returns false where contact is off.
+    pub(crate) fn encode_contact_step(&self, pass: &mut wgpu::ComputePass<'_>) -> bool {
+        let Some((c, l)) = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.lists.as_ref().map(|l| (c, l)))
+        else {
+            return false;
+        };
+        let (ex, ey) = self.element_groups();
+        pass.set_pipeline(&self.elements.0);
+        pass.set_bind_group(0, &self.elements.1, &[]);
+        pass.dispatch_workgroups(ex, ey, 1);
+        if l.n_pairs > 0 {
+            let (px, py) = groups(l.n_pairs);
+            pass.set_pipeline(&c.pairs);
+            pass.set_bind_group(0, &l.pairs_bind, &[]);
+            pass.dispatch_workgroups(px, py, 1);
+        }
+        let (nx, ny) = groups(self.model.nodes() as u32);
+        pass.set_pipeline(&c.nodes);
+        pass.set_bind_group(0, &l.nodes_bind, &[]);
+        pass.dispatch_workgroups(nx, ny, 1);
+        true
+    }
+
+    /// `n` steps with contact: a look at the positions before each batch (the pairs found
+    /// again when due), batches sized as the module doc says.
+    pub(crate) fn advance_contact(&mut self, n: u64) -> Result<(), GpuError> {
+        let mut left = n;
+        while left > 0 {
+            let x = self.read_nodes(&self.pos)?;
+            let mut c = self.contact.take().expect("contact is on");
+            let pace = if c.since > 0 && c.last.len() == x.len() {
+                let moved = x
+                    .iter()
+                    .zip(&c.last)
+                    .map(|(a, b)| (*a - *b).length() as f64)
+                    .fold(0.0, f64::max);
+                Some(moved / c.since as f64)
+            } else {
+                None
+            };
+            if c.cpu.refresh_at(&x) {
+                c.lists = Some(self.upload_pairs(&c));
+            }
+            let room = (c.cpu.drift_cap() - c.cpu.drift(&x)).max(0.0);
+            let k = match pace {
+                Some(p) if p > 0.0 => ((0.8 * room / p).floor() as u64).clamp(1, self.batch),
+                Some(_) => self.batch,
+                None => FIRST_BATCH.min(self.batch),
+            }
+            .min(left);
+            c.last = x;
+            c.since = k;
+            self.contact = Some(c);
+            self.submit_steps(k);
+            left -= k;
+        }
+        Ok(())
+    }
+}
