@@ -33,6 +33,27 @@
 //! that allows fewer, or a model that does not fit, with [`GpuError::TooLarge`] naming the
 //! buffer.
 //!
+//! ## Self-contact
+//!
+//! [`GpuSolver::set_contact`] (`contact`) turns on bar-hinge's self-contact
+//! ([`bar_hinge::contact`]) in the explicit step, with the CPU solver's scheme
+//! ([`bar_hinge::contact::explicit`]): the barrier's force at the step's start added to the
+//! step, each node's displacement limited to 0.45 of the smallest gap of its pairs. Per step
+//! three dispatches instead of two: `elements`, `contact_pairs` (a thread per listed pair,
+//! writing its four nodes' forces and its gap to its own slots) and `nodes_contact` (a thread
+//! per node, gathering its pairs' slots in the pairs' order): no float atomics. The pair list
+//! comes from bar-hinge's broad phase on the CPU, at positions read back between batches; a
+//! node never goes farther than half the search margin from where the list was made, so the
+//! list holds every pair within `h` however long a batch is. Contact off records the
+//! contact-free kernels unchanged (bit for bit). The kernels' CPU twin is
+//! `ExplicitContact::correct`; the tests compare one step of each from the same folded state.
+//! The pairs' search stays on the CPU (a sort-based grid in compute shaders is not built).
+//! Known limit, shared with the CPU solver: the displacement limit is inelastic (a limited
+//! node loses momentum its partner keeps), so a collision can leave the whole sheet with a
+//! net velocity that the neighbour damping does not remove: a rigid drift, the shape
+//! unaffected (measured on `squareBase.svg` at 100 %: about 0.2 radii per 1,000 steps on
+//! either solver).
+//!
 //! ## The implicit solver's conjugate gradients
 //!
 //! [`GpuCg`] (`cg`, kernels in `cg.wgsl`) runs the Newton steps' linear solves of bar-hinge's
@@ -84,7 +105,8 @@
 //! ## Modules
 //!
 //! [`GpuContext`] (`context`) chooses the adapter; [`GpuCg`] (`cg`) solves the implicit
-//! solver's linear systems; [`GpuSolver`] (`solver`) packs and uploads
+//! solver's linear systems; `contact` adds self-contact to the explicit step;
+//! [`GpuSolver`] (`solver`) packs and uploads
 //! the model ([`layout`]), records the steps and implements [`bar_hinge::Solver`]; `readback`
 //! reads buffers and reductions back ([`Stats`], `stats`); `diagnostics` runs kernels alone and times
 //! them ([`KernelTimes`]); [`GpuError`] (`error`) says what failed.

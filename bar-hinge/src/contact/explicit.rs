@@ -27,6 +27,16 @@
 //! its pairs near `h` and those of the nodes that really move. The pairs are measured, and
 //! their barrier gradients taken, in parallel on the solver's pool; forces are summed in the
 //! pairs' order, so the result does not depend on the thread count.
+//!
+//! The GPU solver (`gpu-solver`) runs the same scheme in its kernels, with this type's pair
+//! list ([`ExplicitContact::refresh_at`] between its batches, each node held within
+//! [`ExplicitContact::drift_cap`] of [`ExplicitContact::anchor`]); [`ExplicitContact::correct`]
+//! is its kernels' CPU twin.
+//!
+//! Known limit: the displacement limit is inelastic (a limited node loses momentum that its
+//! partner keeps), so a collision can leave the sheet with a net velocity that neighbour
+//! damping does not remove: a rigid drift (about 0.2 radii per 1,000 steps on
+//! `squareBase.svg` at 100 %), the shape unaffected.
 
 use super::barrier::{self, PairKind};
 use super::distance::{
