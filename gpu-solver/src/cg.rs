@@ -119,16 +119,7 @@ impl GpuCg {
         let module = device.create_shader_module(wgpu::include_wgsl!("cg.wgsl"));
         let pipelines = CG_ENTRIES
             .iter()
-            .map(|entry| {
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-            })
+            .map(|entry| crate::buffers::pipeline(device, &module, entry))
             .collect();
         Ok(GpuCg {
             device: device.clone(),

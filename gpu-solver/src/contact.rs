@@ -19,7 +19,7 @@
 //! this rarely happens: `0.8 × (drift_cap − drift) / pace` steps, between 1 and the solver's
 //! batch ([`GpuSolver::set_batch`]), and [`FIRST_BATCH`] after a look with no pace yet.
 
-use crate::buffers::{groups, storage, to_gpu};
+use crate::buffers::{bind_group, groups, pipeline, storage, to_gpu};
 use crate::error::GpuError;
 use crate::layout::*;
 use crate::solver::GpuSolver;
@@ -104,23 +104,12 @@ impl GpuSolver {
         let module = self
             .device
             .create_shader_module(wgpu::include_wgsl!("solver.wgsl"));
-        let pipeline = |entry: &str| {
-            self.device
-                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-        };
         let mut c = GpuContact {
             cpu,
             uniform,
             anchor,
-            pairs: pipeline("contact_pairs"),
-            nodes: pipeline("nodes_contact"),
+            pairs: pipeline(&self.device, &module, "contact_pairs"),
+            nodes: pipeline(&self.device, &module, "nodes_contact"),
             lists: None,
             last: Vec::new(),
             since: 0,
@@ -238,21 +227,9 @@ impl GpuSolver {
             0,
             bytemuck::bytes_of(&GpuContact::params(&c.cpu, pairs.len() as u32)),
         );
-        let bind = |pipeline: &wgpu::ComputePipeline, bindings: &[(u32, &wgpu::Buffer)]| {
-            let entries: Vec<wgpu::BindGroupEntry> = bindings
-                .iter()
-                .map(|(b, buf)| wgpu::BindGroupEntry {
-                    binding: *b,
-                    resource: buf.as_entire_binding(),
-                })
-                .collect();
-            d.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("contact"),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            })
-        };
-        let pairs_bind = bind(
+        let pairs_bind = bind_group(
+            d,
+            "contact_pairs",
             &c.pairs,
             &[
                 (binding::POS, &self.pos),
@@ -261,7 +238,9 @@ impl GpuSolver {
                 (binding::PAIR_FORCE, &force),
             ],
         );
-        let nodes_bind = bind(
+        let nodes_bind = bind_group(
+            d,
+            "nodes_contact",
             &c.nodes,
             &[
                 (binding::PARAMS, &self.uniform),

@@ -1,7 +1,7 @@
 //! The GPU solver: the model uploaded ([`GpuSolver::new`]), stepped in batches of recorded
 //! dispatches, and driven through bar-hinge's [`Solver`] interface.
 
-use crate::buffers::{groups, storage, to_gpu, to_model, vec4s};
+use crate::buffers::{bind_group, groups, pipeline, storage, to_gpu, to_model, vec4s};
 use crate::error::GpuError;
 use crate::layout::*;
 use crate::stats::Stats;
@@ -168,27 +168,9 @@ impl GpuSolver {
 
         let module = device.create_shader_module(wgpu::include_wgsl!("solver.wgsl"));
         let make = |entry: &str, bindings: &[(u32, &wgpu::Buffer)]| {
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: None,
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            let entries: Vec<wgpu::BindGroupEntry> = bindings
-                .iter()
-                .map(|(b, buf)| wgpu::BindGroupEntry {
-                    binding: *b,
-                    resource: buf.as_entire_binding(),
-                })
-                .collect();
-            let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(entry),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            });
-            (pipeline, bg)
+            let p = pipeline(device, &module, entry);
+            let bg = bind_group(device, entry, &p, bindings);
+            (p, bg)
         };
         let elements = make(
             "elements",
