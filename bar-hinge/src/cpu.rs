@@ -425,12 +425,10 @@ impl Solver for CpuSolver {
     fn set_params(&mut self, params: Params) -> Result<(), SolverError> {
         params.validate()?;
         if let Some(c) = &mut self.contact {
-            // κ follows k_fold (ContactOptions::stiffness).
-            let b = &mut c.contact.barrier;
-            let old = self.params.fold_stiffness as f64;
-            if old > 0.0 {
-                b.stiffness *= params.fold_stiffness as f64 / old;
-            }
+            c.contact.barrier.follow_fold_stiffness(
+                self.params.fold_stiffness as f64,
+                params.fold_stiffness as f64,
+            );
         }
         self.params = params;
         self.coef = Coefficients::new(&self.model, &params);

@@ -15,7 +15,9 @@ pub struct Csr {
 }
 
 impl Csr {
-    pub(crate) fn build(n: usize, pairs: &[(u32, u32)]) -> Csr {
+    /// The lists of `n` nodes from `(node, item)` pairs, each node's items in the pairs'
+    /// order.
+    pub fn build(n: usize, pairs: &[(u32, u32)]) -> Csr {
         let mut counts = vec![0u32; n + 1];
         for &(node, _) in pairs {
             counts[node as usize + 1] += 1;

@@ -25,6 +25,7 @@ use crate::layout::*;
 use crate::solver::GpuSolver;
 use bar_hinge::contact::explicit::ExplicitContact;
 use bar_hinge::contact::{Contact, ContactOptions, PairKind};
+use bar_hinge::Csr;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
@@ -35,14 +36,19 @@ pub const FIRST_BATCH: u64 = 16;
 pub(crate) struct GpuContact {
     /// The pair list and its anchor (bar-hinge's explicit contact, used for its list only).
     pub(crate) cpu: ExplicitContact,
+    kernels: Kernels,
+    lists: Lists,
+    /// The positions (model order) at the last look, and the steps since.
+    last: Vec<Vec3>,
+    since: u64,
+}
+
+/// What stays while the pair list changes: the uniform block, the anchor and the pipelines.
+struct Kernels {
     uniform: wgpu::Buffer,
     anchor: wgpu::Buffer,
     pairs: wgpu::ComputePipeline,
     nodes: wgpu::ComputePipeline,
-    lists: Option<Lists>,
-    /// The positions (model order) at the last look, and the steps since.
-    last: Vec<Vec3>,
-    since: u64,
 }
 
 /// The buffers that follow the pair list, and the bind groups over them.
@@ -86,7 +92,7 @@ impl GpuSolver {
             )));
         }
         let b = Contact::barrier_of(&o, self.params.fold_stiffness as f64);
-        let cpu = ExplicitContact::new(Contact::new(&self.model, b));
+        let mut cpu = ExplicitContact::new(Contact::new(&self.model, b));
         let uniform = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -101,23 +107,22 @@ impl GpuSolver {
             bytemuck::cast_slice(&vec![[0f32; 4]; n]),
             wgpu::BufferUsages::empty(),
         );
-        let module = self
-            .device
-            .create_shader_module(wgpu::include_wgsl!("solver.wgsl"));
-        let mut c = GpuContact {
-            cpu,
+        let kernels = Kernels {
             uniform,
             anchor,
-            pairs: pipeline(&self.device, &module, "contact_pairs"),
-            nodes: pipeline(&self.device, &module, "nodes_contact"),
-            lists: None,
-            last: Vec::new(),
-            since: 0,
+            pairs: pipeline(&self.device, &self.module, "contact_pairs"),
+            nodes: pipeline(&self.device, &self.module, "nodes_contact"),
         };
         // The first pairs, at the positions now.
-        c.cpu.refresh_at(&self.read_nodes(&self.pos)?);
-        c.lists = Some(self.upload_pairs(&c));
-        self.contact = Some(c);
+        cpu.refresh_at(&self.read_nodes(&self.pos)?);
+        let lists = self.upload_pairs(&cpu, &kernels);
+        self.contact = Some(GpuContact {
+            cpu,
+            kernels,
+            lists,
+            last: Vec::new(),
+            since: 0,
+        });
         Ok(())
     }
 
@@ -136,14 +141,14 @@ impl GpuSolver {
     pub(crate) fn contact_follow_params(&mut self, old_fold: f64) {
         let new_fold = self.params.fold_stiffness as f64;
         if let Some(c) = &mut self.contact {
-            if old_fold > 0.0 {
-                c.cpu.contact.barrier.stiffness *= new_fold / old_fold;
-            }
-            let n = c.lists.as_ref().map_or(0, |l| l.n_pairs);
+            c.cpu
+                .contact
+                .barrier
+                .follow_fold_stiffness(old_fold, new_fold);
             self.queue.write_buffer(
-                &c.uniform,
+                &c.kernels.uniform,
                 0,
-                bytemuck::bytes_of(&GpuContact::params(&c.cpu, n)),
+                bytemuck::bytes_of(&GpuContact::params(&c.cpu, c.lists.n_pairs)),
             );
         }
     }
@@ -156,12 +161,11 @@ impl GpuSolver {
         }
     }
 
-    /// Uploads the pair list of `c.cpu` (GPU order) with each node's pair slots, the
-    /// anchor, and builds the bind groups over them.
-    fn upload_pairs(&self, c: &GpuContact) -> Lists {
+    /// Uploads the pair list of `cpu` (GPU order) with each node's pair slots, the anchor,
+    /// and builds the bind groups over them.
+    fn upload_pairs(&self, cpu: &ExplicitContact, k: &Kernels) -> Lists {
         let at = &self.packed.node_at;
-        let pairs: Vec<GpuContactPair> = c
-            .cpu
+        let pairs: Vec<GpuContactPair> = cpu
             .pairs()
             .iter()
             .map(|p| GpuContactPair {
@@ -175,26 +179,13 @@ impl GpuSolver {
                 _pad1: 0,
             })
             .collect();
-        // Each node's slots in the pairs' order (a counting sort by node).
-        let n = self.model.nodes();
-        let mut count = vec![0u32; n + 1];
-        for p in &pairs {
-            for &k in &p.nodes {
-                count[k as usize + 1] += 1;
-            }
-        }
-        for k in 0..n {
-            count[k + 1] += count[k];
-        }
-        let mut next = count.clone();
-        let mut items = vec![0u32; count[n] as usize];
-        for (j, p) in pairs.iter().enumerate() {
-            for (a, &k) in p.nodes.iter().enumerate() {
-                items[next[k as usize] as usize] = 4 * j as u32 + a as u32;
-                next[k as usize] += 1;
-            }
-        }
-        let range: Vec<[u32; 2]> = (0..n).map(|k| [count[k], count[k + 1]]).collect();
+        // Each node's slots `4 × pair + a`, in the pairs' order.
+        let slots: Vec<(u32, u32)> = pairs
+            .iter()
+            .enumerate()
+            .flat_map(|(j, p)| (0..4).map(move |a| (p.nodes[a], 4 * j as u32 + a as u32)))
+            .collect();
+        let lists = Csr::build(self.model.nodes(), &slots);
         let none = wgpu::BufferUsages::empty();
         let d = &self.device;
         // (With no pair, one zeroed pair fills the binding; n_pairs stays 0.)
@@ -211,29 +202,33 @@ impl GpuSolver {
             bytemuck::cast_slice(&vec![[0f32; 4]; 4 * pairs.len()]),
             none,
         );
-        let range_buf = storage(d, "contact_range", bytemuck::cast_slice(&range), none);
-        let items_buf = storage(d, "contact_items", bytemuck::cast_slice(&items), none);
-        let anchor: Vec<Vec3> = c
-            .cpu
+        let offsets = storage(
+            d,
+            "contact_offsets",
+            bytemuck::cast_slice(&lists.offsets),
+            none,
+        );
+        let items = storage(d, "contact_items", bytemuck::cast_slice(&lists.items), none);
+        let anchor: Vec<Vec3> = cpu
             .anchor()
             .iter()
             .map(|a| glam::DVec3::from(*a).as_vec3())
             .collect();
         let anchor = crate::buffers::vec4s(&to_gpu(&anchor, &self.packed.node_of));
         self.queue
-            .write_buffer(&c.anchor, 0, bytemuck::cast_slice(&anchor));
+            .write_buffer(&k.anchor, 0, bytemuck::cast_slice(&anchor));
         self.queue.write_buffer(
-            &c.uniform,
+            &k.uniform,
             0,
-            bytemuck::bytes_of(&GpuContact::params(&c.cpu, pairs.len() as u32)),
+            bytemuck::bytes_of(&GpuContact::params(cpu, pairs.len() as u32)),
         );
         let pairs_bind = bind_group(
             d,
             "contact_pairs",
-            &c.pairs,
+            &k.pairs,
             &[
                 (binding::POS, &self.pos),
-                (binding::CONTACT, &c.uniform),
+                (binding::CONTACT, &k.uniform),
                 (binding::PAIRS, &pair_buf),
                 (binding::PAIR_FORCE, &force),
             ],
@@ -241,7 +236,7 @@ impl GpuSolver {
         let nodes_bind = bind_group(
             d,
             "nodes_contact",
-            &c.nodes,
+            &k.nodes,
             &[
                 (binding::PARAMS, &self.uniform),
                 (binding::POS, &self.pos),
@@ -251,11 +246,11 @@ impl GpuSolver {
                 (binding::NODE_ITEMS, &self.node_items),
                 (binding::CREASE_FORCE, &self.crease_force),
                 (binding::BAR_FORCE, &self.bar_force),
-                (binding::CONTACT, &c.uniform),
+                (binding::CONTACT, &k.uniform),
                 (binding::PAIR_FORCE, &force),
-                (binding::CONTACT_RANGE, &range_buf),
-                (binding::CONTACT_ITEMS, &items_buf),
-                (binding::ANCHOR, &c.anchor),
+                (binding::CONTACT_OFFSETS, &offsets),
+                (binding::CONTACT_ITEMS, &items),
+                (binding::ANCHOR, &k.anchor),
             ],
         );
         Lists {
@@ -268,25 +263,22 @@ impl GpuSolver {
     /// Records one step with contact (`elements`, `contact_pairs`, `nodes_contact`) and
     /// returns true, or records nothing and returns false where contact is off.
     pub(crate) fn encode_contact_step(&self, pass: &mut wgpu::ComputePass<'_>) -> bool {
-        let Some((c, l)) = self
-            .contact
-            .as_ref()
-            .and_then(|c| c.lists.as_ref().map(|l| (c, l)))
-        else {
+        let Some(c) = &self.contact else {
             return false;
         };
+        let (k, l) = (&c.kernels, &c.lists);
         let (ex, ey) = self.element_groups();
         pass.set_pipeline(&self.elements.0);
         pass.set_bind_group(0, &self.elements.1, &[]);
         pass.dispatch_workgroups(ex, ey, 1);
         if l.n_pairs > 0 {
             let (px, py) = groups(l.n_pairs);
-            pass.set_pipeline(&c.pairs);
+            pass.set_pipeline(&k.pairs);
             pass.set_bind_group(0, &l.pairs_bind, &[]);
             pass.dispatch_workgroups(px, py, 1);
         }
         let (nx, ny) = groups(self.model.nodes() as u32);
-        pass.set_pipeline(&c.nodes);
+        pass.set_pipeline(&k.nodes);
         pass.set_bind_group(0, &l.nodes_bind, &[]);
         pass.dispatch_workgroups(nx, ny, 1);
         true
@@ -309,10 +301,11 @@ impl GpuSolver {
             } else {
                 None
             };
-            if c.cpu.refresh_at(&x) {
-                c.lists = Some(self.upload_pairs(&c));
+            let (found, drift) = c.cpu.refresh_at(&x);
+            if found {
+                c.lists = self.upload_pairs(&c.cpu, &c.kernels);
             }
-            let room = (c.cpu.drift_cap() - c.cpu.drift(&x)).max(0.0);
+            let room = (c.cpu.drift_cap() - drift).max(0.0);
             let k = match pace {
                 Some(p) if p > 0.0 => ((0.8 * room / p).floor() as u64).clamp(1, self.batch),
                 Some(_) => self.batch,

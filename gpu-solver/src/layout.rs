@@ -191,8 +191,9 @@ pub mod binding {
     pub const PAIRS: u32 = 17;
     /// `pair_force`, four per pair (force on each node, gap in w).
     pub const PAIR_FORCE: u32 = 18;
-    /// `contact_range`, each node's slice of `contact_items`.
-    pub const CONTACT_RANGE: u32 = 19;
+    /// `contact_offsets`, `n + 1` offsets: node `i`'s slots are
+    /// `contact_items[offsets[i]..offsets[i + 1]]`.
+    pub const CONTACT_OFFSETS: u32 = 19;
     /// `contact_items`, `4 × pair + slot`.
     pub const CONTACT_ITEMS: u32 = 20;
     /// `anchor`, where each node was when the pairs were found.
@@ -218,7 +219,7 @@ pub mod binding {
         ("contact", CONTACT),
         ("pairs", PAIRS),
         ("pair_force", PAIR_FORCE),
-        ("contact_range", CONTACT_RANGE),
+        ("contact_offsets", CONTACT_OFFSETS),
         ("contact_items", CONTACT_ITEMS),
         ("anchor", ANCHOR),
     ];

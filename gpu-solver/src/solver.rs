@@ -37,6 +37,8 @@ pub struct GpuSolver {
     /// Where the GPU renumbered the nodes: the positions in model order (for renderers) and
     /// the kernel that copies them there after every batch.
     pub(crate) published: Option<(wgpu::Buffer, wgpu::ComputePipeline, wgpu::BindGroup)>,
+    /// `solver.wgsl`, compiled once (contact's pipelines come from it too).
+    pub(crate) module: wgpu::ShaderModule,
     /// Self-contact, when on ([`GpuSolver::set_contact`]).
     pub(crate) contact: Option<crate::contact::GpuContact>,
 }
@@ -264,6 +266,7 @@ impl GpuSolver {
             nodes,
             reduce,
             published,
+            module,
             contact: None,
         })
     }

@@ -409,8 +409,9 @@ fn publish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
 // d − h/2 in w), then nodes_contact (a thread per node: the step of `nodes`, plus the sum of
 // its pairs' forces, v += F_c dt, x += F_c dt², and its displacement limited to
 // 0.45 × its smallest gap, to step_cap, and to what keeps it within drift_cap of where the
-// pairs were found). The pairs come from the CPU (found every few batches); a node's pair
-// items are listed in contact_range/contact_items as 4 × pair + slot, in the pairs' order.
+// pairs were found). The pairs come from the CPU (found every few batches); node i's pair
+// slots are contact_items[contact_offsets[i] .. contact_offsets[i + 1]], each 4 × pair +
+// slot, in the pairs' order.
 
 struct ContactParams {
     // The sheet thickness h (model units).
@@ -441,7 +442,7 @@ struct ContactPair {
 @group(0) @binding(16) var<uniform> contact: ContactParams;
 @group(0) @binding(17) var<storage, read> pairs: array<ContactPair>;
 @group(0) @binding(18) var<storage, read_write> pair_force: array<vec4<f32>>;
-@group(0) @binding(19) var<storage, read> contact_range: array<vec2<u32>>;
+@group(0) @binding(19) var<storage, read> contact_offsets: array<u32>;
 @group(0) @binding(20) var<storage, read> contact_items: array<u32>;
 @group(0) @binding(21) var<storage, read> anchor: array<vec4<f32>>;
 
@@ -629,8 +630,7 @@ fn nodes_contact(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
     let x1 = x0 + v * params.dt;
     var fc = vec3<f32>(0.0);
     var gap = NO_GAP;
-    let cr = contact_range[i];
-    for (var k = cr.x; k < cr.y; k = k + 1u) {
+    for (var k = contact_offsets[i]; k < contact_offsets[i + 1u]; k = k + 1u) {
         let q = pair_force[contact_items[k]];
         fc = fc + q.xyz;
         gap = min(gap, q.w);

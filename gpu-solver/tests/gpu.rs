@@ -558,7 +558,7 @@ fn contact_kernels_match_their_cpu_twin() {
     let p = Params::DEFAULT;
     let o = Some(ContactOptions::DEFAULT);
     let mut fold = CpuSolver::new(m.clone(), p).unwrap().with_contact(o);
-    // Folded until some pair is inside the barrier (measured: from about step 2,500).
+    // Folded until some pair is inside the barrier (measured: from step 7,500).
     let within_h = |s: &CpuSolver| {
         let c = s.contact().unwrap();
         let h = c.contact.barrier.thickness;

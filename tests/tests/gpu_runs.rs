@@ -127,9 +127,8 @@ fn gpu_divergence_is_detected() {
 /// The GPU's explicit solver with contact at its defaults, held to what the CPU's is held
 /// to (`contact.rs`): checked every 100 steps for 15,000 steps, no crossing pair and no
 /// pair closer than h/2, the result still folded (fold-angle error within 10° of the
-/// contact-free run's and under a tenth of the flat sheet's). Printed beside it: the CPU
-/// run's error and the RMS distance between the two final shapes after the best rigid
-/// motion. Whole runs with contact are not equal step for step: the displacement limit makes
+/// contact-free run's and under a tenth of the flat sheet's). Whole runs with contact are
+/// not equal to the CPU's step for step: the displacement limit makes
 /// every collision path-dependent (the CPU's own runs part by up to 0.07 radii between
 /// 100-step and 500-step calls), so equality is tested one step at a time (gpu-solver's
 /// `contact_kernels_match_their_cpu_twin`).
@@ -174,28 +173,9 @@ fn gpu_contact_runs_fold_bases_without_crossings() {
             metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
         assert!(rms <= free_rms + 10.0, "{name}: {rms}° against {free_rms}°");
         assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
-        let mut c = CpuSolver::new(model.clone(), Params::DEFAULT)
-            .unwrap()
-            .with_contact(o);
-        c.step(15_000).unwrap();
-        let shape = rms_after_alignment(&y_of(&g), &y_of_cpu(&c));
         eprintln!(
-            "{name}: GPU {rms:.2}°, CPU {:.2}°, contact-free {free_rms:.2}°; shapes {shape:.2e} apart after alignment, min distance {:.2} h",
-            c.fold_angle_rms_error_deg().unwrap(),
+            "{name}: GPU {rms:.2}°, contact-free {free_rms:.2}°, min distance {:.2} h",
             min / h
         );
     }
-}
-
-fn y_of(g: &GpuSolver) -> Vec<[f64; 3]> {
-    let s = g.read_state().unwrap();
-    s.pos.iter().map(|v| v.as_dvec3().to_array()).collect()
-}
-
-fn y_of_cpu(c: &CpuSolver) -> Vec<[f64; 3]> {
-    c.state()
-        .pos
-        .iter()
-        .map(|v| v.as_dvec3().to_array())
-        .collect()
 }

@@ -34,6 +34,14 @@ pub enum PairKind {
 }
 
 impl Barrier {
+    /// `κ` following a change of `k_fold` from `old` to `new` (κ is proportional to it,
+    /// [`super::ContactOptions::stiffness`]); unchanged where `old` is not positive.
+    pub fn follow_fold_stiffness(&mut self, old: f64, new: f64) {
+        if old > 0.0 {
+            self.stiffness *= new / old;
+        }
+    }
+
     /// The distance no pair may reach: `h / 2`.
     pub fn core(&self) -> f64 {
         0.5 * self.thickness

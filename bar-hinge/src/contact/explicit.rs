@@ -111,13 +111,6 @@ impl ExplicitContact {
             .sqrt()
     }
 
-    /// The largest distance of a node at `x0` from where it was when the pairs were found
-    /// (infinite before the first search).
-    pub fn drift(&self, x0: &[Vec3]) -> f64 {
-        let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
-        self.drift_of(&x)
-    }
-
     /// Where the nodes were when the pairs were last found (model units, model order; empty
     /// before the first search).
     pub fn anchor(&self) -> &[[f64; 3]] {
@@ -138,22 +131,25 @@ impl ExplicitContact {
 
     /// For a solver that takes many steps between looks at the positions (the GPU's, in
     /// `gpu-solver`): the pairs found again at `x0` when due, as before every step here
-    /// (some node has drifted by [`REFRESH`] of the margin); returns whether they were.
-    /// Between looks such a solver must keep every node within [`Self::drift_cap`] of
-    /// [`Self::anchor`].
-    pub fn refresh_at(&mut self, x0: &[Vec3]) -> bool {
+    /// (some node has drifted by [`REFRESH`] of the margin); returns whether they were,
+    /// and the largest drift of a node from [`Self::anchor`] after the look (0 where they
+    /// were). Between looks such a solver must keep every node within [`Self::drift_cap`]
+    /// of [`Self::anchor`].
+    pub fn refresh_at(&mut self, x0: &[Vec3]) -> (bool, f64) {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
-        let before = self.searches;
-        self.refresh(&x, x0);
-        self.searches != before
+        match self.refresh(&x, x0) {
+            Some(drift) => (false, drift),
+            None => (true, 0.0),
+        }
     }
 
     /// Finds the pairs again when some node has drifted by [`REFRESH`] of the margin since
-    /// they were found.
-    fn refresh(&mut self, x: &[[f64; 3]], x0: &[Vec3]) {
+    /// they were found; otherwise returns that drift.
+    fn refresh(&mut self, x: &[[f64; 3]], x0: &[Vec3]) -> Option<f64> {
         let limit = REFRESH * self.margin();
-        if self.drift_of(x) <= limit {
-            return;
+        let drift = self.drift_of(x);
+        if drift <= limit {
+            return Some(drift);
         }
         let reach = self.contact.barrier.thickness + self.margin();
         self.pairs = self.contact.pairs(x, None, reach);
@@ -167,6 +163,7 @@ impl ExplicitContact {
             .collect();
         self.anchor = x.to_vec();
         self.searches += 1;
+        None
     }
 
     /// For each listed pair at `x` (`x0` in `f32`; in parallel, in chunks): a lower bound on

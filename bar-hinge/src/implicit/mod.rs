@@ -1400,11 +1400,10 @@ impl Solver for ImplicitSolver {
     fn set_params(&mut self, params: Params) -> Result<(), SolverError> {
         params.validate()?;
         if let Some(c) = &mut self.contact {
-            // κ follows k_fold (ContactOptions::stiffness).
-            let old = self.params.fold_stiffness as f64;
-            if old > 0.0 {
-                c.barrier.stiffness *= params.fold_stiffness as f64 / old;
-            }
+            c.barrier.follow_fold_stiffness(
+                self.params.fold_stiffness as f64,
+                params.fold_stiffness as f64,
+            );
         }
         self.params = params;
         // The targets of the equilibrium the state is at stay until the next solve moves them.
