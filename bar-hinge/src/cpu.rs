@@ -271,6 +271,7 @@ impl CpuSolver {
             Some(_) => self.pos.clone(),
             None => Vec::new(),
         };
+        let mut lost = vec![Vec3::ZERO; if limit.is_some() { self.pos.len() } else { 0 }];
         let squared: Vec<f32> = match limit {
             Some(l) => self
                 .plan
@@ -286,6 +287,7 @@ impl CpuSolver {
                 squared: &squared,
                 stop: false.into(),
                 done: 0.into(),
+                lost: Shared::new(&mut lost),
             }),
             plan: &self.plan,
             pc: &self.plan_coef,
@@ -315,6 +317,15 @@ impl CpuSolver {
             .as_ref()
             .map_or(n, |l| l.done.load(std::sync::atomic::Ordering::Relaxed));
         self.skipped_creases += job.skipped.into_inner();
+        if !lost.is_empty() {
+            crate::contact::explicit::give_back_momentum(
+                &lost,
+                &mut self.pos,
+                &mut self.vel,
+                &self.fixed_plan,
+                self.coef.dt,
+            );
+        }
         if threads > 1 && done >= 20 {
             let busy: Vec<u64> = busy
                 .iter()

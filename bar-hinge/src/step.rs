@@ -49,12 +49,19 @@ pub(crate) struct RunLimit<'a> {
     pub stop: std::sync::atomic::AtomicBool,
     /// Steps the run made (written by thread 0).
     pub done: std::sync::atomic::AtomicU64,
+    /// Each node's velocity change from being pulled back (zero for the others): the
+    /// momentum the limit took, for the caller to give back.
+    pub lost: crate::parallel::Shared<Vec3>,
 }
 
 impl RunLimit<'_> {
     /// Nodes `nodes` after a step (`p`, `v` their own positions and velocities): pulls back
-    /// those beyond their limit; whether the run must end.
-    fn apply(
+    /// those beyond their limit (recording what their velocities lost); whether the run must
+    /// end.
+    ///
+    /// # Safety
+    /// `nodes` is this thread's own range: nobody else touches its part of `lost`.
+    unsafe fn apply(
         &self,
         nodes: std::ops::Range<usize>,
         p: &mut [Vec3],
@@ -62,6 +69,8 @@ impl RunLimit<'_> {
         dt: f32,
     ) -> bool {
         let mut end = false;
+        // SAFETY: the caller's range is its own.
+        let lost = unsafe { self.lost.part(nodes.clone()) };
         for (k, i) in nodes.enumerate() {
             let d = p[k] - self.start[i];
             let (s, lim) = (d.length_squared(), self.squared[i]);
@@ -70,7 +79,9 @@ impl RunLimit<'_> {
                 if s > lim {
                     let before = p[k] - v[k] * dt;
                     p[k] = self.start[i] + d * (lim / s).sqrt();
-                    v[k] = (p[k] - before) / dt;
+                    let pulled = (p[k] - before) / dt;
+                    lost[k] += pulled - v[k];
+                    v[k] = pulled;
                 }
             }
         }

@@ -7,8 +7,12 @@
 //! `contact_pairs` (a thread per pair: closest features, distance, the barrier's gradient at
 //! the step's start, written to its own four slots) and `nodes_contact` (a thread per node:
 //! the step of `nodes`, plus its pairs' forces summed in the pairs' order, and its
-//! displacement limited to 0.45 of its smallest gap and to [`ExplicitContact::step_cap`]):
-//! no float atomics. The CPU solver re-measures only pairs that may have come within `h`; the
+//! displacement limited to 0.45 of its smallest gap and to [`ExplicitContact::step_cap`];
+//! each workgroup's sum of the velocity its limits took is written after the pairs' slots),
+//! `contact_momentum` (one workgroup adds those sums up, in a fixed order) and
+//! `contact_give_back` (a thread per node adds `−Σ / n` to every velocity, and its motion
+//! over the step to every position, unless a node is fixed: bar-hinge's
+//! `give_back_momentum`): no float atomics. The CPU solver re-measures only pairs that may have come within `h`; the
 //! GPU measures every listed pair at every step, so its limits use exact distances.
 //!
 //! The CPU solver looks for pairs again before any step once a node has drifted by 3/8 of
@@ -49,6 +53,8 @@ struct Kernels {
     anchor: wgpu::Buffer,
     pairs: wgpu::ComputePipeline,
     nodes: wgpu::ComputePipeline,
+    momentum: wgpu::ComputePipeline,
+    give_back: wgpu::ComputePipeline,
 }
 
 /// The buffers that follow the pair list, and the bind groups over them.
@@ -56,11 +62,15 @@ struct Lists {
     n_pairs: u32,
     pairs_bind: wgpu::BindGroup,
     nodes_bind: wgpu::BindGroup,
+    momentum_bind: wgpu::BindGroup,
+    give_back_bind: wgpu::BindGroup,
 }
 
 impl GpuContact {
-    /// The uniform block for `cpu`'s barrier and `n_pairs` pairs.
-    fn params(cpu: &ExplicitContact, n_pairs: u32) -> GpuContactParams {
+    /// The uniform block for `cpu`'s barrier and `n_pairs` pairs, on a model of `nodes`
+    /// nodes.
+    fn params(cpu: &ExplicitContact, n_pairs: u32, nodes: usize) -> GpuContactParams {
+        let (gx, gy) = groups(nodes as u32);
         let b = cpu.contact.barrier;
         GpuContactParams {
             thickness: b.thickness as f32,
@@ -69,8 +79,8 @@ impl GpuContact {
             step_cap: cpu.step_cap() as f32,
             drift_cap: cpu.drift_cap() as f32,
             n_pairs,
-            _pad0: 0,
-            _pad1: 0,
+            lost_at: 4 * n_pairs,
+            n_groups: gx * gy,
         }
     }
 }
@@ -97,7 +107,7 @@ impl GpuSolver {
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("contact"),
-                contents: bytemuck::bytes_of(&GpuContact::params(&cpu, 0)),
+                contents: bytemuck::bytes_of(&GpuContact::params(&cpu, 0, self.model.nodes())),
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             });
         let n = self.model.nodes();
@@ -112,6 +122,8 @@ impl GpuSolver {
             anchor,
             pairs: pipeline(&self.device, &self.module, "contact_pairs"),
             nodes: pipeline(&self.device, &self.module, "nodes_contact"),
+            momentum: pipeline(&self.device, &self.module, "contact_momentum"),
+            give_back: pipeline(&self.device, &self.module, "contact_give_back"),
         };
         // The first pairs, at the positions now.
         cpu.refresh_at(&self.read_nodes(&self.pos)?);
@@ -148,7 +160,11 @@ impl GpuSolver {
             self.queue.write_buffer(
                 &c.kernels.uniform,
                 0,
-                bytemuck::bytes_of(&GpuContact::params(&c.cpu, c.lists.n_pairs)),
+                bytemuck::bytes_of(&GpuContact::params(
+                    &c.cpu,
+                    c.lists.n_pairs,
+                    self.model.nodes(),
+                )),
             );
         }
     }
@@ -196,10 +212,16 @@ impl GpuSolver {
             &pairs[..]
         };
         let pair_buf = storage(d, "pairs", bytemuck::cast_slice(listed), none);
+        // The pairs' four slots each, then one momentum sum per node workgroup and the
+        // velocity given back.
+        let params = GpuContact::params(cpu, pairs.len() as u32, self.model.nodes());
         let force = storage(
             d,
             "pair_force",
-            bytemuck::cast_slice(&vec![[0f32; 4]; 4 * pairs.len()]),
+            bytemuck::cast_slice(&vec![
+                [0f32; 4];
+                (params.lost_at + params.n_groups + 1) as usize
+            ]),
             none,
         );
         let offsets = storage(
@@ -217,11 +239,8 @@ impl GpuSolver {
         let anchor = crate::buffers::vec4s(&to_gpu(&anchor, &self.packed.node_of));
         self.queue
             .write_buffer(&k.anchor, 0, bytemuck::cast_slice(&anchor));
-        self.queue.write_buffer(
-            &k.uniform,
-            0,
-            bytemuck::bytes_of(&GpuContact::params(cpu, pairs.len() as u32)),
-        );
+        self.queue
+            .write_buffer(&k.uniform, 0, bytemuck::bytes_of(&params));
         let pairs_bind = bind_group(
             d,
             "contact_pairs",
@@ -253,14 +272,39 @@ impl GpuSolver {
                 (binding::ANCHOR, &k.anchor),
             ],
         );
+        let momentum_bind = bind_group(
+            d,
+            "contact_momentum",
+            &k.momentum,
+            &[
+                (binding::PARAMS, &self.uniform),
+                (binding::CONTACT, &k.uniform),
+                (binding::PAIR_FORCE, &force),
+            ],
+        );
+        let give_back_bind = bind_group(
+            d,
+            "contact_give_back",
+            &k.give_back,
+            &[
+                (binding::PARAMS, &self.uniform),
+                (binding::POS, &self.pos),
+                (binding::VEL, &self.vel),
+                (binding::CONTACT, &k.uniform),
+                (binding::PAIR_FORCE, &force),
+            ],
+        );
         Lists {
             n_pairs: pairs.len() as u32,
             pairs_bind,
             nodes_bind,
+            momentum_bind,
+            give_back_bind,
         }
     }
 
-    /// Records one step with contact (`elements`, `contact_pairs`, `nodes_contact`) and
+    /// Records one step with contact (`elements`, `contact_pairs`, `nodes_contact`,
+    /// `contact_momentum`, `contact_give_back`) and
     /// returns true, or records nothing and returns false where contact is off.
     pub(crate) fn encode_contact_step(&self, pass: &mut wgpu::ComputePass<'_>) -> bool {
         let Some(c) = &self.contact else {
@@ -280,6 +324,12 @@ impl GpuSolver {
         let (nx, ny) = groups(self.model.nodes() as u32);
         pass.set_pipeline(&k.nodes);
         pass.set_bind_group(0, &l.nodes_bind, &[]);
+        pass.dispatch_workgroups(nx, ny, 1);
+        pass.set_pipeline(&k.momentum);
+        pass.set_bind_group(0, &l.momentum_bind, &[]);
+        pass.dispatch_workgroups(1, 1, 1);
+        pass.set_pipeline(&k.give_back);
+        pass.set_bind_group(0, &l.give_back_bind, &[]);
         pass.dispatch_workgroups(nx, ny, 1);
         true
     }

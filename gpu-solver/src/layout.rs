@@ -89,8 +89,11 @@ pub struct GpuContactParams {
     /// The farthest a node goes from where the pairs were found.
     pub drift_cap: f32,
     pub n_pairs: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
+    /// Where the per-workgroup momentum sums start in `pair_force` (`4 × n_pairs`); the
+    /// velocity given back follows them.
+    pub lost_at: u32,
+    /// How many workgroups `nodes_contact` runs (one momentum sum each).
+    pub n_groups: u32,
 }
 
 /// A contact pair (`ContactPair`): GPU node indices, [`VERTEX_FACE`] or [`EDGE_EDGE`], the

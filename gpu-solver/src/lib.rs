@@ -39,20 +39,22 @@
 //! ([`bar_hinge::contact`]) in the explicit step, with the CPU solver's scheme
 //! ([`bar_hinge::contact::explicit`]): the barrier's force at the step's start added to the
 //! step, each node's displacement limited to 0.45 of the smallest gap of its pairs. Per step
-//! three dispatches instead of two: `elements`, `contact_pairs` (a thread per listed pair,
-//! writing its four nodes' forces and its gap to its own slots) and `nodes_contact` (a thread
-//! per node, gathering its pairs' slots in the pairs' order): no float atomics. The pair list
+//! five dispatches instead of two: `elements`, `contact_pairs` (a thread per listed pair,
+//! writing its four nodes' forces and its gap to its own slots), `nodes_contact` (a thread
+//! per node, gathering its pairs' slots in the pairs' order, and each workgroup's sum of the
+//! momentum its limits took), `contact_momentum` (one workgroup: the sums added up in a
+//! fixed order) and `contact_give_back` (a thread per node: that momentum back as one
+//! uniform velocity, when no node is fixed): no float atomics. The pair list
 //! comes from bar-hinge's broad phase on the CPU, at positions read back between batches; a
 //! node never goes farther than half the search margin from where the list was made, so the
 //! list holds every pair within `h` however long a batch is. Contact off records the
 //! contact-free kernels unchanged (bit for bit). The kernels' CPU twin is
 //! `ExplicitContact::correct`; the tests compare one step of each from the same folded state.
 //! The pairs' search stays on the CPU (a sort-based grid in compute shaders is not built).
-//! Known limit, shared with the CPU solver: the displacement limit is inelastic (a limited
-//! node loses momentum its partner keeps), so a collision can leave the whole sheet with a
-//! net velocity that the neighbour damping does not remove: a rigid drift, the shape
-//! unaffected (measured on `squareBase.svg` at 100 %: about 0.2 radii per 1,000 steps on
-//! either solver).
+//! The momentum given back is the CPU's `give_back_momentum`: without it a limited node
+//! loses momentum its partner keeps and the folded sheet drifts as a rigid body, which the
+//! neighbour damping never stops (`waterbombBase.svg` at 100 %: 0.71 radii per 1,000 steps;
+//! now under 1e-6).
 //!
 //! ## The implicit solver's conjugate gradients
 //!

@@ -403,13 +403,15 @@ fn publish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
 // ---------------------------------------------------------------------------------------
 // Self-contact (bar-hinge's contact::explicit; the CPU twin of each piece is named there).
 //
-// Per step with contact, three dispatches: elements (as above), contact_pairs (a thread per
+// Per step with contact, five dispatches: elements (as above), contact_pairs (a thread per
 // listed pair: its closest features, distance and barrier gradient at the step's starting
 // positions, into pair_force[4k + a] for its node a: the force in xyz, the pair's gap
 // d − h/2 in w), then nodes_contact (a thread per node: the step of `nodes`, plus the sum of
 // its pairs' forces, v += F_c dt, x += F_c dt², and its displacement limited to
 // 0.45 × its smallest gap, to step_cap, and to what keeps it within drift_cap of where the
-// pairs were found). The pairs come from the CPU (found every few batches); node i's pair
+// pairs were found; each workgroup's momentum lost to the limits summed into pair_force),
+// contact_momentum and contact_give_back (that momentum back to every node as one uniform
+// velocity). The pairs come from the CPU (found every few batches); node i's pair
 // slots are contact_items[contact_offsets[i] .. contact_offsets[i + 1]], each 4 × pair +
 // slot, in the pairs' order.
 
@@ -425,8 +427,10 @@ struct ContactParams {
     // The farthest a node goes from its anchor (where the pairs were found).
     drift_cap: f32,
     n_pairs: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // pair_force[lost_at + g]: the momentum the limits took in nodes_contact's workgroup g
+    // (xyz; w counts its fixed nodes); pair_force[lost_at + n_groups]: the velocity given back.
+    lost_at: u32,
+    n_groups: u32,
 }
 
 // Node 0 against the triangle of nodes 1, 2, 3 (kind 0), or the segment of nodes 0, 1
@@ -612,17 +616,49 @@ fn contact_pairs(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
     }
 }
 
-// A node's step with contact (explicit::ExplicitContact::correct, with every pair measured).
-@compute @workgroup_size(WG)
-fn nodes_contact(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = index(gid, nwg);
-    if (i >= params.n_nodes) {
-        return;
+// Partial sums of one workgroup's momentum.
+var<workgroup> lost_part: array<vec4<f32>, WG>;
+
+// lost_part[0] = the sum of lost_part[0 .. WG], in a fixed tree order. Every invocation of
+// the workgroup calls it.
+fn sum_lost_part(li: u32) {
+    for (var s = WG / 2u; s > 0u; s = s / 2u) {
+        workgroupBarrier();
+        if (li < s) {
+            lost_part[li] = lost_part[li] + lost_part[li + s];
+        }
     }
+    workgroupBarrier();
+}
+
+// A node's step with contact (explicit::ExplicitContact::correct, with every pair measured),
+// and its workgroup's sum of the momentum the limits took, into pair_force[lost_at + g].
+@compute @workgroup_size(WG)
+fn nodes_contact(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let i = index(gid, nwg);
+    var lost = vec4<f32>(0.0);
+    if (i < params.n_nodes) {
+        lost = node_contact(i);
+    }
+    lost_part[li] = lost;
+    sum_lost_part(li);
+    if (li == 0u) {
+        pair_force[contact.lost_at + wid.x + wid.y * nwg.x] = lost_part[0];
+    }
+}
+
+// One node's step with contact; returns the velocity its limit took (xyz), w = 1 for a
+// fixed node.
+fn node_contact(i: u32) -> vec4<f32> {
     let r = node_range[i];
     if (r.fixed != 0u) {
         vel[i] = vec4<f32>(0.0);
-        return;
+        return vec4<f32>(0.0, 0.0, 0.0, 1.0);
     }
     let f = node_force(r);
     let x0 = pos[i].xyz;
@@ -640,10 +676,46 @@ fn nodes_contact(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
     var vc = v + fc * params.dt;
     var dx = (x1 - x0) + fc * params.dt * params.dt;
     let len = length(dx);
+    var lost = vec3<f32>(0.0);
     if (len > cap) {
+        let wanted = vc;
         dx = dx * (cap / len);
         vc = dx / params.dt;
+        lost = vc - wanted;
     }
     vel[i] = vec4<f32>(vc, 0.0);
     pos[i] = vec4<f32>(x0 + dx, 0.0);
+    return vec4<f32>(lost, 0.0);
+}
+
+// One workgroup: the workgroups' momentum sums added up, and the velocity that gives it back
+// (explicit::give_back_momentum: −Σ lost / n, none when a node is fixed) written after them.
+@compute @workgroup_size(WG)
+fn contact_momentum(@builtin(local_invocation_index) li: u32) {
+    var s = vec4<f32>(0.0);
+    for (var g = li; g < contact.n_groups; g = g + WG) {
+        s = s + pair_force[contact.lost_at + g];
+    }
+    lost_part[li] = s;
+    sum_lost_part(li);
+    if (li == 0u) {
+        let t = lost_part[0];
+        var u = vec4<f32>(0.0);
+        if (t.w == 0.0) {
+            u = vec4<f32>(-t.xyz / f32(params.n_nodes), 0.0);
+        }
+        pair_force[contact.lost_at + contact.n_groups] = u;
+    }
+}
+
+// Every node: the velocity contact_momentum found, and its motion over the step.
+@compute @workgroup_size(WG)
+fn contact_give_back(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = index(gid, nwg);
+    if (i >= params.n_nodes) {
+        return;
+    }
+    let u = pair_force[contact.lost_at + contact.n_groups];
+    vel[i] = vel[i] + u;
+    pos[i] = pos[i] + u * params.dt;
 }

@@ -29,7 +29,9 @@ fn solver_wgsl_validates() {
             "reduce",
             "publish",
             "contact_pairs",
-            "nodes_contact"
+            "nodes_contact",
+            "contact_momentum",
+            "contact_give_back"
         ]
     );
 }
@@ -100,7 +102,7 @@ fn rust_structs_match_their_wgsl_twins() {
         m,
         "ContactParams",
         GpuContactParams,
-        [thickness, core, stiffness, step_cap, drift_cap, n_pairs, _pad0, _pad1]
+        [thickness, core, stiffness, step_cap, drift_cap, n_pairs, lost_at, n_groups]
     );
     check!(
         m,

@@ -9,6 +9,18 @@ use crease_mesh::{build_mesh, Mesh, MeshOptions};
 use fold_io::{read_file, CreasePattern, ReadOptions};
 use std::path::{Path, PathBuf};
 
+/// The mean of the points: the centroid of a sheet of unit masses.
+pub fn centroid(x: &[[f64; 3]]) -> [f64; 3] {
+    let n = x.len().max(1) as f64;
+    std::array::from_fn(|c| x.iter().map(|p| p[c]).sum::<f64>() / n)
+}
+
+/// How far the centroid of `x` is from `c0`.
+pub fn centroid_shift(x: &[[f64; 3]], c0: [f64; 3]) -> f64 {
+    let c = centroid(x);
+    (0..3).map(|k| (c[k] - c0[k]).powi(2)).sum::<f64>().sqrt()
+}
+
 /// `../shared/patterns`, beside the repository. Panics (the test fails) when it is missing:
 /// CI must have it.
 pub fn patterns() -> PathBuf {

@@ -189,6 +189,8 @@ fn the_explicit_solver_folds_bases_without_crossings() {
             .with_contact(Some(ContactOptions::DEFAULT));
         let check = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
         let mut min = f64::INFINITY;
+        let c0 = centroid(&x(&s));
+        let mut shift = 0.0f64;
         for k in 0..150 {
             s.step(100).unwrap();
             let y = x(&s);
@@ -197,8 +199,13 @@ fn the_explicit_solver_folds_bases_without_crossings() {
             assert_eq!(crossing, 0, "{name} at step {}", 100 * (k + 1));
             let pairs = check.pairs(&y, None, h);
             min = min.min(check.min_distance(&y, &pairs));
+            shift = shift.max(centroid_shift(&y, c0));
         }
         assert!(min >= 0.5 * h && min < h, "{name}: {min}");
+        // No node is held, so the sheet's momentum stays zero: its centroid stays put to
+        // f32 rounding (measured under 1e-7 model radii). Before the limits gave back the
+        // momentum they take, the square base drifted 0.42 radii per 1,000 steps.
+        assert!(shift <= 1e-4, "{name}: the centroid moved {shift} radii");
         let rms = s.fold_angle_rms_error_deg().unwrap();
         let flat =
             metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);

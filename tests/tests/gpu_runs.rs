@@ -158,6 +158,8 @@ fn gpu_contact_runs_fold_bases_without_crossings() {
             p.iter().map(|v| v.as_dvec3().to_array()).collect()
         };
         let mut min = f64::INFINITY;
+        let c0 = centroid(&x(&g.read_state().unwrap().pos));
+        let mut shift = 0.0f64;
         for k in 0..150 {
             g.step(100).unwrap();
             let y = x(&g.read_state().unwrap().pos);
@@ -166,8 +168,13 @@ fn gpu_contact_runs_fold_bases_without_crossings() {
             assert_eq!(crossing, 0, "{name} at step {}", 100 * (k + 1));
             let pairs = check.pairs(&y, None, h);
             min = min.min(check.min_distance(&y, &pairs));
+            shift = shift.max(centroid_shift(&y, c0));
         }
         assert!(min >= 0.5 * h && min < h, "{name}: {min}");
+        // The momentum the limits take is given back (contact_momentum): the centroid stays
+        // put to f32 rounding, as on the CPU (without it the square base drifted about 0.2
+        // radii per 1,000 steps).
+        assert!(shift <= 1e-4, "{name}: the centroid moved {shift} radii");
         let rms = g.fold_angle_rms_error_deg().unwrap();
         let flat =
             metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);

@@ -33,10 +33,11 @@
 //! [`ExplicitContact::drift_cap`] of [`ExplicitContact::anchor`]); [`ExplicitContact::correct`]
 //! is its kernels' CPU twin.
 //!
-//! Known limit: the displacement limit is inelastic (a limited node loses momentum that its
-//! partner keeps), so a collision can leave the sheet with a net velocity that neighbour
-//! damping does not remove: a rigid drift (about 0.2 radii per 1,000 steps on
-//! `squareBase.svg` at 100 %), the shape unaffected.
+//! The limits are inelastic (a limited node loses momentum that its partner keeps), in a
+//! step with contact and in a free run alike; what they take is given back to the whole
+//! sheet as one uniform velocity ([`give_back_momentum`]), which changes no distance, so
+//! a sheet with no fixed node keeps its momentum (zero from rest) and does not drift away
+//! after its collisions.
 
 use super::barrier::{self, PairKind};
 use super::distance::{
@@ -282,6 +283,7 @@ impl ExplicitContact {
         }
         let dt = dt as f64;
         self.limited = 0;
+        let mut lost = vec![Vec3::ZERO; x.len()];
         for i in 0..x.len() {
             if fixed[i] {
                 continue;
@@ -293,13 +295,51 @@ impl ExplicitContact {
             let mut d = pos[i].as_dvec3() - start + fi * dt * dt;
             let len = d.length();
             if len > cap[i] {
+                let wanted = v;
                 d *= cap[i] / len;
                 v = d / dt;
+                lost[i] = (v - wanted).as_vec3();
                 self.limited += 1;
             }
             pos[i] = (start + d).as_vec3();
             vel[i] = v.as_vec3();
         }
+        if self.limited > 0 {
+            give_back_momentum(&lost, pos, vel, fixed, dt as f32);
+        }
+    }
+}
+
+/// Gives the momentum that displacement limits took (`lost`: each node's velocity change
+/// from its limit, unit masses) back to the whole sheet, as one uniform velocity `u = −Σ
+/// lost / n` added to every node (and `u Δt` to its position), when no node is held.
+///
+/// A limit stops a node and not the partner it is closing on, so without this a collision
+/// leaves the sheet a net velocity that neighbour damping (relative velocities only) never
+/// removes: the folded sheet drifts away as a rigid body (`squareBase.svg` at 100 %: 0.42
+/// model radii per 1,000 steps). A uniform velocity changes no distance, so no pair comes
+/// nearer and the limits' guarantee stands. With a node held, its support takes the
+/// momentum instead and nothing is given back. The sum runs in node order in `f64`: the
+/// result does not depend on the thread count.
+pub fn give_back_momentum(
+    lost: &[Vec3],
+    pos: &mut [Vec3],
+    vel: &mut [Vec3],
+    fixed: &[bool],
+    dt: f32,
+) {
+    if fixed.iter().any(|&f| f) || pos.is_empty() {
+        return;
+    }
+    let sum: glam::DVec3 = lost.iter().map(|l| l.as_dvec3()).sum();
+    if sum == glam::DVec3::ZERO {
+        return;
+    }
+    let u = -sum / pos.len() as f64;
+    let dt = dt as f64;
+    for (p, v) in pos.iter_mut().zip(vel.iter_mut()) {
+        *v = (v.as_dvec3() + u).as_vec3();
+        *p = (p.as_dvec3() + u * dt).as_vec3();
     }
 }
 
