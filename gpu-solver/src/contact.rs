@@ -8,11 +8,10 @@
 //! the step's start, written to its own four slots) and `nodes_contact` (a thread per node:
 //! the step of `nodes`, plus its pairs' forces summed in the pairs' order, and its
 //! displacement limited to 0.45 of its smallest gap and to [`ExplicitContact::step_cap`];
-//! each workgroup's sum of the velocity its limits took is written after the pairs' slots),
-//! `contact_momentum` (one workgroup adds those sums up, in a fixed order) and
-//! `contact_give_back` (a thread per node adds `−Σ / n` to every velocity, and its motion
-//! over the step to every position, unless a node is fixed: bar-hinge's
-//! `give_back_momentum`): no float atomics. The CPU solver re-measures only pairs that may have come within `h`; the
+//! each workgroup's sum of the velocity its limits took is written after the pairs' slots)
+//! and `contact_give_back` (each workgroup adds those sums up, all in the same fixed order,
+//! and a thread per node adds `−Σ / n` to its velocity, and its motion over the step to its
+//! position, unless a node is fixed: bar-hinge's `give_back_momentum`): no float atomics. The CPU solver re-measures only pairs that may have come within `h`; the
 //! GPU measures every listed pair at every step, so its limits use exact distances.
 //!
 //! The CPU solver looks for pairs again before any step once a node has drifted by 3/8 of
@@ -53,7 +52,6 @@ struct Kernels {
     anchor: wgpu::Buffer,
     pairs: wgpu::ComputePipeline,
     nodes: wgpu::ComputePipeline,
-    momentum: wgpu::ComputePipeline,
     give_back: wgpu::ComputePipeline,
 }
 
@@ -62,7 +60,6 @@ struct Lists {
     n_pairs: u32,
     pairs_bind: wgpu::BindGroup,
     nodes_bind: wgpu::BindGroup,
-    momentum_bind: wgpu::BindGroup,
     give_back_bind: wgpu::BindGroup,
 }
 
@@ -122,7 +119,6 @@ impl GpuSolver {
             anchor,
             pairs: pipeline(&self.device, &self.module, "contact_pairs"),
             nodes: pipeline(&self.device, &self.module, "nodes_contact"),
-            momentum: pipeline(&self.device, &self.module, "contact_momentum"),
             give_back: pipeline(&self.device, &self.module, "contact_give_back"),
         };
         // The first pairs, at the positions now.
@@ -212,15 +208,14 @@ impl GpuSolver {
             &pairs[..]
         };
         let pair_buf = storage(d, "pairs", bytemuck::cast_slice(listed), none);
-        // The pairs' four slots each, then one momentum sum per node workgroup and the
-        // velocity given back.
+        // The pairs' four slots each, then one momentum sum per node workgroup.
         let params = GpuContact::params(cpu, pairs.len() as u32, self.model.nodes());
         let force = storage(
             d,
             "pair_force",
             bytemuck::cast_slice(&vec![
                 [0f32; 4];
-                (params.lost_at + params.n_groups + 1) as usize
+                (params.lost_at + params.n_groups) as usize
             ]),
             none,
         );
@@ -272,16 +267,6 @@ impl GpuSolver {
                 (binding::ANCHOR, &k.anchor),
             ],
         );
-        let momentum_bind = bind_group(
-            d,
-            "contact_momentum",
-            &k.momentum,
-            &[
-                (binding::PARAMS, &self.uniform),
-                (binding::CONTACT, &k.uniform),
-                (binding::PAIR_FORCE, &force),
-            ],
-        );
         let give_back_bind = bind_group(
             d,
             "contact_give_back",
@@ -298,13 +283,12 @@ impl GpuSolver {
             n_pairs: pairs.len() as u32,
             pairs_bind,
             nodes_bind,
-            momentum_bind,
             give_back_bind,
         }
     }
 
     /// Records one step with contact (`elements`, `contact_pairs`, `nodes_contact`,
-    /// `contact_momentum`, `contact_give_back`) and
+    /// `contact_give_back`) and
     /// returns true, or records nothing and returns false where contact is off.
     pub(crate) fn encode_contact_step(&self, pass: &mut wgpu::ComputePass<'_>) -> bool {
         let Some(c) = &self.contact else {
@@ -325,9 +309,6 @@ impl GpuSolver {
         pass.set_pipeline(&k.nodes);
         pass.set_bind_group(0, &l.nodes_bind, &[]);
         pass.dispatch_workgroups(nx, ny, 1);
-        pass.set_pipeline(&k.momentum);
-        pass.set_bind_group(0, &l.momentum_bind, &[]);
-        pass.dispatch_workgroups(1, 1, 1);
         pass.set_pipeline(&k.give_back);
         pass.set_bind_group(0, &l.give_back_bind, &[]);
         pass.dispatch_workgroups(nx, ny, 1);

@@ -39,12 +39,12 @@
 //! ([`bar_hinge::contact`]) in the explicit step, with the CPU solver's scheme
 //! ([`bar_hinge::contact::explicit`]): the barrier's force at the step's start added to the
 //! step, each node's displacement limited to 0.45 of the smallest gap of its pairs. Per step
-//! five dispatches instead of two: `elements`, `contact_pairs` (a thread per listed pair,
+//! four dispatches instead of two: `elements`, `contact_pairs` (a thread per listed pair,
 //! writing its four nodes' forces and its gap to its own slots), `nodes_contact` (a thread
 //! per node, gathering its pairs' slots in the pairs' order, and each workgroup's sum of the
-//! momentum its limits took), `contact_momentum` (one workgroup: the sums added up in a
-//! fixed order) and `contact_give_back` (a thread per node: that momentum back as one
-//! uniform velocity, when no node is fixed): no float atomics. The pair list
+//! momentum its limits took) and `contact_give_back` (each workgroup adds the sums up in
+//! one fixed order, and a thread per node gives that momentum back as one uniform
+//! velocity, when no node is fixed): no float atomics. The pair list
 //! comes from bar-hinge's broad phase on the CPU, at positions read back between batches; a
 //! node never goes farther than half the search margin from where the list was made, so the
 //! list holds every pair within `h` however long a batch is. Contact off records the

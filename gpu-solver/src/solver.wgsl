@@ -403,15 +403,14 @@ fn publish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
 // ---------------------------------------------------------------------------------------
 // Self-contact (bar-hinge's contact::explicit; the CPU twin of each piece is named there).
 //
-// Per step with contact, five dispatches: elements (as above), contact_pairs (a thread per
+// Per step with contact, four dispatches: elements (as above), contact_pairs (a thread per
 // listed pair: its closest features, distance and barrier gradient at the step's starting
 // positions, into pair_force[4k + a] for its node a: the force in xyz, the pair's gap
 // d − h/2 in w), then nodes_contact (a thread per node: the step of `nodes`, plus the sum of
 // its pairs' forces, v += F_c dt, x += F_c dt², and its displacement limited to
 // 0.45 × its smallest gap, to step_cap, and to what keeps it within drift_cap of where the
 // pairs were found; each workgroup's momentum lost to the limits summed into pair_force),
-// contact_momentum and contact_give_back (that momentum back to every node as one uniform
-// velocity). The pairs come from the CPU (found every few batches); node i's pair
+// and contact_give_back (that momentum back to every node as one uniform velocity). The pairs come from the CPU (found every few batches); node i's pair
 // slots are contact_items[contact_offsets[i] .. contact_offsets[i + 1]], each 4 × pair +
 // slot, in the pairs' order.
 
@@ -428,7 +427,7 @@ struct ContactParams {
     drift_cap: f32,
     n_pairs: u32,
     // pair_force[lost_at + g]: the momentum the limits took in nodes_contact's workgroup g
-    // (xyz; w counts its fixed nodes); pair_force[lost_at + n_groups]: the velocity given back.
+    // (xyz; w counts its fixed nodes).
     lost_at: u32,
     n_groups: u32,
 }
@@ -688,34 +687,28 @@ fn node_contact(i: u32) -> vec4<f32> {
     return vec4<f32>(lost, 0.0);
 }
 
-// One workgroup: the workgroups' momentum sums added up, and the velocity that gives it back
-// (explicit::give_back_momentum: −Σ lost / n, none when a node is fixed) written after them.
+// The momentum back to every node (explicit::give_back_momentum): each workgroup adds up
+// nodes_contact's workgroup sums itself, in one fixed order (so every workgroup finds the
+// same total), and gives its nodes −Σ lost / n as velocity and that times dt as motion;
+// nothing when a node is fixed.
 @compute @workgroup_size(WG)
-fn contact_momentum(@builtin(local_invocation_index) li: u32) {
+fn contact_give_back(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
     var s = vec4<f32>(0.0);
     for (var g = li; g < contact.n_groups; g = g + WG) {
         s = s + pair_force[contact.lost_at + g];
     }
     lost_part[li] = s;
     sum_lost_part(li);
-    if (li == 0u) {
-        let t = lost_part[0];
-        var u = vec4<f32>(0.0);
-        if (t.w == 0.0) {
-            u = vec4<f32>(-t.xyz / f32(params.n_nodes), 0.0);
-        }
-        pair_force[contact.lost_at + contact.n_groups] = u;
-    }
-}
-
-// Every node: the velocity contact_momentum found, and its motion over the step.
-@compute @workgroup_size(WG)
-fn contact_give_back(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let t = lost_part[0];
     let i = index(gid, nwg);
-    if (i >= params.n_nodes) {
+    if (i >= params.n_nodes || t.w != 0.0) {
         return;
     }
-    let u = pair_force[contact.lost_at + contact.n_groups];
+    let u = vec4<f32>(-t.xyz / f32(params.n_nodes), 0.0);
     vel[i] = vel[i] + u;
     pos[i] = pos[i] + u * params.dt;
 }

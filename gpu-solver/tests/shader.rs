@@ -30,7 +30,6 @@ fn solver_wgsl_validates() {
             "publish",
             "contact_pairs",
             "nodes_contact",
-            "contact_momentum",
             "contact_give_back"
         ]
     );
