@@ -557,6 +557,58 @@ fn contact(c: &mut Criterion) {
         }
     }
     g.finish();
+    // The explicit solvers' own search (h plus the 4h margin), with h proportional to the
+    // mesh spacing (the default's at 9,800 triangles: about 12 pairs per triangle at every
+    // size): on the CPU, and on the GPU in compute shaders (gpu-solver's broad phase, where
+    // the grid fits the device's bindings; the CPU's otherwise, which the printed search
+    // counts show; a list the device cannot hold is printed and skipped).
+    let ctx = gpu_solver::GpuContext::new().ok();
+    let mut g = c.benchmark_group("contact/pair_search");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(200))
+        .measurement_time(Duration::from_secs(2));
+    for triangles in [10_000, 100_000, 1_000_000]
+        .into_iter()
+        .filter(|&t| t <= max)
+    {
+        let model = model_of(&miura_with_nodes(triangles / 2).pattern);
+        let tris = model.faces.len();
+        let x: Vec<[f64; 3]> = model.rest.iter().map(|p| p.as_dvec3().to_array()).collect();
+        let options = ContactOptions::DEFAULT
+            .with_thickness(ContactOptions::DEFAULT_THICKNESS * (9800.0 / tris as f64).sqrt());
+        let explicit = bar_hinge::contact::explicit::ExplicitContact::new(Contact::new(
+            &model,
+            Contact::barrier_of(&options, 0.7),
+        ));
+        let reach = explicit.search_reach();
+        g.throughput(Throughput::Elements(tris as u64));
+        g.bench_with_input(BenchmarkId::new("cpu", tris), &tris, |b, _| {
+            b.iter(|| explicit.contact.pairs(&x, None, reach).len())
+        });
+        if let Some(ctx) = &ctx {
+            let s =
+                gpu_solver::GpuSolver::new(&ctx.device, &ctx.queue, model.clone(), Params::DEFAULT)
+                    .unwrap()
+                    .with_pair_search(gpu_solver::PairSearch::Gpu)
+                    .with_contact(Some(options));
+            let mut s = match s {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("{tris} triangles: not on this GPU: {e}");
+                    continue;
+                }
+            };
+            eprintln!(
+                "{tris} triangles: {} pairs; searches (GPU, CPU) {:?}",
+                s.find_contact_pairs().unwrap(),
+                s.contact_searches()
+            );
+            g.bench_with_input(BenchmarkId::new("gpu", tris), &tris, |b, _| {
+                b.iter(|| s.find_contact_pairs().unwrap())
+            });
+        }
+    }
+    g.finish();
 }
 
 criterion_group! {

@@ -40,5 +40,8 @@ echo "== grid against shuffled input order (bench/examples/shuffled.rs)"
 GPU=1 timeout 90 "$B/bin/example-shuffled" || echo "shuffled example stopped: $?"
 echo "== time per kernel (bench/examples/kernels.rs, timestamp queries)"
 SIZES="${KERNEL_SIZES:-1000,10000,100000,1000000}" timeout 90 "$B/bin/example-kernels" || echo "kernels example stopped: $?"
+echo "== contact's pair search in compute shaders (criterion contact/pair_search/gpu)"
+CRITERION_HOME="$OUT/criterion-contact" timeout 120 \
+  "$B/bin/bench-solver" --bench contact/pair_search/gpu || echo "pair search stopped: $?"
 echo "device check done, status $status"
 exit $status

@@ -1,9 +1,11 @@
 //! Self-contact in the GPU's explicit step: bar-hinge's [`ExplicitContact`] scheme with the
 //! barrier's forces and the displacement limits computed on the GPU, gather-only.
 //!
-//! The pairs (every vertex–triangle and edge–edge pair within `h` plus the margin) are found
-//! on the CPU by bar-hinge's broad phase, at the positions read back between batches, and
-//! uploaded with each node's list of its pair slots. Each step then runs `elements`,
+//! The pairs (every vertex–triangle and edge–edge pair within `h` plus the margin) and each
+//! node's list of its pair slots are found in compute shaders ([`crate::broad`]) or, with
+//! [`PairSearch::Cpu`] (and by default on a software adapter), by bar-hinge's broad phase
+//! on the CPU at positions read back and then uploaded: the same list either way. Each step
+//! then runs `elements`,
 //! `contact_pairs` (a thread per pair: closest features, distance, the barrier's gradient at
 //! the step's start, written to its own four slots) and `nodes_contact` (a thread per node:
 //! the step of `nodes`, plus its pairs' forces summed in the pairs' order, and its
@@ -15,13 +17,15 @@
 //! GPU measures every listed pair at every step, so its limits use exact distances.
 //!
 //! The CPU solver looks for pairs again before any step once a node has drifted by 3/8 of
-//! the margin; the GPU looks between batches. So that the list stays complete however long
+//! the margin; the GPU looks between batches (`looks_at`: the largest drift and the largest
+//! motion since the last look, two floats read back). So that the list stays complete however long
 //! a batch is, a node never goes farther than [`ExplicitContact::drift_cap`] (half the
 //! margin) from where it was when the pairs were found: a node at that bound waits for the
 //! next look. Batches are sized from the fastest node's pace over the previous batch so that
 //! this rarely happens: `0.8 × (drift_cap − drift) / pace` steps, between 1 and the solver's
 //! batch ([`GpuSolver::set_batch`]), and [`FIRST_BATCH`] after a look with no pace yet.
 
+use crate::broad::GpuBroad;
 use crate::buffers::{bind_group, groups, pipeline, storage, to_gpu};
 use crate::error::GpuError;
 use crate::layout::*;
@@ -32,24 +36,44 @@ use bar_hinge::Csr;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
+/// Where the explicit contact's pair search runs. Both give the same list, in the same
+/// order (`gpu_pair_search_lists_the_cpu_pairs`); only the time differs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PairSearch {
+    /// On the GPU, unless the adapter is a software one (a CPU device such as Mesa's
+    /// lavapipe, where bar-hinge's search on the same cores is several times faster:
+    /// BENCHMARKS.md). The default.
+    #[default]
+    Auto,
+    /// In compute shaders ([`crate::broad`]): only a few integers and the drift come back
+    /// to the CPU.
+    Gpu,
+    /// bar-hinge's broad phase on the CPU, at positions read back when a search is due.
+    Cpu,
+}
+
 /// Steps in the first batch after contact is turned on or the state is written.
 pub const FIRST_BATCH: u64 = 16;
 
 /// The GPU side of contact.
 pub(crate) struct GpuContact {
-    /// The pair list and its anchor (bar-hinge's explicit contact, used for its list only).
+    /// bar-hinge's explicit contact: the barrier and margins, and the pair list where the
+    /// search ran on the CPU.
     pub(crate) cpu: ExplicitContact,
     kernels: Kernels,
+    /// The pair search on the GPU, its lists and the anchor.
+    broad: GpuBroad,
     lists: Lists,
-    /// The positions (model order) at the last look, and the steps since.
-    last: Vec<Vec3>,
+    /// Steps since the last look (0: no pace known).
     since: u64,
+    /// Whether a search has run, and whether the last one ran on the CPU.
+    searched: bool,
+    on_cpu: bool,
 }
 
-/// What stays while the pair list changes: the uniform block, the anchor and the pipelines.
+/// What stays while the pair list changes: the uniform block and the pipelines.
 struct Kernels {
     uniform: wgpu::Buffer,
-    anchor: wgpu::Buffer,
     pairs: wgpu::ComputePipeline,
     nodes: wgpu::ComputePipeline,
     give_back: wgpu::ComputePipeline,
@@ -99,7 +123,7 @@ impl GpuSolver {
             )));
         }
         let b = Contact::barrier_of(&o, self.params.fold_stiffness as f64);
-        let mut cpu = ExplicitContact::new(Contact::new(&self.model, b));
+        let cpu = ExplicitContact::new(Contact::new(&self.model, b));
         let uniform = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -107,30 +131,31 @@ impl GpuSolver {
                 contents: bytemuck::bytes_of(&GpuContact::params(&cpu, 0, self.model.nodes())),
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             });
-        let n = self.model.nodes();
-        let anchor = storage(
-            &self.device,
-            "anchor",
-            bytemuck::cast_slice(&vec![[0f32; 4]; n]),
-            wgpu::BufferUsages::empty(),
-        );
         let kernels = Kernels {
             uniform,
-            anchor,
             pairs: pipeline(&self.device, &self.module, "contact_pairs"),
             nodes: pipeline(&self.device, &self.module, "nodes_contact"),
             give_back: pipeline(&self.device, &self.module, "contact_give_back"),
         };
-        // The first pairs, at the positions now.
-        cpu.refresh_at(&self.read_nodes(&self.pos)?);
-        let lists = self.upload_pairs(&cpu, &kernels);
-        self.contact = Some(GpuContact {
+        let broad = GpuBroad::new(
+            &self.device,
+            &self.model,
+            &self.packed.node_at,
+            cpu.search_reach(),
+            b.thickness,
+        );
+        let lists = self.upload_pairs(&cpu, &kernels, &broad.anchor)?;
+        let mut c = GpuContact {
             cpu,
             kernels,
+            broad,
             lists,
-            last: Vec::new(),
             since: 0,
-        });
+            searched: false,
+            on_cpu: false,
+        };
+        self.search(&mut c)?;
+        self.contact = Some(c);
         Ok(())
     }
 
@@ -140,7 +165,9 @@ impl GpuSolver {
         Ok(self)
     }
 
-    /// The contact state (the pair list, its searches), when contact is on.
+    /// The contact state (barrier, margins; its pair list and searches are the CPU search's,
+    /// empty while the pairs are found on the GPU: [`Self::contact_pairs`] reads back the
+    /// list in use), when contact is on.
     pub fn contact(&self) -> Option<&ExplicitContact> {
         self.contact.as_ref().map(|c| &c.cpu)
     }
@@ -168,14 +195,114 @@ impl GpuSolver {
     /// Forget the pace after a written state (the next batch is [`FIRST_BATCH`]).
     pub(crate) fn contact_state_written(&mut self) {
         if let Some(c) = &mut self.contact {
-            c.last.clear();
             c.since = 0;
         }
     }
 
-    /// Uploads the pair list of `cpu` (GPU order) with each node's pair slots, the anchor,
-    /// and builds the bind groups over them.
-    fn upload_pairs(&self, cpu: &ExplicitContact, k: &Kernels) -> Lists {
+    /// The pairs listed now (model node indices), read back from the GPU.
+    pub fn contact_pairs(&self) -> Result<Vec<bar_hinge::contact::Pair>, GpuError> {
+        let Some(c) = &self.contact else {
+            return Ok(Vec::new());
+        };
+        if c.on_cpu {
+            return Ok(c.cpu.pairs().to_vec());
+        }
+        let of = &self.packed.node_of;
+        Ok(c.broad
+            .read_pairs(&self.device, &self.queue)?
+            .iter()
+            .map(|p| bar_hinge::contact::Pair {
+                kind: if p.kind == VERTEX_FACE {
+                    PairKind::VertexFace
+                } else {
+                    PairKind::EdgeEdge
+                },
+                nodes: p.nodes.map(|i| of[i as usize]),
+                eps: p.eps as f64,
+            })
+            .collect())
+    }
+
+    /// Finds the contact pairs at the positions now (the solver does so between batches when
+    /// they are due) and returns how many are listed; 0 with contact off.
+    pub fn find_contact_pairs(&mut self) -> Result<usize, GpuError> {
+        let Some(mut c) = self.contact.take() else {
+            return Ok(0);
+        };
+        let found = self.search(&mut c);
+        let n = c.lists.n_pairs as usize;
+        self.contact = Some(c);
+        found.map(|_| n)
+    }
+
+    /// Where contact's pair search runs from now on (default [`PairSearch::Auto`]).
+    pub fn set_pair_search(&mut self, search: PairSearch) {
+        self.pair_search = search;
+    }
+
+    /// Builder form of [`Self::set_pair_search`].
+    pub fn with_pair_search(mut self, search: PairSearch) -> Self {
+        self.set_pair_search(search);
+        self
+    }
+
+    /// Whether the pair search runs on the GPU now.
+    pub fn pair_search_on_gpu(&self) -> bool {
+        match self.pair_search {
+            PairSearch::Gpu => true,
+            PairSearch::Cpu => false,
+            PairSearch::Auto => self.device.adapter_info().device_type != wgpu::DeviceType::Cpu,
+        }
+    }
+
+    /// Pair searches so far: on the GPU, and on the CPU.
+    pub fn contact_searches(&self) -> (u64, u64) {
+        self.contact
+            .as_ref()
+            .map_or((0, 0), |c| (c.broad.searches, c.cpu.searches))
+    }
+
+    /// Finds the pairs at the positions now: on the GPU (unless [`PairSearch`] says the
+    /// CPU), or on the CPU where a primitive spans too many of the grid's cells or the grid
+    /// does not fit the device; then the bind groups over the new lists.
+    fn search(&self, c: &mut GpuContact) -> Result<(), GpuError> {
+        let found = if self.pair_search_on_gpu() {
+            c.broad.search(&self.device, &self.queue, &self.pos)?
+        } else {
+            None
+        };
+        match found {
+            Some(n_pairs) => {
+                c.lists = self.bind_lists(
+                    &c.kernels,
+                    &c.cpu,
+                    n_pairs,
+                    &c.broad.out_pairs.buf,
+                    &c.broad.node_slots,
+                    &c.broad.items.buf,
+                    &c.broad.anchor,
+                )?;
+                c.on_cpu = false;
+            }
+            None => {
+                c.cpu.search_at(&self.read_nodes(&self.pos)?);
+                c.lists = self.upload_pairs(&c.cpu, &c.kernels, &c.broad.anchor)?;
+                c.on_cpu = true;
+            }
+        }
+        c.searched = true;
+        Ok(())
+    }
+
+    /// Uploads the pair list of `cpu` (GPU order) with each node's pair slots and its anchor
+    /// (into `anchor`), and builds the bind groups over them.
+    fn upload_pairs(
+        &self,
+        cpu: &ExplicitContact,
+        k: &Kernels,
+        anchor: &wgpu::Buffer,
+    ) -> Result<Lists, GpuError> {
+        lists_fit(&self.device, cpu.pairs().len() as u64, self.model.nodes())?;
         let at = &self.packed.node_at;
         let pairs: Vec<GpuContactPair> = cpu
             .pairs()
@@ -208,8 +335,53 @@ impl GpuSolver {
             &pairs[..]
         };
         let pair_buf = storage(d, "pairs", bytemuck::cast_slice(listed), none);
+        let offsets = storage(
+            d,
+            "contact_offsets",
+            bytemuck::cast_slice(&lists.offsets),
+            none,
+        );
+        let items = storage(d, "contact_items", bytemuck::cast_slice(&lists.items), none);
+        let at: Vec<Vec3> = cpu
+            .anchor()
+            .iter()
+            .map(|a| glam::DVec3::from(*a).as_vec3())
+            .collect();
+        if at.len() == self.model.nodes() {
+            let at = crate::buffers::vec4s(&to_gpu(&at, &self.packed.node_of));
+            self.queue
+                .write_buffer(anchor, 0, bytemuck::cast_slice(&at));
+        }
+        self.bind_lists(
+            k,
+            cpu,
+            pairs.len() as u32,
+            &pair_buf,
+            &offsets,
+            &items,
+            anchor,
+        )
+    }
+
+    /// The contact kernels' bind groups over a pair list (`n_pairs` pairs in `pairs`, node
+    /// `i`'s slots `items[offsets[i]..offsets[i + 1]]`) and `anchor`, a new `pair_force`
+    /// for them, and the uniform block for that many pairs.
+    #[allow(clippy::too_many_arguments)]
+    fn bind_lists(
+        &self,
+        k: &Kernels,
+        cpu: &ExplicitContact,
+        n_pairs: u32,
+        pair_buf: &wgpu::Buffer,
+        offsets: &wgpu::Buffer,
+        items: &wgpu::Buffer,
+        anchor: &wgpu::Buffer,
+    ) -> Result<Lists, GpuError> {
+        lists_fit(&self.device, n_pairs as u64, self.model.nodes())?;
+        let d = &self.device;
+        let none = wgpu::BufferUsages::empty();
         // The pairs' four slots each, then one momentum sum per node workgroup.
-        let params = GpuContact::params(cpu, pairs.len() as u32, self.model.nodes());
+        let params = GpuContact::params(cpu, n_pairs, self.model.nodes());
         let force = storage(
             d,
             "pair_force",
@@ -219,21 +391,6 @@ impl GpuSolver {
             ]),
             none,
         );
-        let offsets = storage(
-            d,
-            "contact_offsets",
-            bytemuck::cast_slice(&lists.offsets),
-            none,
-        );
-        let items = storage(d, "contact_items", bytemuck::cast_slice(&lists.items), none);
-        let anchor: Vec<Vec3> = cpu
-            .anchor()
-            .iter()
-            .map(|a| glam::DVec3::from(*a).as_vec3())
-            .collect();
-        let anchor = crate::buffers::vec4s(&to_gpu(&anchor, &self.packed.node_of));
-        self.queue
-            .write_buffer(&k.anchor, 0, bytemuck::cast_slice(&anchor));
         self.queue
             .write_buffer(&k.uniform, 0, bytemuck::bytes_of(&params));
         let pairs_bind = bind_group(
@@ -243,7 +400,7 @@ impl GpuSolver {
             &[
                 (binding::POS, &self.pos),
                 (binding::CONTACT, &k.uniform),
-                (binding::PAIRS, &pair_buf),
+                (binding::PAIRS, pair_buf),
                 (binding::PAIR_FORCE, &force),
             ],
         );
@@ -262,9 +419,9 @@ impl GpuSolver {
                 (binding::BAR_FORCE, &self.bar_force),
                 (binding::CONTACT, &k.uniform),
                 (binding::PAIR_FORCE, &force),
-                (binding::CONTACT_OFFSETS, &offsets),
-                (binding::CONTACT_ITEMS, &items),
-                (binding::ANCHOR, &k.anchor),
+                (binding::CONTACT_OFFSETS, offsets),
+                (binding::CONTACT_ITEMS, items),
+                (binding::ANCHOR, anchor),
             ],
         );
         let give_back_bind = bind_group(
@@ -279,12 +436,12 @@ impl GpuSolver {
                 (binding::PAIR_FORCE, &force),
             ],
         );
-        Lists {
-            n_pairs: pairs.len() as u32,
+        Ok(Lists {
+            n_pairs,
             pairs_bind,
             nodes_bind,
             give_back_bind,
-        }
+        })
     }
 
     /// Records one step with contact (`elements`, `contact_pairs`, `nodes_contact`,
@@ -320,21 +477,23 @@ impl GpuSolver {
     pub(crate) fn advance_contact(&mut self, n: u64) -> Result<(), GpuError> {
         let mut left = n;
         while left > 0 {
-            let x = self.read_nodes(&self.pos)?;
             let mut c = self.contact.take().expect("contact is on");
-            let pace = if c.since > 0 && c.last.len() == x.len() {
-                let moved = x
-                    .iter()
-                    .zip(&c.last)
-                    .map(|(a, b)| (*a - *b).length() as f64)
-                    .fold(0.0, f64::max);
-                Some(moved / c.since as f64)
-            } else {
-                None
+            let looked = c.broad.looks(&self.device, &self.queue, &self.pos);
+            let (mut drift, moved) = match looked {
+                Ok(v) => v,
+                Err(e) => {
+                    self.contact = Some(c);
+                    return Err(e);
+                }
             };
-            let (found, drift) = c.cpu.refresh_at(&x);
-            if found {
-                c.lists = self.upload_pairs(&c.cpu, &c.kernels);
+            let pace = (c.since > 0).then(|| moved / c.since as f64);
+            if !c.searched || drift > c.cpu.refresh_drift() {
+                let found = self.search(&mut c);
+                if let Err(e) = found {
+                    self.contact = Some(c);
+                    return Err(e);
+                }
+                drift = 0.0;
             }
             let room = (c.cpu.drift_cap() - drift).max(0.0);
             let k = match pace {
@@ -343,7 +502,6 @@ impl GpuSolver {
                 None => FIRST_BATCH.min(self.batch),
             }
             .min(left);
-            c.last = x;
             c.since = k;
             self.contact = Some(c);
             self.submit_steps(k);
@@ -351,4 +509,22 @@ impl GpuSolver {
         }
         Ok(())
     }
+}
+
+/// Whether `n_pairs` pairs on a model of `nodes` nodes fit the device's storage bindings
+/// (the pairs, 32 bytes each, and their force slots, 64, with the momentum sums after
+/// them): [`GpuError::TooLarge`] with the reason where not.
+pub(crate) fn lists_fit(device: &wgpu::Device, n_pairs: u64, nodes: usize) -> Result<(), GpuError> {
+    let limits = device.limits();
+    let cap = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let (gx, gy) = groups(nodes as u32);
+    let bytes = 64 * n_pairs + 16 * (gx * gy) as u64;
+    if bytes > cap {
+        return Err(GpuError::TooLarge(format!(
+            "contact lists {n_pairs} pairs within the search reach, whose forces take {bytes} bytes, over the device's limit of {cap} bytes for one storage buffer (fold with a smaller --thickness, or with contact on the CPU solver)"
+        )));
+    }
+    Ok(())
 }

@@ -153,6 +153,13 @@ pub mod bytes {
     pub const NODE_ITEM: u64 = 4;
 }
 
+/// The solver's kernels: `solver.wgsl` with `distance.wgsl` (the contact pairs' closest
+/// features, shared with the broad phase's `broad.wgsl`).
+pub const SOLVER_WGSL: &str = concat!(include_str!("solver.wgsl"), include_str!("distance.wgsl"));
+
+/// The broad phase's kernels: `broad.wgsl` with `distance.wgsl`.
+pub const BROAD_WGSL: &str = concat!(include_str!("broad.wgsl"), include_str!("distance.wgsl"));
+
 /// The `@binding` index of each buffer in group 0 of `solver.wgsl` (a naga test checks
 /// every one against the shader).
 pub mod binding {

@@ -44,14 +44,18 @@
 //! per node, gathering its pairs' slots in the pairs' order, and each workgroup's sum of the
 //! momentum its limits took) and `contact_give_back` (each workgroup adds the sums up in
 //! one fixed order, and a thread per node gives that momentum back as one uniform
-//! velocity, when no node is fixed): no float atomics. The pair list
-//! comes from bar-hinge's broad phase on the CPU, at positions read back between batches; a
-//! node never goes farther than half the search margin from where the list was made, so the
-//! list holds every pair within `h` however long a batch is. Contact off records the
-//! contact-free kernels unchanged (bit for bit). The kernels' CPU twin is
-//! `ExplicitContact::correct`; the tests compare one step of each from the same folded state.
-//! The pairs' search stays on the CPU (a sort-based grid in compute shaders is not built).
-//! The momentum given back is the CPU's `give_back_momentum`: without it a limited node
+//! velocity, when no node is fixed): no float atomics. The pair list is found again between
+//! batches when due (a node has drifted 3/8 of the search margin), in compute shaders
+//! ([`broad`], `broad.wgsl`: a sort-based uniform grid, integer atomics and scans, every
+//! list sorted so that it is bar-hinge's `Contact::pairs` list in its order; a look returns
+//! two floats, a search three integers) or by bar-hinge's broad phase on the CPU at
+//! positions read back ([`PairSearch`]; the default searches on the GPU unless the adapter
+//! is a software one, where the CPU is faster); a node never goes farther than half the
+//! search margin from where the list was made, so the list holds every pair within `h`
+//! however long a batch is. A list the device's bindings cannot hold is refused with
+//! [`GpuError::TooLarge`]. Contact off records the contact-free kernels unchanged (bit for
+//! bit). The kernels' CPU twin is `ExplicitContact::correct`; the tests compare one step of
+//! each from the same folded state, and the GPU's pair lists with the CPU's. The momentum given back is the CPU's `give_back_momentum`: without it a limited node
 //! loses momentum its partner keeps and the folded sheet drifts as a rigid body, which the
 //! neighbour damping never stops (`waterbombBase.svg` at 100 %: 0.71 radii per 1,000 steps;
 //! now under 1e-6).
@@ -115,6 +119,7 @@
 
 #![deny(unsafe_code)]
 
+pub mod broad;
 mod buffers;
 pub mod cg;
 pub mod contact;
@@ -127,6 +132,7 @@ mod solver;
 mod stats;
 
 pub use cg::GpuCg;
+pub use contact::PairSearch;
 pub use context::GpuContext;
 pub use diagnostics::{ElementForces, KernelTimes};
 pub use error::GpuError;

@@ -41,6 +41,8 @@ pub struct GpuSolver {
     pub(crate) module: wgpu::ShaderModule,
     /// Self-contact, when on ([`GpuSolver::set_contact`]).
     pub(crate) contact: Option<crate::contact::GpuContact>,
+    /// Where contact's pair search runs ([`GpuSolver::set_pair_search`]).
+    pub(crate) pair_search: crate::contact::PairSearch,
 }
 
 impl GpuSolver {
@@ -168,7 +170,10 @@ impl GpuSolver {
             none,
         );
 
-        let module = device.create_shader_module(wgpu::include_wgsl!("solver.wgsl"));
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("solver.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(crate::layout::SOLVER_WGSL.into()),
+        });
         let make = |entry: &str, bindings: &[(u32, &wgpu::Buffer)]| {
             let p = pipeline(device, &module, entry);
             let bg = bind_group(device, entry, &p, bindings);
@@ -268,6 +273,7 @@ impl GpuSolver {
             published,
             module,
             contact: None,
+            pair_search: crate::contact::PairSearch::Auto,
         })
     }
 

@@ -642,6 +642,7 @@ fn contact_kernels_match_their_cpu_twin() {
     cpu.step(1).unwrap();
     let mut gpu = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), p)
         .unwrap()
+        .with_pair_search(gpu_solver::PairSearch::Gpu)
         .with_contact(o)
         .unwrap();
     gpu.write_state(&thrown).unwrap();
@@ -654,11 +655,99 @@ fn contact_kernels_match_their_cpu_twin() {
         d < 1e-3,
         "limited displacements differ by {d:e} of the largest"
     );
-    // Both found their pairs at the same state: the same list.
-    assert_eq!(
-        gpu.contact().unwrap().pairs(),
-        cpu.contact().unwrap().pairs()
+    // Both found their pairs at the same state: the same list (the GPU's in f32: the eps
+    // thresholds to f32 rounding).
+    let (g, c) = (
+        gpu.contact_pairs().unwrap(),
+        cpu.contact().unwrap().pairs().to_vec(),
     );
+    assert_eq!(kinds_and_nodes(&g), kinds_and_nodes(&c));
+    for (a, b) in g.iter().zip(&c) {
+        assert!((a.eps - b.eps).abs() <= 1e-6 * b.eps.abs(), "{a:?} {b:?}");
+    }
+}
+
+fn kinds_and_nodes(
+    p: &[bar_hinge::contact::Pair],
+) -> Vec<(bar_hinge::contact::PairKind, [u32; 4])> {
+    p.iter().map(|p| (p.kind, p.nodes)).collect()
+}
+
+/// The GPU's pair search (`broad.wgsl`) lists what bar-hinge's `Contact::pairs` lists at the
+/// same positions, in the same order: every vertex–triangle and edge–edge pair within the
+/// search reach (h plus the 4h margin), neighbours on the flat sheet left out. Folded states
+/// of three patterns (hundreds to thousands of pairs, layers within h of each other). The
+/// GPU measures in f32: pairs within 1e-4 of the reach of the reach's boundary, or of h of
+/// the rest exclusion's, may fall either way and are set aside (counted: under 1 %).
+#[test]
+fn gpu_pair_search_lists_the_cpu_pairs() {
+    use bar_hinge::contact::{barrier, ContactOptions, PairKind};
+    let Some(ctx) = context() else { return };
+    let o = Some(ContactOptions::DEFAULT);
+    for (name, steps) in [
+        ("Bases/birdBase.svg", 8000),
+        ("Origami/traditionalCrane.svg", 6000),
+        ("Tessellations/miura-ori.svg", 4000),
+    ] {
+        let m = model(name);
+        let mut fold = CpuSolver::new(m.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_contact(o);
+        fold.step(steps).unwrap();
+        let state = fold.state().clone();
+        let mut gpu = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_pair_search(gpu_solver::PairSearch::Gpu)
+            .with_contact(o)
+            .unwrap();
+        gpu.write_state(&state).unwrap();
+        // The first look after the written state finds the pairs there.
+        gpu.step(1).unwrap();
+        assert_eq!(
+            gpu.contact_searches(),
+            (2, 0),
+            "{name}: searched on the GPU"
+        );
+        let got = gpu.contact_pairs().unwrap();
+        let c = fold.contact().unwrap();
+        let x: Vec<[f64; 3]> = state.pos.iter().map(|v| v.as_dvec3().to_array()).collect();
+        let rest: Vec<[f64; 3]> = m.rest.iter().map(|v| v.as_dvec3().to_array()).collect();
+        let reach = c.search_reach();
+        let h = c.contact.barrier.thickness;
+        let want = c.contact.pairs(&x, None, reach);
+        let at = |p: &bar_hinge::contact::Pair, x: &[[f64; 3]]| {
+            barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt()
+        };
+        let clear = |p: &&bar_hinge::contact::Pair| {
+            (at(p, &x) - reach).abs() > 1e-4 * reach && (at(p, &rest) - h).abs() > 1e-4 * h
+        };
+        let (g, w): (Vec<_>, Vec<_>) = (
+            got.iter().filter(clear).copied().collect(),
+            want.iter().filter(clear).copied().collect(),
+        );
+        let set_aside = (got.len() - g.len()) + (want.len() - w.len());
+        eprintln!(
+            "{name}: {} pairs on the CPU, {} on the GPU, {set_aside} at a boundary",
+            want.len(),
+            got.len()
+        );
+        assert!(want.len() > 100, "{name}: only {} pairs", want.len());
+        assert!(
+            want.iter().any(|p| p.kind == PairKind::EdgeEdge)
+                && want.iter().any(|p| p.kind == PairKind::VertexFace)
+        );
+        assert!(
+            set_aside * 100 <= want.len(),
+            "{name}: {set_aside} set aside"
+        );
+        assert_eq!(kinds_and_nodes(&g), kinds_and_nodes(&w), "{name}");
+        for (a, b) in g.iter().zip(&w) {
+            assert!(
+                (a.eps - b.eps).abs() <= 1e-6 * b.eps.abs(),
+                "{name}: {a:?} {b:?}"
+            );
+        }
+    }
 }
 
 /// Contact turned off again gives the contact-free kernels' steps, bit for bit.
@@ -679,4 +768,69 @@ fn contact_off_is_the_contact_free_step() {
     a.step(500).unwrap();
     b.step(500).unwrap();
     assert_eq!(a.read_state().unwrap(), b.read_state().unwrap());
+}
+
+/// A state whose triangles span more of the grid's cells than the GPU's search takes (a node
+/// thrown 60 radii out: far from any fold) is searched on the CPU instead, and the list is
+/// still bar-hinge's.
+#[test]
+fn a_pair_search_the_grid_cannot_take_runs_on_the_cpu() {
+    use bar_hinge::contact::ContactOptions;
+    let Some(ctx) = context() else { return };
+    let m = model("Bases/birdBase.svg");
+    let o = Some(ContactOptions::DEFAULT);
+    let mut gpu = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), Params::DEFAULT)
+        .unwrap()
+        .with_pair_search(gpu_solver::PairSearch::Gpu)
+        .with_contact(o)
+        .unwrap();
+    let mut state = gpu.read_state().unwrap();
+    state.pos[0] = Vec3::splat(60.0);
+    gpu.write_state(&state).unwrap();
+    let n = gpu.find_contact_pairs().unwrap();
+    assert_eq!(gpu.contact_searches(), (1, 1));
+    let cpu = bar_hinge::contact::Contact::new(
+        &m,
+        bar_hinge::contact::Contact::barrier_of(&ContactOptions::DEFAULT, 0.7),
+    );
+    let reach = 5.0 * ContactOptions::DEFAULT.thickness;
+    let x: Vec<[f64; 3]> = state.pos.iter().map(|v| v.as_dvec3().to_array()).collect();
+    let want = cpu.pairs(&x, None, reach);
+    assert_eq!(n, want.len());
+    assert_eq!(gpu.contact_pairs().unwrap(), want);
+}
+
+/// A pair list the device's storage bindings cannot hold is refused with the reason (and
+/// what to do), not a panic: `miura-ori.svg` folded, its 7,831 pairs' forces (64 bytes each)
+/// against bindings of 256 KiB, with the search on either side.
+#[test]
+fn a_pair_list_too_large_for_the_device_is_refused_with_the_reason() {
+    use bar_hinge::contact::ContactOptions;
+    let m = model("Tessellations/miura-ori.svg");
+    let o = Some(ContactOptions::DEFAULT);
+    let mut fold = CpuSolver::new(m.clone(), Params::DEFAULT)
+        .unwrap()
+        .with_contact(o);
+    fold.step(4000).unwrap();
+    let Some((device, queue)) = device_with(|l| wgpu::Limits {
+        max_storage_buffer_binding_size: 256 << 10,
+        ..l
+    }) else {
+        return;
+    };
+    for search in [gpu_solver::PairSearch::Gpu, gpu_solver::PairSearch::Cpu] {
+        let mut gpu = GpuSolver::new(&device, &queue, m.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_pair_search(search)
+            .with_contact(o)
+            .unwrap();
+        gpu.write_state(fold.state()).unwrap();
+        let e = gpu.find_contact_pairs().expect_err("refused");
+        let msg = e.to_string();
+        assert!(matches!(e, gpu_solver::GpuError::TooLarge(_)), "{msg}");
+        assert!(
+            msg.contains("262144 bytes") && msg.contains("--thickness"),
+            "{search:?}: {msg}"
+        );
+    }
 }

@@ -4,7 +4,7 @@
 use gpu_solver::layout::*;
 use std::mem::{offset_of, size_of};
 
-const SOURCE: &str = include_str!("../src/solver.wgsl");
+const SOURCE: &str = gpu_solver::layout::SOLVER_WGSL;
 
 fn module() -> naga::Module {
     naga::front::wgsl::parse_str(SOURCE)
@@ -221,4 +221,65 @@ fn cg_wgsl_validates_and_matches_its_host() {
         used.sort_unstable();
         assert_eq!(used, cg_bindings(&e.name), "{}", e.name);
     }
+}
+
+/// `broad.wgsl` (with `distance.wgsl`): validated; its entry points, bindings, the bindings
+/// each kernel uses, and its structs against the Rust side.
+#[test]
+fn broad_wgsl_validates_and_matches_its_host() {
+    use gpu_solver::broad::*;
+    let src = gpu_solver::layout::BROAD_WGSL;
+    let m = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("broad.wgsl: {}", e.emit_to_string(src)));
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&m)
+    .unwrap_or_else(|e| panic!("broad.wgsl: {}", e.emit_to_string(src)));
+    let entries: Vec<&str> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(entries, ENTRIES);
+    for e in &m.entry_points {
+        assert_eq!(e.workgroup_size, [WORKGROUP_SIZE, 1, 1], "{}", e.name);
+    }
+    let mut seen = 0;
+    for (_, g) in m.global_variables.iter() {
+        let (Some(name), Some(b)) = (g.name.as_deref(), g.binding.as_ref()) else {
+            continue;
+        };
+        let rust = binding::ALL
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap_or_else(|| panic!("{name} has no constant in broad::binding"));
+        assert_eq!((b.group, b.binding), (0, rust.1), "{name}");
+        seen += 1;
+    }
+    assert_eq!(seen, binding::ALL.len());
+    for (k, e) in m.entry_points.iter().enumerate() {
+        let ep = info.get_entry_point(k);
+        let mut used: Vec<u32> = m
+            .global_variables
+            .iter()
+            .filter(|(h, g)| g.binding.is_some() && !ep[*h].is_empty())
+            .map(|(_, g)| g.binding.as_ref().unwrap().binding)
+            .collect();
+        used.sort_unstable();
+        assert_eq!(used, uses(&e.name), "{}", e.name);
+    }
+    check!(
+        m,
+        "BroadParams",
+        GpuBroadParams,
+        [
+            n_nodes, n_faces, n_edges, table_mask, inv_cell, reach, thickness, n_entries, n_pairs,
+            _pad0, _pad1, _pad2
+        ]
+    );
+    check!(m, "ScanParams", GpuScanParams, [n, _pad0, _pad1, _pad2]);
+    check!(
+        m,
+        "BroadPair",
+        GpuContactPair,
+        [nodes, kind, eps, _pad0, _pad1]
+    );
 }

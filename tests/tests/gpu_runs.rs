@@ -149,8 +149,10 @@ fn gpu_contact_runs_fold_bases_without_crossings() {
         let mut free = CpuSolver::new(model.clone(), Params::DEFAULT).unwrap();
         free.step(15_000).unwrap();
         let free_rms = free.fold_angle_rms_error_deg().unwrap();
+        // The pair search in compute shaders (on lavapipe, Auto would search on the CPU).
         let mut g = GpuSolver::new(&ctx.device, &ctx.queue, model.clone(), Params::DEFAULT)
             .unwrap()
+            .with_pair_search(gpu_solver::PairSearch::Gpu)
             .with_contact(o)
             .unwrap();
         let check = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));

@@ -28,10 +28,11 @@
 //! their barrier gradients taken, in parallel on the solver's pool; forces are summed in the
 //! pairs' order, so the result does not depend on the thread count.
 //!
-//! The GPU solver (`gpu-solver`) runs the same scheme in its kernels, with this type's pair
-//! list ([`ExplicitContact::refresh_at`] between its batches, each node held within
-//! [`ExplicitContact::drift_cap`] of [`ExplicitContact::anchor`]); [`ExplicitContact::correct`]
-//! is its kernels' CPU twin.
+//! The GPU solver (`gpu-solver`) runs the same scheme in its kernels, with this type's
+//! margins ([`ExplicitContact::search_reach`], [`ExplicitContact::refresh_drift`], each node
+//! held within [`ExplicitContact::drift_cap`] of where the pairs were found) and the same
+//! pair list, found in its own compute shaders or by this type
+//! ([`ExplicitContact::search_at`]); [`ExplicitContact::correct`] is its kernels' CPU twin.
 //!
 //! The limits are inelastic (a limited node loses momentum that its partner keeps), in a
 //! step with contact and in a free run alike; what they take is given back to the whole
@@ -130,6 +131,23 @@ impl ExplicitContact {
         0.5 * self.margin()
     }
 
+    /// The reach of a pair search: `h` plus the margin.
+    pub fn search_reach(&self) -> f64 {
+        self.contact.barrier.thickness + self.margin()
+    }
+
+    /// The drift from [`Self::anchor`] after which the pairs are found again ([`REFRESH`]
+    /// of the margin).
+    pub fn refresh_drift(&self) -> f64 {
+        REFRESH * self.margin()
+    }
+
+    /// Finds the pairs at `x0` now, whatever the drift ([`Self::refresh_at`] when due).
+    pub fn search_at(&mut self, x0: &[Vec3]) {
+        self.anchor.clear();
+        self.refresh_at(x0);
+    }
+
     /// For a solver that takes many steps between looks at the positions (the GPU's, in
     /// `gpu-solver`): the pairs found again at `x0` when due, as before every step here
     /// (some node has drifted by [`REFRESH`] of the margin); returns whether they were,
@@ -152,8 +170,7 @@ impl ExplicitContact {
         if drift <= limit {
             return Some(drift);
         }
-        let reach = self.contact.barrier.thickness + self.margin();
-        self.pairs = self.contact.pairs(x, None, reach);
+        self.pairs = self.contact.pairs(x, None, self.search_reach());
         self.measured = self
             .pairs
             .iter()
