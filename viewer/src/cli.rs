@@ -218,6 +218,32 @@ pub struct FoldArgs {
     /// the pattern's radius; 0 turns contact off).
     #[arg(long, allow_negative_numbers = true, value_name = "X")]
     pub thickness: Option<f64>,
+    /// With --contact on the GPU solver: where the contact pairs are searched (the same list
+    /// either way). auto: in compute shaders, unless the adapter is a software one such as
+    /// lavapipe, where the CPU's search is faster.
+    #[arg(long, value_enum, default_value_t = PairSearchArg::Auto)]
+    pub pair_search: PairSearchArg,
+}
+
+/// Where the GPU solver searches its contact pairs (`gpu_solver::PairSearch`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PairSearchArg {
+    /// In compute shaders, unless the adapter is a software one.
+    Auto,
+    /// In compute shaders.
+    Gpu,
+    /// On the CPU, at positions read back.
+    Cpu,
+}
+
+impl From<PairSearchArg> for gpu_solver::PairSearch {
+    fn from(a: PairSearchArg) -> Self {
+        match a {
+            PairSearchArg::Auto => gpu_solver::PairSearch::Auto,
+            PairSearchArg::Gpu => gpu_solver::PairSearch::Gpu,
+            PairSearchArg::Cpu => gpu_solver::PairSearch::Cpu,
+        }
+    }
 }
 
 impl FoldArgs {
@@ -744,6 +770,10 @@ pub fn fold(
             let d = c.min_distance(&x, &pairs);
             v["contact_pairs"] = json!(pairs.len());
             v["min_distance"] = json!(if d.is_finite() { Some(d / s) } else { None });
+            v["pair_search"] = json!(match backend.gpu() {
+                Some(g) if g.pair_search_on_gpu() => "gpu",
+                _ => "cpu",
+            });
         }
     }
     v["intersecting_pairs"] = json!(crate::app::intersecting_pairs(model, &state.pos));
@@ -760,6 +790,9 @@ pub fn explicit_backend(
 ) -> Result<(Backend, Option<String>), AppError> {
     let contact = args.contact_options(model.scale);
     let (mut backend, note) = Backend::new(args.solver, model, params, name)?;
+    if let Backend::Gpu(s, _) = &mut backend {
+        s.set_pair_search(args.pair_search.into());
+    }
     backend.set_contact(contact, name)?;
     Ok((backend, note))
 }

@@ -941,6 +941,22 @@ fn contact_folds_on_the_gpu_solver() {
     let d = v["min_distance"].as_f64().unwrap();
     assert!(d >= 0.5 * h && d < h, "{d} for {h}");
     assert!(v["contact_pairs"].as_u64().unwrap() > 0, "{v}");
+    // auto searches on the CPU on a software adapter (lavapipe), on the GPU otherwise.
+    let software = v["solver"].as_str().unwrap().contains("llvmpipe");
+    let want = if software { "cpu" } else { "gpu" };
+    assert_eq!(v["pair_search"], want, "{v}");
+    // Asked for, the search runs in compute shaders, with the same guarantees.
+    let out = origami()
+        .arg("fold")
+        .arg(&bird)
+        .args(["--contact", "--solver", "gpu", "--pair-search", "gpu"])
+        .args(["--steps", "3000", "--json"])
+        .output()
+        .unwrap();
+    succeeded(&out);
+    let v = json_of(&out.stdout);
+    assert_eq!(v["pair_search"], "gpu", "{v}");
+    assert_eq!(v["intersecting_pairs"], 0, "{v}");
 }
 
 #[test]
