@@ -418,25 +418,44 @@ impl GpuBroad {
         }
     }
 
-    /// Submits `enc` with copies of `(buffer, byte offset)` words appended, and returns them.
+    /// Submits `enc` with copies of `(buffer, byte offset, bytes)` ranges appended one after
+    /// another, and returns their bytes.
     fn submit_read(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         mut enc: wgpu::CommandEncoder,
-        words: &[(&wgpu::Buffer, u64)],
-    ) -> Result<Vec<u32>, GpuError> {
+        ranges: &[(&wgpu::Buffer, u64, u64)],
+    ) -> Result<Vec<u8>, GpuError> {
+        let total: u64 = ranges.iter().map(|r| r.2).sum();
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("broad readback"),
-            size: (4 * words.len() as u64).max(16),
+            size: total.max(16),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        for (k, (b, at)) in words.iter().enumerate() {
-            enc.copy_buffer_to_buffer(b, *at, &staging, 4 * k as u64, 4);
+        let mut to = 0;
+        for (b, at, bytes) in ranges {
+            if *bytes > 0 {
+                enc.copy_buffer_to_buffer(b, *at, &staging, to, *bytes);
+            }
+            to += bytes;
         }
         queue.submit([enc.finish()]);
-        let raw = read_mapped(device, &staging)?;
-        Ok(bytemuck::cast_slice::<u8, u32>(&raw)[..words.len()].to_vec())
+        let mut raw = read_mapped(device, &staging)?;
+        raw.truncate(total as usize);
+        Ok(raw)
+    }
+
+    /// [`Self::submit_read`] of single `u32` words.
+    fn submit_read_words(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        enc: wgpu::CommandEncoder,
+        words: &[(&wgpu::Buffer, u64)],
+    ) -> Result<Vec<u32>, GpuError> {
+        let ranges: Vec<_> = words.iter().map(|&(b, at)| (b, at, 4)).collect();
+        let raw = Self::submit_read(device, queue, enc, &ranges)?;
+        Ok(bytemuck::pod_collect_to_vec::<u8, u32>(&raw))
     }
 
     /// The largest drift of a node from where the pairs were found and its largest motion
@@ -455,7 +474,7 @@ impl GpuBroad {
             pass.set_bind_group(0, &bg, &[]);
             pass.dispatch_workgroups(1, 1, 1);
         }
-        let w = Self::submit_read(device, queue, enc, &[(&self.looks, 0), (&self.looks, 4)])?;
+        let w = Self::submit_read_words(device, queue, enc, &[(&self.looks, 0), (&self.looks, 4)])?;
         Ok((f32::from_bits(w[0]) as f64, f32::from_bits(w[1]) as f64))
     }
 
@@ -476,7 +495,7 @@ impl GpuBroad {
         enc.clear_buffer(&self.status, 0, None);
         self.dispatch(device, &mut enc, "grid_count", prims, pos);
         self.scan(device, &mut enc, &self.prim_cells, prims);
-        let w = Self::submit_read(
+        let w = Self::submit_read_words(
             device,
             queue,
             enc,
@@ -511,7 +530,7 @@ impl GpuBroad {
         self.dispatch(device, &mut enc, "grid_scatter", e, pos);
         self.dispatch(device, &mut enc, "pairs_count", queries, pos);
         self.scan(device, &mut enc, &self.query_pairs, queries);
-        let w = Self::submit_read(
+        let w = Self::submit_read_words(
             device,
             queue,
             enc,
@@ -546,20 +565,9 @@ impl GpuBroad {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
     ) -> Result<Vec<GpuContactPair>, GpuError> {
-        let n = self.params.n_pairs as u64;
-        let bytes = n * std::mem::size_of::<GpuContactPair>() as u64;
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("pairs readback"),
-            size: bytes.max(16),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = device.create_command_encoder(&Default::default());
-        if bytes > 0 {
-            enc.copy_buffer_to_buffer(&self.out_pairs.buf, 0, &staging, 0, bytes);
-        }
-        queue.submit([enc.finish()]);
-        let raw = read_mapped(device, &staging)?;
-        Ok(bytemuck::cast_slice(&raw[..bytes as usize]).to_vec())
+        let bytes = self.params.n_pairs as u64 * std::mem::size_of::<GpuContactPair>() as u64;
+        let enc = device.create_command_encoder(&Default::default());
+        let raw = Self::submit_read(device, queue, enc, &[(&self.out_pairs.buf, 0, bytes)])?;
+        Ok(bytemuck::pod_collect_to_vec(&raw))
     }
 }

@@ -419,6 +419,22 @@ fn looks_at(@builtin(local_invocation_index) li: u32) {
     }
 }
 
+// shared_u[li] = the sum of every invocation's v up to li's own (Hillis–Steele). Every
+// invocation of the workgroup calls it.
+fn inclusive_scan(li: u32, v: u32) {
+    shared_u[li] = v;
+    for (var s = 1u; s < WG; s = s * 2u) {
+        workgroupBarrier();
+        var add = 0u;
+        if (li >= s) {
+            add = shared_u[li - s];
+        }
+        workgroupBarrier();
+        shared_u[li] = shared_u[li] + add;
+    }
+    workgroupBarrier();
+}
+
 // Exclusive scan, pass 1: each workgroup's WG elements scanned in place, its total kept.
 @compute @workgroup_size(WG)
 fn scan_local(
@@ -432,17 +448,7 @@ fn scan_local(
     if (i < scan.n) {
         v = atomicLoad(&scan_data[i]);
     }
-    shared_u[li] = v;
-    for (var s = 1u; s < WG; s = s * 2u) {
-        workgroupBarrier();
-        var add = 0u;
-        if (li >= s) {
-            add = shared_u[li - s];
-        }
-        workgroupBarrier();
-        shared_u[li] = shared_u[li] + add;
-    }
-    workgroupBarrier();
+    inclusive_scan(li, v);
     if (i < scan.n) {
         atomicStore(&scan_data[i], shared_u[li] - v);
     }
@@ -466,17 +472,7 @@ fn scan_blocks(@builtin(local_invocation_index) li: u32) {
         scan_sums[k] = run;
         run = run + v;
     }
-    shared_u[li] = run;
-    for (var s = 1u; s < WG; s = s * 2u) {
-        workgroupBarrier();
-        var add = 0u;
-        if (li >= s) {
-            add = shared_u[li - s];
-        }
-        workgroupBarrier();
-        shared_u[li] = shared_u[li] + add;
-    }
-    workgroupBarrier();
+    inclusive_scan(li, run);
     let before = shared_u[li] - run;
     for (var k = a; k < b; k = k + 1u) {
         scan_sums[k] = scan_sums[k] + before;

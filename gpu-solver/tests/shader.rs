@@ -188,6 +188,19 @@ fn cg_module() -> (naga::Module, naga::valid::ModuleInfo) {
     (m, info)
 }
 
+/// The bindings entry point `k` uses, ascending, as naga's analysis finds them.
+fn used_bindings(m: &naga::Module, info: &naga::valid::ModuleInfo, k: usize) -> Vec<u32> {
+    let ep = info.get_entry_point(k);
+    let mut used: Vec<u32> = m
+        .global_variables
+        .iter()
+        .filter(|(h, g)| g.binding.is_some() && !ep[*h].is_empty())
+        .map(|(_, g)| g.binding.as_ref().unwrap().binding)
+        .collect();
+    used.sort_unstable();
+    used
+}
+
 #[test]
 fn cg_wgsl_validates_and_matches_its_host() {
     use gpu_solver::cg::*;
@@ -211,15 +224,12 @@ fn cg_wgsl_validates_and_matches_its_host() {
     );
     // Each kernel's bind group holds exactly the bindings naga finds it using.
     for (k, e) in m.entry_points.iter().enumerate() {
-        let ep = info.get_entry_point(k);
-        let mut used: Vec<u32> = m
-            .global_variables
-            .iter()
-            .filter(|(h, g)| g.binding.is_some() && !ep[*h].is_empty())
-            .map(|(_, g)| g.binding.as_ref().unwrap().binding)
-            .collect();
-        used.sort_unstable();
-        assert_eq!(used, cg_bindings(&e.name), "{}", e.name);
+        assert_eq!(
+            used_bindings(&m, &info, k),
+            cg_bindings(&e.name),
+            "{}",
+            e.name
+        );
     }
 }
 
@@ -256,15 +266,7 @@ fn broad_wgsl_validates_and_matches_its_host() {
     }
     assert_eq!(seen, binding::ALL.len());
     for (k, e) in m.entry_points.iter().enumerate() {
-        let ep = info.get_entry_point(k);
-        let mut used: Vec<u32> = m
-            .global_variables
-            .iter()
-            .filter(|(h, g)| g.binding.is_some() && !ep[*h].is_empty())
-            .map(|(_, g)| g.binding.as_ref().unwrap().binding)
-            .collect();
-        used.sort_unstable();
-        assert_eq!(used, uses(&e.name), "{}", e.name);
+        assert_eq!(used_bindings(&m, &info, k), uses(&e.name), "{}", e.name);
     }
     check!(
         m,
