@@ -11,8 +11,9 @@
 //!
 //! The cells are the mean rest size of the inflated primitives' boxes (the triangles keep
 //! their size while folding), as in bar-hinge's grid. A primitive whose box spans more than
-//! 4,096 cells (a state far from any fold: diverging) stops the search, and the caller
-//! searches on the CPU instead.
+//! [`MAX_CELLS`] cells (a bar far longer than the mesh's mean element, lying across the
+//! grid's axes, or a diverging state) stops the search, and the caller searches on the CPU
+//! instead; so does a grid larger than the device's storage bindings.
 
 use crate::buffers::groups;
 use crate::error::GpuError;
@@ -39,10 +40,17 @@ pub struct GpuBroadParams {
     pub thickness: f32,
     pub n_entries: u32,
     pub n_pairs: u32,
-    pub _pad0: u32,
+    /// The most cells one primitive may span before the search gives way to the CPU's:
+    /// [`MAX_CELLS`], or less where the primitives are so many that their entries could
+    /// overflow a `u32` count.
+    pub max_cells: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
+
+/// The most cells one primitive's box may span on the GPU (4,096: a box 16 cells wide on
+/// each axis).
+pub const MAX_CELLS: u32 = 4096;
 
 /// A scan's uniform block (`ScanParams`).
 #[repr(C)]
@@ -279,6 +287,7 @@ impl GpuBroad {
             inv_cell: if mean > 0.0 { (1.0 / mean) as f32 } else { 1.0 },
             reach: reach as f32,
             thickness: thickness as f32,
+            max_cells: MAX_CELLS.min((u32::MAX as usize / prims.len().max(1)) as u32),
             ..Default::default()
         };
         let init = |label: &str, bytes: &[u8]| {

@@ -23,9 +23,6 @@
 const WG: u32 = 256u;
 // Cells per axis are offset by HALF and clamped within 21 bits (bar-hinge's broad::Grid).
 const HALF: f32 = 1048576.0;
-// A primitive over this many cells (a box far larger than the grid's cells: a diverging
-// state) stops the search: status[0] is set and the caller searches on the CPU instead.
-const MAX_CELLS: u32 = 4096u;
 const VERTEX_FACE: u32 = 0u;
 const EDGE_EDGE: u32 = 1u;
 
@@ -42,7 +39,11 @@ struct BroadParams {
     thickness: f32,
     n_entries: u32,
     n_pairs: u32,
-    _pad0: u32,
+    // A primitive over this many cells (a box far larger than the grid's cells: a bar much
+    // longer than the mesh's mean element, or a diverging state) stops the search: status[0]
+    // is set and the caller searches on the CPU instead. At most 4,096, and small enough
+    // that no count of all the entries overflows 32 bits.
+    max_cells: u32,
     _pad1: u32,
     _pad2: u32,
 }
@@ -165,8 +166,9 @@ fn cells_of(b: Box) -> array<vec3<u32>, 2> {
     }
     let lo = cell_of(b.lo);
     let span = cell_of(b.hi) - lo + vec3<u32>(1u);
-    if (span.x > MAX_CELLS || span.y > MAX_CELLS || span.z > MAX_CELLS
-        || span.x * span.y > MAX_CELLS || span.x * span.y * span.z > MAX_CELLS) {
+    let most = bp.max_cells;
+    if (span.x > most || span.y > most || span.z > most
+        || span.x * span.y > most || span.x * span.y * span.z > most) {
         atomicMax(&status[0], 1u);
         return array<vec3<u32>, 2>(lo, vec3<u32>(0u));
     }

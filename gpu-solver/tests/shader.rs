@@ -274,7 +274,7 @@ fn broad_wgsl_validates_and_matches_its_host() {
         GpuBroadParams,
         [
             n_nodes, n_faces, n_edges, table_mask, inv_cell, reach, thickness, n_entries, n_pairs,
-            _pad0, _pad1, _pad2
+            max_cells, _pad1, _pad2
         ]
     );
     check!(m, "ScanParams", GpuScanParams, [n, _pad0, _pad1, _pad2]);
