@@ -319,7 +319,7 @@ impl CpuSolver {
         self.skipped_creases += job.skipped.into_inner();
         if !lost.is_empty() {
             crate::contact::explicit::give_back_momentum(
-                &lost,
+                lost.iter().map(|l| l.as_dvec3()).sum(),
                 &mut self.pos,
                 &mut self.vel,
                 &self.fixed_plan,

@@ -15,10 +15,11 @@
 //! grid's axes, or a diverging state) stops the search, and the caller searches on the CPU
 //! instead; so does a grid larger than the device's storage bindings.
 
-use crate::buffers::groups;
+use crate::buffers::{bind_group, binding_cap, groups, storage, vec4s};
 use crate::error::GpuError;
 use crate::layout::{GpuContactPair, BROAD_WGSL};
 use crate::readback::read_mapped;
+use bar_hinge::contact::broad::Aabb;
 use bar_hinge::Model;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -192,20 +193,22 @@ impl Growing {
         }
     }
 
-    /// At least `bytes` long; whether it was made anew.
-    fn hold(&mut self, device: &wgpu::Device, bytes: u64) -> bool {
-        if bytes <= self.bytes {
-            return false;
+    /// At least `bytes` long (made anew, empty, where it was shorter).
+    fn hold(&mut self, device: &wgpu::Device, bytes: u64) {
+        if bytes > self.bytes {
+            let size = bytes.max(2 * self.bytes).next_multiple_of(16);
+            self.buf = buffer(device, self.label, size);
+            self.bytes = size;
         }
-        let size = bytes.max(2 * self.bytes).next_multiple_of(16);
-        self.buf = buffer(device, self.label, size);
-        self.bytes = size;
-        true
     }
 }
 
-/// The broad phase of one model on one device.
+/// The broad phase of one model on one device, over the solver's positions.
 pub(crate) struct GpuBroad {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    /// The solver's positions (GPU order).
+    pos: wgpu::Buffer,
     params: GpuBroadParams,
     uniform: wgpu::Buffer,
     pipelines: Vec<wgpu::ComputePipeline>,
@@ -231,17 +234,22 @@ pub(crate) struct GpuBroad {
     partner: Growing,
     /// `4 × pair + slot` per node: the contact kernels' `contact_items`.
     pub(crate) items: Growing,
+    /// `looks_at`'s bind group (its buffers never change).
+    looks_bind: Option<wgpu::BindGroup>,
     /// Pair searches run on the GPU.
     pub(crate) searches: u64,
 }
 
 impl GpuBroad {
-    /// The broad phase of `model` (`node_at`: model node → GPU node), listing pairs within
-    /// `reach` and leaving out those closer than `thickness` at rest.
+    /// The broad phase of `model` at the positions `pos` (GPU order; `node_at`: model node →
+    /// GPU node), listing pairs within `reach` and leaving out those closer than
+    /// `thickness` at rest.
     pub(crate) fn new(
         device: &wgpu::Device,
+        queue: &wgpu::Queue,
         model: &Model,
         node_at: &[u32],
+        pos: &wgpu::Buffer,
         reach: f64,
         thickness: f64,
     ) -> GpuBroad {
@@ -255,16 +263,14 @@ impl GpuBroad {
             .map(|e| crate::buffers::pipeline(device, &module, e))
             .collect();
         // The cell: the mean size of the inflated boxes at rest, as bar-hinge's grid takes it.
-        let rest: Vec<[f32; 4]> = model.rest.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
         let extent = |nodes: &[u32], r: f64| {
-            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-            for &i in nodes {
-                for c in 0..3 {
-                    lo[c] = lo[c].min(rest[i as usize][c] as f64);
-                    hi[c] = hi[c].max(rest[i as usize][c] as f64);
-                }
-            }
-            (0..3).map(|c| hi[c] - lo[c]).fold(0.0, f64::max) + 2.0 * r
+            Aabb::of(
+                nodes
+                    .iter()
+                    .map(|&i| model.rest[i as usize].as_dvec3().to_array()),
+            )
+            .inflated(r)
+            .extent()
         };
         let sizes: Vec<f64> = model
             .faces
@@ -290,17 +296,12 @@ impl GpuBroad {
             max_cells: MAX_CELLS.min((u32::MAX as usize / prims.len().max(1)) as u32),
             ..Default::default()
         };
-        let init = |label: &str, bytes: &[u8]| {
-            let zero = [0u8; 16];
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: if bytes.is_empty() { &zero } else { bytes },
-                usage: wgpu::BufferUsages::STORAGE
-                    | wgpu::BufferUsages::COPY_DST
-                    | wgpu::BufferUsages::COPY_SRC,
-            })
-        };
-        GpuBroad {
+        let init =
+            |label: &str, bytes: &[u8]| storage(device, label, bytes, wgpu::BufferUsages::empty());
+        let mut broad = GpuBroad {
+            device: device.clone(),
+            queue: queue.clone(),
+            pos: pos.clone(),
             uniform: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("broad"),
                 contents: bytemuck::bytes_of(&params),
@@ -308,7 +309,7 @@ impl GpuBroad {
             }),
             params,
             pipelines,
-            rest: init("broad rest", bytemuck::cast_slice(&rest)),
+            rest: init("broad rest", bytemuck::cast_slice(&vec4s(&model.rest))),
             node_at: init("broad node_at", bytemuck::cast_slice(node_at)),
             prims: init("broad prims", bytemuck::cast_slice(&prims)),
             prim_cells: buffer(device, "prim_cells", 4 * (prims.len() as u64 + 1)),
@@ -330,8 +331,11 @@ impl GpuBroad {
             out_pairs: Growing::new(device, "pairs"),
             partner: Growing::new(device, "partner"),
             items: Growing::new(device, "contact_items"),
+            looks_bind: None,
             searches: 0,
-        }
+        };
+        broad.looks_bind = Some(broad.bind("looks_at"));
+        broad
     }
 
     fn pipeline(&self, entry: &str) -> &wgpu::ComputePipeline {
@@ -341,13 +345,13 @@ impl GpuBroad {
             .expect("an entry point")]
     }
 
-    /// The bind group of `entry` over the buffers now (`pos` is the solver's).
-    fn bind(&self, device: &wgpu::Device, entry: &str, pos: &wgpu::Buffer) -> wgpu::BindGroup {
+    /// The bind group of `entry` over the buffers now.
+    fn bind(&self, entry: &str) -> wgpu::BindGroup {
         use binding::*;
         let of = |b: u32| -> &wgpu::Buffer {
             match b {
                 PARAMS => &self.uniform,
-                POS => pos,
+                POS => &self.pos,
                 REST => &self.rest,
                 NODE_AT => &self.node_at,
                 PRIMS => &self.prims,
@@ -369,20 +373,12 @@ impl GpuBroad {
             }
         };
         let list: Vec<(u32, &wgpu::Buffer)> = uses(entry).iter().map(|&b| (b, of(b))).collect();
-        crate::buffers::bind_group(device, entry, self.pipeline(entry), &list)
+        bind_group(&self.device, entry, self.pipeline(entry), &list)
     }
 
     /// Records `entry` over `n` threads.
-    #[allow(clippy::too_many_arguments)]
-    fn dispatch(
-        &self,
-        device: &wgpu::Device,
-        enc: &mut wgpu::CommandEncoder,
-        entry: &str,
-        n: u32,
-        pos: &wgpu::Buffer,
-    ) {
-        let bg = self.bind(device, entry, pos);
+    fn dispatch(&self, enc: &mut wgpu::CommandEncoder, entry: &str, n: u32) {
+        let bg = self.bind(entry);
         let mut pass = enc.begin_compute_pass(&Default::default());
         pass.set_pipeline(self.pipeline(entry));
         pass.set_bind_group(0, &bg, &[]);
@@ -392,13 +388,8 @@ impl GpuBroad {
 
     /// Records an exclusive scan of the first `n` `u32`s of `data` (which has `n + 1`), the
     /// total written at `data[n]`.
-    fn scan(
-        &self,
-        device: &wgpu::Device,
-        enc: &mut wgpu::CommandEncoder,
-        data: &wgpu::Buffer,
-        n: u32,
-    ) {
+    fn scan(&self, enc: &mut wgpu::CommandEncoder, data: &wgpu::Buffer, n: u32) {
+        let device = &self.device;
         let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scan"),
             contents: bytemuck::bytes_of(&GpuScanParams {
@@ -419,7 +410,7 @@ impl GpuBroad {
             ("scan_blocks", 1, 1),
             ("scan_add", x, y),
         ] {
-            let bg = crate::buffers::bind_group(device, entry, self.pipeline(entry), &list);
+            let bg = bind_group(device, entry, self.pipeline(entry), &list);
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(self.pipeline(entry));
             pass.set_bind_group(0, &bg, &[]);
@@ -430,13 +421,12 @@ impl GpuBroad {
     /// Submits `enc` with copies of `(buffer, byte offset, bytes)` ranges appended one after
     /// another, and returns their bytes.
     fn submit_read(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        &self,
         mut enc: wgpu::CommandEncoder,
         ranges: &[(&wgpu::Buffer, u64, u64)],
     ) -> Result<Vec<u8>, GpuError> {
         let total: u64 = ranges.iter().map(|r| r.2).sum();
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("broad readback"),
             size: total.max(16),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
@@ -449,64 +439,51 @@ impl GpuBroad {
             }
             to += bytes;
         }
-        queue.submit([enc.finish()]);
-        let mut raw = read_mapped(device, &staging)?;
+        self.queue.submit([enc.finish()]);
+        let mut raw = read_mapped(&self.device, &staging)?;
         raw.truncate(total as usize);
         Ok(raw)
     }
 
     /// [`Self::submit_read`] of single `u32` words.
     fn submit_read_words(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        &self,
         enc: wgpu::CommandEncoder,
         words: &[(&wgpu::Buffer, u64)],
     ) -> Result<Vec<u32>, GpuError> {
         let ranges: Vec<_> = words.iter().map(|&(b, at)| (b, at, 4)).collect();
-        let raw = Self::submit_read(device, queue, enc, &ranges)?;
+        let raw = self.submit_read(enc, &ranges)?;
         Ok(bytemuck::pod_collect_to_vec::<u8, u32>(&raw))
     }
 
     /// The largest drift of a node from where the pairs were found and its largest motion
     /// since the last look (model units); this look becomes the last.
-    pub(crate) fn looks(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        pos: &wgpu::Buffer,
-    ) -> Result<(f64, f64), GpuError> {
-        let mut enc = device.create_command_encoder(&Default::default());
-        let bg = self.bind(device, "looks_at", pos);
+    pub(crate) fn looks(&self) -> Result<(f64, f64), GpuError> {
+        let mut enc = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(self.pipeline("looks_at"));
-            pass.set_bind_group(0, &bg, &[]);
+            pass.set_bind_group(0, self.looks_bind.as_ref(), &[]);
             pass.dispatch_workgroups(1, 1, 1);
         }
-        let w = Self::submit_read_words(device, queue, enc, &[(&self.looks, 0), (&self.looks, 4)])?;
+        let w = self.submit_read_words(enc, &[(&self.looks, 0), (&self.looks, 4)])?;
         Ok((f32::from_bits(w[0]) as f64, f32::from_bits(w[1]) as f64))
     }
 
-    /// Finds the pairs at the positions in `pos` and makes each node's slot list; the
-    /// anchor becomes those positions. Returns the number of pairs, or `None` where a
+    /// Finds the pairs at the positions now and makes each node's slot list; the anchor
+    /// becomes those positions. Returns the number of pairs, or `None` where a
     /// primitive spans too many cells or the grid would not fit the device's storage
     /// bindings (search on the CPU then); [`GpuError::TooLarge`] where the pairs would not.
-    pub(crate) fn search(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        pos: &wgpu::Buffer,
-    ) -> Result<Option<u32>, GpuError> {
+    pub(crate) fn search(&mut self) -> Result<Option<u32>, GpuError> {
+        let (device, queue) = (&self.device.clone(), &self.queue.clone());
         let p = self.params;
         let (n, prims, queries) = (p.n_nodes, p.n_faces + p.n_edges, p.n_nodes + p.n_edges);
         // Each primitive's cells, scanned: the entries.
         let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(&self.status, 0, None);
-        self.dispatch(device, &mut enc, "grid_count", prims, pos);
-        self.scan(device, &mut enc, &self.prim_cells, prims);
-        let w = Self::submit_read_words(
-            device,
-            queue,
+        self.dispatch(&mut enc, "grid_count", prims);
+        self.scan(&mut enc, &self.prim_cells, prims);
+        let w = self.submit_read_words(
             enc,
             &[(&self.prim_cells, 4 * prims as u64), (&self.status, 0)],
         )?;
@@ -515,10 +492,7 @@ impl GpuBroad {
         }
         let e = w[0];
         let table = (2 * e as u64).next_power_of_two().max(64);
-        let limits = device.limits();
-        let cap = limits
-            .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size);
+        let cap = binding_cap(&device.limits());
         if 16 * e as u64 > cap || 4 * (table + 1) > cap {
             // The grid does not fit the device's bindings: the CPU searches.
             return Ok(None);
@@ -533,18 +507,13 @@ impl GpuBroad {
         // The grid, then each query's pairs counted and scanned: the pairs.
         let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(&self.buckets.buf, 0, None);
-        self.dispatch(device, &mut enc, "grid_fill", prims, pos);
-        self.scan(device, &mut enc, &self.buckets.buf, table as u32);
+        self.dispatch(&mut enc, "grid_fill", prims);
+        self.scan(&mut enc, &self.buckets.buf, table as u32);
         enc.copy_buffer_to_buffer(&self.buckets.buf, 0, &self.cursor.buf, 0, 4 * table);
-        self.dispatch(device, &mut enc, "grid_scatter", e, pos);
-        self.dispatch(device, &mut enc, "pairs_count", queries, pos);
-        self.scan(device, &mut enc, &self.query_pairs, queries);
-        let w = Self::submit_read_words(
-            device,
-            queue,
-            enc,
-            &[(&self.query_pairs, 4 * queries as u64)],
-        )?;
+        self.dispatch(&mut enc, "grid_scatter", e);
+        self.dispatch(&mut enc, "pairs_count", queries);
+        self.scan(&mut enc, &self.query_pairs, queries);
+        let w = self.submit_read_words(enc, &[(&self.query_pairs, 4 * queries as u64)])?;
         let pairs = w[0];
         let pair_bytes = std::mem::size_of::<GpuContactPair>() as u64;
         crate::contact::lists_fit(device, pairs as u64, n as usize)?;
@@ -555,28 +524,24 @@ impl GpuBroad {
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&self.params));
         // The pairs written, then each node's slots.
         let mut enc = device.create_command_encoder(&Default::default());
-        self.dispatch(device, &mut enc, "pairs_write", queries, pos);
+        self.dispatch(&mut enc, "pairs_write", queries);
         enc.clear_buffer(&self.node_slots, 0, None);
-        self.dispatch(device, &mut enc, "slots_count", pairs, pos);
-        self.scan(device, &mut enc, &self.node_slots, n);
+        self.dispatch(&mut enc, "slots_count", pairs);
+        self.scan(&mut enc, &self.node_slots, n);
         enc.copy_buffer_to_buffer(&self.node_slots, 0, &self.slot_cursor, 0, 4 * n as u64);
-        self.dispatch(device, &mut enc, "slots_fill", pairs, pos);
-        self.dispatch(device, &mut enc, "slots_sort", n, pos);
-        enc.copy_buffer_to_buffer(pos, 0, &self.anchor, 0, 16 * n as u64);
+        self.dispatch(&mut enc, "slots_fill", pairs);
+        self.dispatch(&mut enc, "slots_sort", n);
+        enc.copy_buffer_to_buffer(&self.pos, 0, &self.anchor, 0, 16 * n as u64);
         queue.submit([enc.finish()]);
         self.searches += 1;
         Ok(Some(pairs))
     }
 
     /// The pairs of the last search, read back (GPU node indices).
-    pub(crate) fn read_pairs(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-    ) -> Result<Vec<GpuContactPair>, GpuError> {
+    pub(crate) fn read_pairs(&self) -> Result<Vec<GpuContactPair>, GpuError> {
         let bytes = self.params.n_pairs as u64 * std::mem::size_of::<GpuContactPair>() as u64;
-        let enc = device.create_command_encoder(&Default::default());
-        let raw = Self::submit_read(device, queue, enc, &[(&self.out_pairs.buf, 0, bytes)])?;
+        let enc = self.device.create_command_encoder(&Default::default());
+        let raw = self.submit_read(enc, &[(&self.out_pairs.buf, 0, bytes)])?;
         Ok(bytemuck::pod_collect_to_vec(&raw))
     }
 }

@@ -42,6 +42,14 @@ pub(crate) fn vec4s(v: &[Vec3]) -> Vec<[f32; 4]> {
     v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect()
 }
 
+/// The largest storage binding a device with `limits` takes: its binding limit or its
+/// buffer limit, whichever is smaller.
+pub(crate) fn binding_cap(limits: &wgpu::Limits) -> u64 {
+    limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size)
+}
+
 /// Workgroup counts covering `n` threads, folded into y past the 65,535 limit of x.
 pub(crate) fn groups(n: u32) -> (u32, u32) {
     let g = n.div_ceil(WORKGROUP_SIZE).max(1);

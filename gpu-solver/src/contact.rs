@@ -26,7 +26,7 @@
 //! batch ([`GpuSolver::set_batch`]), and [`FIRST_BATCH`] after a look with no pace yet.
 
 use crate::broad::GpuBroad;
-use crate::buffers::{bind_group, groups, pipeline, storage, to_gpu};
+use crate::buffers::{bind_group, binding_cap, groups, pipeline, storage, to_gpu};
 use crate::error::GpuError;
 use crate::layout::*;
 use crate::solver::GpuSolver;
@@ -66,8 +66,7 @@ pub(crate) struct GpuContact {
     lists: Lists,
     /// Steps since the last look (0: no pace known).
     since: u64,
-    /// Whether a search has run, and whether the last one ran on the CPU.
-    searched: bool,
+    /// Whether the last search ran on the CPU.
     on_cpu: bool,
 }
 
@@ -123,7 +122,7 @@ impl GpuSolver {
             )));
         }
         let b = Contact::barrier_of(&o, self.params.fold_stiffness as f64);
-        let cpu = ExplicitContact::new(Contact::new(&self.model, b));
+        let mut cpu = ExplicitContact::new(Contact::new(&self.model, b));
         let uniform = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -137,25 +136,25 @@ impl GpuSolver {
             nodes: pipeline(&self.device, &self.module, "nodes_contact"),
             give_back: pipeline(&self.device, &self.module, "contact_give_back"),
         };
-        let broad = GpuBroad::new(
+        let mut broad = GpuBroad::new(
             &self.device,
+            &self.queue,
             &self.model,
             &self.packed.node_at,
+            &self.pos,
             cpu.search_reach(),
             b.thickness,
         );
-        let lists = self.upload_pairs(&cpu, &kernels, &broad.anchor)?;
-        let mut c = GpuContact {
+        // The first pairs, at the positions now.
+        let (lists, on_cpu) = self.search(&mut cpu, &kernels, &mut broad)?;
+        self.contact = Some(GpuContact {
             cpu,
             kernels,
             broad,
             lists,
             since: 0,
-            searched: false,
-            on_cpu: false,
-        };
-        self.search(&mut c)?;
-        self.contact = Some(c);
+            on_cpu,
+        });
         Ok(())
     }
 
@@ -209,7 +208,7 @@ impl GpuSolver {
         }
         let of = &self.packed.node_of;
         Ok(c.broad
-            .read_pairs(&self.device, &self.queue)?
+            .read_pairs()?
             .iter()
             .map(|p| bar_hinge::contact::Pair {
                 kind: if p.kind == VERTEX_FACE {
@@ -229,7 +228,7 @@ impl GpuSolver {
         let Some(mut c) = self.contact.take() else {
             return Ok(0);
         };
-        let found = self.search(&mut c);
+        let found = self.search_again(&mut c);
         let n = c.lists.n_pairs as usize;
         self.contact = Some(c);
         found.map(|_| n)
@@ -264,33 +263,42 @@ impl GpuSolver {
 
     /// Finds the pairs at the positions now: on the GPU (unless [`PairSearch`] says the
     /// CPU), or on the CPU where a primitive spans too many of the grid's cells or the grid
-    /// does not fit the device; then the bind groups over the new lists.
-    fn search(&self, c: &mut GpuContact) -> Result<(), GpuError> {
+    /// does not fit the device. Returns the bind groups over the new lists and whether the
+    /// CPU searched.
+    fn search(
+        &self,
+        cpu: &mut ExplicitContact,
+        k: &Kernels,
+        broad: &mut GpuBroad,
+    ) -> Result<(Lists, bool), GpuError> {
         let found = if self.pair_search_on_gpu() {
-            c.broad.search(&self.device, &self.queue, &self.pos)?
+            broad.search()?
         } else {
             None
         };
-        match found {
-            Some(n_pairs) => {
-                c.lists = self.bind_lists(
-                    &c.kernels,
-                    &c.cpu,
+        Ok(match found {
+            Some(n_pairs) => (
+                self.bind_lists(
+                    k,
+                    cpu,
                     n_pairs,
-                    &c.broad.out_pairs.buf,
-                    &c.broad.node_slots,
-                    &c.broad.items.buf,
-                    &c.broad.anchor,
-                )?;
-                c.on_cpu = false;
-            }
+                    &broad.out_pairs.buf,
+                    &broad.node_slots,
+                    &broad.items.buf,
+                    &broad.anchor,
+                )?,
+                false,
+            ),
             None => {
-                c.cpu.search_at(&self.read_nodes(&self.pos)?);
-                c.lists = self.upload_pairs(&c.cpu, &c.kernels, &c.broad.anchor)?;
-                c.on_cpu = true;
+                cpu.search_at(&self.read_nodes(&self.pos)?);
+                (self.upload_pairs(cpu, k, &broad.anchor)?, true)
             }
-        }
-        c.searched = true;
+        })
+    }
+
+    /// [`Self::search`] for contact that is on: its lists replaced (kept on an error).
+    fn search_again(&self, c: &mut GpuContact) -> Result<(), GpuError> {
+        (c.lists, c.on_cpu) = self.search(&mut c.cpu, &c.kernels, &mut c.broad)?;
         Ok(())
     }
 
@@ -478,7 +486,7 @@ impl GpuSolver {
         let mut left = n;
         while left > 0 {
             let mut c = self.contact.take().expect("contact is on");
-            let looked = c.broad.looks(&self.device, &self.queue, &self.pos);
+            let looked = c.broad.looks();
             let (mut drift, moved) = match looked {
                 Ok(v) => v,
                 Err(e) => {
@@ -487,8 +495,8 @@ impl GpuSolver {
                 }
             };
             let pace = (c.since > 0).then(|| moved / c.since as f64);
-            if !c.searched || drift > c.cpu.refresh_drift() {
-                let found = self.search(&mut c);
+            if drift > c.cpu.refresh_drift() {
+                let found = self.search_again(&mut c);
                 if let Err(e) = found {
                     self.contact = Some(c);
                     return Err(e);
@@ -515,10 +523,7 @@ impl GpuSolver {
 /// (the pairs, 32 bytes each, and their force slots, 64, with the momentum sums after
 /// them): [`GpuError::TooLarge`] with the reason where not.
 pub(crate) fn lists_fit(device: &wgpu::Device, n_pairs: u64, nodes: usize) -> Result<(), GpuError> {
-    let limits = device.limits();
-    let cap = limits
-        .max_storage_buffer_binding_size
-        .min(limits.max_buffer_size);
+    let cap = binding_cap(&device.limits());
     let (gx, gy) = groups(nodes as u32);
     let bytes = 64 * n_pairs + 16 * (gx * gy) as u64;
     if bytes > cap {

@@ -63,9 +63,7 @@ impl GpuSolver {
             ),
             ("positions", model.nodes() as u64 * bytes::VEC4),
         ];
-        let cap = limits
-            .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size);
+        let cap = crate::buffers::binding_cap(limits);
         if let Some((what, bytes)) = sizes.iter().find(|(_, b)| *b > cap) {
             return Err(GpuError::TooLarge(format!(
                 "its {what} take {bytes} bytes, over the device's limit of {cap} bytes for one storage buffer (use the CPU solver, or a GPU with larger limits)"

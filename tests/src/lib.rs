@@ -21,6 +21,49 @@ pub fn centroid_shift(x: &[[f64; 3]], c0: [f64; 3]) -> f64 {
     (0..3).map(|k| (c[k] - c0[k]).powi(2)).sum::<f64>().sqrt()
 }
 
+/// An explicit contact run at the default thickness from `start`, checked after each of
+/// `looks` calls of `step` (which steps the solver and returns its positions, model units):
+/// no crossing pair in any state (f32 states: the crossing tolerance is 1e-6,
+/// `INTERSECTION_TOLERANCE`'s), every pair at least h/2 apart and some within h, and the
+/// centroid within 1e-4 radii of where it started (no node is held, so the sheet's momentum
+/// stays zero; f32 rounding measured under 1e-7: before the limits gave back the momentum
+/// they take, the square base drifted 0.42 radii per 1,000 steps). Returns the smallest
+/// distance.
+pub fn check_contact_run(
+    name: &str,
+    model: &Model,
+    start: &[[f64; 3]],
+    looks: usize,
+    mut step: impl FnMut() -> Vec<[f64; 3]>,
+) -> f64 {
+    use bar_hinge::contact::intersect::intersecting_pairs;
+    use bar_hinge::contact::{Contact, ContactOptions};
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    let check = Contact::new(model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
+    let c0 = centroid(start);
+    let (mut min, mut shift) = (f64::INFINITY, 0.0f64);
+    for k in 0..looks {
+        let y = step();
+        let crossing = intersecting_pairs(&y, &model.faces, 1e-6).len();
+        assert_eq!(crossing, 0, "{name} at look {}", k + 1);
+        let pairs = check.pairs(&y, None, h);
+        min = min.min(check.min_distance(&y, &pairs));
+        shift = shift.max(centroid_shift(&y, c0));
+    }
+    assert!(min >= 0.5 * h && min < h, "{name}: {min}");
+    assert!(shift <= 1e-4, "{name}: the centroid moved {shift} radii");
+    min
+}
+
+/// A contact fold that still looks folded: its fold-angle error `rms` at most 10° above the
+/// contact-free run's `free_rms`, and under a tenth of the flat sheet's.
+pub fn check_still_folded(name: &str, model: &Model, rms: f64, free_rms: f64) {
+    let flat =
+        bar_hinge::metrics::fold_angle_rms_error_deg(model, &vec![0.0; model.creases.len()], 100.0);
+    assert!(rms <= free_rms + 10.0, "{name}: {rms}° against {free_rms}°");
+    assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
+}
+
 /// `../shared/patterns`, beside the repository. Panics (the test fails) when it is missing:
 /// CI must have it.
 pub fn patterns() -> PathBuf {

@@ -162,7 +162,6 @@ fn a_sheet_folded_onto_itself_keeps_its_layers_apart() {
 #[test]
 fn the_explicit_solver_folds_bases_without_crossings() {
     use bar_hinge::{Convergence, CpuSolver};
-    let h = ContactOptions::DEFAULT_THICKNESS;
     let mut crossed_without = 0;
     for name in [
         "Bases/birdBase.svg",
@@ -187,30 +186,12 @@ fn the_explicit_solver_folds_bases_without_crossings() {
         let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
             .unwrap()
             .with_contact(Some(ContactOptions::DEFAULT));
-        let check = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
-        let mut min = f64::INFINITY;
-        let c0 = centroid(&x(&s));
-        let mut shift = 0.0f64;
-        for k in 0..150 {
+        check_contact_run(name, &model, &x(&s), 150, || {
             s.step(100).unwrap();
-            let y = x(&s);
-            // f32 states: the crossing tolerance is 1e-6 (INTERSECTION_TOLERANCE's).
-            let crossing = intersecting_pairs(&y, &model.faces, 1e-6).len();
-            assert_eq!(crossing, 0, "{name} at step {}", 100 * (k + 1));
-            let pairs = check.pairs(&y, None, h);
-            min = min.min(check.min_distance(&y, &pairs));
-            shift = shift.max(centroid_shift(&y, c0));
-        }
-        assert!(min >= 0.5 * h && min < h, "{name}: {min}");
-        // No node is held, so the sheet's momentum stays zero: its centroid stays put to
-        // f32 rounding (measured under 1e-7 model radii). Before the limits gave back the
-        // momentum they take, the square base drifted 0.42 radii per 1,000 steps.
-        assert!(shift <= 1e-4, "{name}: the centroid moved {shift} radii");
+            x(&s)
+        });
         let rms = s.fold_angle_rms_error_deg().unwrap();
-        let flat =
-            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
-        assert!(rms <= free_rms + 10.0, "{name}: {rms}° against {free_rms}°");
-        assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
+        check_still_folded(name, &model, rms, free_rms);
     }
     assert!(crossed_without > 0);
 }

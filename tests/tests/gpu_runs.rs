@@ -134,9 +134,7 @@ fn gpu_divergence_is_detected() {
 /// `contact_kernels_match_their_cpu_twin`).
 #[test]
 fn gpu_contact_runs_fold_bases_without_crossings() {
-    use bar_hinge::contact::intersect::intersecting_pairs;
-    use bar_hinge::contact::{Contact, ContactOptions};
-    use bar_hinge::metrics;
+    use bar_hinge::contact::ContactOptions;
     let Some(ctx) = context() else { return };
     let h = ContactOptions::DEFAULT_THICKNESS;
     let o = Some(ContactOptions::DEFAULT);
@@ -155,33 +153,18 @@ fn gpu_contact_runs_fold_bases_without_crossings() {
             .with_pair_search(gpu_solver::PairSearch::Gpu)
             .with_contact(o)
             .unwrap();
-        let check = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
-        let x = |p: &[glam::Vec3]| -> Vec<[f64; 3]> {
+        let x = |g: &GpuSolver| -> Vec<[f64; 3]> {
+            let p = g.read_state().unwrap().pos;
             p.iter().map(|v| v.as_dvec3().to_array()).collect()
         };
-        let mut min = f64::INFINITY;
-        let c0 = centroid(&x(&g.read_state().unwrap().pos));
-        let mut shift = 0.0f64;
-        for k in 0..150 {
+        // The same checks as the CPU's run (the GPU gives back the limits' momentum in
+        // contact_give_back).
+        let min = check_contact_run(name, &model, &x(&g), 150, || {
             g.step(100).unwrap();
-            let y = x(&g.read_state().unwrap().pos);
-            // f32 states: the crossing tolerance is 1e-6 (as the CPU test's).
-            let crossing = intersecting_pairs(&y, &model.faces, 1e-6).len();
-            assert_eq!(crossing, 0, "{name} at step {}", 100 * (k + 1));
-            let pairs = check.pairs(&y, None, h);
-            min = min.min(check.min_distance(&y, &pairs));
-            shift = shift.max(centroid_shift(&y, c0));
-        }
-        assert!(min >= 0.5 * h && min < h, "{name}: {min}");
-        // The momentum the limits take is given back (contact_momentum): the centroid stays
-        // put to f32 rounding, as on the CPU (without it the square base drifted about 0.2
-        // radii per 1,000 steps).
-        assert!(shift <= 1e-4, "{name}: the centroid moved {shift} radii");
+            x(&g)
+        });
         let rms = g.fold_angle_rms_error_deg().unwrap();
-        let flat =
-            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
-        assert!(rms <= free_rms + 10.0, "{name}: {rms}° against {free_rms}°");
-        assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
+        check_still_folded(name, &model, rms, free_rms);
         eprintln!(
             "{name}: GPU {rms:.2}°, contact-free {free_rms:.2}°, min distance {:.2} h",
             min / h

@@ -300,7 +300,9 @@ impl ExplicitContact {
         }
         let dt = dt as f64;
         self.limited = 0;
-        let mut lost = vec![Vec3::ZERO; x.len()];
+        // The velocity the limits take, summed in node order (each node's rounded to f32,
+        // as a free run records its own).
+        let mut lost = glam::DVec3::ZERO;
         for i in 0..x.len() {
             if fixed[i] {
                 continue;
@@ -315,44 +317,40 @@ impl ExplicitContact {
                 let wanted = v;
                 d *= cap[i] / len;
                 v = d / dt;
-                lost[i] = (v - wanted).as_vec3();
+                lost += (v - wanted).as_vec3().as_dvec3();
                 self.limited += 1;
             }
             pos[i] = (start + d).as_vec3();
             vel[i] = v.as_vec3();
         }
         if self.limited > 0 {
-            give_back_momentum(&lost, pos, vel, fixed, dt as f32);
+            give_back_momentum(lost, pos, vel, fixed, dt as f32);
         }
     }
 }
 
-/// Gives the momentum that displacement limits took (`lost`: each node's velocity change
-/// from its limit, unit masses) back to the whole sheet, as one uniform velocity `u = −Σ
-/// lost / n` added to every node (and `u Δt` to its position), when no node is held.
+/// Gives the momentum that displacement limits took (`lost`: the nodes' velocity changes
+/// from their limits summed, unit masses) back to the whole sheet, as one uniform velocity
+/// `u = −lost / n` added to every node (and `u Δt` to its position), when no node is held.
 ///
 /// A limit stops a node and not the partner it is closing on, so without this a collision
 /// leaves the sheet a net velocity that neighbour damping (relative velocities only) never
 /// removes: the folded sheet drifts away as a rigid body (`squareBase.svg` at 100 %: 0.42
 /// model radii per 1,000 steps). A uniform velocity changes no distance, so no pair comes
 /// nearer and the limits' guarantee stands. With a node held, its support takes the
-/// momentum instead and nothing is given back. The sum runs in node order in `f64`: the
-/// result does not depend on the thread count.
+/// momentum instead and nothing is given back. Callers sum `lost` in a fixed order in
+/// `f64`, so the result does not depend on the thread count.
 pub fn give_back_momentum(
-    lost: &[Vec3],
+    lost: glam::DVec3,
     pos: &mut [Vec3],
     vel: &mut [Vec3],
     fixed: &[bool],
     dt: f32,
 ) {
-    if fixed.iter().any(|&f| f) || pos.is_empty() {
+    if lost == glam::DVec3::ZERO || pos.is_empty() || fixed.iter().any(|&f| f) {
         return;
     }
-    let sum: glam::DVec3 = lost.iter().map(|l| l.as_dvec3()).sum();
-    if sum == glam::DVec3::ZERO {
-        return;
-    }
-    let u = -sum / pos.len() as f64;
+    let u = -lost / pos.len() as f64;
     let dt = dt as f64;
     for (p, v) in pos.iter_mut().zip(vel.iter_mut()) {
         *v = (v.as_dvec3() + u).as_vec3();
