@@ -27,6 +27,46 @@ use glam::Vec3;
 /// two threads lose at 81 nodes, gain 1.2× at 144 and 1.4× at 256).
 pub const PARALLEL_THRESHOLD: usize = 128;
 
+/// The solver's rayon pool, or none where no thread can be started (wasm32 in a browser
+/// without wasm threads, where rayon's builder reports an error): then everything runs on
+/// the calling thread (the same bits: results do not depend on the thread count).
+struct Pool(Option<rayon::ThreadPool>);
+
+impl Pool {
+    /// `threads` threads (`None`: one per core).
+    fn new(threads: Option<usize>) -> Pool {
+        let b = rayon::ThreadPoolBuilder::new();
+        let b = match threads {
+            Some(t) => b.num_threads(t),
+            None => b,
+        };
+        Pool(b.build().ok())
+    }
+
+    fn threads(&self) -> usize {
+        self.0
+            .as_ref()
+            .map_or(1, |p| p.current_num_threads().max(1))
+    }
+
+    fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.0 {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Runs `f(t)` on every thread t of the pool (only `f(0)` without one).
+    fn broadcast(&self, f: impl Fn(usize) + Sync) {
+        match &self.0 {
+            Some(p) => {
+                p.broadcast(|ctx| f(ctx.index()));
+            }
+            None => f(0),
+        }
+    }
+}
+
 /// The CPU solver.
 pub struct CpuSolver {
     model: Model,
@@ -34,7 +74,7 @@ pub struct CpuSolver {
     coef: Coefficients,
     state: State,
     fixed: Vec<bool>,
-    pool: rayon::ThreadPool,
+    pool: Pool,
     /// The step's own element order and layout, and the coefficients in that order.
     plan: Plan,
     plan_coef: PlanCoefficients,
@@ -88,9 +128,7 @@ impl CpuSolver {
             params,
             coef,
             state,
-            pool: rayon::ThreadPoolBuilder::new()
-                .build()
-                .map_err(|e| SolverError::Threads(e.to_string()))?,
+            pool: Pool::new(None),
             skipped_creases: 0,
             split: Vec::new(),
             contact: None,
@@ -142,12 +180,7 @@ impl CpuSolver {
     /// Runs on a dedicated pool of `threads` threads (results are bit-identical for any
     /// count: every sum is gathered in the same order).
     pub fn with_threads(mut self, threads: usize) -> Self {
-        if let Ok(pool) = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads.max(1))
-            .build()
-        {
-            self.pool = pool;
-        }
+        self.pool = Pool::new(Some(threads.max(1)));
         self
     }
 
@@ -310,7 +343,7 @@ impl CpuSolver {
         if threads <= 1 {
             job.run(0);
         } else {
-            self.pool.broadcast(|ctx| job.run(ctx.index()));
+            self.pool.broadcast(|t| job.run(t));
         }
         let done = job
             .limit
@@ -464,8 +497,7 @@ impl Solver for CpuSolver {
     }
 
     fn advance(&mut self, n: u64) -> Result<Probe, SolverError> {
-        let threads = (self.model.nodes() / PARALLEL_THRESHOLD)
-            .clamp(1, self.pool.current_num_threads().max(1));
+        let threads = (self.model.nodes() / PARALLEL_THRESHOLD).clamp(1, self.pool.threads());
         match self.contact.take() {
             None => self.steps_on(n, threads),
             Some(mut c) => {

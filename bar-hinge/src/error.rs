@@ -20,9 +20,6 @@ pub enum SolverError {
     /// A parameter is out of its domain.
     #[error("invalid parameter: {0}")]
     BadParams(#[from] ParamError),
-    /// The solver could not start its threads.
-    #[error("cannot start the solver's threads: {0}")]
-    Threads(String),
     /// A node index is out of range.
     #[error("node {0} does not exist")]
     BadNode(usize),
