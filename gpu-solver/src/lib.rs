@@ -136,5 +136,6 @@ pub use contact::PairSearch;
 pub use context::GpuContext;
 pub use diagnostics::{ElementForces, KernelTimes};
 pub use error::GpuError;
+pub use readback::PendingRead;
 pub use solver::GpuSolver;
 pub use stats::Stats;

@@ -81,7 +81,11 @@ impl GpuSolver {
         self.run_reduce();
         let (gx, gy) = groups(self.model.nodes() as u32);
         let raw = self.read(&self.partials, (gx * gy * 16) as u64)?;
-        let parts: &[[f32; 4]] = bytemuck::cast_slice(&raw);
+        Ok(self.stats_of(bytemuck::cast_slice(&raw)))
+    }
+
+    /// The stats from the reduction's partial sums (one `vec4` per workgroup).
+    fn stats_of(&self, parts: &[[f32; 4]]) -> Stats {
         let mut s = Stats::default();
         let mut strain = 0.0f64;
         for p in parts {
@@ -95,7 +99,112 @@ impl GpuSolver {
             && strain.is_finite()
             && s.max_radius < 1e38
             && s.max_speed < 1e38;
-        Ok(s)
+        s
+    }
+
+    /// Starts reading the state and the stats back without waiting for them: the reduction
+    /// runs, then one copy of positions, velocities, θ and the partial sums into a staging
+    /// buffer that is mapped when the GPU gets there. [`PendingRead::try_take`] returns them
+    /// once mapped. For callers that must not block: a web page, where nothing may wait on
+    /// the GPU and the browser maps buffers between frames.
+    pub fn start_read(&self) -> PendingRead {
+        self.run_reduce();
+        let n = self.model.nodes() as u64;
+        let (gx, gy) = groups(n as u32);
+        let nodes = (n * 16).max(16);
+        let theta = (self.model.creases.len() as u64 * 4).max(4);
+        let parts = (gx * gy) as u64 * 16;
+        // Each piece at a multiple of 16 bytes (copies need multiples of 4).
+        let at = [0, nodes, 2 * nodes, 2 * nodes + theta.next_multiple_of(16)];
+        let size = at[3] + parts;
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("pending read"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(&self.pos, 0, &staging, at[0], nodes);
+        enc.copy_buffer_to_buffer(&self.vel, 0, &staging, at[1], nodes);
+        enc.copy_buffer_to_buffer(&self.theta, 0, &staging, at[2], theta);
+        enc.copy_buffer_to_buffer(&self.partials, 0, &staging, at[3], parts);
+        self.queue.submit([enc.finish()]);
+        let mapped = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let flag = mapped.clone();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            if let Ok(mut m) = flag.lock() {
+                *m = Some(r.map_err(|e| e.to_string()));
+            }
+        });
+        PendingRead {
+            staging,
+            at,
+            steps: self.steps,
+            mapped,
+        }
+    }
+}
+
+/// A read of the state and stats in flight ([`GpuSolver::start_read`]).
+pub struct PendingRead {
+    staging: wgpu::Buffer,
+    /// Where positions, velocities, θ and the partial sums start in the staging buffer.
+    at: [u64; 4],
+    /// The solver's step count when the read was started.
+    steps: u64,
+    mapped: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+}
+
+impl PendingRead {
+    /// The state (model order) and stats at the time of [`GpuSolver::start_read`], once the
+    /// buffer is mapped; `None` while it is not yet. Polls the device without waiting (a
+    /// browser maps it on its own). Ask `solver` again after it has been answered and the
+    /// answer is the same bits.
+    pub fn try_take(
+        &self,
+        solver: &GpuSolver,
+    ) -> Option<Result<(bar_hinge::State, Stats), GpuError>> {
+        let _ = solver.device.poll(wgpu::PollType::Poll);
+        let done = self.mapped.lock().ok()?.clone()?;
+        Some(done.map_err(GpuError::Readback).and_then(|()| {
+            let data = self
+                .staging
+                .get_mapped_range(..)
+                .map_err(|e| GpuError::Readback(e.to_string()))?
+                .to_vec();
+            let n = solver.model.nodes();
+            let nodes = |at: u64| -> Vec<Vec3> {
+                let f: &[[f32; 4]] = bytemuck::cast_slice(&data[at as usize..at as usize + n * 16]);
+                let gpu: Vec<Vec3> = f.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect();
+                to_model(&gpu, &solver.packed.node_of)
+            };
+            let nc = solver.model.creases.len();
+            let theta: &[f32] =
+                bytemuck::cast_slice(&data[self.at[2] as usize..self.at[2] as usize + nc * 4]);
+            let parts: &[[f32; 4]] = bytemuck::cast_slice(&data[self.at[3] as usize..]);
+            let state = bar_hinge::State {
+                pos: nodes(self.at[0]),
+                vel: nodes(self.at[1]),
+                theta: to_model(theta, &solver.packed.crease_of),
+                steps: self.steps,
+            };
+            Ok((state, solver.stats_of(parts)))
+        }))
+    }
+}
+
+impl GpuSolver {
+    /// Checks stats read by [`PendingRead`] as [`Solver::advance`](bar_hinge::Solver) does
+    /// its own: [`bar_hinge::divergence`]'s rule at the step count they were read at.
+    pub fn check_stats(&self, steps: u64, s: &Stats) -> Result<(), bar_hinge::SolverError> {
+        bar_hinge::divergence(
+            steps,
+            s.finite,
+            s.max_radius,
+            s.global_error_percent,
+            self.model.min_bar(),
+        )?;
+        Ok(())
     }
 
     /// Waits until the GPU has finished everything submitted.

@@ -103,7 +103,8 @@ impl GpuSolver {
             device,
             "pos",
             bytemuck::cast_slice(&vec4s(&to_gpu(&model.rest, &packed.node_of))),
-            none,
+            // A renderer draws from it as a vertex buffer (`position_buffer`).
+            wgpu::BufferUsages::VERTEX,
         );
         let vel = storage(
             device,
@@ -225,7 +226,7 @@ impl GpuSolver {
                 device,
                 "model_pos",
                 bytemuck::cast_slice(&vec4s(&model.rest)),
-                none,
+                wgpu::BufferUsages::VERTEX,
             );
             let node_at = storage(
                 device,
@@ -281,7 +282,8 @@ impl GpuSolver {
     }
 
     /// The node positions as `vec4<f32>` (w = 0), model units, in model order: a renderer
-    /// can draw from it with the mesh's own indices. Up to date after every batch of steps and
+    /// can draw from it with the mesh's own indices (it has `VERTEX` usage as well as
+    /// `STORAGE`). Up to date after every batch of steps and
     /// every [`Self::write_state`] or [`Self::drag_node`].
     pub fn position_buffer(&self) -> &wgpu::Buffer {
         self.published.as_ref().map_or(&self.pos, |p| &p.0)

@@ -272,6 +272,41 @@ fn a_renumbered_solver_speaks_model_indices() {
     assert!(e.contains(&format!("{} positions", n - 1)), "{e}");
 }
 
+/// A read started without waiting (the web page's) gives, once mapped, exactly the state and
+/// stats that the blocking reads give, in model order on a renumbered model, at the step
+/// count it was started at.
+#[test]
+fn a_pending_read_gives_the_blocking_reads_bits() {
+    let Some(ctx) = context() else { return };
+    let m = model("Tessellations/huffmanWaterbomb.svg");
+    let mut g = GpuSolver::new(&ctx.device, &ctx.queue, m, Params::DEFAULT).unwrap();
+    g.step(250).unwrap();
+    let pending = g.start_read();
+    // Native wgpu maps the buffer once polled: try_take polls without waiting, so this loop
+    // ends after the GPU finishes (a bound keeps a broken map from hanging the test).
+    let mut answer = None;
+    for _ in 0..100_000 {
+        answer = pending.try_take(&g);
+        if answer.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_micros(100));
+    }
+    let (state, stats) = answer.expect("mapped within 10 s").unwrap();
+    assert_eq!(state.steps, 250);
+    let want = g.read_state().unwrap();
+    assert_eq!(
+        (state.pos, state.vel, state.theta),
+        (want.pos, want.vel, want.theta)
+    );
+    let s = g.stats().unwrap();
+    assert_eq!(stats.global_error_percent, s.global_error_percent);
+    assert_eq!(stats.kinetic_energy, s.kinetic_energy);
+    assert_eq!(stats.max_radius, s.max_radius);
+    assert!(stats.finite);
+    g.check_stats(state.steps, &stats).unwrap();
+}
+
 /// A device on the first adapter with `limits` (None where there is no adapter).
 fn device_with(
     limits: impl Fn(wgpu::Limits) -> wgpu::Limits,
