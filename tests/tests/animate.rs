@@ -441,3 +441,46 @@ fn fold_frames_are_stages_too_and_a_frame_of_another_topology_is_refused() {
         e.message
     );
 }
+
+/// A pattern given as text (the web page's drop, picker and `origamiLoad`) is the file's
+/// pattern: the same mesh, and a multi-frame FOLD's frames are its stages as from the file;
+/// an SVG text is told by its name, or by its first character without one.
+#[test]
+fn a_pattern_loaded_as_text_is_the_files_pattern_and_its_frames_are_stages() {
+    use viewer::app::{load, load_text};
+    use viewer::stages::Stages;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("frames.fold");
+    let text = two_stage_frames(r#""edges_foldAngle": [0,0,0,0,0,0,0,0,170,170,-170,170]"#);
+    std::fs::write(&path, &text).unwrap();
+    let from_file = load(Some(&path), 0).unwrap();
+    let from_text = load_text(&text, "frames.fold", crease_mesh::Triangulation::Delaunay).unwrap();
+    assert_eq!(from_text.mesh.vertices, from_file.mesh.vertices);
+    assert_eq!(from_text.mesh.triangles, from_file.mesh.triangles);
+    let stages = |l: &viewer::app::Loaded| Stages::of(l, &l.model().unwrap()).unwrap();
+    let (a, b) = (stages(&from_file), stages(&from_text));
+    assert!(matches!(a, Stages::Frames(ref f) if f.len() == 2), "{a:?}");
+    assert_eq!(a, b);
+    // An SVG, by name and without one.
+    let svg =
+        std::fs::read_to_string(tests::patterns().join("origami-simulator/Bases/birdBase.svg"))
+            .unwrap();
+    let by_file = load(
+        Some(&tests::patterns().join("origami-simulator/Bases/birdBase.svg")),
+        0,
+    )
+    .unwrap();
+    for name in ["birdBase.svg", "pasted"] {
+        let l = load_text(&svg, name, crease_mesh::Triangulation::Delaunay).unwrap();
+        assert_eq!(l.mesh.triangles, by_file.mesh.triangles, "{name}");
+    }
+    // A bad text's error names it.
+    let Err(e) = load_text(
+        "{ nope",
+        "broken.fold",
+        crease_mesh::Triangulation::Delaunay,
+    ) else {
+        panic!("a bad FOLD text was read");
+    };
+    assert!(e.message.starts_with("broken.fold"), "{}", e.message);
+}

@@ -70,8 +70,10 @@ impl From<fold_io::Error> for AppError {
 pub struct Loaded {
     /// Name for messages.
     pub name: String,
-    /// The file it came from (`None`: the embedded Miura-ori).
+    /// The file it came from (`None`: the embedded Miura-ori, or a text).
     pub path: Option<std::path::PathBuf>,
+    /// The text it was read from, when it was given as text ([`load_text`]: the web page).
+    pub text: Option<String>,
     /// The pattern as read.
     pub pattern: CreasePattern,
     /// Its mesh.
@@ -113,11 +115,7 @@ pub fn load_with(
     frame: usize,
     triangulation: Triangulation,
 ) -> Result<Loaded, AppError> {
-    let read = ReadOptions {
-        fold: FoldReadOptions::DEFAULT.with_frame(frame),
-        svg: fold_io::SvgReadOptions::DEFAULT
-            .with_app_compatible(triangulation == Triangulation::App),
-    };
+    let read = read_options(frame, triangulation);
     let (name, pattern, is_svg) = match input {
         None => (
             DEFAULT_NAME.to_string(),
@@ -130,6 +128,48 @@ pub fn load_with(
             (name, fold_io::read_file(p, &read)?, is_svg)
         }
     };
+    let mut l = mesh(name, pattern, is_svg, triangulation)?;
+    l.path = input.map(Path::to_path_buf);
+    Ok(l)
+}
+
+/// Reads and meshes a pattern given as text (a browser's dropped or fetched file): `name`
+/// names it in messages, and its extension (`.svg`, `.fold`) says the format; without one,
+/// a text whose first non-blank character is `<` is read as SVG, anything else as FOLD.
+pub fn load_text(text: &str, name: &str, triangulation: Triangulation) -> Result<Loaded, AppError> {
+    let read = read_options(0, triangulation);
+    let format =
+        fold_io::Format::of(Path::new(name)).unwrap_or(if text.trim_start().starts_with('<') {
+            fold_io::Format::Svg
+        } else {
+            fold_io::Format::Fold
+        });
+    let pattern = fold_io::read_str(text, format, name, &read)?;
+    let mut l = mesh(
+        name.to_string(),
+        pattern,
+        format == fold_io::Format::Svg,
+        triangulation,
+    )?;
+    l.text = Some(text.to_string());
+    Ok(l)
+}
+
+fn read_options(frame: usize, triangulation: Triangulation) -> ReadOptions {
+    ReadOptions {
+        fold: FoldReadOptions::DEFAULT.with_frame(frame),
+        svg: fold_io::SvgReadOptions::DEFAULT
+            .with_app_compatible(triangulation == Triangulation::App),
+    }
+}
+
+/// Meshes a pattern read from `name` (an SVG's mesh options when `is_svg`).
+fn mesh(
+    name: String,
+    pattern: CreasePattern,
+    is_svg: bool,
+    triangulation: Triangulation,
+) -> Result<Loaded, AppError> {
     let mopts = if is_svg {
         MeshOptions::for_svg()
     } else {
@@ -139,7 +179,8 @@ pub fn load_with(
     let mesh = build_mesh(&pattern, &mopts, &name).map_err(|e| AppError::input(e.to_string()))?;
     Ok(Loaded {
         name,
-        path: input.map(Path::to_path_buf),
+        path: None,
+        text: None,
         pattern,
         mesh,
         triangulation,

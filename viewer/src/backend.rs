@@ -161,6 +161,14 @@ impl Backend {
         }
     }
 
+    /// The GPU solver, for its own methods (the web page submits steps without waiting).
+    pub fn gpu_mut(&mut self) -> Option<&mut GpuSolver> {
+        match self {
+            Backend::Gpu(s, _) => Some(s),
+            Backend::Cpu(_) | Backend::Implicit(_) => None,
+        }
+    }
+
     /// The GPU solver, where that is the one running (its position buffer draws the mesh).
     pub fn gpu(&self) -> Option<&GpuSolver> {
         match self {

@@ -27,20 +27,33 @@
 //!
 //! Modules: [`animate`] (frames, sequences and their writers), [`app`] (loading, driving a run, the folded result), [`backend`] (which solver),
 //! [`export`] (writing results by extension, for the CLI and the window), [`render`] (camera
-//! and drawing), [`cli`], [`sweep`] (manifests, runs, results), [`window`].
+//! and drawing), [`cli`], [`stages`] (fold stages as crease targets), [`sweep`] (manifests,
+//! runs, results), [`window`].
+//!
+//! On `wasm32` (the web page, `viewer/web`) the library builds without the command line,
+//! sweeps, animations and the winit window: what remains is loading ([`app::load_text`]
+//! for a pattern given as text), the solvers' backend, exports to bytes, the renderer and
+//! camera, fold stages, and the window's panels and model ([`window::controls`],
+//! [`window::scene`]), which the page shares with the desktop window.
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod animate;
 pub mod app;
 pub mod backend;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 pub mod export;
 pub mod render;
+pub mod stages;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod sweep;
 pub mod window;
 
+#[cfg(not(target_arch = "wasm32"))]
 use clap::Parser;
 
 /// Parses the arguments, runs, prints any error as one line, and returns the exit code.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn main_with_args<I, T>(args: I) -> i32
 where
     I: IntoIterator<Item = T>,
@@ -54,6 +67,7 @@ where
     code
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 fn run_with_args<I, T>(args: I) -> i32
 where
     I: IntoIterator<Item = T>,
@@ -88,6 +102,7 @@ where
 /// Vulkan drivers probe prints "error: XDG_RUNTIME_DIR is invalid or not set" on every run, even
 /// headless ones that succeed. Give the process a private one (mode 0700, as the spec asks)
 /// before any thread starts; it is removed at exit.
+#[cfg(not(target_arch = "wasm32"))]
 fn quiet_missing_runtime_dir() -> Option<std::path::PathBuf> {
     #[cfg(all(unix, not(target_os = "macos")))]
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {

@@ -1,6 +1,8 @@
 //! Drawing the folded mesh with wgpu: the same pipeline renders offscreen (`origami render`,
-//! `.png` outputs) and into the window, pulling node positions from a storage buffer so the
-//! window can draw from the GPU solver's own buffer without reading it back.
+//! `.png` outputs), into the window and into the web page, taking node positions from a vertex
+//! buffer of 16-byte records, so the window can draw from the GPU solver's own buffer without
+//! reading it back (vertex buffers rather than storage: WebGL2 has no storage buffers in the
+//! vertex stage).
 
 use clap::ValueEnum;
 use glam::{Mat4, Vec3};
@@ -131,6 +133,67 @@ impl Camera {
         );
     }
 
+    /// World units per pixel at the centre's depth, in a view `height_px` pixels tall.
+    pub fn world_per_pixel(&self, height_px: f32) -> f32 {
+        2.0 * self.distance * (self.fovy / 2.0).tan() / height_px.max(1.0)
+    }
+
+    /// The screen's right and up directions in the world.
+    fn screen_axes(&self) -> (Vec3, Vec3) {
+        let right = self.up().cross(self.dir).normalize_or_zero();
+        (right, self.dir.cross(right).normalize_or_zero())
+    }
+
+    /// Moves the view with a pointer moved by `d` pixels (y down) in a view `height_px` tall:
+    /// the point under the pointer stays under it.
+    pub fn pan(&mut self, d: glam::Vec2, height_px: f32) {
+        let (right, up) = self.screen_axes();
+        self.center += (-right * d.x + up * d.y) * self.world_per_pixel(height_px);
+    }
+
+    /// Where `p` appears in the view `rect` (x, y, width, height, in pixels, y down); `None`
+    /// behind the eye.
+    pub fn screen_of(&self, p: Vec3, rect: [f32; 4]) -> Option<glam::Vec2> {
+        let [x, y, w, h] = rect;
+        let clip = self.view_proj(w / h.max(1.0)) * p.extend(1.0);
+        if clip.w <= 0.0 {
+            return None;
+        }
+        let ndc = clip.truncate() / clip.w;
+        Some(glam::Vec2::new(
+            x + (ndc.x + 1.0) / 2.0 * w,
+            y + (1.0 - ndc.y) / 2.0 * h,
+        ))
+    }
+
+    /// The point nearest to the pixel `at` in `rect`, if one appears within `radius` pixels.
+    pub fn pick(
+        &self,
+        points: &[[f32; 3]],
+        at: glam::Vec2,
+        rect: [f32; 4],
+        radius: f32,
+    ) -> Option<usize> {
+        points
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| {
+                self.screen_of(Vec3::from(*p), rect)
+                    .map(|s| (i, (s - at).length()))
+            })
+            .filter(|(_, d)| *d < radius)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+
+    /// Where `p` goes when dragged to the pixel `at` of `rect`: moved in the plane through it
+    /// that faces the camera.
+    pub fn drag_target(&self, p: Vec3, at: glam::Vec2, rect: [f32; 4]) -> Option<Vec3> {
+        let d = at - self.screen_of(p, rect)?;
+        let (right, up) = self.screen_axes();
+        Some(p + (right * d.x - up * d.y) * self.world_per_pixel(rect[3]))
+    }
+
     /// The uniform block.
     pub fn uniform(&self, aspect: f32, strain_mode: bool) -> CameraUniform {
         let light = (self.dir + self.up() * 0.5).normalize();
@@ -178,122 +241,162 @@ fn hsv(h: f32, s: f32, v: f32) -> [f32; 3] {
 /// The render pipeline for one colour format.
 pub struct Renderer {
     pipeline: wgpu::RenderPipeline,
+    /// The edge lines, one pipeline per kind (lines.wgsl's `KIND`).
+    lines: [wgpu::RenderPipeline; 4],
     layout: wgpu::BindGroupLayout,
 }
 
+/// A node record in the position and colour buffers: `[f32; 4]` (xyz and one unused float).
+const NODE_STRIDE: u64 = 16;
+
 impl Renderer {
-    /// Builds the pipeline (render.wgsl) for `format` with [`SAMPLES`]× MSAA and depth.
+    /// Builds the faces' pipeline (render.wgsl) and the edge lines' (lines.wgsl) for `format`
+    /// with [`SAMPLES`]× MSAA and depth.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Renderer {
-        let module = device.create_shader_module(wgpu::include_wgsl!("render.wgsl"));
-        let storage = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("render"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
                 },
-                storage(1),
-                storage(2),
-            ],
+                count: None,
+            }],
         });
-        let pipeline = pipeline(
+        let faces = device.create_shader_module(wgpu::include_wgsl!("render.wgsl"));
+        let faces = pipeline(
             device,
-            &module,
+            &faces,
             &layout,
             format,
             wgpu::PrimitiveTopology::TriangleList,
-            true,
+            None,
         );
-        Renderer { pipeline, layout }
+        let lines = device.create_shader_module(wgpu::include_wgsl!("lines.wgsl"));
+        let lines = std::array::from_fn(|kind| {
+            pipeline(
+                device,
+                &lines,
+                &layout,
+                format,
+                wgpu::PrimitiveTopology::LineList,
+                Some(kind as u32),
+            )
+        });
+        Renderer {
+            pipeline: faces,
+            lines,
+            layout,
+        }
     }
 
-    /// The bind group layout: camera uniform, node positions, node colours.
+    /// The bind group layout: the camera uniform.
     pub fn layout(&self) -> &wgpu::BindGroupLayout {
         &self.layout
     }
 
-    /// A bind group over a camera uniform, node positions (`vec4<f32>` each) and node colours.
-    pub fn bind(
-        &self,
-        device: &wgpu::Device,
-        camera: &wgpu::Buffer,
-        positions: &wgpu::Buffer,
-        colors: &wgpu::Buffer,
-    ) -> wgpu::BindGroup {
+    /// A bind group over a camera uniform ([`CameraUniform`]).
+    pub fn bind(&self, device: &wgpu::Device, camera: &wgpu::Buffer) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("render"),
             layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: camera.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: positions.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: colors.as_entire_binding(),
-                },
-            ],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera.as_entire_binding(),
+            }],
         })
     }
 
-    /// Records the draw.
+    /// Records the faces' draw: node positions (`[f32; 4]` records, a buffer with `VERTEX`
+    /// usage) and the mesh's colours and triangles.
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         bind: &wgpu::BindGroup,
-        indices: &wgpu::Buffer,
-        count: u32,
+        positions: &wgpu::Buffer,
+        mesh: &MeshBuffers,
     ) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bind, &[]);
-        pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..count, 0, 0..1);
+        pass.set_vertex_buffer(0, positions.slice(..));
+        pass.set_vertex_buffer(1, mesh.colors.slice(..));
+        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..mesh.count, 0, 0..1);
+    }
+
+    /// Records the edge lines of the kinds shown (0 mountain, 1 valley, 2 facet, 3 border and
+    /// cuts): `lines[k]` is kind k's index buffer (vertex pairs) and its length.
+    pub fn draw_lines(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        bind: &wgpu::BindGroup,
+        positions: &wgpu::Buffer,
+        lines: &[(wgpu::Buffer, u32); 4],
+        shown: [bool; 4],
+    ) {
+        for (k, (buf, count)) in lines.iter().enumerate() {
+            if shown[k] && *count > 0 {
+                pass.set_pipeline(&self.lines[k]);
+                pass.set_bind_group(0, bind, &[]);
+                pass.set_vertex_buffer(0, positions.slice(..));
+                pass.set_index_buffer(buf.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..*count, 0, 0..1);
+            }
+        }
     }
 }
 
 /// A pipeline over the render bind group layout: `vs`/`fs` of `module`, [`SAMPLES`]× MSAA,
-/// depth test (writing depth for faces; lines only test, to draw over their faces).
+/// depth test. `line_kind` `None`: the faces (positions and colours as vertex buffers 0 and 1,
+/// writing depth); `Some(k)`: edge lines of kind `k` (positions only; they only test depth,
+/// to draw over their faces).
 pub fn pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     layout: &wgpu::BindGroupLayout,
     format: wgpu::TextureFormat,
     topology: wgpu::PrimitiveTopology,
-    faces: bool,
+    line_kind: Option<u32>,
 ) -> wgpu::RenderPipeline {
+    let faces = line_kind.is_none();
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("render"),
         bind_group_layouts: &[Some(layout)],
         immediate_size: 0,
     });
+    let node = |location| wgpu::VertexBufferLayout {
+        array_stride: NODE_STRIDE,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: match location {
+            0 => &[wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x4,
+                offset: 0,
+                shader_location: 0,
+            }],
+            _ => &[wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x4,
+                offset: 0,
+                shader_location: 1,
+            }],
+        },
+    };
+    let buffers = [Some(node(0)), Some(node(1))];
+    let constants = [("KIND", line_kind.unwrap_or(0) as f64)];
+    let options = wgpu::PipelineCompilationOptions {
+        constants: if faces { &[] } else { &constants },
+        ..Default::default()
+    };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(if faces { "faces" } else { "lines" }),
         layout: Some(&pl),
         vertex: wgpu::VertexState {
             module,
             entry_point: Some("vs"),
-            compilation_options: Default::default(),
-            buffers: &[],
+            compilation_options: options.clone(),
+            buffers: if faces { &buffers } else { &buffers[..1] },
         },
         primitive: wgpu::PrimitiveState {
             topology,
@@ -319,7 +422,7 @@ pub fn pipeline(
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some("fs"),
-            compilation_options: Default::default(),
+            compilation_options: options,
             targets: &[Some(wgpu::ColorTargetState {
                 format,
                 blend: None,
@@ -362,7 +465,7 @@ impl MeshBuffers {
         let colors = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("colors"),
             contents: bytemuck::cast_slice(&cols),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
         });
         MeshBuffers {
             indices,
@@ -455,20 +558,17 @@ impl Offscreen {
         let positions = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("positions"),
             contents: bytemuck::cast_slice(&pos),
-            usage: wgpu::BufferUsages::STORAGE,
+            usage: wgpu::BufferUsages::VERTEX,
         });
         let mesh = MeshBuffers::new(device, scene.triangles, scene.positions.len(), scene.colors);
-        let bind = self
-            .renderer
-            .bind(device, &uniform, &positions, &mesh.colors);
+        let bind = self.renderer.bind(device, &uniform);
         let resolve = capture_target(device, format, (w, h));
         let resolve_view = resolve.create_view(&Default::default());
         let (msaa, depth) = targets(device, format, (w, h));
         let mut enc = device.create_command_encoder(&Default::default());
         {
             let mut pass = scene_pass(&mut enc, &msaa, &depth, &resolve_view);
-            self.renderer
-                .draw(&mut pass, &bind, &mesh.indices, mesh.count);
+            self.renderer.draw(&mut pass, &bind, &positions, &mesh);
         }
         let (readback, row) = copy_to_readback(device, &mut enc, &resolve, (w, h));
         self.ctx.queue.submit([enc.finish()]);

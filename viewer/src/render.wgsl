@@ -1,7 +1,7 @@
-// Draws the folded mesh straight from a node-position storage buffer (the GPU solver's own,
-// in the window): vertex pulling through the triangle index buffer, flat normals from screen
-// derivatives, two-sided material (Origami Simulator's front #ec008b, back #dddddd) or per-node
-// strain colours.
+// Draws the folded mesh straight from a node-position buffer (the GPU solver's own, in the
+// window) bound as a vertex buffer (WebGL2 has no storage buffers in the vertex stage), indexed
+// by the triangle index buffer; flat normals from screen derivatives, two-sided material
+// (Origami Simulator's front #ec008b, back #dddddd) or per-node strain colours.
 
 struct Camera {
     view_proj: mat4x4<f32>,
@@ -12,8 +12,6 @@ struct Camera {
 }
 
 @group(0) @binding(0) var<uniform> cam: Camera;
-@group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> colors: array<vec4<f32>>;
 
 struct VOut {
     @builtin(position) clip: vec4<f32>,
@@ -21,13 +19,19 @@ struct VOut {
     @location(1) color: vec3<f32>,
 }
 
+// One node: its position (xyz; w unused) and colour (rgb; a unused), both 16-byte records.
+struct VIn {
+    @location(0) pos: vec4<f32>,
+    @location(1) color: vec4<f32>,
+}
+
 @vertex
-fn vs(@builtin(vertex_index) node: u32) -> VOut {
-    let p = positions[node].xyz;
+fn vs(v: VIn) -> VOut {
+    let p = v.pos.xyz;
     var o: VOut;
     o.clip = cam.view_proj * vec4<f32>(p, 1.0);
     o.world = p;
-    o.color = colors[node].xyz;
+    o.color = v.color.xyz;
     return o;
 }
 

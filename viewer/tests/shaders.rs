@@ -31,7 +31,7 @@ fn render_wgsl_validates() {
 fn lines_wgsl_validates() {
     validate(
         "lines.wgsl",
-        include_str!("../src/window/lines.wgsl"),
+        include_str!("../src/lines.wgsl"),
         &["vs", "fs"],
     );
 }
@@ -42,7 +42,7 @@ fn lines_wgsl_validates() {
 fn camera_uniform_matches_the_shader() {
     for (name, src) in [
         ("render.wgsl", include_str!("../src/render.wgsl")),
-        ("lines.wgsl", include_str!("../src/window/lines.wgsl")),
+        ("lines.wgsl", include_str!("../src/lines.wgsl")),
     ] {
         let module = naga::front::wgsl::parse_str(src).unwrap();
         let (_, ty) = module

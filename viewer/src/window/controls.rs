@@ -31,6 +31,11 @@ pub struct Controls {
     pub stage_position: f32,
     /// Frames recorded so far, while recording.
     pub recorded: Option<usize>,
+    /// The desktop window (a path box; "Open…" is the desktop's dialog) or the web page
+    /// (no path box; "Open…" is the browser's file picker).
+    pub web: bool,
+    /// Patterns offered in the examples menu (the web page's bundled ones), by name.
+    pub examples: Vec<String>,
 }
 
 impl Controls {
@@ -51,6 +56,8 @@ impl Controls {
             stage_count: None,
             stage_position: 0.0,
             recorded: None,
+            web: false,
+            examples: Vec::new(),
         }
     }
 
@@ -66,8 +73,10 @@ pub const THICKNESS_PERCENT: std::ops::RangeInclusive<f64> = 0.05..=2.0;
 
 /// What a click asks for.
 pub enum Action {
-    /// The desktop's file dialog (through the XDG portal).
+    /// The desktop's file dialog (through the XDG portal), or the browser's file picker.
     Dialog,
+    /// Load example `k` of [`Controls::examples`].
+    Example(usize),
     Step,
     Reset,
     Params,
@@ -167,16 +176,35 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
             }
         });
         ui.separator();
+        if !c.web {
+            ui.horizontal(|ui| {
+                ui.text_edit_singleline(&mut c.open_path);
+                if ui.button("Open").clicked() && !c.open_path.trim().is_empty() {
+                    actions.push(Action::Open(PathBuf::from(c.open_path.trim())));
+                }
+            });
+        }
         ui.horizontal(|ui| {
-            ui.text_edit_singleline(&mut c.open_path);
-            if ui.button("Open").clicked() && !c.open_path.trim().is_empty() {
-                actions.push(Action::Open(PathBuf::from(c.open_path.trim())));
+            if ui.button("Open…").clicked() {
+                actions.push(Action::Dialog);
+            }
+            if !c.examples.is_empty() {
+                egui::ComboBox::from_id_salt("examples")
+                    .selected_text("Examples")
+                    .show_ui(ui, |ui| {
+                        for (k, name) in c.examples.iter().enumerate() {
+                            if ui.selectable_label(false, name).clicked() {
+                                actions.push(Action::Example(k));
+                            }
+                        }
+                    });
             }
         });
-        if ui.button("Open…").clicked() {
-            actions.push(Action::Dialog);
-        }
-        ui.label("or drop a .fold / .svg file on the window");
+        ui.label(if c.web {
+            "or drop a .fold / .svg file on the page"
+        } else {
+            "or drop a .fold / .svg file on the window"
+        });
         ui.horizontal(|ui| {
             for ext in ["fold", "obj", "stl", "png"] {
                 if ui
@@ -187,7 +215,9 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
                 }
             }
         });
-        ui.horizontal(|ui| match c.recorded {
+        // Recording is the desktop window's (and `origami animate`'s), not the page's.
+        if !c.web {
+            ui.horizontal(|ui| match c.recorded {
             None => {
                 for (ext, label) in [("gif", "Record GIF"), ("glb", "Record glTF")] {
                     if ui.button(label).clicked() {
@@ -200,9 +230,14 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
                     actions.push(Action::StopRecording);
                 }
             }
-        });
+            });
+        }
         ui.separator();
-        ui.label("drag: orbit · right-drag: pan · wheel: zoom · ctrl-drag: pull a vertex");
+        ui.label(if c.web {
+            "drag: orbit · right-drag or shift-drag: pan · wheel or pinch: zoom · ctrl-drag: pull a vertex"
+        } else {
+            "drag: orbit · right-drag: pan · wheel: zoom · ctrl-drag: pull a vertex"
+        });
         if !c.status.is_empty() {
             ui.colored_label(egui::Color32::from_rgb(160, 40, 40), &c.status);
         }
@@ -211,6 +246,33 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
         ui.label(status_line);
     });
     actions
+}
+
+/// egui's usual fonts (Ubuntu Light for text, Hack for code), taken from the font crate
+/// directly: the registry lacks the 0.38 release of egui's default-fonts feature.
+pub fn fonts() -> egui::FontDefinitions {
+    let mut f = egui::FontDefinitions::empty();
+    f.font_data.insert(
+        "ubuntu".into(),
+        std::sync::Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::UBUNTU_LIGHT,
+        )),
+    );
+    f.font_data.insert(
+        "hack".into(),
+        std::sync::Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::HACK_REGULAR,
+        )),
+    );
+    f.families.insert(
+        egui::FontFamily::Proportional,
+        vec!["ubuntu".into(), "hack".into()],
+    );
+    f.families.insert(
+        egui::FontFamily::Monospace,
+        vec!["hack".into(), "ubuntu".into()],
+    );
+    f
 }
 
 #[cfg(test)]

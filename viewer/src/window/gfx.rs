@@ -2,7 +2,7 @@
 //! input; each frame steps the solver, runs the UI, carries out its actions and draws.
 
 use super::controls::{self, Action, Controls};
-use super::scene::{line_pipeline, GfxCore, Model3d};
+use super::scene::{GfxCore, Model3d};
 use crate::app::{self, AppError, Exit, Loaded};
 use crate::backend::SolverChoice;
 use crate::export::{self, ExportOptions};
@@ -59,7 +59,6 @@ pub(super) struct Gfx {
     /// Which solver steps ([`Backend::on_device`] decides).
     pub solver: SolverChoice,
     pub renderer: Renderer,
-    pub lines: wgpu::RenderPipeline,
     pub egui: Egui,
     pub camera: Camera,
     pub camera_buf: wgpu::Buffer,
@@ -130,7 +129,6 @@ impl Gfx {
         };
         surface.configure(&ctx.device, &config);
         let renderer = Renderer::new(&ctx.device, format);
-        let lines = line_pipeline(&ctx.device, format, renderer.layout());
         let camera_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),
             size: std::mem::size_of::<render::CameraUniform>() as u64,
@@ -138,7 +136,7 @@ impl Gfx {
             mapped_at_creation: false,
         });
         let egui_ctx = egui::Context::default();
-        egui_ctx.set_fonts(fonts());
+        egui_ctx.set_fonts(controls::fonts());
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -188,7 +186,6 @@ impl Gfx {
             info: ctx.info,
             solver,
             renderer,
-            lines,
             egui: Egui {
                 ctx: egui_ctx,
                 state: egui_state,
@@ -409,31 +406,9 @@ impl Gfx {
         }
     }
 
-    fn screen_of(&self, p: Vec3) -> Option<Vec2> {
-        let clip = self.camera.view_proj(self.aspect()) * p.extend(1.0);
-        if clip.w <= 0.0 {
-            return None;
-        }
-        let ndc = clip.truncate() / clip.w;
-        let [x, y, w, h] = self.view_rect;
-        Some(Vec2::new(
-            x + (ndc.x + 1.0) / 2.0 * w,
-            y + (1.0 - ndc.y) / 2.0 * h,
-        ))
-    }
-
     pub fn pick(&self, at: Vec2) -> Option<usize> {
-        self.model
-            .positions
-            .iter()
-            .enumerate()
-            .filter_map(|(i, p)| {
-                self.screen_of(Vec3::from(*p))
-                    .map(|s| (i, (s - at).length()))
-            })
-            .filter(|(_, d)| *d < 15.0)
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(i, _)| i)
+        self.camera
+            .pick(&self.model.positions, at, self.view_rect, 15.0)
     }
 
     /// Moves the grabbed vertex in the plane through it that faces the camera.
@@ -442,13 +417,9 @@ impl Gfx {
             return;
         };
         let p = Vec3::from(self.model.positions[node]);
-        let Some(s) = self.screen_of(p) else { return };
-        let d = at - s;
-        let right = self.camera.up().cross(self.camera.dir).normalize_or_zero();
-        let up = self.camera.dir.cross(right).normalize_or_zero();
-        let world_per_px = 2.0 * self.camera.distance * (self.camera.fovy / 2.0).tan()
-            / self.view_rect[3].max(1.0);
-        let to = p + (right * d.x - up * d.y) * world_per_px;
+        let Some(to) = self.camera.drag_target(p, at, self.view_rect) else {
+            return;
+        };
         if self.model.backend.solver_mut().drag_node(node, to).is_ok() {
             self.model.positions[node] = to.to_array();
         }
@@ -567,6 +538,8 @@ impl Gfx {
                     }
                 }
                 Action::Open(p) => self.open(p),
+                // The desktop window offers no examples menu (Controls::examples is empty).
+                Action::Example(_) => {}
                 Action::Dialog => match rfd::FileDialog::new()
                     .add_filter("crease pattern", &["fold", "svg"])
                     .pick_file()
@@ -650,20 +623,16 @@ impl Gfx {
                 );
                 let (vx, vy) = (vx.clamp(0.0, fw - 1.0), vy.clamp(0.0, fh - 1.0));
                 pass.set_viewport(vx, vy, vw.min(fw - vx), vh.min(fh - vy), 0.0, 1.0);
-                self.renderer.draw(
+                let positions = self.model.positions_buffer();
+                self.renderer
+                    .draw(&mut pass, &self.model.bind, positions, &self.model.mesh);
+                self.renderer.draw_lines(
                     &mut pass,
                     &self.model.bind,
-                    &self.model.mesh.indices,
-                    self.model.mesh.count,
+                    positions,
+                    &self.model.edge_lines,
+                    self.controls.show_edges,
                 );
-                pass.set_pipeline(&self.lines);
-                pass.set_bind_group(0, &self.model.bind, &[]);
-                for (k, (buf, count)) in self.model.edge_lines.iter().enumerate() {
-                    if self.controls.show_edges[k] && *count > 0 {
-                        pass.set_index_buffer(buf.slice(..), wgpu::IndexFormat::Uint32);
-                        pass.draw_indexed(0..*count, 0, (k as u32)..(k as u32 + 1));
-                    }
-                }
             }
             let mut pass = enc
                 .begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -714,33 +683,6 @@ impl Gfx {
             }
         }
     }
-}
-
-/// egui's usual fonts (Ubuntu Light for text, Hack for code), taken from the font crate
-/// directly: the registry lacks the 0.38 release of egui's default-fonts feature.
-pub(super) fn fonts() -> egui::FontDefinitions {
-    let mut f = egui::FontDefinitions::empty();
-    f.font_data.insert(
-        "ubuntu".into(),
-        Arc::new(egui::FontData::from_static(
-            epaint_default_fonts::UBUNTU_LIGHT,
-        )),
-    );
-    f.font_data.insert(
-        "hack".into(),
-        Arc::new(egui::FontData::from_static(
-            epaint_default_fonts::HACK_REGULAR,
-        )),
-    );
-    f.families.insert(
-        egui::FontFamily::Proportional,
-        vec!["ubuntu".into(), "hack".into()],
-    );
-    f.families.insert(
-        egui::FontFamily::Monospace,
-        vec!["hack".into(), "ubuntu".into()],
-    );
-    f
 }
 
 impl Gfx {

@@ -4,12 +4,12 @@
 use super::controls::EDGE_KINDS;
 use crate::app::{AppError, Loaded};
 use crate::backend::{Backend, SolverChoice};
-use crate::render::{self, MeshBuffers, Renderer};
+use crate::render::{MeshBuffers, Renderer};
 use bar_hinge::Params;
 use wgpu::util::DeviceExt;
 
 /// The loaded pattern on the GPU: solver, buffers, what to draw.
-pub(super) struct Model3d {
+pub struct Model3d {
     pub loaded: Loaded,
     pub backend: Backend,
     /// With the CPU solver: a buffer the positions are uploaded to each frame.
@@ -19,12 +19,12 @@ pub(super) struct Model3d {
     pub edge_lines: [(wgpu::Buffer, u32); 4],
     pub positions: Vec<[f32; 3]>,
     /// The pattern's fold stages (per-crease numbers or FOLD frames), for the timeline.
-    pub stages: Option<crate::animate::Stages>,
+    pub stages: Option<crate::stages::Stages>,
     /// The model's full crease targets, before any stage.
     pub full_targets: Vec<f32>,
 }
 
-pub(super) fn edge_kind(a: fold_io::Assignment) -> usize {
+pub fn edge_kind(a: fold_io::Assignment) -> usize {
     use fold_io::Assignment::*;
     match a {
         Mountain => 0,
@@ -35,6 +35,16 @@ pub(super) fn edge_kind(a: fold_io::Assignment) -> usize {
 }
 
 impl Model3d {
+    /// The buffer the node positions are drawn from: the GPU solver's own, or the upload
+    /// buffer of a CPU solver.
+    pub fn positions_buffer(&self) -> &wgpu::Buffer {
+        match (self.backend.gpu(), &self.upload) {
+            (Some(s), _) => s.position_buffer(),
+            (None, Some(b)) => b,
+            (None, None) => unreachable!("a CPU backend always has an upload buffer"),
+        }
+    }
+
     pub fn new(
         g: &GfxCore,
         loaded: Loaded,
@@ -43,7 +53,7 @@ impl Model3d {
         contact: Option<bar_hinge::contact::ContactOptions>,
     ) -> Result<Model3d, AppError> {
         let model = loaded.model()?;
-        let stages = crate::animate::Stages::of(&loaded, &model).ok();
+        let stages = crate::stages::Stages::of(&loaded, &model).ok();
         let full_targets = model.crease_target.clone();
         let (backend, note) = if implicit {
             // Newton on the CPU; the window solves a little each frame.
@@ -79,18 +89,11 @@ impl Model3d {
             None => Some(g.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("positions"),
                 size: (n.max(1) * 16) as u64,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })),
         };
-        let positions_buf = match (backend.gpu(), &upload) {
-            (Some(s), _) => s.position_buffer(),
-            (None, Some(b)) => b,
-            (None, None) => unreachable!("a CPU backend always has an upload buffer"),
-        };
-        let bind = g
-            .renderer
-            .bind(g.device, g.camera_buf, positions_buf, &mesh.colors);
+        let bind = g.renderer.bind(g.device, g.camera_buf);
         let edge_lines = std::array::from_fn(|k| {
             let idx: Vec<u32> = loaded
                 .mesh
@@ -130,27 +133,11 @@ impl Model3d {
 }
 
 /// The parts of Gfx a model needs to build its buffers.
-pub(super) struct GfxCore<'a> {
+pub struct GfxCore<'a> {
     pub device: &'a wgpu::Device,
     pub queue: &'a wgpu::Queue,
     pub info: &'a wgpu::AdapterInfo,
     pub solver: SolverChoice,
     pub renderer: &'a Renderer,
     pub camera_buf: &'a wgpu::Buffer,
-}
-
-pub(super) fn line_pipeline(
-    device: &wgpu::Device,
-    format: wgpu::TextureFormat,
-    layout: &wgpu::BindGroupLayout,
-) -> wgpu::RenderPipeline {
-    let module = device.create_shader_module(wgpu::include_wgsl!("lines.wgsl"));
-    render::pipeline(
-        device,
-        &module,
-        layout,
-        format,
-        wgpu::PrimitiveTopology::LineList,
-        false,
-    )
 }
