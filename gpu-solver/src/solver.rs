@@ -357,14 +357,7 @@ impl GpuSolver {
     }
 
     fn check(&self, s: &Stats) -> Result<(), SolverError> {
-        bar_hinge::divergence(
-            self.steps,
-            s.finite,
-            s.max_radius,
-            s.global_error_percent,
-            self.model.min_bar(),
-        )?;
-        Ok(())
+        self.check_stats(self.steps, s)
     }
 }
 

@@ -31,12 +31,12 @@
 //! runs, results), [`window`].
 //!
 //! On `wasm32` (the web page, `viewer/web`) the library builds without the command line,
-//! sweeps, animations and the winit window: what remains is loading ([`app::load_text`]
+//! sweeps, `animate`'s command and the winit window: what remains is loading ([`app::load_text`]
 //! for a pattern given as text), the solvers' backend, exports to bytes, the renderer and
-//! camera, fold stages, and the window's panels and model ([`window::controls`],
+//! camera, fold stages, the animation writers (multi-frame FOLD, glTF, GIF), and the
+//! window's panels and model ([`window::controls`],
 //! [`window::scene`]), which the page shares with the desktop window.
 
-#[cfg(not(target_arch = "wasm32"))]
 pub mod animate;
 pub mod app;
 pub mod backend;

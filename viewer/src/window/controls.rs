@@ -84,7 +84,8 @@ pub enum Action {
     Export(&'static str),
     /// The timeline moved: new stage targets.
     Stage,
-    /// Start recording, to be saved in this format (`gif` or `glb`).
+    /// Start recording, to be saved in this format (`gif` or `glb`; in the page `glb` or
+    /// `fold`).
     Record(&'static str),
     /// Stop recording and save.
     StopRecording,
@@ -215,11 +216,17 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
                 }
             }
         });
-        // Recording is the desktop window's (and `origami animate`'s), not the page's.
-        if !c.web {
+        // The page records glTF and multi-frame FOLD (a GIF needs a render per frame, which
+        // the page cannot wait for); the window records GIF and glTF.
+        {
+            let kinds = if c.web {
+                [("glb", "Record glTF"), ("fold", "Record FOLD frames")]
+            } else {
+                [("gif", "Record GIF"), ("glb", "Record glTF")]
+            };
             ui.horizontal(|ui| match c.recorded {
             None => {
-                for (ext, label) in [("gif", "Record GIF"), ("glb", "Record glTF")] {
+                for (ext, label) in kinds {
                     if ui.button(label).clicked() {
                         actions.push(Action::Record(ext));
                     }

@@ -233,15 +233,8 @@ impl Gfx {
 
     /// The crease targets at the timeline's position.
     fn set_stage_targets(&mut self) {
-        let Some(stages) = &self.model.stages else {
-            return;
-        };
-        let t = stages.targets(
-            &self.model.full_targets,
-            self.controls.stage_position as f64,
-        );
-        if let Err(e) = self.model.backend.solver_mut().set_crease_targets(&t) {
-            self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
+        if let Err(e) = self.model.set_stage_position(self.controls.stage_position) {
+            self.controls.status = e.message;
         }
     }
 

@@ -35,6 +35,19 @@ pub fn edge_kind(a: fold_io::Assignment) -> usize {
 }
 
 impl Model3d {
+    /// Sets the crease targets at the stage timeline's `position` (0 flat … the stage count);
+    /// nothing without stages. The error is the user's line.
+    pub fn set_stage_position(&mut self, position: f32) -> Result<(), AppError> {
+        let Some(stages) = &self.stages else {
+            return Ok(());
+        };
+        let t = stages.targets(&self.full_targets, position as f64);
+        self.backend
+            .solver_mut()
+            .set_crease_targets(&t)
+            .map_err(|e| crate::app::solver_error(&self.loaded.name, e))
+    }
+
     /// The buffer the node positions are drawn from: the GPU solver's own, or the upload
     /// buffer of a CPU solver.
     pub fn positions_buffer(&self) -> &wgpu::Buffer {

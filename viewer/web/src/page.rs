@@ -80,12 +80,18 @@ pub struct Page {
     tick: (f64, u64),
     grabbed: Option<usize>,
     png: Option<PngRead>,
+    /// The recording in progress: its format (`glb` or `fold`), and a state and fold percent
+    /// per state read.
+    recording: Option<(&'static str, Vec<bar_hinge::State>, Vec<f32>)>,
     /// A note on where the page could not do what was asked (a fallback), shown in the page.
     note: String,
     /// The loaded pattern's text and name, to fold it again (`None`: the bundled Miura-ori).
     source: Option<(String, String)>,
     frames: u64,
 }
+
+/// A recording stops (and is downloaded) by itself at this many frames, as the window's.
+pub const MAX_RECORDED: usize = 600;
 
 /// GPU errors and device loss reported by the device's callbacks, for the next frame.
 static GPU_EVENTS: Mutex<Vec<String>> = Mutex::new(Vec::new());
@@ -184,6 +190,7 @@ impl Page {
             tick: (now_ms(), 0),
             grabbed: None,
             png: None,
+            recording: None,
             note,
             source: None,
             frames: 0,
@@ -236,6 +243,9 @@ impl Page {
     /// Folds `l` from the start, with the current controls.
     fn replace(&mut self, l: Loaded, done: String) {
         self.note.clear();
+        // A recording belongs to its model.
+        self.recording = None;
+        self.controls.recorded = None;
         match build(
             &self.device,
             &self.queue,
@@ -288,15 +298,8 @@ impl Page {
     }
 
     fn set_stage_targets(&mut self) {
-        let Some(stages) = &self.model.stages else {
-            return;
-        };
-        let t = stages.targets(
-            &self.model.full_targets,
-            self.controls.stage_position as f64,
-        );
-        if let Err(e) = self.model.backend.solver_mut().set_crease_targets(&t) {
-            self.controls.status = app::solver_error(&self.model.loaded.name, e).message;
+        if let Err(e) = self.model.set_stage_position(self.controls.stage_position) {
+            self.controls.status = e.message;
         }
     }
 
@@ -388,7 +391,58 @@ impl Page {
                     .write_buffer(&self.model.mesh.colors, 0, bytemuck::cast_slice(&v));
             }
         }
+        if let Some((_, states, percents)) = &mut self.recording {
+            states.push(state.clone());
+            percents.push(self.controls.params.fold_percent);
+            self.controls.recorded = Some(states.len());
+            if states.len() >= MAX_RECORDED {
+                self.stop_recording();
+            }
+        }
         self.state = Some(state);
+    }
+
+    /// Starts recording a state per frame (per state read back, on the GPU).
+    fn start_recording(&mut self, ext: &'static str) {
+        self.recording = Some((ext, Vec::new(), Vec::new()));
+        self.controls.recorded = Some(0);
+    }
+
+    /// Stops recording and downloads it: a glTF binary with a morph target per frame, or a
+    /// multi-frame FOLD, by `origami animate`'s writers.
+    fn stop_recording(&mut self) {
+        self.controls.recorded = None;
+        let Some((ext, states, percents)) = self.recording.take() else {
+            return;
+        };
+        if states.is_empty() {
+            self.controls.status = "nothing recorded".into();
+            return;
+        }
+        let n = states.len();
+        let anim = viewer::animate::Animation {
+            model: self.model.backend.solver().model().clone(),
+            states,
+            percents,
+            stage_positions: None,
+            steps: vec![0; n],
+            converged: vec![true; n],
+            seconds: 0.0,
+            solver: self.solver_name().into(),
+        };
+        let l = &self.model.loaded;
+        let bytes = match ext {
+            "fold" => Ok(viewer::animate::fold_frames::write(l, &anim).into_bytes()),
+            _ => viewer::animate::glb::write(l, &anim, 30.0),
+        };
+        let name = self.export_name(ext).replace("-folded.", "-recording.");
+        match bytes {
+            Ok(b) => {
+                crate::download(&name, &b);
+                self.controls.status = format!("downloaded {name} ({n} frames)");
+            }
+            Err(e) => self.controls.status = format!("{name}: {e}"),
+        }
     }
 
     /// One frame's work and drawing.
@@ -444,15 +498,19 @@ impl Page {
             },
         );
         let mut actions = controls::panels(ui, &mut self.controls, status_line);
-        for ext in crate::EXPORTS.with(|e| std::mem::take(&mut *e.borrow_mut())) {
-            match ["fold", "obj", "stl", "png"]
-                .into_iter()
-                .find(|&k| k == ext)
-            {
-                Some(k) => actions.push(Action::Export(k)),
-                None => {
-                    self.controls.status =
-                        format!("unknown export format {ext:?}: use fold, obj, stl or png")
+        for what in crate::EXPORTS.with(|e| std::mem::take(&mut *e.borrow_mut())) {
+            match what.as_str() {
+                "fold" => actions.push(Action::Export("fold")),
+                "obj" => actions.push(Action::Export("obj")),
+                "stl" => actions.push(Action::Export("stl")),
+                "png" => actions.push(Action::Export("png")),
+                "record:glb" => actions.push(Action::Record("glb")),
+                "record:fold" => actions.push(Action::Record("fold")),
+                "record:stop" => actions.push(Action::StopRecording),
+                _ => {
+                    self.controls.status = format!(
+                        "unknown export {what:?}: use fold, obj, stl, png, record:glb, record:fold or record:stop"
+                    )
                 }
             }
         }
@@ -644,9 +702,8 @@ impl Page {
                 Action::Export("png") => self.start_png(),
                 Action::Export(ext) => self.export(ext),
                 Action::Stage => self.set_stage_targets(),
-                // The page hides the record buttons (Controls::web): recording is the
-                // desktop window's and `origami animate`'s.
-                Action::Record(_) | Action::StopRecording => {}
+                Action::Record(ext) => self.start_recording(ext),
+                Action::StopRecording => self.stop_recording(),
             }
         }
     }

@@ -20,9 +20,7 @@ pub fn start() {
 }
 
 async fn run() -> Result<(), JsValue> {
-    let document = web_sys::window()
-        .and_then(|w| w.document())
-        .ok_or("no document")?;
+    let document = document()?;
     let canvas = document
         .get_element_by_id("origami")
         .ok_or("no <canvas id=\"origami\"> in the page")?
@@ -97,6 +95,12 @@ impl eframe::App for App {
     }
 }
 
+fn document() -> Result<web_sys::Document, JsValue> {
+    Ok(web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or("no document")?)
+}
+
 /// A line in the page where the canvas would be, when it cannot start.
 fn show_failure(line: &str) {
     if let Some(el) = web_sys::window()
@@ -133,8 +137,9 @@ pub fn origami_load(text: String, name: String) {
     crate::queue_load(text, name);
 }
 
-/// `window.origamiExport(ext)`: downloads the folded state as `fold`, `obj`, `stl` or `png`
-/// at the next frame (an unknown format is refused in the page's message).
+/// `window.origamiExport(what)`: at the next frame, downloads the folded state (`fold`,
+/// `obj`, `stl`, `png`), starts recording (`record:glb`, `record:fold`) or stops and
+/// downloads the recording (`record:stop`); anything else is refused in the page's message.
 #[wasm_bindgen(js_name = origamiExport)]
 pub fn origami_export(ext: String) {
     crate::queue_export(ext);
@@ -147,9 +152,7 @@ pub fn download(name: &str, bytes: &[u8]) {
         let parts = js_sys::Array::of1(&array);
         let blob = web_sys::Blob::new_with_u8_array_sequence(&parts)?;
         let url = web_sys::Url::create_object_url_with_blob(&blob)?;
-        let document = web_sys::window()
-            .and_then(|w| w.document())
-            .ok_or("no document")?;
+        let document = document()?;
         let a = document
             .create_element("a")?
             .dyn_into::<web_sys::HtmlAnchorElement>()?;
@@ -168,9 +171,7 @@ pub fn download(name: &str, bytes: &[u8]) {
 /// frame.
 pub fn pick_file() {
     let r = (|| -> Result<(), JsValue> {
-        let document = web_sys::window()
-            .and_then(|w| w.document())
-            .ok_or("no document")?;
+        let document = document()?;
         let input = document
             .create_element("input")?
             .dyn_into::<web_sys::HtmlInputElement>()?;

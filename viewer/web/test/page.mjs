@@ -168,6 +168,17 @@ try {
   check(png.bytes.subarray(1, 4).toString() === "PNG" && png.bytes.length > 1000,
     `the PNG download is a PNG (${png.bytes.length} bytes)`);
 
+  // A recording: a glTF binary with a morph target per recorded frame.
+  await page.evaluate(() => window.origamiExport("record:glb"));
+  await page.waitForTimeout(1500);
+  const glb = await download("record:stop");
+  check(glb.name === "dropped-recording.glb" && glb.bytes.subarray(0, 4).toString() === "glTF",
+    `the recording is a glTF binary (${glb.name})`);
+  const jsonLength = glb.bytes.readUInt32LE(12);
+  const gltf = JSON.parse(glb.bytes.subarray(20, 20 + jsonLength).toString());
+  const targets = gltf.meshes[0].primitives[0].targets.length;
+  check(targets >= 2, `it has a morph target per recorded frame (${targets})`);
+
   // A bad file: a message naming it, no console error, the model kept.
   await page.evaluate(() => window.origamiLoad("{ not json", "broken.fold"));
   const s4 = await until((s) => s.message.includes("broken.fold"), "a bad file's error names it");
