@@ -108,7 +108,7 @@ impl GpuContact {
 impl GpuSolver {
     /// Turns self-contact on (bar-hinge's [`bar_hinge::contact`] model, the CPU solver's
     /// explicit scheme: see this module's doc) or off (`None`: the steps are exactly the
-    /// contact-free ones again). The device must allow 11 storage buffers per shader stage
+    /// contact-free ones again). The device must allow 10 storage buffers per shader stage
     /// ([`GpuError::Unsupported`] otherwise; Vulkan, Metal and D3D12 adapters do).
     pub fn set_contact(&mut self, options: Option<ContactOptions>) -> Result<(), GpuError> {
         let Some(o) = options else {
@@ -116,9 +116,9 @@ impl GpuSolver {
             return Ok(());
         };
         let have = self.device.limits().max_storage_buffers_per_shader_stage;
-        if have < 11 {
+        if have < 10 {
             return Err(GpuError::Unsupported(format!(
-                "the device allows {have} storage buffers per shader stage and contact needs 11: open it with the adapter's limits (GpuContext does), or fold with contact on the CPU solver"
+                "the device allows {have} storage buffers per shader stage and contact needs 10: open it with the adapter's limits (GpuContext does), or fold with contact on the CPU solver"
             )));
         }
         let b = Contact::barrier_of(&o, self.params.fold_stiffness as f64);
@@ -420,11 +420,10 @@ impl GpuSolver {
                 (binding::PARAMS, &self.uniform),
                 (binding::POS, &self.pos),
                 (binding::VEL, &self.vel),
-                (binding::FACE_FORCE, &self.face_force),
+                (binding::ELEM_FORCE, &self.elem_force),
                 (binding::NODE_RANGE, &self.node_range),
                 (binding::NODE_ITEMS, &self.node_items),
                 (binding::CREASE_FORCE, &self.crease_force),
-                (binding::BAR_FORCE, &self.bar_force),
                 (binding::CONTACT, &k.uniform),
                 (binding::PAIR_FORCE, &force),
                 (binding::CONTACT_OFFSETS, offsets),

@@ -65,10 +65,10 @@ impl GpuSolver {
             self.model.creases.len(),
             self.model.bars.len(),
         );
-        let faces = self.read_vec3(&self.face_force, 3 * nf)?;
+        let elems = self.read_vec3(&self.elem_force, 3 * nf + nb)?;
+        let (faces, bars) = elems.split_at(3 * nf);
         let raw = self.read(&self.crease_force, (2 * nc * 16) as u64)?;
         let creases: &[[f32; 4]] = bytemuck::cast_slice(&raw);
-        let bars = self.read_vec3(&self.bar_force, nb)?;
         // Back to the model's element order, the forces on p3 and p4 formed as the nodes
         // kernel forms them.
         let mut face = vec![[Vec3::ZERO; 3]; nf];

@@ -117,12 +117,12 @@ pub const EDGE_EDGE: u32 = 1;
 pub const NEGATE: u32 = Model::NEGATE;
 /// Bits 29–30 of a node item: which force array it reads.
 pub const KIND_SHIFT: u32 = 29;
-/// Node item kind: `face_force[index]` (index `3 f + corner`).
+/// Node item kind: `elem_force[index]` (index `3 f + corner`).
 pub const FACE_ITEM: u32 = 0;
 /// Node item kind: crease `index / 4`, role `index % 4` (p1, p2, p3, p4), from the crease's
 /// two entries of `crease_force`.
 pub const CREASE_ITEM: u32 = 1;
-/// Node item kind: `bar_force[index]`.
+/// Node item kind: `elem_force[3 F + index]` (F faces).
 pub const BAR_ITEM: u32 = 2;
 /// Bits 0–28 of a node item: the index.
 pub const INDEX_MASK: u32 = (1 << KIND_SHIFT) - 1;
@@ -137,8 +137,10 @@ pub mod bytes {
     use std::mem::size_of;
     /// A `vec4<f32>` (positions, velocities, forces).
     pub const VEC4: u64 = 16;
-    /// `face_force` per face: one `vec4` per corner.
+    /// `elem_force` per face: one `vec4` per corner.
     pub const FACE_FORCE: u64 = 3 * VEC4;
+    /// `elem_force` per bar: one `vec4`.
+    pub const BAR_FORCE: u64 = VEC4;
     /// `crease_force` per crease: two `vec4`s.
     pub const CREASE_FORCE: u64 = 2 * VEC4;
     /// `creases` per crease.
@@ -177,8 +179,8 @@ pub mod binding {
     pub const CREASES: u32 = 5;
     /// `faces`.
     pub const FACES: u32 = 6;
-    /// `face_force`.
-    pub const FACE_FORCE: u32 = 7;
+    /// `elem_force`: face forces, then bar forces.
+    pub const ELEM_FORCE: u32 = 7;
     /// `node_range`.
     pub const NODE_RANGE: u32 = 8;
     /// `node_items`.
@@ -193,8 +195,6 @@ pub mod binding {
     pub const NODE_AT: u32 = 13;
     /// `crease_force`.
     pub const CREASE_FORCE: u32 = 14;
-    /// `bar_force`.
-    pub const BAR_FORCE: u32 = 15;
     /// `contact`, the contact uniform block.
     pub const CONTACT: u32 = 16;
     /// `pairs`, the listed contact pairs.
@@ -209,7 +209,7 @@ pub mod binding {
     /// `anchor`, where each node was when the pairs were found.
     pub const ANCHOR: u32 = 21;
     /// Every binding by its name in the shader.
-    pub const ALL: [(&str, u32); 22] = [
+    pub const ALL: [(&str, u32); 21] = [
         ("params", PARAMS),
         ("pos", POS),
         ("vel", VEL),
@@ -217,7 +217,7 @@ pub mod binding {
         ("bars", BARS),
         ("creases", CREASES),
         ("faces", FACES),
-        ("face_force", FACE_FORCE),
+        ("elem_force", ELEM_FORCE),
         ("node_range", NODE_RANGE),
         ("node_items", NODE_ITEMS),
         ("partials", PARTIALS),
@@ -225,7 +225,6 @@ pub mod binding {
         ("model_pos", MODEL_POS),
         ("node_at", NODE_AT),
         ("crease_force", CREASE_FORCE),
-        ("bar_force", BAR_FORCE),
         ("contact", CONTACT),
         ("pairs", PAIRS),
         ("pair_force", PAIR_FORCE),
@@ -247,12 +246,12 @@ pub const SHADER_CONSTANTS: [(&str, u32); 8] = [
     ("VERTEX_FACE", VERTEX_FACE),
 ];
 
-/// Everything the kernels read, packed, in the solver's own order. Element forces live in three
-/// arrays of `vec4<f32>`, none over a tenth of a gigabyte at a million nodes: `face_force` (3
-/// per face, one per corner), `crease_force` (2 per crease: `(k (θ* − θ) ∂θ/∂p1, t1)` and
+/// Everything the kernels read, packed, in the solver's own order. Element forces live in two
+/// arrays of `vec4<f32>`: `elem_force` (3 per face, one per corner, then one per bar, on its
+/// first node) and `crease_force` (2 per crease: `(k (θ* − θ) ∂θ/∂p1, t1)` and
 /// `(… ∂θ/∂p2, t2)`, from which a node at p3 or p4 forms its own force, as
-/// `bar_hinge::math::f32x::fold_angle_gradient` does), `bar_force` (one per bar, on its first
-/// node). Node items are `kind << 29 | index` with [`NEGATE`] on top, items of one node in
+/// `bar_hinge::math::f32x::fold_angle_gradient` does), so that the elements kernel binds
+/// WebGPU's default of 8 storage buffers. Node items are `kind << 29 | index` with [`NEGATE`] on top, items of one node in
 /// [`Model::gather`]'s order. Nodes are renumbered as the CPU solver does
 /// ([`bar_hinge::order::ModelOrder`]: the input's order where it is local, breadth-first
 /// fronts where it is scattered), each kind of element sorted by its smallest node, so that a

@@ -25,13 +25,13 @@
 //!
 //! ## Limits
 //!
-//! The element forces live in three arrays (faces, creases, bars) and a crease takes 40
-//! bytes, so that a million-node sheet fits storage bindings of 128 MiB (lavapipe's and
-//! WebGPU's default limit). The `elements` kernel binds nine storage buffers, one over
-//! WebGPU's default of eight: [`GpuContext`] opens its device with the adapter's own limits
-//! (Vulkan, Metal and D3D12 adapters allow more), and [`GpuSolver::new`] refuses a device
-//! that allows fewer, or a model that does not fit, with [`GpuError::TooLarge`] naming the
-//! buffer.
+//! The element forces live in two arrays (faces and bars in one, 48 bytes per face and 16
+//! per bar; creases in the other, 32 per crease), so that a sheet of about 900,000 nodes fits
+//! storage bindings of 128 MiB (lavapipe's and WebGPU's default limit), and the `elements`
+//! and `nodes` kernels bind 8 storage buffers, WebGPU's default (contact's kernels bind 10:
+//! [`GpuContext`] opens its device with the adapter's own limits, and Vulkan, Metal and D3D12
+//! adapters allow more). [`GpuSolver::new`] refuses a device that allows fewer, or a model
+//! that does not fit, with [`GpuError::TooLarge`] naming the buffer.
 //!
 //! ## Self-contact
 //!

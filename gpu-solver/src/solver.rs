@@ -24,9 +24,9 @@ pub struct GpuSolver {
     pub(crate) vel: wgpu::Buffer,
     pub(crate) theta: wgpu::Buffer,
     pub(crate) creases: wgpu::Buffer,
-    pub(crate) face_force: wgpu::Buffer,
+    /// Face forces (3 per face), then bar forces (1 per bar).
+    pub(crate) elem_force: wgpu::Buffer,
     pub(crate) crease_force: wgpu::Buffer,
-    pub(crate) bar_force: wgpu::Buffer,
     pub(crate) node_range: wgpu::Buffer,
     pub(crate) node_items: wgpu::Buffer,
     pub(crate) partials: wgpu::Buffer,
@@ -52,7 +52,10 @@ impl GpuSolver {
     pub fn check_fits(limits: &wgpu::Limits, model: &Model) -> Result<(), GpuError> {
         let (nf, nc, nb) = (model.faces.len(), model.creases.len(), model.bars.len());
         let sizes = [
-            ("face forces", nf as u64 * bytes::FACE_FORCE),
+            (
+                "face and bar forces",
+                nf as u64 * bytes::FACE_FORCE + nb as u64 * bytes::BAR_FORCE,
+            ),
             ("crease forces", nc as u64 * bytes::CREASE_FORCE),
             ("creases", nc as u64 * bytes::CREASE),
             ("bars", nb as u64 * bytes::BAR),
@@ -69,11 +72,10 @@ impl GpuSolver {
                 "its {what} take {bytes} bytes, over the device's limit of {cap} bytes for one storage buffer (use the CPU solver, or a GPU with larger limits)"
             )));
         }
-        // The elements kernel binds 9 storage buffers (WebGPU's default limit is 8; Vulkan,
-        // Metal and D3D12 adapters allow more, and GpuContext asks for the adapter's limits).
-        if limits.max_storage_buffers_per_shader_stage < 9 {
+        // The elements and nodes kernels bind 8 storage buffers: WebGPU's default limit.
+        if limits.max_storage_buffers_per_shader_stage < 8 {
             return Err(GpuError::TooLarge(format!(
-                "the device allows {} storage buffers per shader stage and the solver needs 9: open it with the adapter's limits (GpuContext does)",
+                "the device allows {} storage buffers per shader stage and the solver needs 8 (WebGPU's default)",
                 limits.max_storage_buffers_per_shader_stage
             )));
         }
@@ -130,10 +132,10 @@ impl GpuSolver {
         );
         let faces = storage(device, "faces", bytemuck::cast_slice(&packed.faces), none);
         let zeros = |n: usize| vec![[0f32; 4]; n];
-        let face_force = storage(
+        let elem_force = storage(
             device,
-            "face_force",
-            bytemuck::cast_slice(&zeros(3 * nf)),
+            "elem_force",
+            bytemuck::cast_slice(&zeros(3 * nf + nb)),
             none,
         );
         let crease_force = storage(
@@ -142,7 +144,6 @@ impl GpuSolver {
             bytemuck::cast_slice(&zeros(2 * nc)),
             none,
         );
-        let bar_force = storage(device, "bar_force", bytemuck::cast_slice(&zeros(nb)), none);
         let node_range = storage(
             device,
             "node_range",
@@ -188,9 +189,8 @@ impl GpuSolver {
                 (binding::BARS, &bars),
                 (binding::CREASES, &creases),
                 (binding::FACES, &faces),
-                (binding::FACE_FORCE, &face_force),
+                (binding::ELEM_FORCE, &elem_force),
                 (binding::CREASE_FORCE, &crease_force),
-                (binding::BAR_FORCE, &bar_force),
             ],
         );
         let nodes = make(
@@ -199,11 +199,10 @@ impl GpuSolver {
                 (binding::PARAMS, &uniform),
                 (binding::POS, &pos),
                 (binding::VEL, &vel),
-                (binding::FACE_FORCE, &face_force),
+                (binding::ELEM_FORCE, &elem_force),
                 (binding::NODE_RANGE, &node_range),
                 (binding::NODE_ITEMS, &node_items),
                 (binding::CREASE_FORCE, &crease_force),
-                (binding::BAR_FORCE, &bar_force),
             ],
         );
         let reduce = make(
@@ -259,9 +258,8 @@ impl GpuSolver {
             vel,
             theta,
             creases,
-            face_force,
+            elem_force,
             crease_force,
-            bar_force,
             node_range,
             node_items,
             partials,

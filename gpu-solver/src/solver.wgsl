@@ -3,7 +3,7 @@
 // Per step, two dispatches:
 //   elements: one thread per index i < max(F, C, B): face i's face-angle forces, crease i's
 //             fold angle (unwrapped) and forces, bar i's axial + damping force, each written to
-//             its own slots of face_force, crease_force, bar_force;
+//             its own slots of elem_force (faces, then bars) and crease_force;
 //   nodes:    one thread per node: gather its items (CSR), v += F dt, p += v dt.
 // `reduce` sums |v|², max |v|, the mean bar strain and max |p| per workgroup; `publish` copies
 // the positions into model order where the solver renumbered the nodes.
@@ -11,9 +11,10 @@
 // Every index here is in the solver's own order (layout::Packed: nodes renumbered where the
 // input's order is scattered, elements sorted by their smallest node).
 //
-// face_force[3f + k]: face f's force on corner k. crease_force[2c], [2c + 1]: crease c's force
-// on p1 and on p2, with t1 and t2 in w; the forces on p3 and p4 follow from them. bar_force[b]:
-// the force on bar b's first node. A node item is kind << 29 | index (kind 0 face, index
+// elem_force[3f + k]: face f's force on corner k; elem_force[3F + b]: the force on bar b's first
+// node (faces and bars share one array, so that the elements kernel binds 8 storage buffers,
+// WebGPU's default limit). crease_force[2c], [2c + 1]: crease c's force on p1 and on p2, with
+// t1 and t2 in w; the forces on p3 and p4 follow from them. A node item is kind << 29 | index (kind 0 face, index
 // 3f + k; 1 crease, index 4c + role; 2 bar, index b), bit 31 set meaning "subtract" (a bar's
 // second node).
 
@@ -78,13 +79,12 @@ struct NodeRange {
 @group(0) @binding(4) var<storage, read> bars: array<Bar>;
 @group(0) @binding(5) var<storage, read> creases: array<Crease>;
 @group(0) @binding(6) var<storage, read> faces: array<Face>;
-@group(0) @binding(7) var<storage, read_write> face_force: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> elem_force: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read> node_range: array<NodeRange>;
 @group(0) @binding(9) var<storage, read> node_items: array<u32>;
 @group(0) @binding(10) var<storage, read_write> partials: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> strain_out: array<f32>;
 @group(0) @binding(14) var<storage, read_write> crease_force: array<vec4<f32>>;
-@group(0) @binding(15) var<storage, read_write> bar_force: array<vec4<f32>>;
 
 const WG: u32 = 256u;
 // Node items: kind << KIND_SHIFT | index, NEGATE on top (layout.rs names the same values).
@@ -172,9 +172,9 @@ fn face_work(f: u32) {
         out[k1] = out[k1] + gb * s;
         out[k2] = out[k2] + gc * s;
     }
-    face_force[3u * f] = vec4<f32>(out[0], 0.0);
-    face_force[3u * f + 1u] = vec4<f32>(out[1], 0.0);
-    face_force[3u * f + 2u] = vec4<f32>(out[2], 0.0);
+    elem_force[3u * f] = vec4<f32>(out[0], 0.0);
+    elem_force[3u * f + 1u] = vec4<f32>(out[1], 0.0);
+    elem_force[3u * f + 2u] = vec4<f32>(out[2], 0.0);
 }
 
 fn unwrap(raw: f32, previous: f32) -> f32 {
@@ -251,7 +251,7 @@ fn bar_work(b: u32) {
         f = d * (k * (l - bar.rest) / l);
     }
     f = f + (vel[bar.b].xyz - vel[bar.a].xyz) * c;
-    bar_force[b] = vec4<f32>(f, 0.0);
+    elem_force[3u * params.n_faces + b] = vec4<f32>(f, 0.0);
 }
 
 fn index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
@@ -277,10 +277,10 @@ fn item_force(item: u32) -> vec3<f32> {
     let kind = (item >> KIND_SHIFT) & 3u;
     let i = item & INDEX_MASK;
     if (kind == FACE_ITEM) {
-        return face_force[i].xyz;
+        return elem_force[i].xyz;
     }
     if (kind == BAR_ITEM) {
-        return bar_force[i].xyz;
+        return elem_force[3u * params.n_faces + i].xyz;
     }
     // kind == CREASE_ITEM
     let a = crease_force[2u * (i >> 2u)];

@@ -344,9 +344,17 @@ fn too_small_a_device_is_refused_with_the_reason() {
         msg.contains("16384 bytes") && msg.contains("CPU solver"),
         "{msg}"
     );
-    // WebGPU's default of 8 storage buffers per stage is one short.
+    // WebGPU's default of 8 storage buffers per stage is enough; one fewer is refused.
     let Some((device, queue)) = device_with(|l| wgpu::Limits {
         max_storage_buffers_per_shader_stage: 8,
+        ..l
+    }) else {
+        return;
+    };
+    let mut g = GpuSolver::new(&device, &queue, m.clone(), Params::DEFAULT).unwrap();
+    g.step(10).unwrap();
+    let Some((device, queue)) = device_with(|l| wgpu::Limits {
+        max_storage_buffers_per_shader_stage: 7,
         ..l
     }) else {
         return;
@@ -355,7 +363,7 @@ fn too_small_a_device_is_refused_with_the_reason() {
         .err()
         .expect("refused")
         .to_string();
-    assert!(msg.contains("needs 9"), "{msg}");
+    assert!(msg.contains("needs 8"), "{msg}");
 }
 
 #[test]

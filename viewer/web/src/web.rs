@@ -7,7 +7,7 @@ use wasm_bindgen::JsCast;
 
 /// Starts the page on the `<canvas id="origami">`: eframe's web runner, wgpu on WebGPU where
 /// the browser gives an adapter and WebGL2 otherwise, the device opened with the adapter's
-/// limits (the GPU solver needs 9 storage buffers per stage; WebGPU's default is 8).
+/// limits (the GPU solver fits WebGPU's defaults; the adapter's let larger models fit).
 #[wasm_bindgen(start)]
 pub fn start() {
     wasm_bindgen_futures::spawn_local(async {
