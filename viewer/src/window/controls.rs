@@ -84,7 +84,7 @@ pub enum Action {
     Export(&'static str),
     /// The timeline moved: new stage targets.
     Stage,
-    /// Start recording, to be saved in this format (`gif` or `glb`; in the page `glb` or
+    /// Start recording, to be saved in this format (`gif` or `glb`; in the page also
     /// `fold`).
     Record(&'static str),
     /// Stop recording and save.
@@ -216,17 +216,20 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
                 }
             }
         });
-        // The page records glTF and multi-frame FOLD (a GIF needs a render per frame, which
-        // the page cannot wait for); the window records GIF and glTF.
+        // The window records GIF and glTF; the page also multi-frame FOLD.
         {
-            let kinds = if c.web {
-                [("glb", "Record glTF"), ("fold", "Record FOLD frames")]
+            let kinds: &[(&'static str, &str)] = if c.web {
+                &[
+                    ("gif", "Record GIF"),
+                    ("glb", "Record glTF"),
+                    ("fold", "Record FOLD frames"),
+                ]
             } else {
-                [("gif", "Record GIF"), ("glb", "Record glTF")]
+                &[("gif", "Record GIF"), ("glb", "Record glTF")]
             };
             ui.horizontal(|ui| match c.recorded {
             None => {
-                for (ext, label) in kinds {
+                for &(ext, label) in kinds {
                     if ui.button(label).clicked() {
                         actions.push(Action::Record(ext));
                     }

@@ -12,15 +12,15 @@
 //!   solver on WebGPU ([`page::SolverKind`]); a model the GPU cannot take, or a WebGL2-only
 //!   browser, folds on the CPU with a note in the page and a `console.info`.
 //! * Files: drop a `.fold` or `.svg` on the page, the "Open…" file picker, the examples
-//!   menu; exports (FOLD, OBJ, STL, PNG) and recordings (glTF with a morph target per frame,
-//!   multi-frame FOLD) are downloaded.
+//!   menu; exports (FOLD, OBJ, STL, PNG) and recordings (GIF, glTF with a morph target per
+//!   frame, multi-frame FOLD) are downloaded.
 //! * For scripts and tests, `index.html` puts two functions on `window`:
 //!   `origamiStatus()` returns `{nodes, steps, global_error_percent, solver, backend}`
 //!   (`backend`: `webgpu`, `webgl2` or `cpu`, where the solver runs) and
 //!   `origamiLoad(text, name)` loads a FOLD or SVG given as text (by `name`'s extension);
 //!   `origamiExport(what)` does what the panel's buttons do: downloads the folded state
-//!   (`fold`, `obj`, `stl`, `png`), or starts recording a state per frame (`record:glb`,
-//!   `record:fold`) and stops and downloads it (`record:stop`).
+//!   (`fold`, `obj`, `stl`, `png`), or starts recording a state per frame (`record:gif`,
+//!   `record:glb`, `record:fold`) and stops and downloads it (`record:stop`).
 //!
 //! Only the entry points are wasm32-only; the rest builds natively too (`cargo check` and the
 //! unit tests of the page's logic run without a browser).
@@ -84,7 +84,7 @@ pub fn queue_load(text: String, name: String) {
     INBOX.with(|i| i.borrow_mut().push(Ok((text, name))));
 }
 
-/// Queues an export (`fold`, `obj`, `stl`, `png`, `record:glb`, `record:fold`,
+/// Queues an export (`fold`, `obj`, `stl`, `png`, `record:gif`, `record:glb`, `record:fold`,
 /// `record:stop`): carried out at the next frame, as the panel's buttons do.
 pub fn queue_export(ext: String) {
     EXPORTS.with(|e| e.borrow_mut().push(ext));

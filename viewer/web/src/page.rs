@@ -49,13 +49,43 @@ struct Target {
     id: egui::TextureId,
 }
 
-/// A PNG export in flight: the view copied into a mapped buffer.
-struct PngRead {
+/// Images in flight to a download: `frames` renders of `size` copied into one buffer (each
+/// `row × height` bytes, rows padded to wgpu's copy alignment), mapped without waiting.
+struct FrameRead {
     buf: wgpu::Buffer,
     row: u32,
     size: (u32, u32),
+    frames: usize,
+    /// A GIF of the frames (a recording), else a PNG of the one frame (the view).
+    gif: bool,
     mapped: Arc<Mutex<Option<bool>>>,
 }
+
+impl FrameRead {
+    /// Maps `buf`, which the copies already submitted fill.
+    fn start(buf: wgpu::Buffer, row: u32, size: (u32, u32), frames: usize, gif: bool) -> Self {
+        let mapped = Arc::new(Mutex::new(None));
+        let flag = mapped.clone();
+        buf.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            if let Ok(mut m) = flag.lock() {
+                *m = Some(r.is_ok());
+            }
+        });
+        FrameRead {
+            buf,
+            row,
+            size,
+            frames,
+            gif,
+            mapped,
+        }
+    }
+}
+
+/// A GIF recording is rendered at most this wide (the view's aspect kept).
+pub const GIF_WIDTH: u32 = 480;
+/// At most this many frames of a recording go into its GIF (evenly spaced).
+pub const GIF_FRAMES: usize = 240;
 
 /// The page.
 pub struct Page {
@@ -79,8 +109,8 @@ pub struct Page {
     steps_per_second: f64,
     tick: (f64, u64),
     grabbed: Option<usize>,
-    png: Option<PngRead>,
-    /// The recording in progress: its format (`glb` or `fold`), and a state and fold percent
+    png: Option<FrameRead>,
+    /// The recording in progress: its format (`glb`, `gif` or `fold`), and a state and fold percent
     /// per state read.
     recording: Option<(&'static str, Vec<bar_hinge::State>, Vec<f32>)>,
     /// A note on where the page could not do what was asked (a fallback), shown in the page.
@@ -433,9 +463,13 @@ impl Page {
         let l = &self.model.loaded;
         let bytes = match ext {
             "fold" => Ok(viewer::animate::fold_frames::write(l, &anim).into_bytes()),
-            _ => viewer::animate::glb::write(l, &anim, 30.0),
+            "glb" => viewer::animate::glb::write(l, &anim, 30.0),
+            _ => Ok(Vec::new()),
         };
         let name = self.export_name(ext).replace("-folded.", "-recording.");
+        if ext == "gif" {
+            return self.start_gif(&anim.states);
+        }
         match bytes {
             Ok(b) => {
                 crate::download(&name, &b);
@@ -506,10 +540,11 @@ impl Page {
                 "png" => actions.push(Action::Export("png")),
                 "record:glb" => actions.push(Action::Record("glb")),
                 "record:fold" => actions.push(Action::Record("fold")),
+                "record:gif" => actions.push(Action::Record("gif")),
                 "record:stop" => actions.push(Action::StopRecording),
                 _ => {
                     self.controls.status = format!(
-                        "unknown export {what:?}: use fold, obj, stl, png, record:glb, record:fold or record:stop"
+                        "unknown export {what:?}: use fold, obj, stl, png, record:glb, record:gif, record:fold or record:stop"
                     )
                 }
             }
@@ -753,25 +788,122 @@ impl Page {
     /// Starts a PNG of the view: a copy into a buffer mapped without waiting.
     fn start_png(&mut self) {
         let Some(t) = &self.target else { return };
+        if self.png.is_some() {
+            self.controls.status = "an image is still on its way back: try again".into();
+            return;
+        }
         let mut enc = self.device.create_command_encoder(&Default::default());
         let (buf, row) = render::copy_to_readback(&self.device, &mut enc, &t.color, t.size);
         self.queue.submit([enc.finish()]);
-        let mapped = Arc::new(Mutex::new(None));
-        let flag = mapped.clone();
-        buf.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            if let Ok(mut m) = flag.lock() {
-                *m = Some(r.is_ok());
-            }
-        });
-        self.png = Some(PngRead {
-            buf,
-            row,
-            size: t.size,
-            mapped,
-        });
+        self.png = Some(FrameRead::start(buf, row, t.size, 1, false));
     }
 
-    /// Downloads the PNG once its copy is mapped.
+    /// Renders a recording's states as the view sees them (at most [`GIF_WIDTH`] wide, at most
+    /// [`GIF_FRAMES`] of them) into one buffer, a submission per frame, and maps it; the GIF is
+    /// encoded and downloaded once it is mapped.
+    fn start_gif(&mut self, states: &[bar_hinge::State]) {
+        let Some(t) = &self.target else { return };
+        if self.png.is_some() {
+            self.controls.status = "an image is still on its way back: try again".into();
+            return;
+        }
+        let k = (GIF_WIDTH as f32 / t.size.0 as f32).min(1.0);
+        let size = (
+            ((t.size.0 as f32 * k) as u32).max(16),
+            ((t.size.1 as f32 * k) as u32).max(16),
+        );
+        let n = states.len().min(GIF_FRAMES);
+        let pick = |i: usize| &states[i * (states.len() - 1) / (n - 1).max(1)];
+        let format = wgpu::TextureFormat::Rgba8Unorm;
+        let color = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("gif frame"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = color.create_view(&Default::default());
+        let (msaa, depth) = render::targets(&self.device, format, size);
+        let cam = self
+            .camera
+            .uniform(size.0 as f32 / size.1 as f32, self.controls.strain);
+        let cam_buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("gif camera"),
+            size: std::mem::size_of::<render::CameraUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.queue
+            .write_buffer(&cam_buf, 0, bytemuck::bytes_of(&cam));
+        let bind = self.renderer.bind(&self.device, &cam_buf);
+        let nodes = self.model.backend.solver().model().nodes();
+        let positions = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("gif positions"),
+            size: (nodes.max(1) * 16) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let row = (size.0 * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let image = row as u64 * size.1 as u64;
+        let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("gif frames"),
+            size: image * n as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        for i in 0..n {
+            let p: Vec<[f32; 4]> = pick(i).pos.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+            self.queue
+                .write_buffer(&positions, 0, bytemuck::cast_slice(&p));
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = render::scene_pass(&mut enc, &msaa, &depth, &view);
+                self.renderer
+                    .draw(&mut pass, &bind, &positions, &self.model.mesh);
+                self.renderer.draw_lines(
+                    &mut pass,
+                    &bind,
+                    &positions,
+                    &self.model.edge_lines,
+                    self.controls.show_edges,
+                );
+            }
+            enc.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &color,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &buf,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: image * i as u64,
+                        bytes_per_row: Some(row),
+                        rows_per_image: Some(size.1),
+                    },
+                },
+                wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+            );
+            self.queue.submit([enc.finish()]);
+        }
+        self.png = Some(FrameRead::start(buf, row, size, n, true));
+        self.controls.status = format!("rendering {n} frames for the GIF");
+    }
+
+    /// Downloads the PNG, or encodes and downloads the GIF, once the copy is mapped.
     fn finish_png(&mut self) {
         let Some(p) = &self.png else { return };
         let _ = self.device.poll(wgpu::PollType::Poll);
@@ -780,27 +912,42 @@ impl Page {
         };
         let p = self.png.take().expect("checked");
         if !ok {
-            self.controls.status = "the PNG could not be read back from the GPU".into();
+            self.controls.status = "the image could not be read back from the GPU".into();
             return;
         }
         let (w, h) = p.size;
-        let mut px = Vec::with_capacity((w * h * 4) as usize);
+        let image = p.row as usize * h as usize;
+        let mut frames = vec![Vec::with_capacity((w * h * 4) as usize); p.frames];
         {
             let Ok(data) = p.buf.slice(..).get_mapped_range() else {
-                self.controls.status = "the PNG could not be read back from the GPU".into();
+                self.controls.status = "the image could not be read back from the GPU".into();
                 return;
             };
-            for y in 0..h as usize {
-                let start = y * p.row as usize;
-                px.extend_from_slice(&data[start..start + w as usize * 4]);
+            for (k, px) in frames.iter_mut().enumerate() {
+                for y in 0..h as usize {
+                    let start = k * image + y * p.row as usize;
+                    px.extend_from_slice(&data[start..start + w as usize * 4]);
+                }
+                for q in px.chunks_mut(4) {
+                    q[3] = 255;
+                }
             }
         }
         p.buf.unmap();
-        for q in px.chunks_mut(4) {
-            q[3] = 255;
+        if p.gif {
+            let name = self.export_name("gif").replace("-folded.", "-recording.");
+            match viewer::animate::gif::encode(&frames, p.size, 30.0) {
+                Ok(gif) => {
+                    crate::download(&name, &gif);
+                    self.controls.status = format!("downloaded {name} ({} frames)", p.frames);
+                }
+                Err(e) => self.controls.status = format!("{name}: {e}"),
+            }
+            return;
         }
+        let px = &frames[0];
         let name = self.export_name("png");
-        match render::encode_png(&px, p.size) {
+        match render::encode_png(px, p.size) {
             Ok(png) => {
                 crate::download(&name, &png);
                 self.controls.status = format!("downloaded {name}");

@@ -138,8 +138,9 @@ pub fn origami_load(text: String, name: String) {
 }
 
 /// `window.origamiExport(what)`: at the next frame, downloads the folded state (`fold`,
-/// `obj`, `stl`, `png`), starts recording (`record:glb`, `record:fold`) or stops and
-/// downloads the recording (`record:stop`); anything else is refused in the page's message.
+/// `obj`, `stl`, `png`), starts recording (`record:gif`, `record:glb`, `record:fold`) or
+/// stops and downloads the recording (`record:stop`); anything else is refused in the page's
+/// message.
 #[wasm_bindgen(js_name = origamiExport)]
 pub fn origami_export(ext: String) {
     crate::queue_export(ext);

@@ -179,6 +179,22 @@ try {
   const targets = gltf.meshes[0].primitives[0].targets.length;
   check(targets >= 2, `it has a morph target per recorded frame (${targets})`);
 
+  // A GIF recording: rendered from the recorded states, then decoded by the browser at the
+  // size it was rendered (at most 480 wide).
+  await page.evaluate(() => window.origamiExport("record:gif"));
+  await page.waitForTimeout(1500);
+  const gif = await download("record:stop");
+  check(gif.name === "dropped-recording.gif" && gif.bytes.subarray(0, 6).toString() === "GIF89a",
+    `the GIF recording is a GIF (${gif.name}, ${gif.bytes.length} bytes)`);
+  const gifSize = await page.evaluate(async (b64) => {
+    const img = new Image();
+    img.src = `data:image/gif;base64,${b64}`;
+    await img.decode();
+    return [img.naturalWidth, img.naturalHeight];
+  }, gif.bytes.toString("base64"));
+  check(gifSize[0] > 100 && gifSize[0] <= 480 && gifSize[1] > 50,
+    `the browser decodes it, ${gifSize[0]}×${gifSize[1]}`);
+
   // A bad file: a message naming it, no console error, the model kept.
   await page.evaluate(() => window.origamiLoad("{ not json", "broken.fold"));
   const s4 = await until((s) => s.message.includes("broken.fold"), "a bad file's error names it");
