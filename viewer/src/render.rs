@@ -327,6 +327,21 @@ impl Renderer {
         pass.draw_indexed(0..mesh.count, 0, 0..1);
     }
 
+    /// Records the faces and then the edge lines of the kinds shown over them: the scene of
+    /// the window, the web page and its recordings.
+    pub fn draw_model(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        bind: &wgpu::BindGroup,
+        positions: &wgpu::Buffer,
+        mesh: &MeshBuffers,
+        lines: &[(wgpu::Buffer, u32); 4],
+        shown: [bool; 4],
+    ) {
+        self.draw(pass, bind, positions, mesh);
+        self.draw_lines(pass, bind, positions, lines, shown);
+    }
+
     /// Records the edge lines of the kinds shown (0 mountain, 1 valley, 2 facet, 3 border and
     /// cuts): `lines[k]` is kind k's index buffer (vertex pairs) and its length.
     pub fn draw_lines(
@@ -627,9 +642,19 @@ pub fn capture_target(
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        // Sampled too: the web page shows its view texture through egui.
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::TEXTURE_BINDING,
         view_formats: &[],
     })
+}
+
+/// The bytes of one row of a 4-byte-per-pixel image `w` wide in a copy to a buffer (padded to
+/// wgpu's row alignment).
+pub fn padded_row(w: u32) -> u32 {
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    (w * 4).div_ceil(align) * align
 }
 
 /// Records a copy of a 4-byte-per-pixel texture into a new mappable buffer; returns it and
@@ -640,14 +665,26 @@ pub fn copy_to_readback(
     tex: &wgpu::Texture,
     (w, h): (u32, u32),
 ) -> (wgpu::Buffer, u32) {
-    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let row = (w * 4).div_ceil(align) * align;
+    let row = padded_row(w);
     let buf = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size: (row * h) as u64,
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
+    copy_image(enc, tex, &buf, 0, (w, h));
+    (buf, row)
+}
+
+/// Records a copy of a 4-byte-per-pixel texture `(w, h)` into `buf` at `offset`, rows
+/// [`padded_row`] apart.
+pub fn copy_image(
+    enc: &mut wgpu::CommandEncoder,
+    tex: &wgpu::Texture,
+    buf: &wgpu::Buffer,
+    offset: u64,
+    (w, h): (u32, u32),
+) {
     enc.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             texture: tex,
@@ -656,10 +693,10 @@ pub fn copy_to_readback(
             aspect: wgpu::TextureAspect::All,
         },
         wgpu::TexelCopyBufferInfo {
-            buffer: &buf,
+            buffer: buf,
             layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(row),
+                offset,
+                bytes_per_row: Some(padded_row(w)),
                 rows_per_image: Some(h),
             },
         },
@@ -669,7 +706,6 @@ pub fn copy_to_readback(
             depth_or_array_layers: 1,
         },
     );
-    (buf, row)
 }
 
 /// Maps a readback buffer and strips the row padding.

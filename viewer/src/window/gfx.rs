@@ -617,12 +617,11 @@ impl Gfx {
                 let (vx, vy) = (vx.clamp(0.0, fw - 1.0), vy.clamp(0.0, fh - 1.0));
                 pass.set_viewport(vx, vy, vw.min(fw - vx), vh.min(fh - vy), 0.0, 1.0);
                 let positions = self.model.positions_buffer();
-                self.renderer
-                    .draw(&mut pass, &self.model.bind, positions, &self.model.mesh);
-                self.renderer.draw_lines(
+                self.renderer.draw_model(
                     &mut pass,
                     &self.model.bind,
                     positions,
+                    &self.model.mesh,
                     &self.model.edge_lines,
                     self.controls.show_edges,
                 );

@@ -117,7 +117,6 @@ pub struct Page {
     note: String,
     /// The loaded pattern's text and name, to fold it again (`None`: the bundled Miura-ori).
     source: Option<(String, String)>,
-    frames: u64,
 }
 
 /// A recording stops (and is downloaded) by itself at this many frames, as the window's.
@@ -223,7 +222,6 @@ impl Page {
             recording: None,
             note,
             source: None,
-            frames: 0,
         })
     }
 
@@ -449,6 +447,9 @@ impl Page {
             self.controls.status = "nothing recorded".into();
             return;
         }
+        if ext == "gif" {
+            return self.start_gif(&states);
+        }
         let n = states.len();
         let anim = viewer::animate::Animation {
             model: self.model.backend.solver().model().clone(),
@@ -463,13 +464,9 @@ impl Page {
         let l = &self.model.loaded;
         let bytes = match ext {
             "fold" => Ok(viewer::animate::fold_frames::write(l, &anim).into_bytes()),
-            "glb" => viewer::animate::glb::write(l, &anim, 30.0),
-            _ => Ok(Vec::new()),
+            _ => viewer::animate::glb::write(l, &anim, 30.0),
         };
         let name = self.export_name(ext).replace("-folded.", "-recording.");
-        if ext == "gif" {
-            return self.start_gif(&anim.states);
-        }
         match bytes {
             Ok(b) => {
                 crate::download(&name, &b);
@@ -502,7 +499,6 @@ impl Page {
         } else {
             self.cpu_frame();
         }
-        self.frames += 1;
         let t = now_ms();
         if t - self.tick.0 > 500.0 {
             self.steps_per_second = self.tick.1 as f64 * 1e3 / (t - self.tick.0);
@@ -645,22 +641,7 @@ impl Page {
 
     fn resize(&mut self, size: (u32, u32)) {
         let format = wgpu::TextureFormat::Rgba8Unorm;
-        let color = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("view"),
-            size: wgpu::Extent3d {
-                width: size.0,
-                height: size.1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let color = render::capture_target(&self.device, format, size);
         let view = color.create_view(&Default::default());
         let msaa = render::targets(&self.device, format, size);
         let mut r = self.egui_renderer.write();
@@ -696,12 +677,11 @@ impl Page {
         {
             let mut pass = render::scene_pass(&mut enc, &t.msaa.0, &t.msaa.1, &t.view);
             let positions = self.model.positions_buffer();
-            self.renderer
-                .draw(&mut pass, &self.model.bind, positions, &self.model.mesh);
-            self.renderer.draw_lines(
+            self.renderer.draw_model(
                 &mut pass,
                 &self.model.bind,
                 positions,
+                &self.model.mesh,
                 &self.model.edge_lines,
                 self.controls.show_edges,
             );
@@ -815,20 +795,7 @@ impl Page {
         let n = states.len().min(GIF_FRAMES);
         let pick = |i: usize| &states[i * (states.len() - 1) / (n - 1).max(1)];
         let format = wgpu::TextureFormat::Rgba8Unorm;
-        let color = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("gif frame"),
-            size: wgpu::Extent3d {
-                width: size.0,
-                height: size.1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let color = render::capture_target(&self.device, format, size);
         let view = color.create_view(&Default::default());
         let (msaa, depth) = render::targets(&self.device, format, size);
         let cam = self
@@ -850,8 +817,7 @@ impl Page {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let row = (size.0 * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let row = render::padded_row(size.0);
         let image = row as u64 * size.1 as u64;
         let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("gif frames"),
@@ -866,37 +832,16 @@ impl Page {
             let mut enc = self.device.create_command_encoder(&Default::default());
             {
                 let mut pass = render::scene_pass(&mut enc, &msaa, &depth, &view);
-                self.renderer
-                    .draw(&mut pass, &bind, &positions, &self.model.mesh);
-                self.renderer.draw_lines(
+                self.renderer.draw_model(
                     &mut pass,
                     &bind,
                     &positions,
+                    &self.model.mesh,
                     &self.model.edge_lines,
                     self.controls.show_edges,
                 );
             }
-            enc.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &color,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &buf,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: image * i as u64,
-                        bytes_per_row: Some(row),
-                        rows_per_image: Some(size.1),
-                    },
-                },
-                wgpu::Extent3d {
-                    width: size.0,
-                    height: size.1,
-                    depth_or_array_layers: 1,
-                },
-            );
+            render::copy_image(&mut enc, &color, &buf, image * i as u64, size);
             self.queue.submit([enc.finish()]);
         }
         self.png = Some(FrameRead::start(buf, row, size, n, true));
