@@ -36,6 +36,9 @@ pub struct Controls {
     pub web: bool,
     /// Patterns offered in the examples menu (the web page's bundled ones), by name.
     pub examples: Vec<String>,
+    /// A plain drag (one finger on a touch screen) pulls the vertex under it, as ctrl-drag
+    /// does; where no vertex is near, it orbits. Offered in the web page. Default off.
+    pub pull: bool,
 }
 
 impl Controls {
@@ -58,6 +61,7 @@ impl Controls {
             recorded: None,
             web: false,
             examples: Vec::new(),
+            pull: false,
         }
     }
 
@@ -243,8 +247,11 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
             });
         }
         ui.separator();
+        if c.web {
+            ui.checkbox(&mut c.pull, "drag pulls a vertex (touch)");
+        }
         ui.label(if c.web {
-            "drag: orbit · right-drag or shift-drag: pan · wheel or pinch: zoom · ctrl-drag: pull a vertex"
+            "drag: orbit · right-drag or shift-drag: pan · wheel or pinch: zoom · ctrl-drag, or drag with \"drag pulls a vertex\" on: pull a vertex"
         } else {
             "drag: orbit · right-drag: pan · wheel: zoom · ctrl-drag: pull a vertex"
         });

@@ -109,6 +109,9 @@ pub struct Page {
     steps_per_second: f64,
     tick: (f64, u64),
     grabbed: Option<usize>,
+    /// The view's top left corner in CSS pixels and the device pixels per CSS pixel, as last
+    /// drawn.
+    view_at: (egui::Pos2, f32),
     png: Option<FrameRead>,
     /// The recording in progress: its format (`glb`, `gif` or `fold`), and a state and fold percent
     /// per state read.
@@ -218,6 +221,7 @@ impl Page {
             steps_per_second: 0.0,
             tick: (now_ms(), 0),
             grabbed: None,
+            view_at: (egui::Pos2::ZERO, 1.0),
             png: None,
             recording: None,
             note,
@@ -244,6 +248,9 @@ impl Page {
             } else {
                 self.controls.status.clone()
             },
+            grabbed: self
+                .grabbed
+                .and_then(|node| Some((node, crate::project(node)?))),
         }
     }
 
@@ -545,12 +552,43 @@ impl Page {
                 }
             }
         }
+        for (name, value) in crate::SETTINGS.with(|e| std::mem::take(&mut *e.borrow_mut())) {
+            self.set(&name, value, &mut actions);
+        }
         self.solver_picker(ui, &mut actions);
         self.view(ui);
         self.apply(actions);
         self.finish_png();
+        if let Some(t) = &self.target {
+            crate::VIEW.with(|v| {
+                let mut v = v.borrow_mut();
+                v.camera = Some(self.camera);
+                v.size = t.size;
+                (v.corner, v.ppp) = ([self.view_at.0.x, self.view_at.0.y], self.view_at.1);
+                v.positions.clone_from(&self.model.positions);
+            });
+        }
         crate::STATUS.with(|s| *s.borrow_mut() = self.status());
         ui.ctx().request_repaint();
+    }
+
+    /// A setting from `origamiSet`, as the panel's control would change it.
+    fn set(&mut self, name: &str, value: f64, actions: &mut Vec<Action>) {
+        let r = &Params::RANGES[5];
+        let range = r.min as f64..=r.max as f64;
+        match name {
+            "fold_percent" if value.is_finite() && range.contains(&value) => {
+                self.controls.params.fold_percent = value as f32;
+                actions.push(Action::Params);
+            }
+            "playing" => self.controls.playing = value != 0.0,
+            "pull" => self.controls.pull = value != 0.0,
+            _ => {
+                self.controls.status = format!(
+                    "origamiSet: {name:?} = {value} is not a setting: use fold_percent (-100 to 100), playing (0 or 1) or pull (0 or 1)"
+                )
+            }
+        }
     }
 
     /// The explicit solver's choice, over the view's top edge.
@@ -587,14 +625,19 @@ impl Page {
             let aspect = self.aspect();
             self.camera.fit(&self.model.positions, aspect);
         }
+        self.view_at = (rect.min, ppp);
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let px = [0.0, 0.0, size.0 as f32, size.1 as f32];
         let to_px = |p: egui::Pos2| Vec2::new((p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp);
         let (ctrl, shift) =
             ui.input(|i| (i.modifiers.command || i.modifiers.ctrl, i.modifiers.shift));
-        if resp.drag_started_by(egui::PointerButton::Primary) && ctrl {
+        if resp.drag_started_by(egui::PointerButton::Primary) && (ctrl || self.controls.pull) {
             if let Some(at) = resp.interact_pointer_pos() {
-                self.grabbed = self.camera.pick(&self.model.positions, to_px(at), px, 15.0);
+                // A fingertip covers more than a mouse pointer: a wider reach in pull mode.
+                let reach = if self.controls.pull { 30.0 } else { 15.0 } * ppp;
+                self.grabbed = self
+                    .camera
+                    .pick(&self.model.positions, to_px(at), px, reach);
             }
         }
         if resp.dragged() {

@@ -46,6 +46,11 @@ async fn run() -> Result<(), JsValue> {
             wgpu_setup: egui_wgpu::WgpuSetup::CreateNew(setup),
             ..Default::default()
         },
+        // eframe listens for touchmove on the document, where Chrome makes listeners passive
+        // and logs a console error for each preventDefault. The canvas's `touch-action: none`
+        // (index.html) already keeps the browser from scrolling or zooming under a drag, so
+        // pointer moves are left alone; everything else is kept from the page as eframe does.
+        should_prevent_default: Box::new(|e| !matches!(e, egui::Event::PointerMoved(_))),
         ..Default::default()
     };
     eframe::WebRunner::new()
@@ -112,7 +117,8 @@ fn show_failure(line: &str) {
 }
 
 /// `window.origamiStatus()`: `{nodes, steps, global_error_percent, solver, backend, name,
-/// message}` of the last frame.
+/// message, grabbed}` of the last frame (`grabbed`: `{node, x, y}`, the vertex being pulled
+/// and where it is drawn in CSS pixels from the canvas's corner, or `null`).
 #[wasm_bindgen(js_name = origamiStatus)]
 pub fn origami_status() -> JsValue {
     let s = crate::status();
@@ -127,6 +133,17 @@ pub fn origami_status() -> JsValue {
     set("backend", s.backend.into());
     set("name", s.name.into());
     set("message", s.message.into());
+    let grabbed = match s.grabbed {
+        Some((node, [x, y])) => {
+            let g = js_sys::Object::new();
+            let _ = js_sys::Reflect::set(&g, &"node".into(), &(node as f64).into());
+            let _ = js_sys::Reflect::set(&g, &"x".into(), &(x as f64).into());
+            let _ = js_sys::Reflect::set(&g, &"y".into(), &(y as f64).into());
+            g.into()
+        }
+        None => JsValue::NULL,
+    };
+    set("grabbed", grabbed);
     o.into()
 }
 
@@ -144,6 +161,30 @@ pub fn origami_load(text: String, name: String) {
 #[wasm_bindgen(js_name = origamiExport)]
 pub fn origami_export(ext: String) {
     crate::queue_export(ext);
+}
+
+/// `window.origamiSet(name, value)`: at the next frame, sets `fold_percent` (−100…100),
+/// `playing` (1 plays, 0 pauses) or `pull` (1: a plain drag, one finger on a touch screen,
+/// pulls the vertex under it; 0: it orbits), as the panel's controls do.
+#[wasm_bindgen(js_name = origamiSet)]
+pub fn origami_set(name: String, value: f64) {
+    crate::queue_setting(name, value);
+}
+
+/// `window.origamiProject(node)`: where vertex `node` of the model (the numbering
+/// `origamiStatus().grabbed` and the solver use) was drawn in the last frame, `{x, y}` in CSS pixels from the canvas's top
+/// left corner, or `null` (no such vertex, or behind the camera).
+#[wasm_bindgen(js_name = origamiProject)]
+pub fn origami_project(node: usize) -> JsValue {
+    match crate::project(node) {
+        Some([x, y]) => {
+            let o = js_sys::Object::new();
+            let _ = js_sys::Reflect::set(&o, &"x".into(), &(x as f64).into());
+            let _ = js_sys::Reflect::set(&o, &"y".into(), &(y as f64).into());
+            o.into()
+        }
+        None => JsValue::NULL,
+    }
 }
 
 /// Offers `bytes` as a download named `name`.

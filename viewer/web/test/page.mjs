@@ -10,7 +10,10 @@
 // down within a second, the device lost; with Vulkan on SwiftShader the canvas draws.)
 // In each: no console error; the bundled pattern folds (steps grow, the global error is
 // finite and falls); a pattern loaded through window.origamiLoad and one dropped on the page
-// replace the model; the canvas shows the model's colour and changes with the model.
+// replace the model; the canvas shows the model's colour and changes with the model; the
+// downloads (FOLD, PNG, glTF and GIF recordings) are what they say; touch orbits the view and,
+// with "drag pulls a vertex" on, pulls the touched vertex; a bad file or setting is refused
+// with a message.
 import { chromium } from "playwright-core";
 import http from "node:http";
 import fs from "node:fs";
@@ -50,7 +53,7 @@ const fail = (what) => { failures.push(what); console.log(`FAIL: ${what}`); };
 const check = (ok, what) => { if (!ok) fail(what); else console.log(`ok: ${what}`); };
 
 try {
-  const page = await browser.newPage({ viewport: { width: 1000, height: 700 } });
+  const page = await browser.newPage({ viewport: { width: 1000, height: 700 }, hasTouch: true });
   const consoleLines = [];
   page.on("console", (m) => {
     consoleLines.push(`${m.type()}: ${m.text()}`);
@@ -167,6 +170,58 @@ try {
   const png = await download("png");
   check(png.bytes.subarray(1, 4).toString() === "PNG" && png.bytes.length > 1000,
     `the PNG download is a PNG (${png.bytes.length} bytes)`);
+
+  // Touch: with the folded square at rest the view holds still; a one-finger drag across it
+  // orbits the camera, and the canvas changes.
+  const still = await pixels();
+  await page.waitForTimeout(500);
+  const held = changed(still, await pixels());
+  check(held < 0.002, `at rest the view holds still (${(100 * held).toFixed(2)} % of pixels changed)`);
+  const touch = await page.context().newCDPSession(page);
+  const at = (x, y) => [{ x, y, id: 1 }];
+  await touch.send("Input.dispatchTouchEvent", { type: "touchStart", touchPoints: at(600, 380) });
+  for (let k = 1; k <= 10; k++) {
+    await touch.send("Input.dispatchTouchEvent", { type: "touchMove", touchPoints: at(600 + 15 * k, 380 + 4 * k) });
+    await page.waitForTimeout(30);
+  }
+  await touch.send("Input.dispatchTouchEvent", { type: "touchEnd", touchPoints: [] });
+  await page.waitForTimeout(500);
+  const orbited = changed(still, await pixels());
+  check(orbited > 0.01, `a one-finger drag orbits the view (${(100 * orbited).toFixed(1)} % of pixels changed)`);
+
+  // Pulling a vertex by touch ("drag pulls a vertex" on, through origamiSet): the vertex
+  // nearest the view's centre is touched; while the finger moves it is held and drawn under
+  // the finger (within 2 CSS px: drag_target puts it under the pointer at its depth and the
+  // solver holds it there), and it is let go when the finger lifts.
+  await page.evaluate(() => window.origamiSet("pull", 1));
+  await page.waitForTimeout(200);
+  const box = await page.locator("canvas").boundingBox();
+  const points = await page.evaluate(() => [0, 1, 2, 3].map((k) => window.origamiProject(k)));
+  check(points.every((p) => p && Number.isFinite(p.x) && Number.isFinite(p.y)),
+    `origamiProject gives each vertex's place (${JSON.stringify(points.map((p) => p && [Math.round(p.x), Math.round(p.y)]))})`);
+  const centre = [620, 350];
+  const nearest = points.map((p, k) => [Math.hypot(p.x - centre[0], p.y - centre[1]), k]).sort((a, b) => a[0] - b[0])[0][1];
+  const from = [box.x + points[nearest].x, box.y + points[nearest].y];
+  let finger = from;
+  await touch.send("Input.dispatchTouchEvent", { type: "touchStart", touchPoints: at(...from) });
+  for (let k = 1; k <= 10; k++) {
+    finger = [from[0] + 5 * k, from[1] - 3 * k];
+    await touch.send("Input.dispatchTouchEvent", { type: "touchMove", touchPoints: at(...finger) });
+    await page.waitForTimeout(40);
+  }
+  await page.waitForTimeout(400);
+  const pulled = await page.evaluate(() => window.origamiStatus());
+  const g = pulled.grabbed;
+  check(g && g.node === nearest, `the touched vertex is held (${JSON.stringify(g)}, touched ${nearest})`);
+  const off = g ? Math.hypot(box.x + g.x - finger[0], box.y + g.y - finger[1]) : Infinity;
+  check(off < 2, `it is drawn under the finger (${off.toFixed(2)} CSS px away)`);
+  await touch.send("Input.dispatchTouchEvent", { type: "touchEnd", touchPoints: [] });
+  await page.waitForTimeout(300);
+  check((await page.evaluate(() => window.origamiStatus())).grabbed === null, "it is let go when the finger lifts");
+  await page.evaluate(() => window.origamiSet("pull", 0));
+  await page.evaluate(() => window.origamiSet("folding", 1));
+  const s5 = await until((s) => s.message.includes("origamiSet"), "an unknown setting is refused");
+  console.log(`message: ${s5.message}`);
 
   // A recording: a glTF binary with a morph target per recorded frame.
   await page.evaluate(() => window.origamiExport("record:glb"));
