@@ -1,6 +1,17 @@
-//! The implicit solver on pattern files at a fold percent, against the explicit solver run to
-//! convergence: iterations, increments, time. `cargo run --release -p bench --example
-//! implicit_files -- 50 FILE...`.
+//! Time to equilibrium, implicit against explicit, on pattern files at a fold percent:
+//!
+//! `cargo run --release -p bench --example implicit_files -- PERCENT FILE...`
+//!
+//! (`miura:N` in place of a file: the exact N×N Miura-ori of `bench::patterns::miura`.)
+//!
+//! For each file: the explicit solver from flat to the CLI's convergence criterion
+//! (`Convergence::DEFAULT`, all threads), the implicit solver from flat with its defaults,
+//! each the fastest of `RUNS` runs (default 3); then the explicit run is taken on to a
+//! tighter criterion (speeds under 1e-6) and the largest distance between the two
+//! equilibria after the best rigid motion is printed, in model radii. The median ratio is
+//! taken over the files where both converge and agree within 1e-3 (the same branch).
+//! `HESSIAN=exact|projected|gn` picks the implicit solver's Hessian; `FIRST`,
+//! `MAX_INCREMENT`, `GROWTH` and `WAYPOINT` override the continuation's options.
 
 use bar_hinge::{
     Convergence, CpuSolver, ImplicitOptions, ImplicitSolver, Model, ModelOptions, Params, Solver,
@@ -9,35 +20,128 @@ use bar_hinge::{
 fn main() {
     let mut args = std::env::args().skip(1);
     let percent: f32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(100.0);
+    let runs: usize = std::env::var("RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let mut ratios = Vec::new();
     for f in args {
         let path = std::path::Path::new(&f);
-        let cp = fold_io::read_file(path, &Default::default()).unwrap();
-        let opts = if f.ends_with(".svg") {
-            crease_mesh::MeshOptions::for_svg()
-        } else {
-            crease_mesh::MeshOptions::for_fold()
+        let name = path
+            .file_name()
+            .map_or(f.clone(), |n| n.to_string_lossy().into());
+        let read = match f.strip_prefix("miura:").and_then(|n| n.parse().ok()) {
+            Some(n) => {
+                let m =
+                    bench::patterns::miura(n, n, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
+                Ok(m.pattern)
+            }
+            None => fold_io::read_file(path, &Default::default()),
         };
-        let mesh = crease_mesh::build_mesh(&cp, &opts, &f).unwrap();
+        let mesh = read.map_err(|e| e.to_string()).and_then(|cp| {
+            let opts = if f.ends_with(".svg") && !f.starts_with("miura:") {
+                crease_mesh::MeshOptions::for_svg()
+            } else {
+                crease_mesh::MeshOptions::for_fold()
+            };
+            crease_mesh::build_mesh(&cp, &opts, &f).map_err(|e| e.to_string())
+        });
+        let mesh = match mesh {
+            Ok(m) => m,
+            Err(e) => {
+                println!("{name}: {e}");
+                continue;
+            }
+        };
         let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
         let p = Params::DEFAULT.with_fold_percent(percent);
-        let t0 = std::time::Instant::now();
-        let mut e = CpuSolver::new(model.clone(), p).unwrap();
-        let re = e.until_converged(&Convergence::DEFAULT).unwrap();
-        let te = t0.elapsed().as_secs_f64();
-        let t0 = std::time::Instant::now();
         let mut o = ImplicitOptions::DEFAULT;
+        let env = |k: &str| std::env::var(k).ok().and_then(|s| s.parse::<f64>().ok());
+        if let Some(v) = env("FIRST") {
+            o.first_increment = v;
+        }
+        if let Some(v) = env("MAX_INCREMENT") {
+            o.max_increment = v;
+        }
+        if let Some(v) = env("GROWTH") {
+            o.increment_growth = v;
+        }
+        if let Some(v) = env("WAYPOINT") {
+            o.waypoint_tolerance = v;
+        }
         match std::env::var("HESSIAN").as_deref() {
             Ok("exact") => o = o.with_hessian(bar_hinge::HessianMode::Exact),
             Ok("projected") => o = o.with_hessian(bar_hinge::HessianMode::Projected),
             Ok("gn") => o = o.with_hessian(bar_hinge::HessianMode::GaussNewton),
             _ => {}
         }
-        let mut s = ImplicitSolver::new(model, p, o).unwrap();
-        let r = s.solve().unwrap().clone();
-        let ti = t0.elapsed().as_secs_f64();
+        let (mut te, mut ti) = (f64::MAX, f64::MAX);
+        let mut explicit = None;
+        let mut implicit = None;
+        for _ in 0..runs {
+            let t0 = std::time::Instant::now();
+            let mut e = CpuSolver::new(model.clone(), p).unwrap();
+            let r = e.until_converged(&Convergence::DEFAULT);
+            te = te.min(t0.elapsed().as_secs_f64());
+            explicit = Some((e, r));
+            let t0 = std::time::Instant::now();
+            let mut s = ImplicitSolver::new(model.clone(), p, o.clone()).unwrap();
+            let r = s.solve().cloned();
+            ti = ti.min(t0.elapsed().as_secs_f64());
+            implicit = Some((s, r));
+        }
+        let (Some((mut e, Ok(re))), Some((s, Ok(ri)))) = (explicit, implicit) else {
+            println!("{name}: a solver failed");
+            continue;
+        };
+        let tight = Convergence {
+            max_speed: 1e-6,
+            max_error_change: 1e-6,
+            ..Convergence::DEFAULT.with_max_steps(1_000_000)
+        };
+        let _ = e.until_converged(&tight);
+        let rest: Vec<[f64; 3]> = e
+            .state()
+            .pos
+            .iter()
+            .map(|p| p.as_dvec3().to_array())
+            .collect();
+        let (rot, ca, cb) = bench::patterns::best_rigid_motion(s.positions(), &rest);
+        let d = s
+            .positions()
+            .iter()
+            .zip(&rest)
+            .map(|(p, q)| {
+                (rot * (glam::DVec3::from(*p) - ca) + cb - glam::DVec3::from(*q)).length()
+            })
+            .fold(0.0, f64::max);
         println!(
-            "{f}: {} nodes; explicit {} steps {:.4} s ({:?}); implicit {} iterations, {} increments, {} cuts, {:.4} s, converged {}; ratio {:.1}",
-            s.model().nodes(), re.steps, te, re.stop_reason, r.iterations, r.increments, r.line_search_cuts, ti, r.converged, te / ti
+            "{name}: {} nodes; explicit {} steps {:.2} ms ({:?}); implicit {} iterations, {} increments, {} cuts, {:.2} ms, converged {}; ratio {:.1}; distance {d:.1e}",
+            s.model().nodes(),
+            re.steps,
+            te * 1e3,
+            re.stop_reason,
+            ri.iterations,
+            ri.increments,
+            ri.line_search_cuts,
+            ti * 1e3,
+            ri.converged,
+            te / ti
+        );
+        if ri.converged && d < 1e-3 {
+            ratios.push(te / ti);
+        }
+    }
+    ratios.sort_by(f64::total_cmp);
+    if let Some(m) = ratios.get(ratios.len() / 2) {
+        let median = if ratios.len() % 2 == 0 {
+            0.5 * (ratios[ratios.len() / 2 - 1] + m)
+        } else {
+            *m
+        };
+        println!(
+            "median ratio over the {} files where both agree: {median:.1}",
+            ratios.len()
         );
     }
 }

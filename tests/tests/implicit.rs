@@ -105,9 +105,43 @@ fn at_the_defaults_the_implicit_equilibrium_is_the_explicit_one() {
         "Bases/birdBase.svg",
         "Bases/squareBase.svg",
         "Tessellations/huffmanWaterbomb.svg",
+        "Origami/traditionalCrane.svg",
+        "Origami/flappingBird.svg",
     ] {
         let (_, mesh) = load(&patterns().join("origami-simulator").join(rel));
         compare(rel, &mesh, 50.0);
+    }
+}
+
+#[test]
+fn newton_converges_quadratically_on_frustrated_patterns_with_no_vertex_fixed() {
+    // Neither pattern fixes a vertex, and neither folds rigidly: the creases stay frustrated
+    // at equilibrium. Gauss–Newton converges only linearly there (factors 0.5–0.9 a step);
+    // the exact Hessian, shifted by μ ∝ ‖g‖ for the rigid rotations' curvature (negative
+    // about half the time until the residual vanishes), converges quadratically. Measured:
+    // the crane at 50 % in 28 iterations (721 before the shift, when the exact Hessian's
+    // factorisation failed and each such iteration fell back to Gauss–Newton), the Huffman
+    // waterbomb in 39 (150).
+    for (rel, most) in [
+        ("Origami/traditionalCrane.svg", 60),
+        ("Tessellations/huffmanWaterbomb.svg", 80),
+    ] {
+        let (_, mesh) = load(&patterns().join("origami-simulator").join(rel));
+        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+        assert!(!model.fixed.iter().any(|&f| f), "{rel}");
+        let p = Params::DEFAULT.with_fold_percent(50.0);
+        let mut s = ImplicitSolver::new(model, p, ImplicitOptions::DEFAULT).unwrap();
+        let r = s.solve().unwrap().clone();
+        assert!(r.converged, "{rel}: {:?}", r.warnings);
+        // Twice the measured count: room for rounding differences between hosts, and
+        // still an order of magnitude under the linear rate's.
+        assert!(r.iterations <= most, "{rel}: {} iterations", r.iterations);
+        // The last step of the last increment cuts the residual at least a hundredfold
+        // (measured: 8.5e-8 → 2.7e-14 and 2.6e-5 → 3.4e-9, quadratic; Gauss–Newton's linear
+        // rate here is 0.5–0.9 a step).
+        let h = &r.residual_history;
+        let (a, b) = (h[h.len() - 2], h[h.len() - 1]);
+        assert!(b <= 1e-2 * a, "{rel}: the last increment's residuals {h:?}");
     }
 }
 

@@ -30,9 +30,10 @@
 //! ## Continuation and loads
 //!
 //! From the state's own fold percent the target is reached in increments chosen adaptively
-//! (the first [`ImplicitOptions::first_increment`] percentage points; doubled after an
-//! increment converging in at most 6 iterations, up to [`ImplicitOptions::max_increment`];
-//! halved and retried after one that fails),
+//! (the first [`ImplicitOptions::first_increment`] percentage points; ten times larger
+//! after an increment converging in at most 20 iterations, up to
+//! [`ImplicitOptions::max_increment`]; halved and retried after one that fails; waypoints
+//! short of the goal converged to [`ImplicitOptions::waypoint_tolerance`] only),
 //! so that the path stays on the branch the explicit dynamics follow. Then the loads, if
 //! any, are ramped over [`ImplicitOptions::load_steps`] increments, and each increment's
 //! load factor, energy, largest loaded displacement and support reaction are recorded
@@ -103,13 +104,22 @@ pub struct ImplicitOptions {
     pub tolerance: f64,
     /// …or when a full step moves no node farther than this (model radii). Default 1e-11.
     pub step_tolerance: f64,
-    /// The size of the first fold-percent increment, percentage points. Default 10.
+    /// The size of the first fold-percent increment, percentage points. Default 10: from
+    /// the flat sheet the first increment picks the branch (which layers go up), and with a
+    /// first increment of 25 `huffmanWaterbomb.svg` at 50 % reached another equilibrium
+    /// than the explicit dynamics (0.8 model radii away); with 10 it follows their branch.
     pub first_increment: f64,
-    /// The largest fold-percent increment, percentage points: increments double after easy
-    /// ones up to this. Default 10: with 25, `huffmanWaterbomb.svg` at 50 % reached another
-    /// equilibrium than the explicit dynamics (0.8 model radii away) in two increments; with
-    /// 10 it follows their branch.
+    /// The largest fold-percent increment, percentage points. Default 100: once the branch
+    /// is chosen, the rest of the way is taken in one increment where Newton converges
+    /// (halved where it does not, or where a crease jumps: [`Self::max_theta_jump`]).
     pub max_increment: f64,
+    /// An increment that converges within half of [`Self::max_increment_iterations`] makes
+    /// the next this many times larger (up to [`Self::max_increment`]). Default 10.
+    pub increment_growth: f64,
+    /// The relative residual at which an increment short of the goal (a waypoint on the
+    /// path) counts as converged; the last increment goes to [`Self::tolerance`]. Default
+    /// 1e-3: a waypoint only has to keep the path on its branch.
+    pub waypoint_tolerance: f64,
     /// An increment is refused (and retried at half the size) when a driven crease's θ moves
     /// by more than this (radians) beyond twice the largest change of any target: a jump to
     /// another branch (layers popping through), which the explicit dynamics, moving
@@ -174,10 +184,15 @@ pub enum HessianMode {
     Projected,
     /// The exact Hessian, unprojected: quadratic convergence at any strict minimum, where
     /// the assembled matrix is positive definite; where it is not (far from one), that
-    /// iteration falls back to [`HessianMode::GaussNewton`].
+    /// iteration falls back to [`HessianMode::GaussNewton`]. It is shifted by
+    /// `μ = ‖g‖ / (√N R)` (N nodes within radius R; Levenberg–Marquardt with μ ∝ ‖g‖,
+    /// which keeps the quadratic rate): with no vertex fixed, the rigid rotations' curvature
+    /// is `−gᵀ Ω² x`, negative about half the time until the residual vanishes, and without
+    /// the shift the factorisation failed there and Newton fell back to Gauss–Newton's
+    /// linear rate.
     Exact,
     /// Gauss–Newton while it converges fast; within an increment, the exact Hessian
-    /// ([`HessianMode::Exact`]) once a full step cuts a residual under 1e-3 by less than a
+    /// ([`HessianMode::Exact`]) once a full step cuts a residual under 1e-1 by less than a
     /// factor 0.3 (Gauss–Newton, and projection, converge only linearly where creases stay
     /// frustrated, as on non-rigid-foldable patterns).
     Auto,
@@ -191,7 +206,9 @@ impl ImplicitOptions {
         tolerance: 1e-8,
         step_tolerance: 1e-11,
         first_increment: 10.0,
-        max_increment: 10.0,
+        max_increment: 100.0,
+        increment_growth: 10.0,
+        waypoint_tolerance: 1e-3,
         max_theta_jump: 0.35,
         regularization: 1e-12,
         time_step: None,
@@ -384,6 +401,8 @@ pub struct ImplicitSolver {
     mode: HessianMode,
     /// The iteration count when the current solve began (the budget is per solve).
     solve_start: u64,
+    /// The tolerance of an increment before the last (a waypoint), 0 for the last.
+    waypoint_tolerance: f64,
     /// Where conjugate gradients run, if not here, and its name.
     backend: Option<(String, CgBackend)>,
     /// Shown every state a step moves to.
@@ -400,8 +419,17 @@ pub struct ImplicitSolver {
 
 /// [`HessianMode::Auto`] switches to the exact Hessian only under this relative residual:
 /// above it, on stiff sheets, slow progress is the nonlinearity of rotations followed along
-/// straight steps, which the exact Hessian does not speed up but makes dearer.
-const SWITCH_BELOW: f64 = 1e-3;
+/// straight steps, which the exact Hessian does not speed up but makes dearer. (It was
+/// 1e-3; on frustrated patterns Gauss–Newton then crawled for tens of iterations at
+/// residuals of 1e-3 to 1e-2: `huffmanWaterbomb.svg` at 50 % took 150 iterations, 39 with
+/// 1e-1, and `traditionalCrane.svg` 721 against 28.)
+const SWITCH_BELOW: f64 = 1e-1;
+
+/// With contact, fold-percent increments are at most this many points: layers meet on the
+/// way and the barrier decides which goes where, so the path must come close to the one the
+/// sheet would take. (With one 90-point increment after the first, `frogBase.svg` at 100 %
+/// jammed its flaps at a fold-angle RMS error of 44°; in 10-point increments, 1.8°.)
+pub const CONTACT_MAX_INCREMENT: f64 = 10.0;
 
 /// With contact, an increment has converged at this relative residual (unless
 /// [`ImplicitOptions::tolerance`] is looser): where layers press on each other the barrier's
@@ -454,6 +482,7 @@ impl ImplicitSolver {
             iterations: 0,
             report: ImplicitReport::default(),
             solve_start: 0,
+            waypoint_tolerance: 1e-3,
             mode: match options.hessian {
                 HessianMode::Auto => HessianMode::GaussNewton,
                 m => m,
@@ -946,16 +975,28 @@ impl ImplicitSolver {
     /// The relative residual an increment must reach: [`ImplicitOptions::tolerance`], and
     /// with contact at most [`CONTACT_TOLERANCE`].
     fn tolerance(&self) -> f64 {
-        match self.contact {
+        let t = match self.contact {
             Some(_) => self.options.tolerance.max(CONTACT_TOLERANCE),
             None => self.options.tolerance,
-        }
+        };
+        t.max(self.waypoint_tolerance)
     }
 
     /// Solves `(H + μ I) d = rhs` in place, raising μ tenfold (up to five times) when the
     /// factorisation fails.
     fn solve_regularised(&mut self, d: &mut Vec<f64>) -> bool {
         let mut mu = self.regularisation();
+        if self.mode == HessianMode::Exact {
+            // Away from equilibrium the exact Hessian is not positive semidefinite along the
+            // rigid rotations even where the sheet is at a minimum: their curvature is
+            // `−gᵀ Ω² x`, of the order of the residual (at most ‖g‖ / (√N R) for unit
+            // rotations over N nodes within radius R). A shift of that size
+            // (Levenberg–Marquardt with μ ∝ ‖g‖, which keeps Newton's quadratic rate) lets
+            // the factorisation through instead of falling back to Gauss–Newton's linear
+            // rate on frustrated patterns.
+            let g = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+            mu = mu.max(g / (self.radius() * (self.model.nodes().max(1) as f64).sqrt()));
+        }
         let rhs = d.clone();
         if let LinearSolver::Cg {
             tolerance,
@@ -1010,6 +1051,26 @@ impl ImplicitSolver {
         false
     }
 
+    /// [`ImplicitOptions::max_increment`], and with contact at most
+    /// [`CONTACT_MAX_INCREMENT`].
+    fn max_increment(&self) -> f64 {
+        let m = self.options.max_increment.max(1e-3);
+        match self.contact {
+            Some(_) => m.min(CONTACT_MAX_INCREMENT),
+            None => m,
+        }
+    }
+
+    /// The largest distance of a node from the nodes' centroid (model units; at least 1e-9).
+    fn radius(&self) -> f64 {
+        let n = self.x.len().max(1) as f64;
+        let c: [f64; 3] = std::array::from_fn(|k| self.x.iter().map(|p| p[k]).sum::<f64>() / n);
+        let r2 = self.x.iter().fold(0.0f64, |m, p| {
+            m.max((0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>())
+        });
+        r2.sqrt().max(1e-9)
+    }
+
     /// `μ`: [`ImplicitOptions::regularization`] times the mean diagonal entry.
     fn regularisation(&self) -> f64 {
         let diag = self.system.diagonal();
@@ -1053,7 +1114,21 @@ impl ImplicitSolver {
             }
             let e = self.energy_at(&trial, lambda, x_hat);
             // Armijo, with room for rounding where the energy is flat to machine precision.
-            if armijo(e, alpha) {
+            let mut accept = armijo(e, alpha);
+            if !accept && alpha == 1.0 && self.contact.is_none() && e - e0 <= 1e-8 * e0.abs() {
+                // Near rest the energy's rounding (the element energies' cancellations,
+                // about 1e-16 of each term's size) outgrows the decrease a Newton step
+                // brings (of the order of ‖g‖²/k): where the full step leaves the energy
+                // level to 1e-8 and halves the gradient, take it, as Newton on the gradient
+                // would.
+                let x = std::mem::replace(&mut self.x, trial.clone());
+                let (g, _) = self.assemble(lambda, x_hat, false);
+                let halved =
+                    self.free_norm(&g) <= 0.5 * gf.iter().map(|v| v * v).sum::<f64>().sqrt();
+                self.x = x;
+                accept = halved;
+            }
+            if accept {
                 self.x = trial;
                 self.accept_theta();
                 self.observe();
@@ -1136,7 +1211,13 @@ impl ImplicitSolver {
                 self.predict(px, *pp, next, lambda0);
             }
             let max = self.options.max_increment_iterations;
+            self.waypoint_tolerance = if next == goal {
+                0.0
+            } else {
+                self.options.waypoint_tolerance
+            };
             let mut r = self.newton(lambda0, max, None);
+            self.waypoint_tolerance = 0.0;
             if r.converged && self.jumped(&saved.1, next) {
                 // Another branch: refuse, as a failed increment.
                 r.converged = false;
@@ -1145,8 +1226,9 @@ impl ImplicitSolver {
                 previous = Some((saved.0, self.at_percent));
                 self.at_percent = next;
                 self.report.increments += 1;
-                if r.iterations <= 6 {
-                    step = (2.0 * step).min(self.options.max_increment.max(1e-3));
+                if r.iterations <= self.options.max_increment_iterations / 2 {
+                    step =
+                        (self.options.increment_growth.max(1.0) * step).min(self.max_increment());
                 }
             } else {
                 (self.x, self.theta) = saved;

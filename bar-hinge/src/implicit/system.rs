@@ -26,6 +26,9 @@ pub struct System {
     pub values: Vec<f64>,
     symbolic: Option<SymbolicLlt<usize>>,
     factor: Option<Llt<usize, f64>>,
+    /// The dense Cholesky factor (lower triangle, row-major `n × n`) of a small system
+    /// (at most [`DENSE_MAX`] free degrees of freedom), in place of the sparse one.
+    dense: Option<Vec<f64>>,
     /// Per element (in the order of [`System::new`]'s list), where each of its (column,
     /// node) runs starts in `values` (`u32::MAX`: not stored), `3 m²` entries for `m` nodes.
     slots: Vec<u32>,
@@ -50,6 +53,46 @@ fn free_indices(fixed: &[bool]) -> (Vec<u32>, usize) {
         }
     }
     (free_of, n)
+}
+
+/// Systems with at most this many free degrees of freedom are factorised dense: below it a
+/// dense Cholesky (`n³/3` operations, no permutation or symbolic bookkeeping) is faster than
+/// the sparse one's fixed costs: measured on the shared patterns, 20 % less time per Newton
+/// iteration at 9 nodes (27 unknowns), and slower from about 20 nodes on.
+pub const DENSE_MAX: usize = 30;
+
+/// Factorises the symmetric matrix `a` (row-major `n × n`, the lower triangle read) in
+/// place into its Cholesky factor `L` (lower triangle); `false` where a pivot is not
+/// positive and finite (the matrix is not positive definite).
+fn dense_cholesky(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let (done, rest) = a.split_at_mut(j * n);
+        let row_j = &mut rest[..n];
+        // Row j of L: L[j][k] = (A[j][k] − Σ_{m<k} L[j][m] L[k][m]) / L[k][k].
+        for k in 0..j {
+            let row_k = &done[k * n..k * n + k + 1];
+            let s: f64 = (0..k).map(|m| row_j[m] * row_k[m]).sum();
+            row_j[k] = (row_j[k] - s) / row_k[k];
+        }
+        let d = row_j[j] - (0..j).map(|m| row_j[m] * row_j[m]).sum::<f64>();
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        row_j[j] = d.sqrt();
+    }
+    true
+}
+
+/// Solves `L Lᵀ x = b` in place with the factor of [`dense_cholesky`].
+fn dense_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let s: f64 = (0..i).map(|m| l[i * n + m] * b[m]).sum();
+        b[i] = (b[i] - s) / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|m| l[m * n + i] * b[m]).sum();
+        b[i] = (b[i] - s) / l[i * n + i];
+    }
 }
 
 /// Why a linear solve failed.
@@ -109,6 +152,7 @@ impl System {
             values,
             symbolic: None,
             factor: None,
+            dense: None,
             slots: Vec::new(),
             slot_start: Vec::with_capacity(elements.len() + 1),
             elements: None,
@@ -136,6 +180,7 @@ impl System {
             values: Vec::new(),
             symbolic: None,
             factor: None,
+            dense: None,
             slots: Vec::new(),
             slot_start: Vec::new(),
             elements: Some(ElementSystem::with_contacts(model, fixed, contacts)),
@@ -285,6 +330,21 @@ impl System {
         if self.n == 0 {
             return Ok(());
         }
+        if self.n <= DENSE_MAX {
+            let n = self.n;
+            let mut a = self.dense.take().unwrap_or_default();
+            a.clear();
+            a.resize(n * n, 0.0);
+            for col in 0..n {
+                for k in self.col_ptr[col]..self.col_ptr[col + 1] {
+                    // Row ≥ column: the lower triangle, row-major.
+                    a[self.row_idx[k] * n + col] = self.values[k];
+                }
+            }
+            let ok = dense_cholesky(&mut a, n);
+            self.dense = Some(a);
+            return if ok { Ok(()) } else { Err(NotPositiveDefinite) };
+        }
         let sym = SymbolicSparseColMatRef::new_checked(
             self.n,
             self.n,
@@ -309,6 +369,15 @@ impl System {
     pub fn solve_factored(&self, b: &mut [f64]) -> Result<(), NotPositiveDefinite> {
         if self.n == 0 {
             return Ok(());
+        }
+        if self.n <= DENSE_MAX {
+            let l = self.dense.as_ref().ok_or(NotPositiveDefinite)?;
+            dense_solve(l, self.n, b);
+            return if b.iter().all(|v| v.is_finite()) {
+                Ok(())
+            } else {
+                Err(NotPositiveDefinite)
+            };
         }
         let llt = self.factor.as_ref().ok_or(NotPositiveDefinite)?;
         let mut rhs = faer::Mat::from_fn(self.n, 1, |i, _| b[i]);
@@ -390,7 +459,30 @@ mod tests {
 
     #[test]
     fn assembly_multiplication_and_the_direct_solve_agree() {
-        let mut s = random_system(40, 7);
+        // 40 nodes: the sparse factorisation; 9 (24 unknowns): the dense one.
+        for nodes in [40, 9] {
+            solves_back(nodes);
+        }
+    }
+
+    #[test]
+    fn the_dense_factorisation_refuses_what_is_not_positive_definite() {
+        let mut s = random_system(9, 3);
+        assert!(s.n <= DENSE_MAX);
+        // Shifted by more than its largest diagonal entry: every diagonal entry negative,
+        // certainly not positive definite.
+        let big = s.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        s.add_diagonal(-2.0 * big);
+        let mut b = vec![1.0; s.n];
+        assert!(s.solve(&mut b).is_err());
+        // Back, plus 1e-3: a positive semidefinite sum of blocks plus 1e-3 I is definite.
+        s.add_diagonal(2.0 * big + 1e-3);
+        let mut b = vec![1.0; s.n];
+        assert!(s.solve(&mut b).is_ok());
+    }
+
+    fn solves_back(nodes: usize) {
+        let mut s = random_system(nodes, 7);
         let mut rng = crate::test_rng::Rng(11);
         let x: Vec<f64> = (0..s.n).map(|_| rng.unit() - 0.5).collect();
         let mu = 1e-3;
