@@ -29,8 +29,9 @@ pub struct System {
     /// The dense Cholesky factor (lower triangle, row-major `n × n`) of a small system
     /// (at most [`DENSE_MAX`] free degrees of freedom), in place of the sparse one.
     dense: Option<Vec<f64>>,
-    /// Per element (in the order of [`System::new`]'s list), where each of its (column,
-    /// node) runs starts in `values` (`u32::MAX`: not stored), `3 m²` entries for `m` nodes.
+    /// Per element (in the order of [`System::new`]'s list), where each entry of the lower
+    /// triangle of its `3m × 3m` Hessian goes in `values` (`u32::MAX`: a fixed degree of
+    /// freedom), row by row (`p ≥ q`): `3m (3m + 1) / 2` entries for `m` nodes.
     slots: Vec<u32>,
     /// Where each element's slots start.
     slot_start: Vec<usize>,
@@ -217,56 +218,52 @@ impl System {
         self.values.iter_mut().for_each(|v| *v = 0.0);
     }
 
-    /// The (column, node) run starts of an element over `nodes` (see `slots`), each found
-    /// by one binary search: a free node's three rows are consecutive in every column.
+    /// Where each lower-triangle entry of an element over `nodes` goes (see `slots`), each
+    /// found once by a binary search in its column.
     fn element_slots(&self, nodes: &[u32]) -> Vec<u32> {
-        let mut out = Vec::with_capacity(3 * nodes.len() * nodes.len());
-        for &b in nodes {
-            for cb in 0..3 {
-                let col = self.free_of[3 * b as usize + cb];
-                for &a in nodes {
-                    let first = self.free_of[3 * a as usize];
-                    if col == u32::MAX || first == u32::MAX || (first as usize + 2) < col as usize {
-                        out.push(u32::MAX);
-                        continue;
-                    }
-                    let (lo, hi) = (self.col_ptr[col as usize], self.col_ptr[col as usize + 1]);
-                    let start = (first as usize).max(col as usize);
-                    out.push(match self.row_idx[lo..hi].binary_search(&start) {
-                        Ok(k) => (lo + k) as u32,
-                        Err(_) => u32::MAX,
-                    });
+        let dofs: Vec<u32> = nodes
+            .iter()
+            .flat_map(|&a| (0..3).map(move |c| 3 * a as usize + c))
+            .map(|d| self.free_of[d])
+            .collect();
+        let mut out = Vec::with_capacity(dofs.len() * (dofs.len() + 1) / 2);
+        for (p, &gp) in dofs.iter().enumerate() {
+            for &gq in &dofs[..=p] {
+                if gp == u32::MAX || gq == u32::MAX {
+                    out.push(u32::MAX);
+                    continue;
                 }
+                // Stored in column min, row max (the lower triangle; symmetric).
+                let (row, col) = (gp.max(gq) as usize, gp.min(gq) as usize);
+                let (lo, hi) = (self.col_ptr[col], self.col_ptr[col + 1]);
+                out.push(match self.row_idx[lo..hi].binary_search(&row) {
+                    Ok(k) => (lo + k) as u32,
+                    Err(_) => u32::MAX,
+                });
             }
         }
         out
     }
 
-    /// Adds element `e`'s dense Hessian `h` (3m × 3m, row-major) over its nodes `nodes` (as
-    /// listed to [`System::new`]), through its precomputed slots: no search.
+    /// Adds element `e`'s dense Hessian `h` (3m × 3m, row-major, symmetric) over its nodes
+    /// `nodes` (as listed to [`System::new`]), through its precomputed slots: one add per
+    /// lower-triangle entry, no search.
     pub fn add_element(&mut self, e: usize, nodes: &[u32], h: &[f64]) {
         if let Some(es) = &mut self.elements {
             es.add_element(e, h);
             return;
         }
-        let m = nodes.len();
+        let n = 3 * nodes.len();
         let slots = &self.slots[self.slot_start[e]..self.slot_start[e + 1]];
-        for ja in 0..m {
-            for cb in 0..3 {
-                let col = 3 * ja + cb;
-                let colf = self.free_of[3 * nodes[ja] as usize + cb] as usize;
-                for ia in 0..m {
-                    let at = slots[col * m + ia];
-                    if at == u32::MAX {
-                        continue;
-                    }
-                    let first = self.free_of[3 * nodes[ia] as usize] as usize;
-                    let skip = colf.saturating_sub(first);
-                    for ca in skip..3 {
-                        self.values[at as usize + ca - skip] += h[(3 * ia + ca) * 3 * m + col];
-                    }
+        let mut k = 0;
+        for p in 0..n {
+            let row = &h[p * n..p * n + p + 1];
+            for (&at, &v) in slots[k..k + p + 1].iter().zip(row) {
+                if at != u32::MAX {
+                    self.values[at as usize] += v;
                 }
             }
+            k += p + 1;
         }
     }
 
