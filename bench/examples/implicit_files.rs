@@ -106,15 +106,7 @@ fn main() {
             .iter()
             .map(|p| p.as_dvec3().to_array())
             .collect();
-        let (rot, ca, cb) = bench::patterns::best_rigid_motion(s.positions(), &rest);
-        let d = s
-            .positions()
-            .iter()
-            .zip(&rest)
-            .map(|(p, q)| {
-                (rot * (glam::DVec3::from(*p) - ca) + cb - glam::DVec3::from(*q)).length()
-            })
-            .fold(0.0, f64::max);
+        let d = bench::patterns::max_distance_after_alignment(s.positions(), &rest);
         println!(
             "{name}: {} nodes; explicit {} steps {:.2} ms ({:?}); implicit {} iterations, {} increments, {} cuts, {:.2} ms, converged {}; ratio {:.1}; distance {d:.1e}",
             s.model().nodes(),

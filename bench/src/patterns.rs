@@ -254,6 +254,16 @@ pub fn rms_after_alignment(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     (s / a.len() as f64).sqrt()
 }
 
+/// Rigid alignment (Kabsch, no scaling) of `a` onto `b`; returns the largest distance after
+/// it.
+pub fn max_distance_after_alignment(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let (r, ca, cb) = best_rigid_motion(a, b);
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (r * (DVec3::from_array(*p) - ca) - (DVec3::from_array(*q) - cb)).length())
+        .fold(0.0, f64::max)
+}
+
 /// The proper rotation R and centroids (ca, cb) minimising Σ |R (a_i − ca) − (b_i − cb)|²
 /// over corresponding points.
 pub fn best_rigid_motion(a: &[[f64; 3]], b: &[[f64; 3]]) -> (glam::DMat3, DVec3, DVec3) {

@@ -5,7 +5,7 @@
 use bar_hinge::{
     Convergence, CpuSolver, ImplicitOptions, ImplicitSolver, Model, ModelOptions, Params, Solver,
 };
-use bench::patterns::{best_rigid_motion, miura, rms_after_alignment};
+use bench::patterns::{max_distance_after_alignment, miura, rms_after_alignment};
 use crease_mesh::{build_mesh, MeshOptions};
 use tests::*;
 
@@ -48,18 +48,6 @@ fn the_stiff_miura_reaches_its_exact_shape_in_few_newton_iterations() {
     );
 }
 
-/// The largest distance between the two states after the best rigid motion, model radii.
-fn max_distance_aligned(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    let (rot, ca, cb) = best_rigid_motion(a, b);
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| {
-            let p = rot * (glam::DVec3::from(*p) - ca) + cb;
-            (p - glam::DVec3::from(*q)).length()
-        })
-        .fold(0.0, f64::max)
-}
-
 fn compare(name: &str, mesh: &crease_mesh::Mesh, percent: f32) {
     let model = Model::new(mesh, &ModelOptions::default()).unwrap();
     let p = Params::DEFAULT.with_fold_percent(percent);
@@ -81,7 +69,7 @@ fn compare(name: &str, mesh: &crease_mesh::Mesh, percent: f32) {
         .iter()
         .map(|p| p.as_dvec3().to_array())
         .collect();
-    let d = max_distance_aligned(s.positions(), &explicit);
+    let d = max_distance_after_alignment(s.positions(), &explicit);
     eprintln!(
         "{name} at {percent} %: explicit {} steps ({:?}), implicit {} iterations, max distance {d:.2e}",
         re.steps, re.stop_reason, ri.iterations
@@ -159,7 +147,7 @@ fn conjugate_gradients_give_the_direct_solver_s_equilibrium() {
     assert!(rd.converged && rc.converged, "{rd:?} {rc:?}");
     assert!(rc.linear_iterations > 0 && rd.linear_iterations == 0);
     // Both stop at a relative residual of 1e-8: their states agree far inside 1e-6.
-    let d = max_distance_aligned(direct.positions(), cg.positions());
+    let d = max_distance_after_alignment(direct.positions(), cg.positions());
     assert!(d < 1e-6, "direct and CG differ by {d:e}");
     eprintln!(
         "miura 6×6: direct {} Newton iterations, CG {} Newton and {} CG iterations, {d:.1e} apart",
