@@ -1,6 +1,6 @@
 //! The model's energy, element by element, in `f64`: values, analytic gradients (written once
-//! over [`Real`]) and Hessians (the same gradient code run on [`Dual`] numbers, one seeded
-//! coordinate at a time), each Hessian projected to positive semidefinite before assembly.
+//! over [`Real`]) and Hessians (the same gradient code run once on [`DualVec`]s, every coordinate
+//! seeded at once), each Hessian projected to positive semidefinite before assembly.
 //!
 //! * Bar: `½ k (l − l0)²`, `k = EA / l0`.
 //! * Face: `½ k_face Σ (α − α0)²` over its three interior angles.
@@ -12,7 +12,7 @@
 //! [`CREASE_GUARD`] or with a wing closer to its line, and a face corner with a side shorter
 //! than [`FACE_GUARD`], contribute nothing.
 
-use super::real::{Dual, Real, V3};
+use super::real::{DualVec, Real, DUAL_LANES, V3};
 use crate::reference::{CREASE_GUARD as CREASE_GUARD_F32, FACE_GUARD as FACE_GUARD_F32};
 
 /// The crease guard of the explicit step, in `f64`.
@@ -165,26 +165,30 @@ pub fn crease_energy(p: [[f64; 3]; 4], k: f64, target: f64, reference: f64) -> f
     }
 }
 
-/// The Hessian (3m × 3m, row-major) of an element of `m` nodes at `x`, from its gradient
-/// `grad` run on dual numbers: column j is the derivative of the gradient along coordinate
-/// j. Symmetrised (the two halves agree to rounding).
+/// The Hessian (3m × 3m, row-major) of an element of `m ≤ 4` nodes at `x`, from its
+/// gradient `grad` run once on [`DualVec`]s seeded with the 3m coordinate directions: column j is
+/// the derivative of the gradient along coordinate j. Symmetrised (the two halves agree to
+/// rounding).
 pub fn hessian<const M: usize>(
     x: [[f64; 3]; M],
-    grad: impl Fn([V3<Dual>; M]) -> Option<[V3<Dual>; M]>,
+    grad: impl Fn([V3<DualVec>; M]) -> Option<[V3<DualVec>; M]>,
 ) -> Option<Vec<f64>> {
     let n = 3 * M;
+    assert!(
+        n <= DUAL_LANES,
+        "an element of {M} nodes has more coordinates than a DualVec carries"
+    );
     let mut h = vec![0.0; n * n];
-    for j in 0..n {
-        let seeded: [V3<Dual>; M] = std::array::from_fn(|a| {
-            V3(std::array::from_fn(|c| {
-                Dual::new(x[a][c], if 3 * a + c == j { 1.0 } else { 0.0 })
-            }))
-        });
-        let g = grad(seeded)?;
-        for a in 0..M {
-            for c in 0..3 {
-                h[(3 * a + c) * n + j] = g[a].0[c].d;
-            }
+    let seeded: [V3<DualVec>; M] = std::array::from_fn(|a| {
+        V3(std::array::from_fn(|c| {
+            DualVec::variable(x[a][c], 3 * a + c)
+        }))
+    });
+    let g = grad(seeded)?;
+    for a in 0..M {
+        for c in 0..3 {
+            let row = 3 * a + c;
+            h[row * n..row * n + n].copy_from_slice(&g[a].0[c].d[..n]);
         }
     }
     for i in 0..n {
