@@ -117,6 +117,20 @@ try {
     }
     return n / (a.length / 4);
   };
+  // The same, counted only inside the 3D view (right of the side panel, above the status
+  // line, below the solver choice: the panels' text, such as the steps-per-second figure,
+  // changes by itself).
+  const viewChanged = (a, b) => {
+    const w = 1000, [x0, x1, y0, y1] = [450, 950, 80, 620];
+    let n = 0;
+    for (let y = y0; y < y1; y++) {
+      for (let x = x0; x < x1; x++) {
+        const i = 4 * (y * w + x);
+        if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) n++;
+      }
+    }
+    return n / ((x1 - x0) * (y1 - y0));
+  };
   const before = await pixels();
   const m0 = magenta(before);
   check(distinct(before) > 50, `the canvas is not blank (${distinct(before)} colours)`);
@@ -171,12 +185,15 @@ try {
   check(png.bytes.subarray(1, 4).toString() === "PNG" && png.bytes.length > 1000,
     `the PNG download is a PNG (${png.bytes.length} bytes)`);
 
-  // Touch: with the folded square at rest the view holds still; a one-finger drag across it
-  // orbits the camera, and the canvas changes.
+  // Touch: with the solver paused (origamiSet) the view holds still; a one-finger drag
+  // across it orbits the camera, and the canvas changes. (Paused, so that a fold still
+  // settling on a slow host is not taken for the drag's doing.)
+  await page.evaluate(() => window.origamiSet("playing", 0));
+  await page.waitForTimeout(300);
   const still = await pixels();
   await page.waitForTimeout(500);
-  const held = changed(still, await pixels());
-  check(held < 0.002, `at rest the view holds still (${(100 * held).toFixed(2)} % of pixels changed)`);
+  const held = viewChanged(still, await pixels());
+  check(held < 0.002, `at rest the view holds still (${(100 * held).toFixed(2)} % of its pixels changed)`);
   const touch = await page.context().newCDPSession(page);
   const at = (x, y) => [{ x, y, id: 1 }];
   await touch.send("Input.dispatchTouchEvent", { type: "touchStart", touchPoints: at(600, 380) });
@@ -186,14 +203,15 @@ try {
   }
   await touch.send("Input.dispatchTouchEvent", { type: "touchEnd", touchPoints: [] });
   await page.waitForTimeout(500);
-  const orbited = changed(still, await pixels());
-  check(orbited > 0.01, `a one-finger drag orbits the view (${(100 * orbited).toFixed(1)} % of pixels changed)`);
+  const orbited = viewChanged(still, await pixels());
+  check(orbited > 0.01, `a one-finger drag orbits the view (${(100 * orbited).toFixed(1)} % of its pixels changed)`);
 
-  // Pulling a vertex by touch ("drag pulls a vertex" on, through origamiSet): the vertex
+  // Pulling a vertex by touch ("drag pulls a vertex" on, through origamiSet), the solver
+  // playing again: the vertex
   // nearest the view's centre is touched; while the finger moves it is held and drawn under
   // the finger (within 2 CSS px: drag_target puts it under the pointer at its depth and the
   // solver holds it there), and it is let go when the finger lifts.
-  await page.evaluate(() => window.origamiSet("pull", 1));
+  await page.evaluate(() => { window.origamiSet("playing", 1); window.origamiSet("pull", 1); });
   await page.waitForTimeout(200);
   const box = await page.locator("canvas").boundingBox();
   const points = await page.evaluate(() => [0, 1, 2, 3].map((k) => window.origamiProject(k)));
