@@ -1,6 +1,6 @@
-//! Numbers the element gradients are written over once: `f64` for values, and [`Dual`]
-//! (a value and one directional derivative) so that the same code, run with a seeded
-//! direction, gives a column of the element's Hessian exactly (forward-mode
+//! Numbers the element gradients are written over once: `f64` for values, and [`DualVec`]
+//! (a value and its derivatives along 12 directions) so that the same code, run once with
+//! every coordinate seeded, gives the element's Hessian exactly (forward-mode
 //! differentiation of the analytic gradient, not finite differences).
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -39,87 +39,12 @@ impl Real for f64 {
     }
 }
 
-/// `v + d ε` with ε² = 0: a value and its derivative along one direction.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Dual {
-    /// The value.
-    pub v: f64,
-    /// The derivative.
-    pub d: f64,
-}
-
-impl Dual {
-    /// A variable seeded with derivative `d`.
-    pub fn new(v: f64, d: f64) -> Dual {
-        Dual { v, d }
-    }
-}
-
-impl Add for Dual {
-    type Output = Dual;
-    fn add(self, o: Dual) -> Dual {
-        Dual::new(self.v + o.v, self.d + o.d)
-    }
-}
-
-impl Sub for Dual {
-    type Output = Dual;
-    fn sub(self, o: Dual) -> Dual {
-        Dual::new(self.v - o.v, self.d - o.d)
-    }
-}
-
-impl Mul for Dual {
-    type Output = Dual;
-    fn mul(self, o: Dual) -> Dual {
-        Dual::new(self.v * o.v, self.d * o.v + self.v * o.d)
-    }
-}
-
-impl Div for Dual {
-    type Output = Dual;
-    fn div(self, o: Dual) -> Dual {
-        let q = self.v / o.v;
-        Dual::new(q, (self.d - q * o.d) / o.v)
-    }
-}
-
-impl Neg for Dual {
-    type Output = Dual;
-    fn neg(self) -> Dual {
-        Dual::new(-self.v, -self.d)
-    }
-}
-
-impl Real for Dual {
-    fn of(x: f64) -> Self {
-        Dual::new(x, 0.0)
-    }
-    fn value(self) -> f64 {
-        self.v
-    }
-    fn sqrt(self) -> Self {
-        let r = self.v.sqrt();
-        Dual::new(r, if r > 0.0 { self.d / (2.0 * r) } else { 0.0 })
-    }
-    fn atan2(self, x: Self) -> Self {
-        let r2 = x.v * x.v + self.v * self.v;
-        let d = if r2 > 0.0 {
-            (x.v * self.d - self.v * x.d) / r2
-        } else {
-            0.0
-        };
-        Dual::new(self.v.atan2(x.v), d)
-    }
-}
-
 /// How many directions a [`DualVec`] carries: 12, the coordinates of a crease's four nodes.
 pub const DUAL_LANES: usize = 12;
 
 /// A value and its derivatives along [`DUAL_LANES`] directions at once: the gradient code run
 /// once on dual vectors seeded with the unit directions gives every column of an element's Hessian in
-/// one pass, each value (and each `sqrt`, `atan2`) computed once instead of once per column
-/// as with [`Dual`].
+/// one pass, each value (and each `sqrt`, `atan2`) computed once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DualVec {
     /// The value.
