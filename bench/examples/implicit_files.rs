@@ -11,7 +11,8 @@
 //! equilibria after the best rigid motion is printed, in model radii. The median ratio is
 //! taken over the files where both converge and agree within 1e-3 (the same branch).
 //! `HESSIAN=exact|projected|gn` picks the implicit solver's Hessian; `FIRST`,
-//! `MAX_INCREMENT`, `GROWTH` and `WAYPOINT` override the continuation's options.
+//! `MAX_INCREMENT`, `GROWTH` and `WAYPOINT` override the continuation's options; `REPEAT=N`
+//! then solves the implicit problem N more times and prints the mean (for profilers).
 
 use bar_hinge::{
     Convergence, CpuSolver, ImplicitOptions, ImplicitSolver, Model, ModelOptions, Params, Solver,
@@ -120,6 +121,19 @@ fn main() {
             ri.converged,
             te / ti
         );
+        // For profiling the implicit solve alone: `REPEAT=N` solves it N more times.
+        let repeat = env("REPEAT").map_or(0, |v| v as usize);
+        if repeat > 0 {
+            let t0 = std::time::Instant::now();
+            for _ in 0..repeat {
+                let mut s = ImplicitSolver::new(model.clone(), p, o.clone()).unwrap();
+                let _ = s.solve();
+            }
+            println!(
+                "  {repeat} more implicit solves: {:.3} ms each",
+                t0.elapsed().as_secs_f64() * 1e3 / repeat as f64
+            );
+        }
         if ri.converged && d < 1e-3 {
             ratios.push(te / ti);
         }
