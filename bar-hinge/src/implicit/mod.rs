@@ -30,8 +30,8 @@
 //! ## Continuation and loads
 //!
 //! From the state's own fold percent the target is reached in increments chosen adaptively
-//! (the first [`ImplicitOptions::first_increment`] percentage points; ten times larger
-//! after an increment converging in at most 20 iterations, up to
+//! (first the whole way, or [`ImplicitOptions::first_increment`] percentage points; ten
+//! times larger after an increment converging in at most 20 iterations, up to
 //! [`ImplicitOptions::max_increment`]; halved and retried after one that fails; waypoints
 //! short of the goal converged to [`ImplicitOptions::waypoint_tolerance`] only),
 //! so that the path stays on the branch the explicit dynamics follow. Then the loads, if
@@ -104,10 +104,16 @@ pub struct ImplicitOptions {
     pub tolerance: f64,
     /// …or when a full step moves no node farther than this (model radii). Default 1e-11.
     pub step_tolerance: f64,
-    /// The size of the first fold-percent increment, percentage points. Default 10: from
-    /// the flat sheet the first increment picks the branch (which layers go up), and with a
-    /// first increment of 25 `huffmanWaterbomb.svg` at 50 % reached another equilibrium
-    /// than the explicit dynamics (0.8 model radii away); with 10 it follows their branch.
+    /// The size of the first fold-percent increment, percentage points. Default 100: the
+    /// whole way in one increment where Newton converges (halved where it does not, or
+    /// where a crease jumps to another branch: [`Self::max_theta_jump`]). At most
+    /// [`CONTACT_MAX_INCREMENT`] with contact, and at most [`STIFF_FIRST_INCREMENT`] on a
+    /// stiff sheet ([`STIFF_RATIO`]). Measured over the 32 shared Origami Simulator
+    /// patterns from flat (BENCHMARKS.md): at 50 % every one ends on the same equilibrium
+    /// as with a first increment of 10 except `langHoneycomb.svg`, which then reaches the
+    /// explicit dynamics' equilibrium instead of another, in a fifth fewer iterations; at
+    /// 100 % the same equilibria but for `Crossing_curves.svg` (on another branch than
+    /// the dynamics' either way).
     pub first_increment: f64,
     /// The largest fold-percent increment, percentage points. Default 100: once the branch
     /// is chosen, the rest of the way is taken in one increment where Newton converges
@@ -205,7 +211,7 @@ impl ImplicitOptions {
         max_increment_iterations: 40,
         tolerance: 1e-8,
         step_tolerance: 1e-11,
-        first_increment: 10.0,
+        first_increment: 100.0,
         max_increment: 100.0,
         increment_growth: 10.0,
         waypoint_tolerance: 1e-3,
@@ -430,6 +436,19 @@ const SWITCH_BELOW: f64 = 1e-1;
 /// sheet would take. (With one 90-point increment after the first, `frogBase.svg` at 100 %
 /// jammed its flaps at a fold-angle RMS error of 44°; in 10-point increments, 1.8°.)
 pub const CONTACT_MAX_INCREMENT: f64 = 10.0;
+
+/// A sheet whose axial stiffness is more than this many times its fold stiffness
+/// ([`Params::axial_stiffness`] over [`Params::fold_stiffness`]; Origami Simulator's
+/// defaults give about 29) starts with an increment of at most [`STIFF_FIRST_INCREMENT`].
+pub const STIFF_RATIO: f64 = 1e3;
+
+/// The largest first fold-percent increment on a stiff sheet ([`STIFF_RATIO`]): there a
+/// Newton step along a rotation's tangent stretches the bars at second order, the line
+/// search holds the steps short, and a whole-way increment fails after
+/// [`ImplicitOptions::max_increment_iterations`]. Measured on the exact 10×10 Miura-ori at
+/// EA 1e5, k_facet 1e4, k_fold 0.1, flat to 100 %: first increments of 10, 25, 50 and 100
+/// took 127, 102, 129 and 169 Newton iterations.
+pub const STIFF_FIRST_INCREMENT: f64 = 25.0;
 
 /// With contact, an increment has converged at this relative residual (unless
 /// [`ImplicitOptions::tolerance`] is looser): where layers press on each other the barrier's
@@ -1192,7 +1211,16 @@ impl ImplicitSolver {
         self.solve_start = self.iterations;
         self.report = ImplicitReport::default();
         let goal = self.params.fold_percent as f64;
-        let mut step = self.options.first_increment.max(1e-3);
+        let mut step = self
+            .options
+            .first_increment
+            .max(1e-3)
+            .min(self.max_increment());
+        let stiffness_ratio =
+            self.params.axial_stiffness as f64 / (self.params.fold_stiffness as f64).max(1e-30);
+        if stiffness_ratio > STIFF_RATIO {
+            step = step.min(STIFF_FIRST_INCREMENT);
+        }
         let mut reached = true;
         // The loads are off while the fold percent moves.
         let lambda0 = if self.loads.any() { self.at_load } else { 0.0 };
