@@ -48,6 +48,43 @@ fn the_stiff_miura_reaches_its_exact_shape_in_few_newton_iterations() {
     );
 }
 
+#[test]
+fn the_first_increment_is_the_whole_way_except_on_a_stiff_sheet() {
+    // `ImplicitOptions::first_increment` (100 points) and `STIFF_FIRST_INCREMENT` (25 on a
+    // sheet whose axial stiffness is over `STIFF_RATIO` times its fold stiffness).
+    let m = miura(6, 6, 1.0, 1.0, 60f64.to_radians(), 30f64.to_radians());
+    let mesh = build_mesh(&m.pattern, &MeshOptions::for_fold(), "miura").unwrap();
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let mut s =
+        ImplicitSolver::new(model.clone(), Params::DEFAULT, ImplicitOptions::DEFAULT).unwrap();
+    let r = s.solve().unwrap().clone();
+    assert!(r.converged, "{r:?}");
+    assert_eq!(
+        (r.increment_percents.as_slice(), r.failed_increments),
+        (&[100.0][..], 0),
+        "the whole way at the defaults"
+    );
+    let stiff = Params::DEFAULT
+        .with_axial_stiffness(1e5)
+        .with_facet_stiffness(1e4)
+        .with_fold_stiffness(0.1);
+    assert!(
+        stiff.axial_stiffness as f64 / stiff.fold_stiffness as f64
+            > bar_hinge::implicit::STIFF_RATIO
+    );
+    let mut s = ImplicitSolver::new(model, stiff, ImplicitOptions::DEFAULT).unwrap();
+    let r = s.solve().unwrap().clone();
+    assert!(r.converged, "{r:?}");
+    let first = bar_hinge::implicit::STIFF_FIRST_INCREMENT;
+    assert_eq!(
+        r.increment_percents.first(),
+        Some(&first),
+        "a stiff sheet's first increment: {:?}",
+        r.increment_percents
+    );
+    assert_eq!(r.increment_percents.last(), Some(&100.0));
+}
+
 fn compare(name: &str, mesh: &crease_mesh::Mesh, percent: f32) {
     let model = Model::new(mesh, &ModelOptions::default()).unwrap();
     let p = Params::DEFAULT.with_fold_percent(percent);

@@ -319,6 +319,12 @@ pub struct ImplicitReport {
     pub iterations: u64,
     /// Increments completed (fold percent and loads).
     pub increments: u64,
+    /// The fold percent each completed fold-percent increment ended at, in order (the
+    /// path the continuation took).
+    pub increment_percents: Vec<f64>,
+    /// Fold-percent increments that failed (did not converge, or jumped to another branch)
+    /// and were retried at half the size.
+    pub failed_increments: u64,
     /// Linear-solver iterations (0 for direct solves).
     pub linear_iterations: u64,
     /// Line-search step halvings.
@@ -1254,6 +1260,7 @@ impl ImplicitSolver {
                 previous = Some((saved.0, self.at_percent));
                 self.at_percent = next;
                 self.report.increments += 1;
+                self.report.increment_percents.push(next);
                 if r.iterations <= self.options.max_increment_iterations / 2 {
                     step =
                         (self.options.increment_growth.max(1.0) * step).min(self.max_increment());
@@ -1261,6 +1268,7 @@ impl ImplicitSolver {
             } else {
                 (self.x, self.theta) = saved;
                 self.set_targets(self.at_percent);
+                self.report.failed_increments += 1;
                 step *= 0.5;
                 if step < 1e-3
                     || self.iterations - self.solve_start >= self.options.max_iterations as u64
