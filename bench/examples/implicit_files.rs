@@ -109,7 +109,7 @@ fn main() {
             .collect();
         let d = bench::patterns::max_distance_after_alignment(s.positions(), &rest);
         println!(
-            "{name}: {} nodes; explicit {} steps {:.2} ms ({:?}); implicit {} iterations, {} increments, {} cuts, {:.2} ms, converged {}; ratio {:.1}; distance {d:.1e}",
+            "{name}: {} nodes; explicit {} steps {:.2} ms ({:?}); implicit {} iterations, {} increments, {} cuts, {:.2} ms, converged {}; ratio {:.1}; distance {d:.1e}; path {:?}, {} failed",
             s.model().nodes(),
             re.steps,
             te * 1e3,
@@ -119,7 +119,9 @@ fn main() {
             ri.line_search_cuts,
             ti * 1e3,
             ri.converged,
-            te / ti
+            te / ti,
+            ri.increment_percents,
+            ri.failed_increments
         );
         // For profiling the implicit solve alone: `REPEAT=N` solves it N more times.
         let repeat = env("REPEAT").map_or(0, |v| v as usize);

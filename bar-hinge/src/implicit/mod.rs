@@ -1269,7 +1269,9 @@ impl ImplicitSolver {
                 (self.x, self.theta) = saved;
                 self.set_targets(self.at_percent);
                 self.report.failed_increments += 1;
-                step *= 0.5;
+                // Half of what was tried (not of a step larger than what was left, which
+                // would try the same increment again).
+                step = 0.5 * step.min(left.abs());
                 if step < 1e-3
                     || self.iterations - self.solve_start >= self.options.max_iterations as u64
                 {
