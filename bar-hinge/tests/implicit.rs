@@ -151,9 +151,36 @@ fn hessians_match_finite_differences_of_the_gradient() {
             &h,
         );
         assert!(e < 1e-5, "face: {e}");
+        // The closed form (what the solver assembles) against the dual numbers: the same
+        // derivative by another route, so equal to rounding (1e-12 relative: a few hundred
+        // operations on order-one values each lose at most a few ulps).
+        let closed = face_hessian(t[0], t[1], t[2], rest, 0.3);
+        let norm = h.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let diff = h
+            .iter()
+            .zip(&closed)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        assert!(diff <= 1e-12 * norm, "face, closed form: {diff} of {norm}");
 
         let c = random_crease(&mut r);
         let h = hessian(c, |x| crease_gradient(x, 0.8, 0.4, 0.0).map(|g| g.0)).unwrap();
+        // The closed form (what the solver assembles) against the dual numbers, as for
+        // the face; with a target of 0.4 against random folds, θ − θ* is of order one, so
+        // the second-derivative part is exercised.
+        let closed = crease_hessian(c, 0.8, 0.4, 0.0).unwrap();
+        let norm = h.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let diff = h
+            .iter()
+            .zip(&closed)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            diff <= 1e-12 * norm,
+            "crease, closed form: {diff} of {norm}"
+        );
         let e = fd_error(
             c,
             |x| flat(crease_gradient(x.map(V3::of), 0.8, 0.4, 0.0).unwrap().0),
@@ -225,7 +252,9 @@ fn guarded_configurations_contribute_nothing() {
     let on_line = [[0.5, 0.0, 0.0], [0.3, -0.5, 0.0], [0.0; 3], [1.0, 0.0, 0.0]];
     assert!(crease_gradient(on_line.map(V3::<f64>::of), 1.0, 1.0, 0.0).is_none());
     assert_eq!(crease_energy(on_line, 1.0, 1.0, 0.0), 0.0);
+    assert!(crease_hessian(on_line, 1.0, 1.0, 0.0).is_none());
     let collapsed = [[0.5, 0.5, 0.0], [0.3, -0.5, 0.0], [0.0; 3], [0.0; 3]];
+    assert!(crease_hessian(collapsed, 1.0, 1.0, 0.0).is_none());
     assert!(crease_gauss_newton(collapsed, 1.0, 0.0).is_none());
     // A degenerate triangle has no normal: no face force, finite everything.
     let g = face_gradient(
@@ -236,6 +265,20 @@ fn guarded_configurations_contribute_nothing() {
         1.0,
     );
     assert!(g.iter().all(|v| v.value() == [0.0; 3]));
+    let h = face_hessian([0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [1.0; 3], 1.0);
+    assert!(h.iter().all(|&v| v == 0.0));
+    // A side under the face guard: its two corners drop out of the closed-form Hessian as
+    // they do out of the gradient (and so of the dual-number Hessian).
+    let short = FACE_GUARD * 0.5;
+    let t = [[0.0; 3], [short, 0.0, 0.0], [0.3, 1.0, 0.2]];
+    let rest = [1.2, 0.4, 0.9];
+    let dual = hessian(t, |x| Some(face_gradient(x[0], x[1], x[2], rest, 1.0))).unwrap();
+    let closed = face_hessian(t[0], t[1], t[2], rest, 1.0);
+    let norm = dual.iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!(norm > 0.0, "the third corner still has a spring");
+    for (a, b) in dual.iter().zip(&closed) {
+        assert!((a - b).abs() <= 1e-9 * norm, "{a} against {b}");
+    }
 }
 
 /// Two triangles sharing the crease (0,0)–(0,1): the left one, with vertex (−1, 0.5), fixed;

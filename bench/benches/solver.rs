@@ -611,10 +611,38 @@ fn contact(c: &mut Criterion) {
     g.finish();
 }
 
+/// One element Hessian, closed form against the gradient run on dual numbers (the
+/// reference the closed forms are tested against), on a folded crease and a skewed face.
+fn element_hessians(c: &mut Criterion) {
+    use bar_hinge::implicit::elements::*;
+    let tri = [[0.0, 0.0, 0.0], [1.0, 0.1, 0.2], [0.2, 0.9, -0.1]];
+    let rest = [1.0, 1.1, 1.04];
+    let quad = [
+        [0.3, 1.0, 0.4],
+        [0.5, -1.0, 0.2],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.1, 0.0],
+    ];
+    let mut g = c.benchmark_group("element_hessians");
+    g.bench_function("face/closed_form", |b| {
+        b.iter(|| face_hessian(tri[0], tri[1], tri[2], rest, 0.3))
+    });
+    g.bench_function("face/dual_numbers", |b| {
+        b.iter(|| hessian(tri, |p| Some(face_gradient(p[0], p[1], p[2], rest, 0.3))))
+    });
+    g.bench_function("crease/closed_form", |b| {
+        b.iter(|| crease_hessian(quad, 0.8, 0.4, 0.0))
+    });
+    g.bench_function("crease/dual_numbers", |b| {
+        b.iter(|| hessian(quad, |p| crease_gradient(p, 0.8, 0.4, 0.0).map(|r| r.0)))
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     // No plots: BENCHMARKS.md's report draws its own (and criterion's need system fonts).
     config = Criterion::default().without_plots();
-    targets = vs_origami_simulator, input_order, cpu_steps, gpu_steps, converge, implicit, import_and_mesh, contact
+    targets = vs_origami_simulator, input_order, cpu_steps, gpu_steps, converge, implicit, element_hessians, import_and_mesh, contact
 }
 criterion_main!(benches);

@@ -12,8 +12,8 @@
 //!
 //! ## One Newton iteration
 //!
-//! Element Hessians (bar 6×6, face 9×9, crease 12×12: the analytic gradient differentiated
-//! exactly with dual numbers) are projected to positive semidefinite (negative eigenvalues
+//! Element Hessians (bar 6×6, face 9×9, crease 12×12, in closed form: tested equal to the
+//! analytic gradient differentiated exactly with dual numbers) are projected to positive semidefinite (negative eigenvalues
 //! clamped) and assembled over the free degrees of freedom: fixed vertices are eliminated,
 //! and `μ I` is added (`μ = regularization × ` the mean diagonal entry) so that the six
 //! rigid-body modes and the zero-stiffness mechanisms of free hinges (borders, cuts, `U`,
@@ -185,8 +185,8 @@ pub enum HessianMode {
     /// construction and cheap; exact where the springs are at their targets (so Newton stays
     /// quadratic on rigid foldings), an approximation where they are frustrated.
     GaussNewton,
-    /// The exact element Hessian (the analytic gradient differentiated with dual numbers)
-    /// with its negative eigenvalues clamped: several times the cost per iteration.
+    /// The exact element Hessian (closed form, equal to the analytic gradient differentiated
+    /// with dual numbers) with its negative eigenvalues clamped: several times the cost per iteration.
     Projected,
     /// The exact Hessian, unprojected: quadratic convergence at any strict minimum, where
     /// the assembled matrix is positive definite; where it is not (far from one), that
@@ -808,14 +808,11 @@ impl ImplicitSolver {
                         self.system.add_element(nb + f, nodes, &h);
                     }
                     HessianMode::Projected | HessianMode::Exact => {
-                        if let Some(mut h) =
-                            elements::hessian(x, |p| Some(face_gradient(p[0], p[1], p[2], rest, k)))
-                        {
-                            if mode == HessianMode::Projected {
-                                projected += (project_psd(&mut h, 9) > 0) as u64;
-                            }
-                            self.system.add_element(nb + f, nodes, &h);
+                        let mut h = face_hessian(x[0], x[1], x[2], rest, k);
+                        if mode == HessianMode::Projected {
+                            projected += (project_psd(&mut h, 9) > 0) as u64;
                         }
+                        self.system.add_element(nb + f, nodes, &h);
                     }
                 }
             }
@@ -836,9 +833,7 @@ impl ImplicitSolver {
                         self.system.add_element(nb + nf + c, nodes, &h);
                     }
                     HessianMode::Projected | HessianMode::Exact => {
-                        if let Some(mut h) = elements::hessian(x, |p| {
-                            crease_gradient(p, k, target, reference).map(|r| r.0)
-                        }) {
+                        if let Some(mut h) = crease_hessian(x, k, target, reference) {
                             if mode == HessianMode::Projected {
                                 projected += (project_psd(&mut h, 12) > 0) as u64;
                             }
