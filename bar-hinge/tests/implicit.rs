@@ -119,6 +119,13 @@ fn flat<const M: usize>(g: [V3<f64>; M]) -> Vec<f64> {
     g.iter().flat_map(|v| v.value()).collect()
 }
 
+/// ‖a − b‖ / ‖b‖ over all entries.
+fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
+    let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let n: f64 = b.iter().map(|y| y * y).sum();
+    (d / n).sqrt()
+}
+
 #[test]
 fn hessians_match_finite_differences_of_the_gradient() {
     // Central differences with a 1e-6 step are accurate to about 1e-9 relative on these
@@ -155,14 +162,8 @@ fn hessians_match_finite_differences_of_the_gradient() {
         // derivative by another route, so equal to rounding (1e-12 relative: a few hundred
         // operations on order-one values each lose at most a few ulps).
         let closed = face_hessian(t[0], t[1], t[2], rest, 0.3);
-        let norm = h.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let diff = h
-            .iter()
-            .zip(&closed)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        assert!(diff <= 1e-12 * norm, "face, closed form: {diff} of {norm}");
+        let d = relative_difference(&closed, &h);
+        assert!(d <= 1e-12, "face, closed form: {d}");
 
         let c = random_crease(&mut r);
         let h = hessian(c, |x| crease_gradient(x, 0.8, 0.4, 0.0).map(|g| g.0)).unwrap();
@@ -170,17 +171,8 @@ fn hessians_match_finite_differences_of_the_gradient() {
         // the face; with a target of 0.4 against random folds, θ − θ* is of order one, so
         // the second-derivative part is exercised.
         let closed = crease_hessian(c, 0.8, 0.4, 0.0).unwrap();
-        let norm = h.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let diff = h
-            .iter()
-            .zip(&closed)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        assert!(
-            diff <= 1e-12 * norm,
-            "crease, closed form: {diff} of {norm}"
-        );
+        let d = relative_difference(&closed, &h);
+        assert!(d <= 1e-12, "crease, closed form: {d}");
         let e = fd_error(
             c,
             |x| flat(crease_gradient(x.map(V3::of), 0.8, 0.4, 0.0).unwrap().0),
