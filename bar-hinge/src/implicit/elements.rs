@@ -3,7 +3,7 @@
 //! [`face_hessian`], [`crease_hessian`]), and by the gradient code run once on
 //! [`DualVec`]s, every coordinate seeded at once ([`hessian`]), the reference the closed
 //! forms are tested against (equal to about 1e-15 relative; the closed forms are 3–4× faster,
-//! criterion group `element_hessians`: 0.43–0.48 against 1.4–1.9 µs a crease, 0.66–0.68
+//! criterion group `element_hessians`: 0.40–0.48 against 1.4–1.9 µs a crease, 0.66–0.70
 //! against 2.4–2.5 µs a face). Where asked for, a Hessian is projected to positive
 //! semidefinite before assembly.
 //!
@@ -317,15 +317,16 @@ fn skew(x: [f64; 3]) -> [[f64; 3]; 3] {
 }
 
 /// The exact Hessian of a face's three angle springs (9×9, row-major) in closed form:
-/// `k Σ (∇α ∇αᵀ + (α − α0) ∇²α)` over the corners the guards keep, equal (to rounding) to
-/// [`hessian`] of [`face_gradient`] and about twenty times cheaper. A corner's angle is
+/// `k Σ (∇α ∇αᵀ + (α − α0) ∇²α)` over the corners the guards keep (the first term is
+/// [`face_gauss_newton`]), equal (to rounding) to [`hessian`] of [`face_gradient`] and
+/// about 3.5 times cheaper (criterion group `element_hessians`). A corner's angle is
 /// `α = atan2(s, c)` of its sides `u`, `v` (`s = |u × v|`, `c = u · v`, `s² + c² = |u|²
 /// |v|²`), so `∇α = (c ∇s − s ∇c) / (s² + c²)`, with `∇s = (v × n, n × u)` and
 /// `∇²s = Jᵀ (I − n nᵀ) J / s + [[0, −[n]×], [[n]×, 0]]` (`J = [−[v]×, [u]×]`, the
 /// derivative of `u × v`), `∇c = (v, u)`, `∇²c = [[0, I], [I, 0]]`.
 pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f64) -> [f64; 81] {
+    let mut h = face_gauss_newton(a, b, c, k);
     let p = [a, b, c].map(V3::<f64>::of);
-    let mut h = [0.0; 81];
     let n = normal(p[0], p[1], p[2]);
     if n.0 == [0.0; 3] {
         return h;
@@ -354,7 +355,6 @@ pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f6
         };
         let ds = cat(v.cross(n), n.cross(u));
         let dc = cat(v, u);
-        let grad: [f64; 6] = std::array::from_fn(|r| (cs * ds[r] - sn * dc[r]) / r2);
         let dr2 = cat(u.scale(2.0 * lv), v.scale(2.0 * lu));
         // J = [−[v]×, [u]×] (3 × 6).
         let (sv, su) = (skew(v.0), skew(u.0));
@@ -390,12 +390,6 @@ pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f6
         coef[l][1] = 1.0;
         coef[o] = [-1.0, -1.0];
         let d = k * (alpha - rest[i]);
-        let mut gn = [0.0; 9];
-        for node in 0..3 {
-            for x in 0..3 {
-                gn[3 * node + x] = coef[node][0] * grad[x] + coef[node][1] * grad[3 + x];
-            }
-        }
         // Symmetrised (the two halves agree to rounding), scaled by k (α − α0).
         let hs: [[f64; 6]; 6] =
             std::array::from_fn(|r| std::array::from_fn(|q| 0.5 * d * (ha[r][q] + ha[q][r])));
@@ -415,18 +409,14 @@ pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f6
                 }
             }
         }
-        for r in 0..9 {
-            for q in 0..9 {
-                h[r * 9 + q] += k * gn[r] * gn[q];
-            }
-        }
     }
     h
 }
 
 /// The exact Hessian of a crease spring (12×12, row-major, nodes p1, p2, p3, p4) in closed
 /// form, `k (∇θ ∇θᵀ + (θ − θ*) ∇²θ)`, equal (to rounding) to [`hessian`] of
-/// [`crease_gradient`] and several times cheaper; `None` under the guards. From
+/// [`crease_gradient`] and about 4 times cheaper (criterion group `element_hessians`);
+/// the first term is [`crease_gauss_newton_of`]; `None` under the guards. From
 /// `∇θ = Σ_i c_i ⊗ q_i` (wings i = 1, 2; `q_i = n_i / h_i = L w_i / |w_i|²` with `w_i` the
 /// wing's unnormalised normal and `L` the crease length; node weights `c_i` = 1 at the
 /// wing, `−(1 − t_i)` at p3, `−t_i` at p4): `∇²θ = Σ_i (c_i ⊗ I) ∂q_i + (0, 0, 1, −1) ⊗ q_i
@@ -515,11 +505,10 @@ pub fn crease_hessian(p: [[f64; 3]; 4], k: f64, target: f64, reference: f64) -> 
         }
     }
     let s = k * (theta - target);
-    let g: [f64; 12] = std::array::from_fn(|i| dtheta[i / 3].0[i % 3]);
-    let mut out = [0.0; 144];
+    let mut out = crease_gauss_newton_of(&dtheta.map(|d| d.value()), k);
     for r in 0..12 {
         for c in 0..12 {
-            out[r * 12 + c] = k * g[r] * g[c] + s * 0.5 * (h[r * 12 + c] + h[c * 12 + r]);
+            out[r * 12 + c] += s * 0.5 * (h[r * 12 + c] + h[c * 12 + r]);
         }
     }
     Some(out)
