@@ -13,19 +13,19 @@
 //! ## One Newton iteration
 //!
 //! Element Hessians (bar 6×6, face 9×9, crease 12×12, in closed form: tested equal to the
-//! analytic gradient differentiated exactly with dual numbers) are projected to positive semidefinite (negative eigenvalues
-//! clamped) and assembled over the free degrees of freedom: fixed vertices are eliminated,
-//! and `μ I` is added (`μ = regularization × ` the mean diagonal entry) so that the six
-//! rigid-body modes and the zero-stiffness mechanisms of free hinges (borders, cuts, `U`,
-//! `null` angles) never make the system singular. The step `(H + μ I) d = −g` is solved by a
-//! sparse Cholesky factorisation (faer; the symbolic analysis once per model), or by
-//! matrix-free conjugate gradients ([`LinearSolver::Cg`]: the element Hessians kept as 3×3
-//! node blocks and multiplied by gathering over the model's per-node lists, block-Jacobi
-//! preconditioned, [`matrix_free`]), on the CPU or, through
-//! [`ImplicitSolver::with_cg_backend`], on the GPU (`gpu_solver::GpuCg`, the same iteration
-//! in WGSL, `f64`); and scaled by a backtracking (Armijo) line search. Since the energy does not change under rigid motions,
-//! its gradient has no rigid component and the regularised step moves the sheet no more
-//! than the physics does.
+//! analytic gradient differentiated exactly with dual numbers) are projected to positive
+//! semidefinite (negative eigenvalues clamped) and assembled over the free degrees of
+//! freedom: fixed vertices are eliminated, and `μ I` is added (`μ = regularization × ` the
+//! mean diagonal entry) so that the six rigid-body modes and the zero-stiffness mechanisms
+//! of free hinges (borders, cuts, `U`, `null` angles) never make the system singular. The
+//! step `(H + μ I) d = −g` is solved by a sparse Cholesky factorisation (faer; the symbolic
+//! analysis once per model), or by matrix-free conjugate gradients ([`LinearSolver::Cg`]:
+//! the element Hessians kept as 3×3 node blocks and multiplied by gathering over the
+//! model's per-node lists, block-Jacobi preconditioned, [`matrix_free`]), on the CPU or,
+//! through [`ImplicitSolver::with_cg_backend`], on the GPU (`gpu_solver::GpuCg`, the same
+//! iteration in WGSL, `f64`); and scaled by a backtracking (Armijo) line search. Since the
+//! energy does not change under rigid motions, its gradient has no rigid component and the
+//! regularised step moves the sheet no more than the physics does.
 //!
 //! ## Continuation and loads
 //!
@@ -186,7 +186,8 @@ pub enum HessianMode {
     /// quadratic on rigid foldings), an approximation where they are frustrated.
     GaussNewton,
     /// The exact element Hessian (closed form, equal to the analytic gradient differentiated
-    /// with dual numbers) with its negative eigenvalues clamped: several times the cost per iteration.
+    /// with dual numbers) with its negative eigenvalues clamped: several times the cost per
+    /// iteration.
     Projected,
     /// The exact Hessian, unprojected: quadratic convergence at any strict minimum, where
     /// the assembled matrix is positive definite; where it is not (far from one), that
