@@ -110,27 +110,21 @@ try {
     return n / (px.length / 4);
   };
   const distinct = (px) => new Set(Array.from({ length: px.length / 4 }, (_, i) => (px[4 * i] << 16) | (px[4 * i + 1] << 8) | px[4 * i + 2])).size;
-  const changed = (a, b) => {
-    let n = 0;
-    for (let i = 0; i < a.length; i += 4) {
-      if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) n++;
-    }
-    return n / (a.length / 4);
-  };
-  // The same, counted only inside the 3D view (right of the side panel, above the status
-  // line, below the solver choice: the panels' text, such as the steps-per-second figure,
-  // changes by itself).
-  const viewChanged = (a, b) => {
-    const w = 1000, [x0, x1, y0, y1] = [450, 950, 80, 620];
+  // The share of pixels whose colour moved (|Δr| + |Δg| + |Δb| > 30) inside the box
+  // [x0, x1) × [y0, y1) of the 1000-pixel-wide canvas, the whole canvas by default.
+  const changed = (a, b, [x0, x1, y0, y1] = [0, 1000, 0, a.length / 4000]) => {
     let n = 0;
     for (let y = y0; y < y1; y++) {
       for (let x = x0; x < x1; x++) {
-        const i = 4 * (y * w + x);
+        const i = 4 * (y * 1000 + x);
         if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) n++;
       }
     }
     return n / ((x1 - x0) * (y1 - y0));
   };
+  // The 3D view: right of the side panel, above the status line, below the solver choice
+  // (the panels' text, such as the steps-per-second figure, changes by itself).
+  const VIEW = [450, 950, 80, 620];
   const before = await pixels();
   const m0 = magenta(before);
   check(distinct(before) > 50, `the canvas is not blank (${distinct(before)} colours)`);
@@ -192,7 +186,7 @@ try {
   await page.waitForTimeout(300);
   const still = await pixels();
   await page.waitForTimeout(500);
-  const held = viewChanged(still, await pixels());
+  const held = changed(still, await pixels(), VIEW);
   check(held < 0.002, `at rest the view holds still (${(100 * held).toFixed(2)} % of its pixels changed)`);
   const touch = await page.context().newCDPSession(page);
   const at = (x, y) => [{ x, y, id: 1 }];
@@ -203,7 +197,7 @@ try {
   }
   await touch.send("Input.dispatchTouchEvent", { type: "touchEnd", touchPoints: [] });
   await page.waitForTimeout(500);
-  const orbited = viewChanged(still, await pixels());
+  const orbited = changed(still, await pixels(), VIEW);
   check(orbited > 0.01, `a one-finger drag orbits the view (${(100 * orbited).toFixed(1)} % of its pixels changed)`);
 
   // Pulling a vertex by touch ("drag pulls a vertex" on, through origamiSet), the solver
