@@ -111,7 +111,7 @@ pub struct ImplicitOptions {
     /// stiff sheet ([`STIFF_RATIO`]). Measured over the 32 shared Origami Simulator
     /// patterns from flat (BENCHMARKS.md): at 50 % every one ends on the same equilibrium
     /// as with a first increment of 10 except `langHoneycomb.svg`, which then reaches the
-    /// explicit dynamics' equilibrium instead of another, in a fifth fewer iterations; at
+    /// explicit dynamics' equilibrium instead of another, in 100 iterations against 147; at
     /// 100 % the same equilibria but for `Crossing_curves.svg` (on another branch than
     /// the dynamics' either way).
     pub first_increment: f64,
