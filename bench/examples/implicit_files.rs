@@ -12,7 +12,9 @@
 //! taken over the files where both converge and agree within 1e-3 (the same branch).
 //! `HESSIAN=exact|projected|gn` picks the implicit solver's Hessian; `FIRST`,
 //! `MAX_INCREMENT`, `GROWTH` and `WAYPOINT` override the continuation's options; `REPEAT=N`
-//! then solves the implicit problem N more times and prints the mean (for profilers).
+//! then solves the implicit problem N more times and prints the mean (for profilers);
+//! `HISTORY=1` prints the relative residual after each Newton iteration of the last
+//! increment.
 
 use bar_hinge::{
     Convergence, CpuSolver, ImplicitOptions, ImplicitSolver, Model, ModelOptions, Params, Solver,
@@ -123,6 +125,14 @@ fn main() {
             ri.increment_percents,
             ri.failed_increments
         );
+        if std::env::var_os("HISTORY").is_some() {
+            let h: Vec<String> = ri
+                .residual_history
+                .iter()
+                .map(|r| format!("{r:.1e}"))
+                .collect();
+            println!("  residuals: {}", h.join(" "));
+        }
         // For profiling the implicit solve alone: `REPEAT=N` solves it N more times.
         let repeat = env("REPEAT").map_or(0, |v| v as usize);
         if repeat > 0 {

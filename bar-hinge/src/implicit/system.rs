@@ -5,10 +5,14 @@
 //! or, for conjugate gradients, no global matrix at all: the element blocks of
 //! [`super::matrix_free::ElementSystem`].
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymmetricOrdering,
+};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::Side;
+use faer::{Conj, Par, Side};
 
 use super::matrix_free::ElementSystem;
 use crate::model::Model;
@@ -24,8 +28,13 @@ pub struct System {
     row_idx: Vec<usize>,
     /// The values, in `row_idx` order.
     pub values: Vec<f64>,
-    symbolic: Option<SymbolicLlt<usize>>,
-    factor: Option<Llt<usize, f64>>,
+    symbolic: Option<SymbolicCholesky<usize>>,
+    /// The numeric factor's values (`symbolic.len_val()` of them), valid when `factored`.
+    l_values: Vec<f64>,
+    /// Whether the last factorisation (sparse or dense) succeeded.
+    factored: bool,
+    /// Scratch memory for the numeric factorisation and the solves, sized once.
+    scratch: Option<MemBuffer>,
     /// The dense Cholesky factor (lower triangle, row-major `n × n`) of a small system
     /// (at most [`DENSE_MAX`] free degrees of freedom), in place of the sparse one.
     dense: Option<Vec<f64>>,
@@ -61,6 +70,16 @@ fn free_indices(fixed: &[bool]) -> (Vec<u32>, usize) {
 /// the sparse one's fixed costs: measured on the shared patterns, 20 % less time per Newton
 /// iteration at 9 nodes (27 unknowns), and slower from about 20 nodes on.
 pub const DENSE_MAX: usize = 30;
+
+/// Systems with at least this many free degrees of freedom are factorised supernodally
+/// (dense blocks of columns with the same pattern), smaller ones column by column
+/// (simplicial). faer's own choice, by the ratio of operations to the factor's entries,
+/// kept the simplicial factorisation up to a few hundred nodes on the shared patterns,
+/// where the supernodal one takes 10–33 % less time per solve (measured: `miura-ori.svg`,
+/// 182 nodes, 19.2 → 13.1 ms; `waterbomb.svg`, 195 nodes, 120 → 92 ms;
+/// `traditionalCrane.svg`, 60 nodes, 9.5 → 8.6 ms); at 20 nodes (`airplane.svg`, 60
+/// unknowns) the supernodal one is 13 % slower, at 24 nodes level.
+pub const SUPERNODAL_MIN: usize = 90;
 
 /// Factorises the symmetric matrix `a` (row-major `n × n`, the lower triangle read) in
 /// place into its Cholesky factor `L` (lower triangle); `false` where a pivot is not
@@ -152,7 +171,9 @@ impl System {
             row_idx,
             values,
             symbolic: None,
-            factor: None,
+            l_values: Vec::new(),
+            factored: false,
+            scratch: None,
             dense: None,
             slots: Vec::new(),
             slot_start: Vec::with_capacity(elements.len() + 1),
@@ -180,7 +201,9 @@ impl System {
             row_idx: Vec::new(),
             values: Vec::new(),
             symbolic: None,
-            factor: None,
+            l_values: Vec::new(),
+            factored: false,
+            scratch: None,
             dense: None,
             slots: Vec::new(),
             slot_start: Vec::new(),
@@ -316,10 +339,12 @@ impl System {
         }
     }
 
-    /// Factorises the matrix (sparse Cholesky); the symbolic analysis is done on the first
-    /// call and kept.
+    /// Factorises the matrix: dense up to [`DENSE_MAX`] unknowns, else sparse Cholesky
+    /// (simplicial, supernodal from [`SUPERNODAL_MIN`] unknowns) after an approximate
+    /// minimum-degree ordering; the symbolic analysis and the factor's memory are made on
+    /// the first call and kept.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
-        self.factor = None;
+        self.factored = false;
         if self.elements.is_some() {
             // Matrix-free: there is nothing to factorise.
             return Err(NotPositiveDefinite);
@@ -340,6 +365,7 @@ impl System {
             }
             let ok = dense_cholesky(&mut a, n);
             self.dense = Some(a);
+            self.factored = ok;
             return if ok { Ok(()) } else { Err(NotPositiveDefinite) };
         }
         let sym = SymbolicSparseColMatRef::new_checked(
@@ -350,15 +376,41 @@ impl System {
             &self.row_idx,
         );
         if self.symbolic.is_none() {
-            self.symbolic =
-                Some(SymbolicLlt::try_new(sym, Side::Lower).map_err(|_| NotPositiveDefinite)?);
+            let threshold = if self.n >= SUPERNODAL_MIN {
+                SupernodalThreshold::FORCE_SUPERNODAL
+            } else {
+                SupernodalThreshold::FORCE_SIMPLICIAL
+            };
+            let params = CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: threshold,
+                ..Default::default()
+            };
+            let symbolic =
+                factorize_symbolic_cholesky(sym, Side::Lower, SymmetricOrdering::Amd, params)
+                    .map_err(|_| NotPositiveDefinite)?;
+            let req = symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+                .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+            self.scratch = Some(MemBuffer::try_new(req).map_err(|_| NotPositiveDefinite)?);
+            self.l_values = vec![0.0; symbolic.len_val()];
+            self.symbolic = Some(symbolic);
         }
-        let symbolic = self.symbolic.clone().ok_or(NotPositiveDefinite)?;
+        let (Some(symbolic), Some(scratch)) = (&self.symbolic, &mut self.scratch) else {
+            return Err(NotPositiveDefinite);
+        };
         let mat = SparseColMatRef::new(sym, &self.values);
-        self.factor = Some(
-            Llt::try_new_with_symbolic(symbolic, mat, Side::Lower)
-                .map_err(|_| NotPositiveDefinite)?,
-        );
+        symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                mat,
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(scratch),
+                Default::default(),
+            )
+            .map_err(|_| NotPositiveDefinite)?;
+        self.factored = true;
         Ok(())
     }
 
@@ -368,7 +420,11 @@ impl System {
             return Ok(());
         }
         if self.n <= DENSE_MAX {
-            let l = self.dense.as_ref().ok_or(NotPositiveDefinite)?;
+            let l = self
+                .dense
+                .as_ref()
+                .filter(|_| self.factored)
+                .ok_or(NotPositiveDefinite)?;
             dense_solve(l, self.n, b);
             return if b.iter().all(|v| v.is_finite()) {
                 Ok(())
@@ -376,12 +432,20 @@ impl System {
                 Err(NotPositiveDefinite)
             };
         }
-        let llt = self.factor.as_ref().ok_or(NotPositiveDefinite)?;
-        let mut rhs = faer::Mat::from_fn(self.n, 1, |i, _| b[i]);
-        llt.solve_in_place(rhs.as_mut());
-        for (i, v) in b.iter_mut().enumerate() {
-            *v = rhs[(i, 0)];
-        }
+        let Some(symbolic) = self.symbolic.as_ref().filter(|_| self.factored) else {
+            return Err(NotPositiveDefinite);
+        };
+        // The solve's scratch is small (a copy of the right-hand side); the factorisation's
+        // buffer is not borrowed mutably here, so it gets its own.
+        let mut scratch = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
+            .map_err(|_| NotPositiveDefinite)?;
+        let rhs = faer::MatMut::from_column_major_slice_mut(b, self.n, 1);
+        LltRef::new(symbolic, &self.l_values).solve_in_place_with_conj(
+            Conj::No,
+            rhs,
+            Par::Seq,
+            MemStack::new(&mut scratch),
+        );
         if b.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
@@ -456,26 +520,34 @@ mod tests {
 
     #[test]
     fn assembly_multiplication_and_the_direct_solve_agree() {
-        // 40 nodes: the sparse factorisation; 9 (24 unknowns): the dense one.
-        for nodes in [40, 9] {
+        // 40 nodes (117 unknowns): the supernodal factorisation; 20 (57): the simplicial
+        // one; 9 (24): the dense one.
+        for nodes in [40, 20, 9] {
+            let n = 3 * (nodes - 1);
+            assert_eq!(n >= SUPERNODAL_MIN, nodes == 40);
+            assert_eq!(n <= DENSE_MAX, nodes == 9);
             solves_back(nodes);
         }
     }
 
     #[test]
-    fn the_dense_factorisation_refuses_what_is_not_positive_definite() {
-        let mut s = random_system(9, 3);
-        assert!(s.n <= DENSE_MAX);
-        // Shifted by more than its largest diagonal entry: every diagonal entry negative,
-        // certainly not positive definite.
-        let big = s.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        s.add_diagonal(-2.0 * big);
-        let mut b = vec![1.0; s.n];
-        assert!(s.solve(&mut b).is_err());
-        // Back, plus 1e-3: a positive semidefinite sum of blocks plus 1e-3 I is definite.
-        s.add_diagonal(2.0 * big + 1e-3);
-        let mut b = vec![1.0; s.n];
-        assert!(s.solve(&mut b).is_ok());
+    fn every_factorisation_refuses_what_is_not_positive_definite() {
+        // 9 nodes: dense; 20: simplicial; 40: supernodal.
+        for nodes in [9, 20, 40] {
+            let mut s = random_system(nodes, 3);
+            // Shifted by more than its largest diagonal entry: every diagonal entry negative,
+            // certainly not positive definite.
+            let big = s.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            s.add_diagonal(-2.0 * big);
+            let mut b = vec![1.0; s.n];
+            assert!(s.solve(&mut b).is_err(), "{nodes} nodes");
+            // A failed factorisation leaves nothing to solve with.
+            assert!(s.solve_factored(&mut b).is_err(), "{nodes} nodes");
+            // Back, plus 1e-3: a positive semidefinite sum of blocks plus 1e-3 I is definite.
+            s.add_diagonal(2.0 * big + 1e-3);
+            let mut b = vec![1.0; s.n];
+            assert!(s.solve(&mut b).is_ok(), "{nodes} nodes");
+        }
     }
 
     fn solves_back(nodes: usize) {
