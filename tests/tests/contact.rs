@@ -38,11 +38,16 @@ fn brute_force_crossings(x: &[[f64; 3]], faces: &[[u32; 3]], tol: f64) -> usize 
 const TOL: f64 = 1e-9;
 
 fn fold(model: &Model, contact: Option<ContactOptions>) -> (ImplicitSolver, Arc<Mutex<Seen>>) {
+    fold_with(model, ImplicitOptions::DEFAULT.with_contact(contact))
+}
+
+/// [`fold`] with any options.
+fn fold_with(model: &Model, o: ImplicitOptions) -> (ImplicitSolver, Arc<Mutex<Seen>>) {
+    let contact = o.contact;
     let seen = Arc::new(Mutex::new(Seen {
         min_distance: f64::INFINITY,
         ..Seen::default()
     }));
-    let o = ImplicitOptions::DEFAULT.with_contact(contact);
     let watch = Arc::clone(&seen);
     let faces = model.faces.clone();
     let check = contact.map(|c| {
@@ -109,6 +114,63 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
     // Without contact the frog base's layers pass through each other (164 pairs measured):
     // the count is not vacuous.
     assert!(crossed_without > 0);
+}
+
+/// Layers pressed together jam the quasi-static path of the flapping bird and the crane
+/// (their 10-point increments halve below [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at
+/// about 53 % and 60 %): the solver then folds them again from flat as a dynamic path
+/// (backward Euler, then the static equilibrium). With a time step the whole fold is such a
+/// path. Each reaches 100 % with no crossing in any state the solve passes through.
+#[test]
+fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    let with = ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT));
+    let stalled = "the quasi-static continuation stalled";
+    // Measured: 11.8° for the bird, whose contact-free fold reaches its targets (3e-6°): the
+    // explicit solver with contact ends at 11.9° on it too (BENCHMARKS.md), the cost of
+    // the thickness where the wings lie on the body; 27.2° for the crane, against 18.6° for
+    // its contact-free equilibrium, which has 221 crossing pairs.
+    for (name, o, why, above) in [
+        ("flappingBird.svg", with.clone(), stalled, 15.0),
+        (
+            "flappingBird.svg",
+            with.clone().with_time_step(Some(1.0)),
+            "folded as a dynamic path",
+            15.0,
+        ),
+        ("traditionalCrane.svg", with.clone(), stalled, 10.0),
+    ] {
+        let path = patterns().join("origami-simulator/Origami").join(name);
+        let (_, mesh) = load(&path);
+        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+        let (mut free, _) = fold(&model, None);
+        assert!(free.solve().unwrap().converged, "{name} without contact");
+        let free_rms = free.fold_angle_rms_error_deg().unwrap();
+        let flat =
+            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
+        let (mut s, seen) = fold_with(&model, o);
+        let r = s.solve().unwrap().clone();
+        assert!(r.converged, "{name}, {why}: {:?}", r.warnings);
+        assert!(
+            r.notes.iter().any(|n| n.contains(why)),
+            "{name}: {:?}",
+            r.notes
+        );
+        let seen = seen.lock().unwrap();
+        assert!(seen.states >= r.iterations as usize, "{name}: {seen:?}");
+        assert_eq!(seen.crossing_states, 0, "{name}, {why}: {seen:?}");
+        assert!(seen.min_distance >= 0.5 * h, "{name}, {why}: {seen:?}");
+        assert!(r.contact_pairs > 0 && r.min_distance < h, "{name}: {r:?}");
+        let rms = s.fold_angle_rms_error_deg().unwrap();
+        assert!(
+            rms <= free_rms + above,
+            "{name}, {why}: {rms}° against {free_rms}° without contact"
+        );
+        assert!(
+            rms < 0.2 * flat,
+            "{name}, {why}: {rms}° against {flat}° flat"
+        );
+    }
 }
 
 /// A 4 × 1 strip folded in half along a valley at x = 2 (each half two squares): at 100 %

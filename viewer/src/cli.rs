@@ -191,7 +191,8 @@ pub struct FoldArgs {
     /// Implicit: Newton iterations over all increments (default 1,000).
     #[arg(long)]
     pub max_iterations: Option<u32>,
-    /// Implicit: a backward-Euler time step h for a dynamic-looking path (model time units).
+    /// Implicit: fold along a dynamic path of backward-Euler steps of at most H model time
+    /// units, then settle at the static equilibrium (default: the quasi-static continuation).
     #[arg(long)]
     pub time_step: Option<f64>,
     /// Implicit: ramp the file's loads (origami:vertices_force, origami:vertices_displacement)

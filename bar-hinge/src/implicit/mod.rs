@@ -38,9 +38,22 @@
 //! so that the path stays on the branch the explicit dynamics follow. Then the loads, if
 //! any, are ramped over [`ImplicitOptions::load_steps`] increments, and each increment's
 //! load factor, energy, largest loaded displacement and support reaction are recorded
-//! ([`CurvePoint`]). With [`ImplicitOptions::time_step`] `h`, every increment minimises the
-//! incremental potential of backward Euler, `E(x) + ‖x − x̂‖² / (2 h²)` (unit masses), for
-//! a dynamic-looking path with large steps.
+//! ([`CurvePoint`]).
+//!
+//! ## Dynamic paths
+//!
+//! With [`ImplicitOptions::time_step`] `h` there is no continuation: the targets go to the
+//! goal at once and the sheet follows a dynamic path of backward-Euler steps, each the
+//! minimum of the incremental potential `E(x) + ‖x − x̂‖² / (2 h²)` (unit masses,
+//! `x̂ = x + h v`, Newton started from `x̂` as far as no layer crosses), `h` halved after a
+//! step that fails and doubled back after an easy one, the velocity damped by
+//! [`DYNAMIC_KEEP`] per step; once no node moves by [`DYNAMIC_SLOW`] model radii in a step,
+//! Newton on the static energy gives the equilibrium it ends at. With contact the
+//! quasi-static continuation can jam where layers press together (the increments then halve
+//! without end); below [`CONTACT_MIN_INCREMENT`] points the fold is taken again from where
+//! the solve started as such a dynamic path, with `h` = [`DYNAMIC_STEPS_PER_DT`] explicit
+//! steps and a budget of [`ImplicitOptions::max_iterations`] of its own, and the report's
+//! notes say so.
 //!
 //! ## Stopping
 //!
@@ -136,8 +149,9 @@ pub struct ImplicitOptions {
     /// enough that nearly-free modes still converge in a few iterations, large enough that
     /// the rigid-body modes keep the factorisation positive definite in `f64`.
     pub regularization: f64,
-    /// Backward-Euler time step `h` (model time units); `None`: static equilibrium. Default
-    /// `None`.
+    /// The largest backward-Euler time step `h` (model time units) of a dynamic path to the
+    /// goal (see the module's "Dynamic paths"), then the static equilibrium there; `None`:
+    /// the quasi-static continuation. Default `None`.
     pub time_step: Option<f64>,
     /// Increments the loads are ramped over. Default 1.
     pub load_steps: u32,
@@ -321,7 +335,8 @@ pub struct CurvePoint {
 pub struct ImplicitReport {
     /// Newton iterations, all increments together.
     pub iterations: u64,
-    /// Increments completed (fold percent and loads).
+    /// Increments completed (fold percent and loads; on a dynamic path, its backward-Euler
+    /// steps).
     pub increments: u64,
     /// The fold percent each completed fold-percent increment ended at, in order (the
     /// path the continuation took).
@@ -447,6 +462,26 @@ const SWITCH_BELOW: f64 = 1e-1;
 /// jammed its flaps at a fold-angle RMS error of 44°; in 10-point increments, 1.8°.)
 pub const CONTACT_MAX_INCREMENT: f64 = 10.0;
 
+/// With contact, a quasi-static continuation whose increments have been halved below this
+/// many points goes the rest of the way as a dynamic path (backward Euler, then the static
+/// equilibrium): layers pressed together jam the quasi-static path where the explicit
+/// dynamics slide past (`traditionalCrane.svg` stalled at 70.8 %, `flappingBird.svg` at
+/// 53.6 %, after 1,000 iterations of ever smaller increments).
+pub const CONTACT_MIN_INCREMENT: f64 = 1.0;
+
+/// The dynamic path's largest backward-Euler step when the solver picks it (the contact
+/// fallback), in explicit steps `Δt` ([`crate::Model::dt`]).
+pub const DYNAMIC_STEPS_PER_DT: f64 = 100.0;
+
+/// A dynamic path is slow enough for the static solve once no node moved by more than this
+/// many model radii in its last step.
+pub const DYNAMIC_SLOW: f64 = 1e-3;
+
+/// The share of its velocity a dynamic path's node keeps from one backward-Euler step to the
+/// next (mass-proportional damping, so that the path settles: undamped, the flapping bird
+/// was still swinging by 1 % of its radius per step after 5,000 iterations).
+pub const DYNAMIC_KEEP: f64 = 0.5;
+
 /// A sheet whose axial stiffness is more than this many times its fold stiffness
 /// ([`Params::axial_stiffness`] over [`Params::fold_stiffness`]; Origami Simulator's
 /// defaults give about 29) starts with an increment of at most [`STIFF_FIRST_INCREMENT`].
@@ -511,7 +546,7 @@ impl ImplicitSolver {
             iterations: 0,
             report: ImplicitReport::default(),
             solve_start: 0,
-            waypoint_tolerance: 1e-3,
+            waypoint_tolerance: 0.0,
             mode: match options.hessian {
                 HessianMode::Auto => HessianMode::GaussNewton,
                 m => m,
@@ -853,7 +888,17 @@ impl ImplicitSolver {
                 std::array::from_fn(|a| std::array::from_fn(|c| jet.g[3 * a + c]));
             add(&mut g, &mut scale, &pair.nodes, &ge);
             if hessian {
-                let h = crate::contact::barrier::projected_hessian(jet);
+                // The exact Hessian with the exact element Hessians (its indefinite part is
+                // what the shift and the Gauss–Newton fallback of `solve_regularised` and
+                // `newton` are for); projected otherwise. Projected alongside the exact
+                // element Hessians it cost Newton its quadratic rate where layers touch: the
+                // crane's dynamic path then ended at a relative residual of 3e-4 after 1,000
+                // iterations instead of converging in 744.
+                let h = if mode == HessianMode::Exact {
+                    jet.h.to_vec()
+                } else {
+                    crate::contact::barrier::projected_hessian(jet)
+                };
                 let slot = self.contact_slots[&pair.nodes];
                 self.system.add_element(base + slot, &pair.nodes, &h);
             }
@@ -1231,7 +1276,17 @@ impl ImplicitSolver {
         let lambda0 = if self.loads.any() { self.at_load } else { 0.0 };
         // The last converged increment (positions and percent), for a secant predictor.
         let mut previous: Option<(Vec<[f64; 3]>, f64)> = None;
-        while self.at_percent != goal {
+        let mut dynamic_note = None;
+        let start = (self.x.clone(), self.theta.clone(), self.at_percent);
+        if let Some(h) = self.options.time_step {
+            // A dynamic path the whole way: no continuation.
+            let (ok, steps) = self.dynamic_path(goal, lambda0, h);
+            reached = ok;
+            dynamic_note = Some(format!(
+                "folded as a dynamic path: {steps} backward-Euler steps of at most {h} time units, then the static equilibrium"
+            ));
+        }
+        while reached && self.at_percent != goal {
             let left = goal - self.at_percent;
             let next = if left.abs() <= step {
                 goal
@@ -1271,6 +1326,30 @@ impl ImplicitSolver {
                 // Half of what was tried (not of a step larger than what was left, which
                 // would try the same increment again).
                 step = 0.5 * step.min(left.abs());
+                if self.contact.is_some() && step < CONTACT_MIN_INCREMENT {
+                    // Layers in contact jam a quasi-static path (BENCHMARKS.md, "Contact"):
+                    // the fold again from where this solve started, as a dynamic path, the
+                    // way the explicit dynamics go, with a budget of its own.
+                    let from = self.at_percent;
+                    let (x, theta, percent) = start.clone();
+                    (self.x, self.theta, self.at_percent) = (x, theta, percent);
+                    self.report.increment_percents.clear();
+                    let h = DYNAMIC_STEPS_PER_DT * self.model.dt(&self.params) as f64;
+                    self.solve_start = self.iterations;
+                    let (ok, steps) = self.dynamic_path(goal, lambda0, h);
+                    dynamic_note = Some(format!(
+                        "the quasi-static continuation stalled at {from:.3} % with layers in contact: the fold was taken again from {percent} % as a dynamic path ({steps} backward-Euler steps of at most {h:.3} time units), then to its static equilibrium"
+                    ));
+                    if !ok {
+                        reached = false;
+                        self.report.warnings.push(format!(
+                            "the implicit solver did not reach {goal} %: the quasi-static continuation stalled at {from:.3} % with layers in contact, and the dynamic path taken instead did not settle at a static equilibrium in {} more Newton iterations (relative residual {:.2e}; raise --max-iterations, or fold with the explicit method)",
+                            self.iterations - self.solve_start,
+                            self.report.residual
+                        ));
+                    }
+                    break;
+                }
                 if step < 1e-3
                     || self.iterations - self.solve_start >= self.options.max_iterations as u64
                 {
@@ -1289,12 +1368,10 @@ impl ImplicitSolver {
         if reached && self.loads.any() && self.at_load < 1.0 {
             reached = self.ramp_loads();
         }
-        if reached && self.options.time_step.is_some() {
-            reached = self.settle_dynamically();
-        }
         self.refresh_contact();
         self.report.energy = self.energy_at(&self.x, self.at_load, None);
         self.report.notes = self.regularisation_notes();
+        self.report.notes.extend(dynamic_note);
         self.report.iterations = self.iterations - start_iterations;
         self.report.converged = reached;
         if !reached && self.report.warnings.is_empty() {
@@ -1438,41 +1515,92 @@ impl ImplicitSolver {
         true
     }
 
-    /// With a time step: backward-Euler steps at the goal until the sheet stops moving.
-    fn settle_dynamically(&mut self) -> bool {
-        let Some(h) = self.options.time_step else {
-            return true;
-        };
+    /// From the current state to the targets at `goal` % as a dynamic path: backward-Euler
+    /// steps (each minimising `E(x) + ‖x − x̂‖² / (2 h²)`, `x̂ = x + h v`, unit masses),
+    /// starting at `h_max` time units, halved after a step that does not converge and
+    /// doubled back (up to `h_max`) after an easy one, until no node moves by more than
+    /// [`DYNAMIC_SLOW`] model radii in a step; then Newton on the static energy from there.
+    /// Where that static solve does not converge (a layer still sliding), the steps go on
+    /// with a tenfold stricter slowness. Returns whether it ended at a static equilibrium,
+    /// and the steps taken. `h` is kept in [`ImplicitOptions::time_step`] while it runs.
+    fn dynamic_path(&mut self, goal: f64, lambda: f64, h_max: f64) -> (bool, u64) {
+        let user_step = self.options.time_step;
+        let mut h = h_max;
+        self.set_targets(goal);
+        let radius = self.radius();
         let mut v = vec![[0.0; 3]; self.model.nodes()];
-        for _ in 0..1000 {
+        let mut steps = 0u64;
+        let budget = |s: &Self| s.iterations - s.solve_start >= s.options.max_iterations as u64;
+        let reached = loop {
+            if budget(self) {
+                break false;
+            }
+            self.options.time_step = Some(h);
             let x_hat: Vec<[f64; 3]> = self
                 .x
                 .iter()
                 .zip(&v)
                 .map(|(p, w)| std::array::from_fn(|c| p[c] + h * w[c]))
                 .collect();
-            let before = self.x.clone();
-            let r = self.newton(
-                self.at_load,
-                self.options.max_increment_iterations,
-                Some(&x_hat),
-            );
-            if !r.converged {
-                return false;
-            }
-            self.report.increments += 1;
-            let mut speed = 0.0f64;
-            for ((w, p), q) in v.iter_mut().zip(&self.x).zip(&before) {
+            let before = (self.x.clone(), self.theta.clone());
+            // Start from the inertial prediction, as far towards it as no layer crosses.
+            let motion: Vec<[f64; 3]> = (0..x_hat.len())
+                .map(|i| {
+                    if self.fixed[i] {
+                        [0.0; 3]
+                    } else {
+                        std::array::from_fn(|c| x_hat[i][c] - self.x[i][c])
+                    }
+                })
+                .collect();
+            let t = self.limit_motion(&motion);
+            for (p, m) in self.x.iter_mut().zip(&motion) {
                 for c in 0..3 {
-                    w[c] = (p[c] - q[c]) / h;
-                    speed = speed.max(w[c].abs());
+                    p[c] += t * m[c];
                 }
             }
-            if speed * h <= self.options.step_tolerance.max(1e-9) {
-                return true;
+            self.accept_theta();
+            let max = self.options.max_increment_iterations;
+            // A step on the way needs no more than a waypoint's accuracy.
+            self.waypoint_tolerance = self.options.waypoint_tolerance;
+            let r = self.newton(lambda, max, Some(&x_hat));
+            self.waypoint_tolerance = 0.0;
+            if !r.converged {
+                (self.x, self.theta) = before;
+                h *= 0.5;
+                if h < 1e-9 * h_max {
+                    break false;
+                }
+                continue;
             }
+            steps += 1;
+            self.report.increments += 1;
+            let mut moved = 0.0f64;
+            for ((w, p), q) in v.iter_mut().zip(&self.x).zip(&before.0) {
+                for c in 0..3 {
+                    w[c] = DYNAMIC_KEEP * (p[c] - q[c]) / h;
+                    moved = moved.max((p[c] - q[c]).abs());
+                }
+            }
+            if r.iterations <= max / 4 {
+                h = (2.0 * h).min(h_max);
+            }
+            if moved > DYNAMIC_SLOW * radius {
+                continue;
+            }
+            // Slow enough: the static equilibrium from here, with what is left of the budget.
+            self.options.time_step = user_step;
+            let left = (self.options.max_iterations as u64)
+                .saturating_sub(self.iterations - self.solve_start)
+                .min(u32::MAX as u64) as u32;
+            break self.newton(lambda, left, None).converged;
+        };
+        self.options.time_step = user_step;
+        if reached {
+            self.at_percent = goal;
+            self.report.increment_percents.push(goal);
         }
-        false
+        (reached, steps)
     }
 
     fn curve_point(&mut self) -> CurvePoint {
