@@ -463,10 +463,12 @@ const SWITCH_BELOW: f64 = 1e-1;
 pub const CONTACT_MAX_INCREMENT: f64 = 10.0;
 
 /// With contact, a quasi-static continuation whose increments have been halved below this
-/// many points goes the rest of the way as a dynamic path (backward Euler, then the static
-/// equilibrium): layers pressed together jam the quasi-static path where the explicit
-/// dynamics slide past (`traditionalCrane.svg` stalled at 70.8 %, `flappingBird.svg` at
-/// 53.6 %, after 1,000 iterations of ever smaller increments).
+/// many points is given up, and the fold taken again from where the solve started as a
+/// dynamic path (backward Euler, then the static equilibrium): layers pressed together jam
+/// the quasi-static path where the explicit dynamics slide past. (Halving on down to 1e-3
+/// points, `traditionalCrane.svg` stopped at 70.8 % and `flappingBird.svg` at 53.6 % after
+/// 1,000 iterations; now they stall at 60 % and 52.5 % and finish along the dynamic path:
+/// BENCHMARKS.md, "Contact".)
 pub const CONTACT_MIN_INCREMENT: f64 = 1.0;
 
 /// The dynamic path's largest backward-Euler step when the solver picks it (the contact
@@ -1337,10 +1339,11 @@ impl ImplicitSolver {
                     let h = DYNAMIC_STEPS_PER_DT * self.model.dt(&self.params) as f64;
                     self.solve_start = self.iterations;
                     let (ok, steps) = self.dynamic_path(goal, lambda0, h);
-                    dynamic_note = Some(format!(
-                        "the quasi-static continuation stalled at {from:.3} % with layers in contact: the fold was taken again from {percent} % as a dynamic path ({steps} backward-Euler steps of at most {h:.3} time units), then to its static equilibrium"
-                    ));
-                    if !ok {
+                    if ok {
+                        dynamic_note = Some(format!(
+                            "the quasi-static continuation stalled at {from:.3} % with layers in contact: the fold was taken again from {percent} % as a dynamic path ({steps} backward-Euler steps of at most {h:.3} time units), then to its static equilibrium"
+                        ));
+                    } else {
                         reached = false;
                         self.report.warnings.push(format!(
                             "the implicit solver did not reach {goal} %: the quasi-static continuation stalled at {from:.3} % with layers in contact, and the dynamic path taken instead did not settle at a static equilibrium in {} more Newton iterations (relative residual {:.2e}; raise --max-iterations, or fold with the explicit method)",
