@@ -75,9 +75,46 @@ fn fold_with(model: &Model, o: ImplicitOptions) -> (ImplicitSolver, Arc<Mutex<Se
     (s, seen)
 }
 
+/// What [`fold_and_check`] measured: the fold-angle RMS errors with contact, without it and
+/// of the flat sheet, the contact-free fold's crossing pairs, and the report.
+struct Checked {
+    rms: f64,
+    free_rms: f64,
+    flat: f64,
+    crossed_without: usize,
+    report: bar_hinge::ImplicitReport,
+}
+
+/// Folds the shared pattern `name` without contact and with the options `o` (contact on),
+/// and checks what every fold with contact must show: converged, no crossing in any state the
+/// solve passes through, every pair at least half the thickness apart, and layers that did
+/// come within the thickness (contact acted).
+fn fold_and_check(name: &str, o: ImplicitOptions) -> Checked {
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    let path = patterns().join("origami-simulator").join(name);
+    let (_, mesh) = load(&path);
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let (mut free, _) = fold(&model, None);
+    assert!(free.solve().unwrap().converged, "{name} without contact");
+    let (mut s, seen) = fold_with(&model, o);
+    let r = s.solve().unwrap().clone();
+    assert!(r.converged, "{name}: {:?}", r.warnings);
+    let seen = seen.lock().unwrap();
+    assert!(seen.states >= r.iterations as usize, "{name}: {seen:?}");
+    assert_eq!(seen.crossing_states, 0, "{name}: {seen:?}");
+    assert!(seen.min_distance >= 0.5 * h, "{name}: {seen:?}");
+    assert!(r.contact_pairs > 0 && r.min_distance < h, "{name}: {r:?}");
+    Checked {
+        rms: s.fold_angle_rms_error_deg().unwrap(),
+        free_rms: free.fold_angle_rms_error_deg().unwrap(),
+        flat: metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0),
+        crossed_without: intersecting_pairs(free.positions(), &model.faces, TOL).len(),
+        report: r,
+    }
+}
+
 #[test]
 fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
-    let h = ContactOptions::DEFAULT_THICKNESS;
     let mut crossed_without = 0;
     for name in [
         "Bases/birdBase.svg",
@@ -85,26 +122,10 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
         "Bases/frogBase.svg",
         "Bases/waterbombBase.svg",
     ] {
-        let path = patterns().join("origami-simulator").join(name);
-        let (_, mesh) = load(&path);
-        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
-        let (mut free, _) = fold(&model, None);
-        assert!(free.solve().unwrap().converged, "{name} without contact");
-        let free_rms = free.fold_angle_rms_error_deg().unwrap();
-        crossed_without += intersecting_pairs(free.positions(), &model.faces, TOL).len();
-
-        let (mut s, seen) = fold(&model, Some(ContactOptions::DEFAULT));
-        let r = s.solve().unwrap().clone();
-        assert!(r.converged, "{name}: {:?}", r.warnings);
-        let seen = seen.lock().unwrap();
-        assert!(seen.states >= r.iterations as usize, "{name}: {seen:?}");
-        assert_eq!(seen.crossing_states, 0, "{name}: {seen:?}");
-        assert!(seen.min_distance >= 0.5 * h, "{name}: {seen:?}");
-        // Contact really acted: layers came within the thickness.
-        assert!(r.contact_pairs > 0 && r.min_distance < h, "{name}: {r:?}");
-        let rms = s.fold_angle_rms_error_deg().unwrap();
-        let flat =
-            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
+        let o = ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT));
+        let c = fold_and_check(name, o);
+        crossed_without += c.crossed_without;
+        let (rms, free_rms, flat) = (c.rms, c.free_rms, c.flat);
         assert!(
             rms <= free_rms + 10.0,
             "{name}: {rms}° against {free_rms}° without contact"
@@ -123,7 +144,6 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
 /// path. Each reaches 100 % with no crossing in any state the solve passes through.
 #[test]
 fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
-    let h = ContactOptions::DEFAULT_THICKNESS;
     let with = ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT));
     let stalled = "the quasi-static continuation stalled";
     // Measured: 11.8° for the bird, whose contact-free fold reaches its targets (3e-6°): the
@@ -131,37 +151,19 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     // the thickness where the wings lie on the body; 27.2° for the crane, against 18.6° for
     // its contact-free equilibrium, which has 221 crossing pairs.
     for (name, o, why, above) in [
-        ("flappingBird.svg", with.clone(), stalled, 15.0),
+        ("Origami/flappingBird.svg", with.clone(), stalled, 15.0),
         (
-            "flappingBird.svg",
+            "Origami/flappingBird.svg",
             with.clone().with_time_step(Some(1.0)),
             "folded as a dynamic path",
             15.0,
         ),
-        ("traditionalCrane.svg", with.clone(), stalled, 10.0),
+        ("Origami/traditionalCrane.svg", with.clone(), stalled, 10.0),
     ] {
-        let path = patterns().join("origami-simulator/Origami").join(name);
-        let (_, mesh) = load(&path);
-        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
-        let (mut free, _) = fold(&model, None);
-        assert!(free.solve().unwrap().converged, "{name} without contact");
-        let free_rms = free.fold_angle_rms_error_deg().unwrap();
-        let flat =
-            metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0);
-        let (mut s, seen) = fold_with(&model, o);
-        let r = s.solve().unwrap().clone();
-        assert!(r.converged, "{name}, {why}: {:?}", r.warnings);
-        assert!(
-            r.notes.iter().any(|n| n.contains(why)),
-            "{name}: {:?}",
-            r.notes
-        );
-        let seen = seen.lock().unwrap();
-        assert!(seen.states >= r.iterations as usize, "{name}: {seen:?}");
-        assert_eq!(seen.crossing_states, 0, "{name}, {why}: {seen:?}");
-        assert!(seen.min_distance >= 0.5 * h, "{name}, {why}: {seen:?}");
-        assert!(r.contact_pairs > 0 && r.min_distance < h, "{name}: {r:?}");
-        let rms = s.fold_angle_rms_error_deg().unwrap();
+        let c = fold_and_check(name, o);
+        let notes = &c.report.notes;
+        assert!(notes.iter().any(|n| n.contains(why)), "{name}: {notes:?}");
+        let (rms, free_rms, flat) = (c.rms, c.free_rms, c.flat);
         assert!(
             rms <= free_rms + above,
             "{name}, {why}: {rms}° against {free_rms}° without contact"
