@@ -138,7 +138,7 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
 }
 
 /// Layers pressed together jam the quasi-static path of the flapping bird and the crane
-/// (their 10-point increments halve below [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at
+/// (their increments halve below [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at
 /// about 53 % and 60 %): the solver then folds them again from flat as a dynamic path
 /// (backward Euler, then the static equilibrium). With a time step the whole fold is such a
 /// path. Each reaches 100 % with no crossing in any state the solve passes through.

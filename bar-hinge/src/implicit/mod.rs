@@ -458,9 +458,12 @@ const SWITCH_BELOW: f64 = 1e-1;
 
 /// With contact, fold-percent increments are at most this many points: layers meet on the
 /// way and the barrier decides which goes where, so the path must come close to the one the
-/// sheet would take. (With one 90-point increment after the first, `frogBase.svg` at 100 %
-/// jammed its flaps at a fold-angle RMS error of 44°; in 10-point increments, 1.8°.)
-pub const CONTACT_MAX_INCREMENT: f64 = 10.0;
+/// sheet would take. (In one increment `frogBase.svg` at 100 % jams its flaps at a
+/// fold-angle RMS error of 44°; in 10- or 25-point increments, 1.8°. With the exact contact
+/// Hessians, 25-point increments end every pattern of BENCHMARKS.md's contact table where
+/// 10-point ones do, in 30–40 % fewer iterations on the bases, the Huffman waterbomb and
+/// `miura-ori.svg`.)
+pub const CONTACT_MAX_INCREMENT: f64 = 25.0;
 
 /// With contact, a quasi-static continuation whose increments have been halved below this
 /// many points is given up, and the fold taken again from where the solve started as a
