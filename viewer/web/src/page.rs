@@ -632,7 +632,11 @@ impl Page {
         let (ctrl, shift) =
             ui.input(|i| (i.modifiers.command || i.modifiers.ctrl, i.modifiers.shift));
         if resp.drag_started_by(egui::PointerButton::Primary) && (ctrl || self.controls.pull) {
-            if let Some(at) = resp.interact_pointer_pos() {
+            // The vertex under the press, not under the pointer when egui decided that this
+            // was a drag: on a busy machine that frame can come after the finger has moved
+            // tens of pixels (the page test's pull failed so on a loaded host).
+            let origin = ui.input(|i| i.pointer.press_origin());
+            if let Some(at) = origin.or(resp.interact_pointer_pos()) {
                 // A fingertip covers more than a mouse pointer: a wider reach in pull mode.
                 let reach = if self.controls.pull { 30.0 } else { 15.0 } * ppp;
                 self.grabbed = self
