@@ -507,6 +507,16 @@ pub const STIFF_FIRST_INCREMENT: f64 = 25.0;
 /// the element forces is still far below what moves a node visibly.
 pub const CONTACT_TOLERANCE: f64 = 1e-6;
 
+/// Backward Euler's inertia term `‖x − x̂‖² / (2 h²)` (unit masses) added to the energy of
+/// one time step.
+#[derive(Clone, Copy)]
+struct Inertia<'a> {
+    /// Where the nodes would go by their velocities alone, `x + h v`.
+    x_hat: &'a [[f64; 3]],
+    /// The time step.
+    h: f64,
+}
+
 /// What one increment's Newton iterations did.
 struct Newton {
     converged: bool,
@@ -741,7 +751,7 @@ impl ImplicitSolver {
 
     /// Total energy at positions `x` (creases unwrapped against the accepted θ), with load
     /// factor `lambda` and the inertia term against `x_hat`.
-    fn energy_at(&self, x: &[[f64; 3]], lambda: f64, x_hat: Option<&[[f64; 3]]>) -> f64 {
+    fn energy_at(&self, x: &[[f64; 3]], lambda: f64, inertia: Option<Inertia>) -> f64 {
         let m = &self.model;
         let c = &self.coef;
         let mut e = 0.0;
@@ -779,10 +789,10 @@ impl ImplicitSolver {
         if let Some(c) = &self.contact {
             e += c.energy(x, &self.contact_pairs);
         }
-        if let (Some(h), Some(xh)) = (self.options.time_step, x_hat) {
+        if let Some(Inertia { x_hat, h }) = inertia {
             let s: f64 = x
                 .iter()
-                .zip(xh)
+                .zip(x_hat)
                 .map(|(p, q)| (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>())
                 .sum();
             e += s / (2.0 * h * h);
@@ -795,7 +805,7 @@ impl ImplicitSolver {
     fn assemble(
         &mut self,
         lambda: f64,
-        x_hat: Option<&[[f64; 3]]>,
+        inertia: Option<Inertia>,
         hessian: bool,
     ) -> (Vec<f64>, f64) {
         let n = self.model.nodes();
@@ -916,10 +926,10 @@ impl ImplicitSolver {
                 }
             }
         }
-        if let (Some(h), Some(xh)) = (self.options.time_step, x_hat) {
+        if let Some(Inertia { x_hat, h }) = inertia {
             for i in 0..n {
                 for c in 0..3 {
-                    g[3 * i + c] += (self.x[i][c] - xh[i][c]) / (h * h);
+                    g[3 * i + c] += (self.x[i][c] - x_hat[i][c]) / (h * h);
                 }
             }
             if hessian {
@@ -957,7 +967,7 @@ impl ImplicitSolver {
     }
 
     /// Newton iterations at the current targets and load factor, at most `max`.
-    fn newton(&mut self, lambda: f64, max: u32, x_hat: Option<&[[f64; 3]]>) -> Newton {
+    fn newton(&mut self, lambda: f64, max: u32, inertia: Option<Inertia>) -> Newton {
         let mut it = 0;
         let mut start: Option<f64> = None;
         self.report.residual_history.clear();
@@ -970,7 +980,7 @@ impl ImplicitSolver {
         let mut full_step = false;
         loop {
             self.mode = wanted;
-            let (g, scale) = self.assemble(lambda, x_hat, true);
+            let (g, scale) = self.assemble(lambda, inertia, true);
             let norm = self.free_norm(&g);
             let reference = *start.get_or_insert(norm);
             let (gf, rel) = self.residual(&g, scale.max(reference));
@@ -988,7 +998,7 @@ impl ImplicitSolver {
                     // Slow: redo this iteration's matrix with the exact Hessian.
                     wanted = HessianMode::Exact;
                     self.mode = HessianMode::Exact;
-                    self.assemble(lambda, x_hat, true);
+                    self.assemble(lambda, inertia, true);
                 }
             }
             self.report.residual_history.push(rel);
@@ -1012,7 +1022,7 @@ impl ImplicitSolver {
                 // Not positive definite here: the Gauss–Newton matrix always is (and costs
                 // no eigen-decompositions, unlike the projected one).
                 self.mode = HessianMode::GaussNewton;
-                self.assemble(lambda, x_hat, true);
+                self.assemble(lambda, inertia, true);
                 d = gf.iter().map(|v| -v).collect();
                 solved = self.solve_regularised(&mut d);
             }
@@ -1027,7 +1037,7 @@ impl ImplicitSolver {
             }
             it += 1;
             self.iterations += 1;
-            let Some(alpha) = self.line_search(&gf, &d, lambda, x_hat) else {
+            let Some(alpha) = self.line_search(&gf, &d, lambda, inertia) else {
                 return Newton {
                     converged: false,
                     iterations: it,
@@ -1036,7 +1046,7 @@ impl ImplicitSolver {
             full_step = alpha == 1.0;
             let moved = d.iter().fold(0.0f64, |m, v| m.max(v.abs())) * alpha;
             if alpha == 1.0 && moved <= self.options.step_tolerance {
-                let (g, scale) = self.assemble(lambda, x_hat, false);
+                let (g, scale) = self.assemble(lambda, inertia, false);
                 self.report.residual = self.residual(&g, scale.max(reference)).1;
                 return Newton {
                     converged: true,
@@ -1159,7 +1169,7 @@ impl ImplicitSolver {
         gf: &[f64],
         d: &[f64],
         lambda: f64,
-        x_hat: Option<&[[f64; 3]]>,
+        inertia: Option<Inertia>,
     ) -> Option<f64> {
         // With contact, no step goes past what continuous collision detection allows, and
         // the energy sums every pair the step can bring within h.
@@ -1170,7 +1180,7 @@ impl ImplicitSolver {
             }
             None => 1.0,
         };
-        let e0 = self.energy_at(&self.x, lambda, x_hat);
+        let e0 = self.energy_at(&self.x, lambda, inertia);
         let slope: f64 = gf.iter().zip(d).map(|(a, b)| a * b).sum();
         let free: Vec<usize> = (0..3 * self.model.nodes())
             .filter(|&k| self.system.free_of[k] != u32::MAX)
@@ -1186,7 +1196,7 @@ impl ImplicitSolver {
             for (k, &dof) in free.iter().enumerate() {
                 trial[dof / 3][dof % 3] = self.x[dof / 3][dof % 3] + alpha * d[k];
             }
-            let e = self.energy_at(&trial, lambda, x_hat);
+            let e = self.energy_at(&trial, lambda, inertia);
             // Armijo, with room for rounding where the energy is flat to machine precision.
             let mut accept = armijo(e, alpha);
             if !accept && alpha == 1.0 && self.contact.is_none() && e - e0 <= 1e-8 * e0.abs() {
@@ -1196,7 +1206,7 @@ impl ImplicitSolver {
                 // level to 1e-8 and halves the gradient, take it, as Newton on the gradient
                 // would.
                 let x = std::mem::replace(&mut self.x, trial.clone());
-                let (g, _) = self.assemble(lambda, x_hat, false);
+                let (g, _) = self.assemble(lambda, inertia, false);
                 let halved =
                     self.free_norm(&g) <= 0.5 * gf.iter().map(|v| v * v).sum::<f64>().sqrt();
                 self.x = x;
@@ -1287,7 +1297,7 @@ impl ImplicitSolver {
             // A dynamic path the whole way: no continuation.
             let (ok, steps) = self.dynamic_path(goal, lambda0, h);
             reached = ok;
-            dynamic_note = Some(format!(
+            dynamic_note = ok.then(|| format!(
                 "folded as a dynamic path: {steps} backward-Euler steps of at most {h} time units, then the static equilibrium"
             ));
         }
@@ -1525,12 +1535,10 @@ impl ImplicitSolver {
     /// steps (each minimising `E(x) + ‖x − x̂‖² / (2 h²)`, `x̂ = x + h v`, unit masses),
     /// starting at `h_max` time units, halved after a step that does not converge and
     /// doubled back (up to `h_max`) after an easy one, until no node moves by more than
-    /// [`DYNAMIC_SLOW`] model radii in a step; then Newton on the static energy from there.
-    /// Where that static solve does not converge (a layer still sliding), the steps go on
-    /// with a tenfold stricter slowness. Returns whether it ended at a static equilibrium,
-    /// and the steps taken. `h` is kept in [`ImplicitOptions::time_step`] while it runs.
+    /// [`DYNAMIC_SLOW`] model radii in a step; then Newton on the static energy from there,
+    /// with what is left of the iteration budget. Returns whether it ended at a static
+    /// equilibrium, and the steps taken.
     fn dynamic_path(&mut self, goal: f64, lambda: f64, h_max: f64) -> (bool, u64) {
-        let user_step = self.options.time_step;
         let mut h = h_max;
         self.set_targets(goal);
         let radius = self.radius();
@@ -1541,7 +1549,6 @@ impl ImplicitSolver {
             if budget(self) {
                 break false;
             }
-            self.options.time_step = Some(h);
             let x_hat: Vec<[f64; 3]> = self
                 .x
                 .iter()
@@ -1549,15 +1556,10 @@ impl ImplicitSolver {
                 .map(|(p, w)| std::array::from_fn(|c| p[c] + h * w[c]))
                 .collect();
             let before = (self.x.clone(), self.theta.clone());
-            // Start from the inertial prediction, as far towards it as no layer crosses.
+            // Start from the inertial prediction, as far towards it as no layer crosses (held
+            // nodes have no velocity, so they stay).
             let motion: Vec<[f64; 3]> = (0..x_hat.len())
-                .map(|i| {
-                    if self.fixed[i] {
-                        [0.0; 3]
-                    } else {
-                        std::array::from_fn(|c| x_hat[i][c] - self.x[i][c])
-                    }
-                })
+                .map(|i| std::array::from_fn(|c| x_hat[i][c] - self.x[i][c]))
                 .collect();
             let t = self.limit_motion(&motion);
             for (p, m) in self.x.iter_mut().zip(&motion) {
@@ -1569,7 +1571,7 @@ impl ImplicitSolver {
             let max = self.options.max_increment_iterations;
             // A step on the way needs no more than a waypoint's accuracy.
             self.waypoint_tolerance = self.options.waypoint_tolerance;
-            let r = self.newton(lambda, max, Some(&x_hat));
+            let r = self.newton(lambda, max, Some(Inertia { x_hat: &x_hat, h }));
             self.waypoint_tolerance = 0.0;
             if !r.converged {
                 (self.x, self.theta) = before;
@@ -1595,13 +1597,11 @@ impl ImplicitSolver {
                 continue;
             }
             // Slow enough: the static equilibrium from here, with what is left of the budget.
-            self.options.time_step = user_step;
             let left = (self.options.max_iterations as u64)
                 .saturating_sub(self.iterations - self.solve_start)
                 .min(u32::MAX as u64) as u32;
             break self.newton(lambda, left, None).converged;
         };
-        self.options.time_step = user_step;
         if reached {
             self.at_percent = goal;
             self.report.increment_percents.push(goal);
