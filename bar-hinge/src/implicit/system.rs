@@ -415,7 +415,7 @@ impl System {
     }
 
     /// Solves A x = b with the last factorisation (b overwritten by x).
-    pub fn solve_factored(&self, b: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+    pub fn solve_factored(&mut self, b: &mut [f64]) -> Result<(), NotPositiveDefinite> {
         if self.n == 0 {
             return Ok(());
         }
@@ -432,19 +432,17 @@ impl System {
                 Err(NotPositiveDefinite)
             };
         }
-        let Some(symbolic) = self.symbolic.as_ref().filter(|_| self.factored) else {
+        let (Some(symbolic), Some(scratch), true) =
+            (&self.symbolic, &mut self.scratch, self.factored)
+        else {
             return Err(NotPositiveDefinite);
         };
-        // The solve's scratch is small (a copy of the right-hand side); the factorisation's
-        // buffer is not borrowed mutably here, so it gets its own.
-        let mut scratch = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
-            .map_err(|_| NotPositiveDefinite)?;
         let rhs = faer::MatMut::from_column_major_slice_mut(b, self.n, 1);
         LltRef::new(symbolic, &self.l_values).solve_in_place_with_conj(
             Conj::No,
             rhs,
             Par::Seq,
-            MemStack::new(&mut scratch),
+            MemStack::new(scratch),
         );
         if b.iter().all(|v| v.is_finite()) {
             Ok(())
