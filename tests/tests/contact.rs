@@ -149,16 +149,25 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     // Measured: 11.8° for the bird, whose contact-free fold reaches its targets (3e-6°): the
     // explicit solver with contact ends at 11.9° on it too (BENCHMARKS.md), the cost of
     // the thickness where the wings lie on the body; 27.2° for the crane, against 18.6° for
-    // its contact-free equilibrium, which has 221 crossing pairs.
-    for (name, o, why, above) in [
-        ("Origami/flappingBird.svg", with.clone(), stalled, 15.0),
+    // its contact-free equilibrium, which has 221 crossing pairs. Against the flat sheet's
+    // error (156° and 139°): the bird within a tenth, as the bases; the crane within a fifth
+    // (0.195 measured), its contact-free equilibrium being at 0.13 already.
+    for (name, o, why, above, of_flat) in [
+        ("Origami/flappingBird.svg", with.clone(), stalled, 15.0, 0.1),
         (
             "Origami/flappingBird.svg",
             with.clone().with_time_step(Some(1.0)),
             "folded as a dynamic path",
             15.0,
+            0.1,
         ),
-        ("Origami/traditionalCrane.svg", with.clone(), stalled, 10.0),
+        (
+            "Origami/traditionalCrane.svg",
+            with.clone(),
+            stalled,
+            10.0,
+            0.2,
+        ),
     ] {
         let c = fold_and_check(name, o);
         let notes = &c.report.notes;
@@ -169,7 +178,7 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
             "{name}, {why}: {rms}° against {free_rms}° without contact"
         );
         assert!(
-            rms < 0.2 * flat,
+            rms < of_flat * flat,
             "{name}, {why}: {rms}° against {flat}° flat"
         );
     }
