@@ -484,7 +484,8 @@ pub const DYNAMIC_SLOW: f64 = 1e-3;
 
 /// The share of its velocity a dynamic path's node keeps from one backward-Euler step to the
 /// next (mass-proportional damping, so that the path settles: undamped, the flapping bird
-/// was still swinging by 1 % of its radius per step after 5,000 iterations).
+/// was still swinging by 1 % of its radius per step after 5,000 iterations, measured while
+/// the contact Hessians were still projected).
 pub const DYNAMIC_KEEP: f64 = 0.5;
 
 /// A sheet whose axial stiffness is more than this many times its fold stiffness
