@@ -140,16 +140,19 @@ fn at_the_defaults_the_implicit_equilibrium_is_the_explicit_one() {
 
 #[test]
 fn newton_converges_quadratically_on_frustrated_patterns_with_no_vertex_fixed() {
-    // Neither pattern fixes a vertex, and neither folds rigidly: the creases stay frustrated
+    // No pattern here fixes a vertex, and none folds rigidly: the creases stay frustrated
     // at equilibrium. Gauss–Newton converges only linearly there (factors 0.5–0.9 a step);
     // the exact Hessian, shifted by μ ∝ ‖g‖ for the rigid rotations' curvature (negative
-    // about half the time until the residual vanishes), converges quadratically. Measured:
-    // the crane at 50 % in 28 iterations (721 before the shift, when the exact Hessian's
-    // factorisation failed and each such iteration fell back to Gauss–Newton), the Huffman
-    // waterbomb in 39 (150).
+    // about half the time until the residual vanishes) where it does not factorise
+    // unshifted, converges quadratically. Measured: the crane at 50 % in 25 iterations (721
+    // before the shift, when the exact Hessian's factorisation failed and each such
+    // iteration fell back to Gauss–Newton), the Huffman waterbomb in 32 (150), the
+    // waterbomb tessellation in 36 (85 with the shift on in every exact iteration, whose
+    // short steps along the soft modes made the residual zig-zag).
     for (rel, most) in [
         ("Origami/traditionalCrane.svg", 60),
         ("Tessellations/huffmanWaterbomb.svg", 80),
+        ("Tessellations/waterbomb.svg", 72),
     ] {
         let (_, mesh) = load(&patterns().join("origami-simulator").join(rel));
         let model = Model::new(&mesh, &ModelOptions::default()).unwrap();

@@ -208,12 +208,14 @@ pub enum HessianMode {
     Projected,
     /// The exact Hessian, unprojected: quadratic convergence at any strict minimum, where
     /// the assembled matrix is positive definite; where it is not (far from one), that
-    /// iteration falls back to [`HessianMode::GaussNewton`]. It is shifted by
-    /// `μ = ‖g‖ / (√N R)` (N nodes within radius R; Levenberg–Marquardt with μ ∝ ‖g‖,
-    /// which keeps the quadratic rate): with no vertex fixed, the rigid rotations' curvature
-    /// is `−gᵀ Ω² x`, negative about half the time until the residual vanishes, and without
-    /// the shift the factorisation failed there and Newton fell back to Gauss–Newton's
-    /// linear rate.
+    /// iteration falls back to [`HessianMode::GaussNewton`]. Where it does not factorise
+    /// as it is, it is shifted by `μ = ‖g‖ / (√N R)` (N nodes within radius R;
+    /// Levenberg–Marquardt with μ ∝ ‖g‖, which keeps the quadratic rate): with no vertex
+    /// fixed, the rigid rotations' curvature is `−gᵀ Ω² x`, negative about half the time
+    /// until the residual vanishes, and without the shift the factorisation failed there
+    /// and Newton fell back to Gauss–Newton's linear rate. The direct solver tries the
+    /// unshifted matrix first (not with contact); conjugate gradients, which need a
+    /// positive definite matrix and cannot tell, always take the shift.
     Exact,
     /// Gauss–Newton while it converges fast; within an increment, the exact Hessian
     /// ([`HessianMode::Exact`]) once a full step cuts a residual under 1e-1 by less than a
@@ -1070,7 +1072,8 @@ impl ImplicitSolver {
     /// Solves `(H + μ I) d = rhs` in place, raising μ tenfold (up to five times) when the
     /// factorisation fails.
     fn solve_regularised(&mut self, d: &mut Vec<f64>) -> bool {
-        let mut mu = self.regularisation();
+        let base = self.regularisation();
+        let mut mu = base;
         if self.mode == HessianMode::Exact {
             // Away from equilibrium the exact Hessian is not positive semidefinite along the
             // rigid rotations even where the sheet is at a minimum: their curvature is
@@ -1078,7 +1081,9 @@ impl ImplicitSolver {
             // rotations over N nodes within radius R). A shift of that size
             // (Levenberg–Marquardt with μ ∝ ‖g‖, which keeps Newton's quadratic rate) lets
             // the factorisation through instead of falling back to Gauss–Newton's linear
-            // rate on frustrated patterns.
+            // rate on frustrated patterns. The direct solver tries the unshifted matrix
+            // first (below): where it is positive definite, the shift would only shorten
+            // the step along the soft modes.
             let g = d.iter().map(|v| v * v).sum::<f64>().sqrt();
             mu = mu.max(g / (self.radius() * (self.model.nodes().max(1) as f64).sqrt()));
         }
@@ -1120,6 +1125,23 @@ impl ImplicitSolver {
                 ));
             }
             return d.iter().all(|v| v.is_finite());
+        }
+        if mu > base && self.contact.is_none() {
+            // The exact Hessian without the rotations' shift, where it factorises: a shifted
+            // step with μ ∝ ‖g‖ is a short, gradient-like one along the creases' soft modes,
+            // and the residual then zig-zags (a full step that overshoots, a halved one that
+            // recovers) for tens of iterations: `waterbomb.svg` at 50 % took 85 iterations
+            // with the shift always on, 36 like this (BENCHMARKS.md, "The implicit solver").
+            // Not with contact: the barrier's exact Hessians are indefinite where layers
+            // press, and the unshifted steps made the crane's dynamic path longer (1,482
+            // iterations against 992).
+            self.system.add_diagonal(base);
+            let ok = self.system.solve(d).is_ok();
+            self.system.add_diagonal(-base);
+            if ok {
+                self.report.regularization = base;
+                return true;
+            }
         }
         for _ in 0..6 {
             self.system.add_diagonal(mu);
