@@ -423,6 +423,24 @@ pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f6
 /// ∂t_iᵀ`, with `∂q = w / |w|² ∂L + L / |w|² (I − 2 ŵ ŵᵀ) ∂w`.
 pub fn crease_hessian(p: [[f64; 3]; 4], k: f64, target: f64, reference: f64) -> Option<[f64; 144]> {
     let (dtheta, theta) = crease_dtheta(p.map(V3::<f64>::of), reference)?;
+    Some(crease_hessian_of(
+        p,
+        k,
+        target,
+        &dtheta.map(|d| d.value()),
+        theta,
+    ))
+}
+
+/// [`crease_hessian`] with the crease's [`crease_dtheta`] (its gradient `dtheta` and angle
+/// `theta`, found outside the guards) already taken, as the solver's assembly has it.
+pub fn crease_hessian_of(
+    p: [[f64; 3]; 4],
+    k: f64,
+    target: f64,
+    dtheta: &[[f64; 3]; 4],
+    theta: f64,
+) -> [f64; 144] {
     let x = p.map(V3::<f64>::of);
     let [p1, p2, p3, p4] = x;
     let e = p4 - p3;
@@ -505,13 +523,13 @@ pub fn crease_hessian(p: [[f64; 3]; 4], k: f64, target: f64, reference: f64) -> 
         }
     }
     let s = k * (theta - target);
-    let mut out = crease_gauss_newton_of(&dtheta.map(|d| d.value()), k);
+    let mut out = crease_gauss_newton_of(dtheta, k);
     for r in 0..12 {
         for c in 0..12 {
             out[r * 12 + c] += s * 0.5 * (h[r * 12 + c] + h[c * 12 + r]);
         }
     }
-    Some(out)
+    out
 }
 
 /// The Gauss–Newton part of a face's Hessian, `k Σ ∇α ∇αᵀ` over its three angles (9×9,

@@ -890,12 +890,11 @@ impl ImplicitSolver {
                         self.system.add_element(nb + nf + c, nodes, &h);
                     }
                     HessianMode::Projected | HessianMode::Exact => {
-                        if let Some(mut h) = crease_hessian(x, k, target, reference) {
-                            if mode == HessianMode::Projected {
-                                projected += (project_psd(&mut h, 12) > 0) as u64;
-                            }
-                            self.system.add_element(nb + nf + c, nodes, &h);
+                        let mut h = crease_hessian_of(x, k, target, &dtheta, theta);
+                        if mode == HessianMode::Projected {
+                            projected += (project_psd(&mut h, 12) > 0) as u64;
                         }
+                        self.system.add_element(nb + nf + c, nodes, &h);
                     }
                 }
             }
