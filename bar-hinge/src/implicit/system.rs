@@ -38,10 +38,11 @@ pub struct System {
     /// The dense Cholesky factor (lower triangle, row-major `n × n`) of a small system
     /// (at most [`DENSE_MAX`] free degrees of freedom), in place of the sparse one.
     dense: Option<Vec<f64>>,
-    /// Per element (in the order of [`System::new`]'s list), where each entry of the lower
-    /// triangle of its `3m × 3m` Hessian goes in `values` (`u32::MAX`: a fixed degree of
-    /// freedom), row by row (`p ≥ q`): `3m (3m + 1) / 2` entries for `m` nodes.
-    slots: Vec<u32>,
+    /// Per element (in the order of [`System::new`]'s list), each entry of the lower
+    /// triangle of its `3m × 3m` Hessian over free degrees of freedom, row by row (`p ≥
+    /// q`): where it goes in `values` and where it is in the row-major Hessian (`3m p + q`).
+    /// Entries of fixed degrees of freedom are left out.
+    slots: Vec<(u32, u32)>,
     /// Where each element's slots start.
     slot_start: Vec<usize>,
     /// The element-by-element matrix, in place of the compressed columns (which are then
@@ -179,10 +180,24 @@ impl System {
             slot_start: Vec::with_capacity(elements.len() + 1),
             elements: None,
         };
+        let entries: usize = elements
+            .iter()
+            .map(|e| 3 * e.len() * (3 * e.len() + 1) / 2)
+            .sum();
+        sys.slots.reserve_exact(entries);
         for e in &elements {
             sys.slot_start.push(sys.slots.len());
+            let n = 3 * e.len();
+            let mut k = 0;
             let slots = sys.element_slots(e);
-            sys.slots.extend(slots);
+            for p in 0..n {
+                for q in 0..=p {
+                    if slots[k] != u32::MAX {
+                        sys.slots.push((slots[k], (p * n + q) as u32));
+                    }
+                    k += 1;
+                }
+            }
         }
         sys.slot_start.push(sys.slots.len());
         sys
@@ -276,17 +291,9 @@ impl System {
             es.add_element(e, h);
             return;
         }
-        let n = 3 * nodes.len();
-        let slots = &self.slots[self.slot_start[e]..self.slot_start[e + 1]];
-        let mut k = 0;
-        for p in 0..n {
-            let row = &h[p * n..p * n + p + 1];
-            for (&at, &v) in slots[k..k + p + 1].iter().zip(row) {
-                if at != u32::MAX {
-                    self.values[at as usize] += v;
-                }
-            }
-            k += p + 1;
+        debug_assert_eq!(h.len(), 9 * nodes.len() * nodes.len());
+        for &(at, hi) in &self.slots[self.slot_start[e]..self.slot_start[e + 1]] {
+            self.values[at as usize] += h[hi as usize];
         }
     }
 
