@@ -384,29 +384,27 @@ pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f6
                 ha[r][q] = dn / r2 - (cs * ds[r] - sn * dc[r]) * dr2[q] / (r2 * r2);
             }
         }
-        // To the nodes: u = p_j − p_o, v = p_l − p_o (coef[node][side]).
-        let mut coef = [[0.0; 2]; 3];
-        coef[j][0] = 1.0;
-        coef[l][1] = 1.0;
-        coef[o] = [-1.0, -1.0];
         let d = k * (alpha - rest[i]);
         // Symmetrised (the two halves agree to rounding), scaled by k (α − α0).
         let hs: [[f64; 6]; 6] =
             std::array::from_fn(|r| std::array::from_fn(|q| 0.5 * d * (ha[r][q] + ha[q][r])));
-        for na in 0..3 {
-            for nb in 0..3 {
-                let f = [
-                    [coef[na][0] * coef[nb][0], coef[na][0] * coef[nb][1]],
-                    [coef[na][1] * coef[nb][0], coef[na][1] * coef[nb][1]],
-                ];
-                for x in 0..3 {
-                    for y in 0..3 {
-                        h[(3 * na + x) * 9 + 3 * nb + y] += f[0][0] * hs[x][y]
-                            + f[0][1] * hs[x][3 + y]
-                            + f[1][0] * hs[3 + x][y]
-                            + f[1][1] * hs[3 + x][3 + y];
-                    }
-                }
+        // Each node block is a signed sum of the (u, v) blocks (u = p_j − p_o, v = p_l −
+        // p_o): the same sums as the full product with the nodes' 0 / ±1 coefficients,
+        // the zero terms left out.
+        let at = |a: usize, b: usize, x: usize, y: usize| (3 * a + x) * 9 + 3 * b + y;
+        for x in 0..3 {
+            for y in 0..3 {
+                let (uu, uv) = (hs[x][y], hs[x][3 + y]);
+                let (vu, vv) = (hs[3 + x][y], hs[3 + x][3 + y]);
+                h[at(j, j, x, y)] += uu;
+                h[at(j, l, x, y)] += uv;
+                h[at(l, j, x, y)] += vu;
+                h[at(l, l, x, y)] += vv;
+                h[at(j, o, x, y)] += -uu - uv;
+                h[at(l, o, x, y)] += -vu - vv;
+                h[at(o, j, x, y)] += -uu - vu;
+                h[at(o, l, x, y)] += -uv - vv;
+                h[at(o, o, x, y)] += uu + uv + vu + vv;
             }
         }
     }
