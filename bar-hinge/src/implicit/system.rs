@@ -17,6 +17,10 @@ use faer::{Conj, Par, Side};
 use super::matrix_free::ElementSystem;
 use crate::model::Model;
 
+/// Systems of at most this many free degrees of freedom find their elements' entries in a
+/// dense `n × n` table (at most 256 KiB) when they are set up.
+const DENSE_TABLE_MAX: usize = 256;
+
 /// The sparsity pattern over the free degrees of freedom and the values being assembled.
 pub struct System {
     /// Free index of each degree of freedom `3 node + axis`, `u32::MAX` when fixed.
@@ -185,11 +189,22 @@ impl System {
             .map(|e| 3 * e.len() * (3 * e.len() + 1) / 2)
             .sum();
         sys.slots.reserve_exact(entries);
+        // Small systems look their entries up in a dense table instead of searching each
+        // column (the searches were 7 % of a 13-node solve).
+        let table = (sys.n <= DENSE_TABLE_MAX).then(|| {
+            let mut t = vec![u32::MAX; sys.n * sys.n];
+            for col in 0..sys.n {
+                for k in sys.col_ptr[col]..sys.col_ptr[col + 1] {
+                    t[sys.row_idx[k] * sys.n + col] = k as u32;
+                }
+            }
+            t
+        });
         for e in &elements {
             sys.slot_start.push(sys.slots.len());
             let n = 3 * e.len();
             let mut k = 0;
-            let slots = sys.element_slots(e);
+            let slots = sys.element_slots(e, table.as_deref());
             for p in 0..n {
                 for q in 0..=p {
                     if slots[k] != u32::MAX {
@@ -257,8 +272,9 @@ impl System {
     }
 
     /// Where each lower-triangle entry of an element over `nodes` goes (see `slots`), each
-    /// found once by a binary search in its column.
-    fn element_slots(&self, nodes: &[u32]) -> Vec<u32> {
+    /// found once by a binary search in its column, or read from `table` (every stored
+    /// entry's place at `row · n + col`, for small systems).
+    fn element_slots(&self, nodes: &[u32], table: Option<&[u32]>) -> Vec<u32> {
         let dofs: Vec<u32> = nodes
             .iter()
             .flat_map(|&a| (0..3).map(move |c| 3 * a as usize + c))
@@ -273,6 +289,10 @@ impl System {
                 }
                 // Stored in column min, row max (the lower triangle; symmetric).
                 let (row, col) = (gp.max(gq) as usize, gp.min(gq) as usize);
+                if let Some(t) = table {
+                    out.push(t[row * self.n + col]);
+                    continue;
+                }
                 let (lo, hi) = (self.col_ptr[col], self.col_ptr[col + 1]);
                 out.push(match self.row_idx[lo..hi].binary_search(&row) {
                     Ok(k) => (lo + k) as u32,
