@@ -73,7 +73,9 @@ fn free_indices(fixed: &[bool]) -> (Vec<u32>, usize) {
 /// Systems with at most this many free degrees of freedom are factorised dense: below it a
 /// dense Cholesky (`n³/3` operations, no permutation or symbolic bookkeeping) is faster than
 /// the sparse one's fixed costs: measured on the shared patterns, 20 % less time per Newton
-/// iteration at 9 nodes (27 unknowns), and slower from about 20 nodes on.
+/// iteration at 9 nodes (27 unknowns), and slower from about 20 nodes on. (With its dot
+/// products in four interleaved sums, measured again up to 100 unknowns: level at 39 to
+/// 48, slower at 60 and 87, `airplane.svg` and `frogBase.svg` by a fifth.)
 pub const DENSE_MAX: usize = 30;
 
 /// Systems with at least this many free degrees of freedom are factorised supernodally
@@ -96,10 +98,10 @@ fn dense_cholesky(a: &mut [f64], n: usize) -> bool {
         // Row j of L: L[j][k] = (A[j][k] − Σ_{m<k} L[j][m] L[k][m]) / L[k][k].
         for k in 0..j {
             let row_k = &done[k * n..k * n + k + 1];
-            let s: f64 = (0..k).map(|m| row_j[m] * row_k[m]).sum();
+            let s = dot(&row_j[..k], &row_k[..k]);
             row_j[k] = (row_j[k] - s) / row_k[k];
         }
-        let d = row_j[j] - (0..j).map(|m| row_j[m] * row_j[m]).sum::<f64>();
+        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
@@ -108,10 +110,28 @@ fn dense_cholesky(a: &mut [f64], n: usize) -> bool {
     true
 }
 
+/// `Σ a_m b_m` in four interleaved partial sums (so that the additions do not wait on
+/// each other), added pairwise, then the remainder in order.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut s = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for i in 0..4 {
+            s[i] += x[i] * y[i];
+        }
+    }
+    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t += x * y;
+    }
+    t
+}
+
 /// Solves `L Lᵀ x = b` in place with the factor of [`dense_cholesky`].
 fn dense_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
-        let s: f64 = (0..i).map(|m| l[i * n + m] * b[m]).sum();
+        let s = dot(&l[i * n..i * n + i], &b[..i]);
         b[i] = (b[i] - s) / l[i * n + i];
     }
     for i in (0..n).rev() {
