@@ -980,6 +980,7 @@ impl ImplicitSolver {
             m => m,
         };
         let mut full_step = false;
+        let mut energy = None;
         loop {
             self.mode = wanted;
             let (g, scale) = self.assemble(lambda, inertia, true);
@@ -1039,13 +1040,16 @@ impl ImplicitSolver {
             }
             it += 1;
             self.iterations += 1;
-            let Some(alpha) = self.line_search(&gf, &d, lambda, inertia) else {
+            let Some((alpha, e)) = self.line_search(&gf, &d, lambda, inertia, energy) else {
                 return Newton {
                     converged: false,
                     iterations: it,
                 };
             };
             full_step = alpha == 1.0;
+            // The energy here, for the next line search (with contact its pairs change with
+            // each step, so it is found again).
+            energy = self.contact.is_none().then_some(e);
             let moved = d.iter().fold(0.0f64, |m, v| m.max(v.abs())) * alpha;
             if alpha == 1.0 && moved <= self.options.step_tolerance {
                 let (g, scale) = self.assemble(lambda, inertia, false);
@@ -1185,14 +1189,17 @@ impl ImplicitSolver {
     }
 
     /// Backtracking line search along the free direction `d`; moves the state and returns the
-    /// step length taken, or `None` when no decrease was found.
+    /// step length taken and the energy there, or `None` when no decrease was found.
+    /// `energy`: the energy at the current state when the caller has it (the last line
+    /// search's, in the same Newton iteration sequence), else it is computed.
     fn line_search(
         &mut self,
         gf: &[f64],
         d: &[f64],
         lambda: f64,
         inertia: Option<Inertia>,
-    ) -> Option<f64> {
+        energy: Option<f64>,
+    ) -> Option<(f64, f64)> {
         // With contact, no step goes past what continuous collision detection allows, and
         // the energy sums every pair the step can bring within h.
         let alpha_max = match self.contact {
@@ -1202,7 +1209,10 @@ impl ImplicitSolver {
             }
             None => 1.0,
         };
-        let e0 = self.energy_at(&self.x, lambda, inertia);
+        let e0 = match energy {
+            Some(e) => e,
+            None => self.energy_at(&self.x, lambda, inertia),
+        };
         let slope: f64 = gf.iter().zip(d).map(|(a, b)| a * b).sum();
         let free: Vec<usize> = (0..3 * self.model.nodes())
             .filter(|&k| self.system.free_of[k] != u32::MAX)
@@ -1238,7 +1248,7 @@ impl ImplicitSolver {
                 self.x = trial;
                 self.accept_theta();
                 self.observe();
-                return Some(alpha);
+                return Some((alpha, e));
             }
             alpha *= 0.5;
             self.report.line_search_cuts += 1;
