@@ -1074,7 +1074,7 @@ impl ImplicitSolver {
 
     /// Solves `(H + μ I) d = rhs` in place, raising μ tenfold (up to five times) when the
     /// factorisation fails.
-    fn solve_regularised(&mut self, d: &mut Vec<f64>) -> bool {
+    fn solve_regularised(&mut self, d: &mut [f64]) -> bool {
         let base = self.regularisation();
         let mut mu = base;
         if self.mode == HessianMode::Exact {
@@ -1090,7 +1090,7 @@ impl ImplicitSolver {
             let g = d.iter().map(|v| v * v).sum::<f64>().sqrt();
             mu = mu.max(g / (self.radius() * (self.model.nodes().max(1) as f64).sqrt()));
         }
-        let rhs = d.clone();
+        let rhs = d.to_vec();
         if let LinearSolver::Cg {
             tolerance,
             max_iterations,
@@ -1138,27 +1138,31 @@ impl ImplicitSolver {
             // Not with contact: the barrier's exact Hessians are indefinite where layers
             // press, and the unshifted steps made the crane's dynamic path longer (1,482
             // iterations against 992).
-            self.system.add_diagonal(base);
-            let ok = self.system.solve(d).is_ok();
-            self.system.add_diagonal(-base);
-            if ok {
-                self.report.regularization = base;
+            if self.solve_shifted(base, &rhs, d) {
                 return true;
             }
         }
         for _ in 0..6 {
-            self.system.add_diagonal(mu);
-            *d = rhs.clone();
-            let ok = self.system.solve(d).is_ok();
-            // The factorisation keeps the regularised matrix; the values go back.
-            self.system.add_diagonal(-mu);
-            if ok {
-                self.report.regularization = mu;
+            if self.solve_shifted(mu, &rhs, d) {
                 return true;
             }
             mu *= 10.0;
         }
         false
+    }
+
+    /// Solves `(H + μ I) d = rhs` by factorisation; whether it went through (the
+    /// regularisation reported is then `mu`).
+    fn solve_shifted(&mut self, mu: f64, rhs: &[f64], d: &mut [f64]) -> bool {
+        self.system.add_diagonal(mu);
+        d.copy_from_slice(rhs);
+        let ok = self.system.solve(d).is_ok();
+        // The factorisation keeps the regularised matrix; the values go back.
+        self.system.add_diagonal(-mu);
+        if ok {
+            self.report.regularization = mu;
+        }
+        ok
     }
 
     /// [`ImplicitOptions::max_increment`], and with contact at most
