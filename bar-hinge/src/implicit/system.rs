@@ -222,17 +222,8 @@ impl System {
         });
         for e in &elements {
             sys.slot_start.push(sys.slots.len());
-            let n = 3 * e.len();
-            let mut k = 0;
             let slots = sys.element_slots(e, table.as_deref());
-            for p in 0..n {
-                for q in 0..=p {
-                    if slots[k] != u32::MAX {
-                        sys.slots.push((slots[k], (p * n + q) as u32));
-                    }
-                    k += 1;
-                }
-            }
+            sys.slots.extend(slots);
         }
         sys.slot_start.push(sys.slots.len());
         sys
@@ -291,33 +282,38 @@ impl System {
         self.values.iter_mut().for_each(|v| *v = 0.0);
     }
 
-    /// Where each lower-triangle entry of an element over `nodes` goes (see `slots`), each
-    /// found once by a binary search in its column, or read from `table` (every stored
-    /// entry's place at `row · n + col`, for small systems).
-    fn element_slots(&self, nodes: &[u32], table: Option<&[u32]>) -> Vec<u32> {
+    /// The free entries of the lower triangle of an element over `nodes` (see `slots`): each
+    /// one's place in `values`, found by a binary search in its column or read from `table`
+    /// (every stored entry's place at `row · n + col`, for small systems), and in the
+    /// element's row-major Hessian.
+    fn element_slots(&self, nodes: &[u32], table: Option<&[u32]>) -> Vec<(u32, u32)> {
         let dofs: Vec<u32> = nodes
             .iter()
             .flat_map(|&a| (0..3).map(move |c| 3 * a as usize + c))
             .map(|d| self.free_of[d])
             .collect();
-        let mut out = Vec::with_capacity(dofs.len() * (dofs.len() + 1) / 2);
+        let m = dofs.len();
+        let mut out = Vec::with_capacity(m * (m + 1) / 2);
         for (p, &gp) in dofs.iter().enumerate() {
-            for &gq in &dofs[..=p] {
+            for (q, &gq) in dofs[..=p].iter().enumerate() {
                 if gp == u32::MAX || gq == u32::MAX {
-                    out.push(u32::MAX);
                     continue;
                 }
                 // Stored in column min, row max (the lower triangle; symmetric).
                 let (row, col) = (gp.max(gq) as usize, gp.min(gq) as usize);
-                if let Some(t) = table {
-                    out.push(t[row * self.n + col]);
-                    continue;
+                let at = match table {
+                    Some(t) => t[row * self.n + col],
+                    None => {
+                        let (lo, hi) = (self.col_ptr[col], self.col_ptr[col + 1]);
+                        match self.row_idx[lo..hi].binary_search(&row) {
+                            Ok(k) => (lo + k) as u32,
+                            Err(_) => u32::MAX,
+                        }
+                    }
+                };
+                if at != u32::MAX {
+                    out.push((at, (p * m + q) as u32));
                 }
-                let (lo, hi) = (self.col_ptr[col], self.col_ptr[col + 1]);
-                out.push(match self.row_idx[lo..hi].binary_search(&row) {
-                    Ok(k) => (lo + k) as u32,
-                    Err(_) => u32::MAX,
-                });
             }
         }
         out
