@@ -718,8 +718,9 @@ fn kinds_and_nodes(
 
 /// The GPU's pair search (`broad.wgsl`) lists what bar-hinge's `Contact::pairs` lists at the
 /// same positions, in the same order: every vertex–triangle and edge–edge pair within the
-/// search reach (h plus the 4h margin), neighbours on the flat sheet left out. Folded states
-/// of three patterns (hundreds to thousands of pairs, layers within h of each other). The
+/// search reach (h plus the margin: 4h, at least `MIN_MARGIN`), neighbours on the flat sheet
+/// left out. Folded states of three patterns (from 82 pairs, the bird base, to thousands,
+/// layers within h of each other). The
 /// GPU measures in f32: pairs within 1e-4 of the reach of the reach's boundary, or of h of
 /// the rest exclusion's, may fall either way and are set aside (counted: under 1 %).
 #[test]
@@ -774,7 +775,7 @@ fn gpu_pair_search_lists_the_cpu_pairs() {
             want.len(),
             got.len()
         );
-        assert!(want.len() > 100, "{name}: only {} pairs", want.len());
+        assert!(want.len() >= 50, "{name}: only {} pairs", want.len());
         assert!(
             want.iter().any(|p| p.kind == PairKind::EdgeEdge)
                 && want.iter().any(|p| p.kind == PairKind::VertexFace)

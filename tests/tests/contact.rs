@@ -146,19 +146,21 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
 fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     let with = ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT));
     let stalled = "the quasi-static continuation stalled";
-    // Measured: 11.8° for the bird, whose contact-free fold reaches its targets (3e-6°): the
-    // explicit solver with contact ends at 11.9° on it too (BENCHMARKS.md), the cost of
-    // the thickness where the wings lie on the body; 27.2° for the crane, against 18.6° for
-    // its contact-free equilibrium, which has 221 crossing pairs. Against the flat sheet's
-    // error (156° and 139°): the bird within a tenth, as the bases; the crane within a fifth
-    // (0.195 measured), its contact-free equilibrium being at 0.13 already.
+    // Measured at the default thickness (0.25 % of the radius): 9.7° for the bird (9.4°
+    // with the time step), whose contact-free fold reaches its targets (3e-6°): the
+    // explicit solver with contact ends at 9.7° on it too (BENCHMARKS.md), the cost of the
+    // layers stacked where the wings lie on the body (11.8° at the earlier 0.4 %); 26.1°
+    // for the crane, against 18.6° for its contact-free equilibrium, which has 221 crossing
+    // pairs. Both within the 10° of their contact-free folds. Against the flat
+    // sheet's error (156° and 139°): the bird within a tenth, as the bases; the crane within
+    // a fifth (0.19 measured), its contact-free equilibrium being at 0.13 already.
     for (name, o, why, above, of_flat) in [
-        ("Origami/flappingBird.svg", with.clone(), stalled, 15.0, 0.1),
+        ("Origami/flappingBird.svg", with.clone(), stalled, 10.0, 0.1),
         (
             "Origami/flappingBird.svg",
             with.clone().with_time_step(Some(1.0)),
             "folded as a dynamic path",
-            15.0,
+            10.0,
             0.1,
         ),
         (

@@ -131,7 +131,7 @@ pub enum Command {
         /// solver).
         #[arg(long)]
         contact: bool,
-        /// With --contact: the sheet thickness, in the input's length units (default 0.4 %
+        /// With --contact: the sheet thickness, in the input's length units (default 0.25 %
         /// of the pattern's radius; the window's slider shows it in per cent of the radius).
         #[arg(long, allow_negative_numbers = true, value_name = "X")]
         thickness: Option<f64>,
@@ -215,7 +215,7 @@ pub struct FoldArgs {
     /// Either method, and either explicit solver (`--solver cpu|gpu`).
     #[arg(long)]
     pub contact: bool,
-    /// With --contact: the sheet thickness, in the input's length units (default 0.4 % of
+    /// With --contact: the sheet thickness, in the input's length units (default 0.25 % of
     /// the pattern's radius; 0 turns contact off).
     #[arg(long, allow_negative_numbers = true, value_name = "X")]
     pub thickness: Option<f64>,

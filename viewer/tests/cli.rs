@@ -876,7 +876,7 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
         assert_eq!(v["intersecting_pairs"], 0, "{method}: {v}");
         let h = v["thickness"].as_f64().unwrap();
         let d = v["min_distance"].as_f64().unwrap();
-        // Input units (the SVG's): the default thickness is 0.4 % of the radius.
+        // Input units (the SVG's): the default thickness is 0.25 % of the radius.
         assert!(d >= 0.5 * h && d < h, "{method}: {d} for {h}");
         assert!(v["contact_pairs"].as_u64().unwrap() > 0, "{method}: {v}");
         // A thicker sheet stays thicker apart.

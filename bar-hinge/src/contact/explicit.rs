@@ -16,8 +16,9 @@
 //! ([`ExplicitContact::free_run_limits`]): no pair enters `h` during the run (the run ends
 //! once a node is past half its limit). Only steps with a pair within `h` go one at a time.
 //!
-//! The pairs are those within `h` plus a margin ([`MARGIN`] `h`) of the positions where they
-//! were last found; no node moves by more than an eighth of the margin in a step or a run
+//! The pairs are those within `h` plus a margin ([`MARGIN`] `h`, at least [`MIN_MARGIN`])
+//! of the positions where they were last found; no node moves by more than an eighth of the
+//! margin in a step or a run
 //! ([`STEP`]), and they are found again once some node has drifted by three eighths
 //! ([`REFRESH`]), so a pair that is not listed is always farther apart than `h` (and cannot
 //! cross). Between searches a listed pair is measured again only when its distance when it
@@ -47,9 +48,17 @@ use super::distance::{
 use super::{Contact, Pair};
 use glam::Vec3;
 
-/// The search margin in thicknesses: pairs within `(1 + MARGIN) h` are listed, and found
-/// again once a node has drifted by [`REFRESH`] of the margin.
+/// The search margin in thicknesses (at least [`MIN_MARGIN`]): pairs within `h` plus the
+/// margin are listed, and found again once a node has drifted by [`REFRESH`] of the margin.
 pub const MARGIN: f64 = 4.0;
+
+/// The smallest search margin, model units (the pattern scaled to radius 1): 1.6 % of the
+/// radius, [`MARGIN`] thicknesses at 0.4 %. A margin that shrank with a thin sheet would
+/// shrink [`STEP`] with it, and the step cap would then clip the fast motions of a fold's
+/// start while no layer is anywhere near another (at 0.2 % it did: the contact run no
+/// longer followed the contact-free dynamics); with this floor the cap stays at 0.2 % of
+/// the radius per step whatever the thickness, and the pair list is found as often.
+pub const MIN_MARGIN: f64 = 0.016;
 
 /// The drift (in margins) after which the pairs are found again.
 pub const REFRESH: f64 = 0.375;
@@ -91,8 +100,9 @@ impl ExplicitContact {
         }
     }
 
-    fn margin(&self) -> f64 {
-        MARGIN * self.contact.barrier.thickness
+    /// The search margin: [`MARGIN`] thicknesses, at least [`MIN_MARGIN`].
+    pub fn margin(&self) -> f64 {
+        (MARGIN * self.contact.barrier.thickness).max(MIN_MARGIN)
     }
 
     /// The pairs listed now.

@@ -70,10 +70,13 @@ pub struct ContactOptions {
 }
 
 impl ContactOptions {
-    /// The default thickness: 0.4 % of the pattern's radius (0.57 mm on a 20 cm square,
-    /// radius 141 mm: thick paper; thin enough that a crane's twenty-odd layers
-    /// stack to a few per cent of its size).
-    pub const DEFAULT_THICKNESS: f64 = 0.004;
+    /// The default thickness: 0.25 % of the pattern's radius (0.35 mm on a 20 cm square,
+    /// radius 141 mm: a thick paper; thin enough that a crane's twenty-odd layers stack to
+    /// a few per cent of its size, and that the layers stacked where flaps meet at a
+    /// vertex, each needing an angle of about `h / (2ρ)` at a distance `ρ` from it, leave
+    /// the flapping bird within 10° of its contact-free fold: 11.8° at 0.4 %, the earlier
+    /// default; 9.7° at 0.25 %).
+    pub const DEFAULT_THICKNESS: f64 = 0.0025;
 
     /// The defaults.
     pub const DEFAULT: ContactOptions = ContactOptions {
