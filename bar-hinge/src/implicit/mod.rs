@@ -461,11 +461,15 @@ const SWITCH_BELOW: f64 = 1e-1;
 /// With contact, fold-percent increments are at most this many points: layers meet on the
 /// way and the barrier decides which goes where, so the path must come close to the one the
 /// sheet would take. (In one increment `frogBase.svg` at 100 % jams its flaps at a
-/// fold-angle RMS error of 44°; in 10- or 25-point increments, 1.8°. With the exact contact
-/// Hessians, 25-point increments end every pattern of BENCHMARKS.md's contact table where
-/// 10-point ones do, in 30–40 % fewer iterations on the bases, the Huffman waterbomb and
-/// `miura-ori.svg`.)
-pub const CONTACT_MAX_INCREMENT: f64 = 25.0;
+/// fold-angle RMS error of 44°; in 10-, 25- or 50-point increments, 1.2–1.8°. With the exact
+/// contact Hessians, 25-point increments ended every pattern of BENCHMARKS.md's contact
+/// table where 10-point ones do, in 30–40 % fewer iterations on the bases, the Huffman
+/// waterbomb and `miura-ori.svg`; 50-point ones end 30 of the 32 shared patterns at the
+/// fold-angle errors of 25-point ones (`pinwheelBase.svg` 0.2° nearer its targets,
+/// `polygamiCross.svg` 0.6° farther), in fewer iterations on 28 (the bases 14–28 instead
+/// of 19–40), more on the three jams that end along a dynamic path and
+/// `langRattanWeave.svg`.)
+pub const CONTACT_MAX_INCREMENT: f64 = 50.0;
 
 /// With contact, a quasi-static continuation whose increments have been halved below this
 /// many points is given up, and the fold taken again from where the solve started as a
