@@ -476,9 +476,14 @@ pub const CONTACT_MAX_INCREMENT: f64 = 50.0;
 /// dynamic path (backward Euler, then the static equilibrium): layers pressed together jam
 /// the quasi-static path where the explicit dynamics slide past. (Halving on down to 1e-3
 /// points, `traditionalCrane.svg` stopped at 70.8 % and `flappingBird.svg` at 53.6 % after
-/// 1,000 iterations; now they stall at 60 % and 52.5 % and finish along the dynamic path:
+/// 1,000 iterations; giving up below 1 point they stalled at 60 % and 52.5 % and finished
+/// along the dynamic path. Below 10 points, after three failed increments from 50, the
+/// iterations spent on a continuation that will stall are fewer: over the 32 shared
+/// patterns the same end states but two, the crane in 936 iterations instead of 1,481, the
+/// bird 330 instead of 523, `waterbomb.svg` 269 instead of 756, and `airplane.svg` leaves
+/// its jam for the explicit dynamics' fold, 19.4° from its targets instead of 49.2°:
 /// BENCHMARKS.md, "Contact".)
-pub const CONTACT_MIN_INCREMENT: f64 = 1.0;
+pub const CONTACT_MIN_INCREMENT: f64 = 10.0;
 
 /// The dynamic path's largest backward-Euler step when the solver picks it (the contact
 /// fallback), in explicit steps `Δt` ([`crate::Model::dt`]).
