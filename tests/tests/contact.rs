@@ -137,16 +137,18 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
     assert!(crossed_without > 0);
 }
 
-/// Layers pressed together jam the quasi-static path of the flapping bird and the crane
-/// (their increments halve below [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at
-/// about 53 % and 60 %): the solver then folds them again from flat as a dynamic path
-/// (backward Euler, then the static equilibrium). With a time step the whole fold is such a
-/// path. Each reaches 100 % with no crossing in any state the solve passes through.
+/// Layers pressed together jam the crane's quasi-static path (its increments halve below
+/// [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at about 50 %): the solver then folds it
+/// again from flat as a dynamic path (backward Euler, then the static equilibrium). The
+/// flapping bird, which jammed in the same way until the exact Hessian's unshifted steps
+/// were taken with contact too, now folds quasi-statically; with a time step its whole fold
+/// is a dynamic path. Each reaches 100 % with no crossing in any state the solve passes
+/// through, within 10° of its contact-free fold.
 #[test]
 fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     let with = ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT));
-    let stalled = "the quasi-static continuation stalled";
-    // Measured at the default thickness (0.25 % of the radius): 9.7° for the bird (9.4°
+    let stalled = Some("the quasi-static continuation stalled");
+    // Measured at the default thickness (0.25 % of the radius): 9.6° for the bird (9.4°
     // with the time step), whose contact-free fold reaches its targets (3e-6°): the
     // explicit solver with contact ends at 9.7° on it too (BENCHMARKS.md), the cost of the
     // layers stacked where the wings lie on the body (11.8° at the earlier 0.4 %); 26.1°
@@ -155,11 +157,11 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     // sheet's error (156° and 139°): the bird within a tenth, as the bases; the crane within
     // a fifth (0.19 measured), its contact-free equilibrium being at 0.13 already.
     for (name, o, why, above, of_flat) in [
-        ("Origami/flappingBird.svg", with.clone(), stalled, 10.0, 0.1),
+        ("Origami/flappingBird.svg", with.clone(), None, 10.0, 0.1),
         (
             "Origami/flappingBird.svg",
             with.clone().with_time_step(Some(1.0)),
-            "folded as a dynamic path",
+            Some("folded as a dynamic path"),
             10.0,
             0.1,
         ),
@@ -173,15 +175,17 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     ] {
         let c = fold_and_check(name, o);
         let notes = &c.report.notes;
-        assert!(notes.iter().any(|n| n.contains(why)), "{name}: {notes:?}");
+        if let Some(why) = why {
+            assert!(notes.iter().any(|n| n.contains(why)), "{name}: {notes:?}");
+        }
         let (rms, free_rms, flat) = (c.rms, c.free_rms, c.flat);
         assert!(
             rms <= free_rms + above,
-            "{name}, {why}: {rms}° against {free_rms}° without contact"
+            "{name}, {why:?}: {rms}° against {free_rms}° without contact"
         );
         assert!(
             rms < of_flat * flat,
-            "{name}, {why}: {rms}° against {flat}° flat"
+            "{name}, {why:?}: {rms}° against {flat}° flat"
         );
     }
 }

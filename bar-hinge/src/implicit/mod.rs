@@ -482,7 +482,8 @@ pub const CONTACT_MAX_INCREMENT: f64 = 50.0;
 /// patterns the same end states but two, the crane in 936 iterations instead of 1,481, the
 /// bird 330 instead of 523, `waterbomb.svg` 269 instead of 756, and `airplane.svg` leaves
 /// its jam for the explicit dynamics' fold, 19.4° from its targets instead of 49.2°:
-/// BENCHMARKS.md, "Contact".)
+/// BENCHMARKS.md, "Contact"; measured while contact still kept the exact Hessian's shift,
+/// since when the bird no longer stalls.)
 pub const CONTACT_MIN_INCREMENT: f64 = 10.0;
 
 /// The dynamic path's largest backward-Euler step when the solver picks it (the contact
@@ -1138,15 +1139,19 @@ impl ImplicitSolver {
             }
             return d.iter().all(|v| v.is_finite());
         }
-        if mu > base && self.contact.is_none() {
+        if mu > base {
             // The exact Hessian without the rotations' shift, where it factorises: a shifted
             // step with μ ∝ ‖g‖ is a short, gradient-like one along the creases' soft modes,
             // and the residual then zig-zags (a full step that overshoots, a halved one that
             // recovers) for tens of iterations: `waterbomb.svg` at 50 % took 85 iterations
             // with the shift always on, 36 like this (BENCHMARKS.md, "The implicit solver").
-            // Not with contact: the barrier's exact Hessians are indefinite where layers
-            // press, and the unshifted steps made the crane's dynamic path longer (1,482
-            // iterations against 992).
+            // With contact too (where the barrier's exact Hessians make the matrix
+            // indefinite, the factorisation fails and the shift is taken): over the 32
+            // shared patterns 9 % fewer iterations, `flappingBird.svg` 49 instead of 330
+            // (its quasi-static path no longer stalls), `huffmanTower.svg` 100 instead of 60
+            // (BENCHMARKS.md, "Contact"). (With 25-point increments given up below 1 point,
+            // at 0.4 % thickness, it had made the crane's dynamic path longer, 1,482
+            // iterations against 992; now 947 against 936.)
             if self.solve_shifted(base, &rhs, d) {
                 return true;
             }
