@@ -18,16 +18,16 @@
 //!
 //! The pairs are those within `h` plus a margin ([`MARGIN`] `h`, at least [`MIN_MARGIN`])
 //! of the positions where they were last found; no node moves by more than an eighth of the
-//! margin in a step or a run
-//! ([`STEP`]), and they are found again once some node has drifted by three eighths
-//! ([`REFRESH`]), so a pair that is not listed is always farther apart than `h` (and cannot
-//! cross). Between searches a listed pair is measured again only when its distance when it
-//! was last measured, less twice the largest displacement of its four nodes since then, no
-//! longer keeps it beyond `h` (a pair's distance falls by at most the largest displacement
-//! of each side's nodes): a settled flat fold, whose layers jitter in place, re-measures only
-//! its pairs near `h` and those of the nodes that really move. The pairs are measured, and
-//! their barrier gradients taken, in parallel on the solver's pool; forces are summed in the
-//! pairs' order, so the result does not depend on the thread count.
+//! margin in a step or a run ([`STEP`]), and they are found again once some node has
+//! drifted by three eighths ([`REFRESH`]), so a pair that is not listed is always farther
+//! apart than `h` (and cannot cross). Between searches a listed pair is measured again only
+//! when its distance when it was last measured, less twice the largest displacement of its
+//! four nodes since then, no longer keeps it beyond `h` (a pair's distance falls by at most
+//! the largest displacement of each side's nodes): a settled flat fold, whose layers jitter
+//! in place, re-measures only its pairs near `h` and those of the nodes that really move.
+//! The pairs are measured, and their barrier gradients taken, in parallel on the solver's
+//! pool; forces are summed in the pairs' order, so the result does not depend on the thread
+//! count.
 //!
 //! The GPU solver (`gpu-solver`) runs the same scheme in its kernels, with this type's
 //! margins ([`ExplicitContact::search_reach`], [`ExplicitContact::refresh_drift`], each node
