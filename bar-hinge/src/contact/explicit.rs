@@ -56,8 +56,9 @@ pub const MARGIN: f64 = 4.0;
 /// radius, [`MARGIN`] thicknesses at 0.4 %. A margin that shrank with a thin sheet would
 /// shrink [`STEP`] with it, and the step cap would then clip the fast motions of a fold's
 /// start while no layer is anywhere near another (at 0.2 % it did: the contact run no
-/// longer followed the contact-free dynamics); with this floor the cap stays at 0.2 % of
-/// the radius per step whatever the thickness, and the pair list is found as often.
+/// longer followed the contact-free dynamics); with this floor the cap is at least 0.2 % of
+/// the radius per step whatever the thickness (that of the old default for any thinner
+/// sheet), and the pairs are searched no more often than at that default.
 pub const MIN_MARGIN: f64 = 0.016;
 
 /// The drift (in margins) after which the pairs are found again.
@@ -101,7 +102,7 @@ impl ExplicitContact {
     }
 
     /// The search margin: [`MARGIN`] thicknesses, at least [`MIN_MARGIN`].
-    pub fn margin(&self) -> f64 {
+    fn margin(&self) -> f64 {
         (MARGIN * self.contact.barrier.thickness).max(MIN_MARGIN)
     }
 

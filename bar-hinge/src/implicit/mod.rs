@@ -214,7 +214,7 @@ pub enum HessianMode {
     /// fixed, the rigid rotations' curvature is `−gᵀ Ω² x`, negative about half the time
     /// until the residual vanishes, and without the shift the factorisation failed there
     /// and Newton fell back to Gauss–Newton's linear rate. The direct solver tries the
-    /// unshifted matrix first (not with contact); conjugate gradients, which need a
+    /// unshifted matrix first (with contact too); conjugate gradients, which need a
     /// positive definite matrix and cannot tell, always take the shift.
     Exact,
     /// Gauss–Newton while it converges fast; within an increment, the exact Hessian
