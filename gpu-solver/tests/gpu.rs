@@ -719,20 +719,30 @@ fn kinds_and_nodes(
 /// The GPU's pair search (`broad.wgsl`) lists what bar-hinge's `Contact::pairs` lists at the
 /// same positions, in the same order: every vertex–triangle and edge–edge pair within the
 /// search reach (h plus the margin: 4h, at least `MIN_MARGIN`), neighbours on the flat sheet
-/// left out. Folded states of three patterns (from 82 pairs, the bird base, to thousands,
-/// layers within h of each other). The
+/// left out. Folded states of three patterns (hundreds to thousands of pairs, layers within
+/// h of each other): the crane and the Miura-ori at the default thickness, whose margin is
+/// the floor; the bird base at 0.4 % of the radius, where the margin is 4h (at the default
+/// its folded state lists only 82 pairs). The
 /// GPU measures in f32: pairs within 1e-4 of the reach of the reach's boundary, or of h of
 /// the rest exclusion's, may fall either way and are set aside (counted: under 1 %).
 #[test]
 fn gpu_pair_search_lists_the_cpu_pairs() {
     use bar_hinge::contact::{barrier, ContactOptions, PairKind};
     let Some(ctx) = context() else { return };
-    let o = Some(ContactOptions::DEFAULT);
-    for (name, steps) in [
-        ("Bases/birdBase.svg", 8000),
-        ("Origami/traditionalCrane.svg", 6000),
-        ("Tessellations/miura-ori.svg", 4000),
+    for (name, steps, h) in [
+        ("Bases/birdBase.svg", 8000, 0.004),
+        (
+            "Origami/traditionalCrane.svg",
+            6000,
+            ContactOptions::DEFAULT_THICKNESS,
+        ),
+        (
+            "Tessellations/miura-ori.svg",
+            4000,
+            ContactOptions::DEFAULT_THICKNESS,
+        ),
     ] {
+        let o = Some(ContactOptions::DEFAULT.with_thickness(h));
         let m = model(name);
         let mut fold = CpuSolver::new(m.clone(), Params::DEFAULT)
             .unwrap()
@@ -757,7 +767,6 @@ fn gpu_pair_search_lists_the_cpu_pairs() {
         let x: Vec<[f64; 3]> = state.pos.iter().map(|v| v.as_dvec3().to_array()).collect();
         let rest: Vec<[f64; 3]> = m.rest.iter().map(|v| v.as_dvec3().to_array()).collect();
         let reach = c.search_reach();
-        let h = c.contact.barrier.thickness;
         let want = c.contact.pairs(&x, None, reach);
         let at = |p: &bar_hinge::contact::Pair, x: &[[f64; 3]]| {
             barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt()
@@ -775,7 +784,7 @@ fn gpu_pair_search_lists_the_cpu_pairs() {
             want.len(),
             got.len()
         );
-        assert!(want.len() >= 50, "{name}: only {} pairs", want.len());
+        assert!(want.len() > 100, "{name}: only {} pairs", want.len());
         assert!(
             want.iter().any(|p| p.kind == PairKind::EdgeEdge)
                 && want.iter().any(|p| p.kind == PairKind::VertexFace)
