@@ -2,9 +2,9 @@
 //! over [`Real`]) and Hessians: in closed form for assembly ([`bar_hessian`],
 //! [`face_hessian`], [`crease_hessian`]), and by the gradient code run once on
 //! [`DualVec`]s, every coordinate seeded at once ([`hessian`]), the reference the closed
-//! forms are tested against (equal to about 1e-15 relative; the closed forms are 3–4× faster,
-//! criterion group `element_hessians`: 0.40–0.48 against 1.4–1.9 µs a crease, 0.66–0.70
-//! against 2.4–2.5 µs a face). Where asked for, a Hessian is projected to positive
+//! forms are tested against (equal to about 1e-15 relative; the closed forms are 5–9× faster,
+//! criterion group `element_hessians`, 2026-12-21: 0.35–0.41 against 2.1 µs a crease,
+//! 0.29–0.36 against 2.5 µs a face). Where asked for, a Hessian is projected to positive
 //! semidefinite before assembly.
 //!
 //! * Bar: `½ k (l − l0)²`, `k = EA / l0`.
@@ -319,93 +319,99 @@ fn skew(x: [f64; 3]) -> [[f64; 3]; 3] {
 /// The exact Hessian of a face's three angle springs (9×9, row-major) in closed form:
 /// `k Σ (∇α ∇αᵀ + (α − α0) ∇²α)` over the corners the guards keep (the first term is
 /// [`face_gauss_newton`]), equal (to rounding) to [`hessian`] of [`face_gradient`] and
-/// about 3.5 times cheaper (criterion group `element_hessians`). A corner's angle is
-/// `α = atan2(s, c)` of its sides `u`, `v` (`s = |u × v|`, `c = u · v`, `s² + c² = |u|²
-/// |v|²`), so `∇α = (c ∇s − s ∇c) / (s² + c²)`, with `∇s = (v × n, n × u)` and
-/// `∇²s = Jᵀ (I − n nᵀ) J / s + [[0, −[n]×], [[n]×, 0]]` (`J = [−[v]×, [u]×]`, the
-/// derivative of `u × v`), `∇c = (v, u)`, `∇²c = [[0, I], [I, 0]]`.
+/// several times cheaper (criterion group `element_hessians`). A corner's angle is
+/// `α = atan2(s, c)` with `s = |u × v|` (twice the triangle's area, the same for its three
+/// corners) and `c = u · v` of its sides `u`, `v`; with `D = s² + c² = |u|² |v|²`,
+/// `∇α = (c ∇s − s ∇c) / D` and `∇²α = (c ∇²s − s ∇²c) / D − (∇α bᵀ + b ∇αᵀ)`,
+/// `b = (c ∇c + s ∇s) / D`. So `∇²s`, which is of the triangle, is found once: node `i`'s
+/// `∂s/∂p_i = n × e_i` (`e_i = p_{i+2} − p_{i+1}`, `n` the unit normal), and since every
+/// edge lies in the plane, the node block `(i, m)` of `∇²s` is `(e_i · e_m / s) n nᵀ`
+/// plus `−[n]×` where `m = i + 1`, `[n]×` where `i = m + 1` (mod 3); `∇²c` has `±I`
+/// blocks only (`2I` at the corner, `−I` between it and either side's end, `I` between
+/// the two ends).
 pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f64) -> [f64; 81] {
-    let mut h = face_gauss_newton(a, b, c, k);
+    let mut h = [0.0; 81];
     let p = [a, b, c].map(V3::<f64>::of);
     let n = normal(p[0], p[1], p[2]);
-    if n.0 == [0.0; 3] {
+    let s = (p[1] - p[0]).cross(p[2] - p[0]).length();
+    if n.0 == [0.0; 3] || s == 0.0 {
         return h;
     }
     let g2 = FACE_GUARD * FACE_GUARD;
-    let nn = n.0;
-    let projector: [[f64; 3]; 3] =
-        std::array::from_fn(|i| std::array::from_fn(|j| (i == j) as u8 as f64 - nn[i] * nn[j]));
-    let skew_n = skew(nn);
+    let e: [V3<f64>; 3] = std::array::from_fn(|i| p[(i + 2) % 3] - p[(i + 1) % 3]);
+    let mut ds = [0.0; 9];
+    for (i, ei) in e.iter().enumerate() {
+        ds[3 * i..3 * i + 3].copy_from_slice(&n.cross(*ei).0);
+    }
+    // Entries of the lower triangle only (row ≥ column), mirrored at the end.
+    let lower = |a: usize, b: usize, x: usize| {
+        let (r, q) = (3 * a + x, 3 * b + x);
+        r.max(q) * 9 + r.min(q)
+    };
+    // Σ k (α − α0) c / D over the corners: the factor of ∇²s.
+    let mut on_s = 0.0;
     for (i, (o, j, l)) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)].into_iter().enumerate() {
         let (u, v) = (p[j] - p[o], p[l] - p[o]);
         let (lu, lv) = (u.length_squared(), v.length_squared());
         if lu < g2 || lv < g2 {
             continue;
         }
-        let w = u.cross(v);
-        let (sn, cs) = (w.length(), u.dot(v));
-        if sn == 0.0 {
-            continue;
-        }
+        let cs = u.dot(v);
         let r2 = lu * lv;
-        let alpha = sn.atan2(cs);
-        // Over (u, v), 6 coordinates.
-        let cat = |x: V3<f64>, y: V3<f64>| -> [f64; 6] {
-            [x.0[0], x.0[1], x.0[2], y.0[0], y.0[1], y.0[2]]
-        };
-        let ds = cat(v.cross(n), n.cross(u));
-        let dc = cat(v, u);
-        let dr2 = cat(u.scale(2.0 * lv), v.scale(2.0 * lu));
-        // J = [−[v]×, [u]×] (3 × 6).
-        let (sv, su) = (skew(v.0), skew(u.0));
-        let jac: [[f64; 6]; 3] = std::array::from_fn(|r| {
-            std::array::from_fn(|q| if q < 3 { -sv[r][q] } else { su[r][q - 3] })
-        });
-        // P J.
-        let pj: [[f64; 6]; 3] = std::array::from_fn(|r| {
-            std::array::from_fn(|q| (0..3).map(|m| projector[r][m] * jac[m][q]).sum())
-        });
-        let mut ha = [[0.0; 6]; 6];
-        for r in 0..6 {
-            for q in 0..6 {
-                let mut hs: f64 = (0..3).map(|m| jac[m][r] * pj[m][q]).sum::<f64>() / sn;
-                // The cross block of 2 n · (du × dv).
-                if r < 3 && q >= 3 {
-                    hs -= skew_n[r][q - 3];
-                } else if r >= 3 && q < 3 {
-                    hs += skew_n[r - 3][q];
-                }
-                let hc = if (r < 3) != (q < 3) && r % 3 == q % 3 {
-                    1.0
-                } else {
-                    0.0
-                };
-                let dn = ds[r] * dc[q] - dc[r] * ds[q] + cs * hs - sn * hc;
-                ha[r][q] = dn / r2 - (cs * ds[r] - sn * dc[r]) * dr2[q] / (r2 * r2);
+        let d = k * (s.atan2(cs) - rest[i]);
+        // ∇α as the gradient has it, ∇c, and b.
+        let gj = (-n.cross(u)).scale(1.0 / lu);
+        let gl = n.cross(v).scale(1.0 / lv);
+        let mut ga = [0.0; 9];
+        let mut dc = [0.0; 9];
+        for x in 0..3 {
+            ga[3 * j + x] = gj.0[x];
+            ga[3 * l + x] = gl.0[x];
+            ga[3 * o + x] = -(gj.0[x] + gl.0[x]);
+            dc[3 * j + x] = v.0[x];
+            dc[3 * l + x] = u.0[x];
+            dc[3 * o + x] = -(u.0[x] + v.0[x]);
+        }
+        let bv: [f64; 9] = std::array::from_fn(|q| (cs * dc[q] + s * ds[q]) / r2);
+        // k ∇α ∇αᵀ − k (α − α0) (∇α bᵀ + b ∇αᵀ).
+        for r in 0..9 {
+            for q in 0..=r {
+                h[r * 9 + q] += k * ga[r] * ga[q] - d * (ga[r] * bv[q] + bv[r] * ga[q]);
             }
         }
-        let d = k * (alpha - rest[i]);
-        // Symmetrised (the two halves agree to rounding), scaled by k (α − α0).
-        let hs: [[f64; 6]; 6] =
-            std::array::from_fn(|r| std::array::from_fn(|q| 0.5 * d * (ha[r][q] + ha[q][r])));
-        // Each node block is a signed sum of the (u, v) blocks (u = p_j − p_o, v = p_l −
-        // p_o): the same sums as the full product with the nodes' 0 / ±1 coefficients,
-        // the zero terms left out.
-        let at = |a: usize, b: usize, x: usize, y: usize| (3 * a + x) * 9 + 3 * b + y;
+        on_s += d * cs / r2;
+        // − k (α − α0) s / D ∇²c.
+        let gamma = d * s / r2;
         for x in 0..3 {
-            for y in 0..3 {
-                let (uu, uv) = (hs[x][y], hs[x][3 + y]);
-                let (vu, vv) = (hs[3 + x][y], hs[3 + x][3 + y]);
-                h[at(j, j, x, y)] += uu;
-                h[at(j, l, x, y)] += uv;
-                h[at(l, j, x, y)] += vu;
-                h[at(l, l, x, y)] += vv;
-                h[at(j, o, x, y)] += -uu - uv;
-                h[at(l, o, x, y)] += -vu - vv;
-                h[at(o, j, x, y)] += -uu - vu;
-                h[at(o, l, x, y)] += -uv - vv;
-                h[at(o, o, x, y)] += uu + uv + vu + vv;
+            h[lower(j, l, x)] -= gamma;
+            h[lower(o, o, x)] -= 2.0 * gamma;
+            h[lower(o, j, x)] += gamma;
+            h[lower(o, l, x)] += gamma;
+        }
+    }
+    // on_s ∇²s.
+    let skew_n = skew(n.0);
+    for i in 0..3 {
+        for m in 0..=i {
+            let g = on_s * e[i].dot(e[m]) / s;
+            let t = if m == (i + 1) % 3 {
+                -on_s
+            } else if i == (m + 1) % 3 {
+                on_s
+            } else {
+                0.0
+            };
+            for x in 0..3 {
+                let ys = if i == m { x + 1 } else { 3 };
+                for y in 0..ys {
+                    h[(3 * i + x) * 9 + 3 * m + y] += g * (n.0[x] * n.0[y]) + t * skew_n[x][y];
+                }
             }
+        }
+    }
+    for r in 0..9 {
+        for q in 0..r {
+            h[q * 9 + r] = h[r * 9 + q];
         }
     }
     h
@@ -413,7 +419,7 @@ pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f6
 
 /// The exact Hessian of a crease spring (12×12, row-major, nodes p1, p2, p3, p4) in closed
 /// form, `k (∇θ ∇θᵀ + (θ − θ*) ∇²θ)`, equal (to rounding) to [`hessian`] of
-/// [`crease_gradient`] and about 4 times cheaper (criterion group `element_hessians`);
+/// [`crease_gradient`] and about 5 times cheaper (criterion group `element_hessians`);
 /// the first term is [`crease_gauss_newton_of`]; `None` under the guards. From
 /// `∇θ = Σ_i c_i ⊗ q_i` (wings i = 1, 2; `q_i = n_i / h_i = L w_i / |w_i|²` with `w_i` the
 /// wing's unnormalised normal and `L` the crease length; node weights `c_i` = 1 at the
@@ -466,8 +472,12 @@ pub fn crease_hessian_of(
     let mut dl = [0.0; 12];
     vec_on(eh, 3, 2, &mut dl);
     let mut h = [0.0; 144];
-    // Wing 1: w = e × a, a = p1 − p3; wing 2: w = f × b, f = p3 − p4, b = p2 − p4.
+    // Wing 1: w = e × a, a = p1 − p3; wing 2: w = f × b, f = p3 − p4, b = p2 − p4. Each
+    // wing's terms are over its own node and the crease's two (the other wing's rows and
+    // columns are zero): 9 of the 12 coordinates.
     for wing in 0..2 {
+        let nodes = [wing, 2, 3];
+        let cols: [usize; 9] = std::array::from_fn(|i| 3 * nodes[i / 3] + i % 3);
         let (w, dw) = if wing == 0 {
             let a = p1 - p3;
             let mut dw: D3 = [[0.0; 12]; 3];
@@ -486,12 +496,10 @@ pub fn crease_hessian_of(
         let q = w.scale(l / w2);
         // ∂q = w / |w|² ∂L + L / |w|² (I − 2 ŵ ŵᵀ) ∂w.
         let mut dq: D3 = [[0.0; 12]; 3];
-        for r in 0..3 {
-            for c in 0..12 {
-                let proj: f64 = (0..3)
-                    .map(|m| ((r == m) as u8 as f64 - 2.0 * wh.0[r] * wh.0[m]) * dw[m][c])
-                    .sum();
-                dq[r][c] = w.0[r] / w2 * dl[c] + l / w2 * proj;
+        for &c in &cols {
+            let along = (0..3).map(|m| wh.0[m] * dw[m][c]).sum::<f64>();
+            for r in 0..3 {
+                dq[r][c] = w.0[r] / w2 * dl[c] + l / w2 * (dw[r][c] - 2.0 * wh.0[r] * along);
             }
         }
         // t = e · s / L² (s = p_wing − p3) and its derivative.
@@ -511,20 +519,27 @@ pub fn crease_hessian_of(
         cw[2] = -(1.0 - t);
         cw[3] = -t;
         let d34 = [0.0, 0.0, 1.0, -1.0];
-        for node in 0..4 {
+        for node in nodes {
             for r in 0..3 {
                 let row = 3 * node + r;
-                for c in 0..12 {
+                for &c in &cols {
                     h[row * 12 + c] += cw[node] * dq[r][c] + d34[node] * q.0[r] * dt[c];
                 }
             }
         }
     }
     let s = k * (theta - target);
-    let mut out = crease_gauss_newton_of(dtheta, k);
+    let mut flat = [0.0; 12];
+    for a in 0..4 {
+        flat[3 * a..3 * a + 3].copy_from_slice(&dtheta[a]);
+    }
+    // k ∇θ ∇θᵀ + s ∇²θ (symmetrised: the two halves agree to rounding).
+    let mut out = [0.0; 144];
     for r in 0..12 {
-        for c in 0..12 {
-            out[r * 12 + c] += s * 0.5 * (h[r * 12 + c] + h[c * 12 + r]);
+        for c in 0..=r {
+            let v = k * flat[r] * flat[c] + s * 0.5 * (h[r * 12 + c] + h[c * 12 + r]);
+            out[r * 12 + c] = v;
+            out[c * 12 + r] = v;
         }
     }
     out

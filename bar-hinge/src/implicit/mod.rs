@@ -18,8 +18,8 @@
 //! freedom: fixed vertices are eliminated, and `μ I` is added (`μ = regularization × ` the
 //! mean diagonal entry) so that the six rigid-body modes and the zero-stiffness mechanisms
 //! of free hinges (borders, cuts, `U`, `null` angles) never make the system singular. The
-//! step `(H + μ I) d = −g` is solved by a Cholesky factorisation (dense up to 30 unknowns,
-//! else faer's sparse one after a minimum-degree ordering, supernodal from 90 unknowns; the
+//! step `(H + μ I) d = −g` is solved by a Cholesky factorisation (dense up to 120 unknowns,
+//! else faer's supernodal sparse one after a minimum-degree ordering; the
 //! symbolic analysis and the factor's memory once per model), or by matrix-free conjugate gradients ([`LinearSolver::Cg`]:
 //! the element Hessians kept as 3×3 node blocks and multiplied by gathering over the
 //! model's per-node lists, block-Jacobi preconditioned, [`matrix_free`]), on the CPU or,
@@ -168,9 +168,8 @@ pub struct ImplicitOptions {
 /// The linear solver of each Newton step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LinearSolver {
-    /// Cholesky: dense up to [`system::DENSE_MAX`] unknowns, else sparse (faer; supernodal
-    /// from [`system::SUPERNODAL_MIN`]), the symbolic analysis once per model: exact to
-    /// rounding.
+    /// Cholesky: dense up to [`system::DENSE_MAX`] unknowns, else sparse (faer's
+    /// supernodal one), the symbolic analysis once per model: exact to rounding.
     Direct,
     /// Preconditioned conjugate gradients (3×3 block-Jacobi), matrix-free: no global matrix
     /// is assembled, the element Hessians are kept as blocks and multiplied by gathering over

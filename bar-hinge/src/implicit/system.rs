@@ -39,7 +39,7 @@ pub struct System {
     factored: bool,
     /// Scratch memory for the numeric factorisation and the solves, sized once.
     scratch: Option<MemBuffer>,
-    /// The dense Cholesky factor (lower triangle, row-major `n × n`) of a small system
+    /// The dense Cholesky factor (lower triangle, column-major `n × n`) of a small system
     /// (at most [`DENSE_MAX`] free degrees of freedom), in place of the sparse one.
     dense: Option<Vec<f64>>,
     /// Per element (in the order of [`System::new`]'s list), each entry of the lower
@@ -70,73 +70,75 @@ fn free_indices(fixed: &[bool]) -> (Vec<u32>, usize) {
     (free_of, n)
 }
 
-/// Systems with at most this many free degrees of freedom are factorised dense: below it a
-/// dense Cholesky (`n³/3` operations, no permutation or symbolic bookkeeping) is faster than
-/// the sparse one's fixed costs: measured on the shared patterns, 20 % less time per Newton
-/// iteration at 9 nodes (27 unknowns), and slower from about 20 nodes on. (With its dot
-/// products in four interleaved sums, measured again up to 100 unknowns: level at 39 to
-/// 48, slower at 60 and 87, `airplane.svg` and `frogBase.svg` by a fifth.)
-pub const DENSE_MAX: usize = 30;
+/// Systems with at most this many free degrees of freedom are factorised dense, larger
+/// ones by faer's supernodal sparse Cholesky (dense blocks of columns with the same
+/// pattern). A dense Cholesky (`n³/3` operations, no permutation or symbolic bookkeeping)
+/// beats the sparse one's fixed costs on small systems: with its right-looking column
+/// updates, per solve on the shared patterns at 50 % (repeated solves, the faer
+/// factorisation before), `birdBase.svg` (39 unknowns) 0.28 → 0.23 ms, `airplane.svg` (60)
+/// 0.66 → 0.60, `flappingBird.svg` (72) 0.92 → 0.69, `frogBase.svg` (87) 1.34 → 1.26; and
+/// slower at 180 (`traditionalCrane.svg`, 6.8 → 8.2 ms) and 291 (`hypar.svg`, 4.6 → 8.9).
+/// (faer's simplicial factorisation, column by column, which it chooses itself up to a few
+/// hundred nodes, was 10–33 % slower than the supernodal one from 60 nodes on and is not
+/// used.)
+pub const DENSE_MAX: usize = 120;
 
-/// Systems with at least this many free degrees of freedom are factorised supernodally
-/// (dense blocks of columns with the same pattern), smaller ones column by column
-/// (simplicial). faer's own choice, by the ratio of operations to the factor's entries,
-/// kept the simplicial factorisation up to a few hundred nodes on the shared patterns,
-/// where the supernodal one takes 10–33 % less time per solve (measured: `miura-ori.svg`,
-/// 182 nodes, 19.2 → 13.1 ms; `waterbomb.svg`, 195 nodes, 120 → 92 ms;
-/// `traditionalCrane.svg`, 60 nodes, 9.5 → 8.6 ms); at 20 nodes (`airplane.svg`, 60
-/// unknowns) the supernodal one is 13 % slower, at 24 nodes level.
-pub const SUPERNODAL_MIN: usize = 90;
-
-/// Factorises the symmetric matrix `a` (row-major `n × n`, the lower triangle read) in
-/// place into its Cholesky factor `L` (lower triangle); `false` where a pivot is not
-/// positive and finite (the matrix is not positive definite).
+/// Factorises the symmetric matrix `a` (column-major `n × n`, the lower triangle read) in
+/// place into its Cholesky factor `L` (lower triangle, column-major); `false` where a
+/// pivot is not positive and finite (the matrix is not positive definite). Right-looking:
+/// each column, once final, is scaled and subtracted from the columns after it, every
+/// inner loop a contiguous `y −= s x` over a column's remaining rows (which the compiler
+/// vectorises; the row-by-row dot products this replaced took three times the
+/// instructions at 39 unknowns).
 fn dense_cholesky(a: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let (done, rest) = a.split_at_mut(j * n);
-        let row_j = &mut rest[..n];
-        // Row j of L: L[j][k] = (A[j][k] − Σ_{m<k} L[j][m] L[k][m]) / L[k][k].
-        for k in 0..j {
-            let row_k = &done[k * n..k * n + k + 1];
-            let s = dot(&row_j[..k], &row_k[..k]);
-            row_j[k] = (row_j[k] - s) / row_k[k];
-        }
-        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
+    for k in 0..n {
+        let (done, rest) = a.split_at_mut((k + 1) * n);
+        let col_k = &mut done[k * n..];
+        let d = col_k[k];
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
-        row_j[j] = d.sqrt();
+        let pivot = d.sqrt();
+        col_k[k] = pivot;
+        let inv = 1.0 / pivot;
+        for v in &mut col_k[k + 1..] {
+            *v *= inv;
+        }
+        let col_k = &col_k[..];
+        for j in k + 1..n {
+            let s = col_k[j];
+            if s == 0.0 {
+                continue;
+            }
+            let col_j = &mut rest[(j - k - 1) * n..(j - k) * n];
+            for (y, x) in col_j[j..].iter_mut().zip(&col_k[j..]) {
+                *y -= s * x;
+            }
+        }
     }
     true
 }
 
-/// `Σ a_m b_m` in four interleaved partial sums (so that the additions do not wait on
-/// each other), added pairwise, then the remainder in order.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    let mut s = [0.0; 4];
-    for (x, y) in ca.zip(cb) {
-        for i in 0..4 {
-            s[i] += x[i] * y[i];
+/// Solves `L Lᵀ x = b` in place with the factor of [`dense_cholesky`] (column-major).
+fn dense_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    // L y = b, column by column.
+    for k in 0..n {
+        let col = &l[k * n..(k + 1) * n];
+        let y = b[k] / col[k];
+        b[k] = y;
+        for (v, x) in b[k + 1..].iter_mut().zip(&col[k + 1..]) {
+            *v -= y * x;
         }
     }
-    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        t += x * y;
-    }
-    t
-}
-
-/// Solves `L Lᵀ x = b` in place with the factor of [`dense_cholesky`].
-fn dense_solve(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let s = dot(&l[i * n..i * n + i], &b[..i]);
-        b[i] = (b[i] - s) / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let s: f64 = (i + 1..n).map(|m| l[m * n + i] * b[m]).sum();
-        b[i] = (b[i] - s) / l[i * n + i];
+    // Lᵀ x = y: row k of Lᵀ is column k of L.
+    for k in (0..n).rev() {
+        let col = &l[k * n..(k + 1) * n];
+        let s: f64 = col[k + 1..]
+            .iter()
+            .zip(&b[k + 1..])
+            .map(|(x, v)| x * v)
+            .sum();
+        b[k] = (b[k] - s) / col[k];
     }
 }
 
@@ -328,8 +330,9 @@ impl System {
             return;
         }
         debug_assert_eq!(h.len(), 9 * nodes.len() * nodes.len());
+        let values = &mut self.values[..];
         for &(at, hi) in &self.slots[self.slot_start[e]..self.slot_start[e + 1]] {
-            self.values[at as usize] += h[hi as usize];
+            values[at as usize] += h[hi as usize];
         }
     }
 
@@ -382,9 +385,8 @@ impl System {
         }
     }
 
-    /// Factorises the matrix: dense up to [`DENSE_MAX`] unknowns, else sparse Cholesky
-    /// (simplicial, supernodal from [`SUPERNODAL_MIN`] unknowns) after an approximate
-    /// minimum-degree ordering; the symbolic analysis and the factor's memory are made on
+    /// Factorises the matrix: dense up to [`DENSE_MAX`] unknowns, else faer's supernodal
+    /// sparse Cholesky after an approximate minimum-degree ordering; the symbolic analysis and the factor's memory are made on
     /// the first call and kept.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         self.factored = false;
@@ -402,8 +404,8 @@ impl System {
             a.resize(n * n, 0.0);
             for col in 0..n {
                 for k in self.col_ptr[col]..self.col_ptr[col + 1] {
-                    // Row ≥ column: the lower triangle, row-major.
-                    a[self.row_idx[k] * n + col] = self.values[k];
+                    // Row ≥ column: the lower triangle, column-major.
+                    a[col * n + self.row_idx[k]] = self.values[k];
                 }
             }
             let ok = dense_cholesky(&mut a, n);
@@ -419,13 +421,8 @@ impl System {
             &self.row_idx,
         );
         if self.symbolic.is_none() {
-            let threshold = if self.n >= SUPERNODAL_MIN {
-                SupernodalThreshold::FORCE_SUPERNODAL
-            } else {
-                SupernodalThreshold::FORCE_SIMPLICIAL
-            };
             let params = CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: threshold,
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
                 ..Default::default()
             };
             let symbolic =
@@ -561,20 +558,19 @@ mod tests {
 
     #[test]
     fn assembly_multiplication_and_the_direct_solve_agree() {
-        // 40 nodes (117 unknowns): the supernodal factorisation; 20 (57): the simplicial
-        // one; 9 (24): the dense one.
-        for nodes in [40, 20, 9] {
+        // 45 nodes (132 unknowns): the supernodal factorisation; 30 (87) and 9 (24): the
+        // dense one.
+        for nodes in [45, 30, 9] {
             let n = 3 * (nodes - 1);
-            assert_eq!(n >= SUPERNODAL_MIN, nodes == 40);
-            assert_eq!(n <= DENSE_MAX, nodes == 9);
+            assert_eq!(n > DENSE_MAX, nodes == 45);
             solves_back(nodes);
         }
     }
 
     #[test]
     fn every_factorisation_refuses_what_is_not_positive_definite() {
-        // 9 nodes: dense; 20: simplicial; 40: supernodal.
-        for nodes in [9, 20, 40] {
+        // 9 and 30 nodes: dense; 45: supernodal.
+        for nodes in [9, 30, 45] {
             let mut s = random_system(nodes, 3);
             // Shifted by more than its largest diagonal entry: every diagonal entry negative,
             // certainly not positive definite.
