@@ -82,6 +82,7 @@ struct Checked {
     free_rms: f64,
     flat: f64,
     crossed_without: usize,
+    free_iterations: u64,
     report: bar_hinge::ImplicitReport,
 }
 
@@ -109,6 +110,7 @@ fn fold_and_check(name: &str, o: ImplicitOptions) -> Checked {
         free_rms: free.fold_angle_rms_error_deg().unwrap(),
         flat: metrics::fold_angle_rms_error_deg(&model, &vec![0.0; model.creases.len()], 100.0),
         crossed_without: intersecting_pairs(free.positions(), &model.faces, TOL).len(),
+        free_iterations: free.report().iterations,
         report: r,
     }
 }
@@ -131,6 +133,13 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
             "{name}: {rms}° against {free_rms}° without contact"
         );
         assert!(rms < 0.1 * flat, "{name}: {rms}° against {flat}° flat");
+        // The cost bound: at most 3× the contact-free Newton iterations (measured:
+        // 1.3–2.4× on these four, e.g. the frog base 26 against 11).
+        let (with, without) = (c.report.iterations, c.free_iterations);
+        assert!(
+            with <= 3 * without,
+            "{name}: {with} Newton iterations with contact, {without} without"
+        );
     }
     // Without contact the frog base's layers pass through each other (164 pairs measured):
     // the count is not vacuous.

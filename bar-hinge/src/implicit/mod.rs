@@ -34,7 +34,9 @@
 //! (first the whole way, or [`ImplicitOptions::first_increment`] percentage points; ten
 //! times larger after an increment converging in at most 20 iterations, up to
 //! [`ImplicitOptions::max_increment`]; halved and retried after one that fails; waypoints
-//! short of the goal converged to [`ImplicitOptions::waypoint_tolerance`] only),
+//! short of the goal converged to [`ImplicitOptions::waypoint_tolerance`] only; with
+//! contact, after [`CONTACT_WAYPOINT_PATIENCE`] iterations, to [`CONTACT_WAYPOINT_LOOSE`]
+//! times that),
 //! so that the path stays on the branch the explicit dynamics follow. Then the loads, if
 //! any, are ramped over [`ImplicitOptions::load_steps`] increments, and each increment's
 //! load factor, energy, largest loaded displacement and support reaction are recorded
@@ -518,6 +520,25 @@ pub const STIFF_FIRST_INCREMENT: f64 = 25.0;
 /// converges linearly, stalling between 1e-8 and 1e-7 on `frogBase.svg` at 100 %; 1e-6 of
 /// the element forces is still far below what moves a node visibly.
 pub const CONTACT_TOLERANCE: f64 = 1e-6;
+
+/// With contact, a waypoint (an increment short of the goal, or a backward-Euler step of a
+/// dynamic path) that has taken this many Newton iterations is accepted at
+/// [`CONTACT_WAYPOINT_LOOSE`] times [`ImplicitOptions::waypoint_tolerance`]. Contact puts
+/// waypoints where the contact-free solve has none ([`CONTACT_MAX_INCREMENT`], the dynamic
+/// fallback), and Newton can zig-zag at one for tens of iterations without getting nearer
+/// the branch the next increment follows: `huffmanWaterbomb.svg`, folded to 100 %, took 29
+/// iterations to its 50 % waypoint with no pair within `h`, its residual between 1e-2 and
+/// 6e-2 from the 9th to the 26th. Measured over the 32 shared patterns at 100 % (the
+/// default thickness; BENCHMARKS.md, "Contact"): 4,171 → 3,534 iterations, every end state
+/// within 0.04° but the crane's (26.1° → 25.5°), no crossing; `huffmanWaterbomb.svg` 57 →
+/// 24, `traditionalCrane.svg` 945 → 650, `langHoneycomb.svg` 284 → 180, `housePopup.svg` 32 →
+/// 41 the largest loss. Without contact it is not applied: there the same rule left every
+/// pattern's end state but took `langRattanWeave.svg` from 123 to 334 iterations at 100 %.
+pub const CONTACT_WAYPOINT_PATIENCE: u32 = 8;
+
+/// See [`CONTACT_WAYPOINT_PATIENCE`]: 30, so a waypoint accepted late is at 3e-2 at the
+/// default waypoint tolerance.
+pub const CONTACT_WAYPOINT_LOOSE: f64 = 30.0;
 
 /// Backward Euler's inertia term `‖x − x̂‖² / (2 h²)` (unit masses) added to the energy of
 /// one time step.
@@ -1014,7 +1035,12 @@ impl ImplicitSolver {
                 }
             }
             self.report.residual_history.push(rel);
-            if rel <= self.tolerance() {
+            // With contact, a waypoint that Newton has worked on for a while is close enough.
+            let late_waypoint = self.contact.is_some()
+                && self.waypoint_tolerance > 0.0
+                && it >= CONTACT_WAYPOINT_PATIENCE
+                && rel <= CONTACT_WAYPOINT_LOOSE * self.waypoint_tolerance;
+            if rel <= self.tolerance() || late_waypoint {
                 return Newton {
                     converged: true,
                     iterations: it,
