@@ -1176,7 +1176,7 @@ impl ImplicitSolver {
             // (its quasi-static path no longer stalls), `huffmanTower.svg` 100 instead of 60
             // (BENCHMARKS.md, "Contact"). (With 25-point increments given up below 1 point,
             // at 0.4 % thickness, it had made the crane's dynamic path longer, 1,482
-            // iterations against 992; now 947 against 936.)
+            // iterations against 992; it then took 947 against 936.)
             if self.solve_shifted(base, &rhs, d) {
                 return true;
             }
