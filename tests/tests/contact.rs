@@ -164,7 +164,7 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     // for the crane, against 18.6° for its contact-free equilibrium, which has 221 crossing
     // pairs. Both within the 10° of their contact-free folds. Against the flat
     // sheet's error (156° and 139°): the bird within a tenth, as the bases; the crane within
-    // a fifth (0.19 measured), its contact-free equilibrium being at 0.13 already.
+    // a fifth (0.18 measured), its contact-free equilibrium being at 0.13 already.
     for (name, o, why, above, of_flat) in [
         ("Origami/flappingBird.svg", with.clone(), None, 10.0, 0.1),
         (
