@@ -87,9 +87,9 @@ pub const DENSE_MAX: usize = 120;
 /// place into its Cholesky factor `L` (lower triangle, column-major); `false` where a
 /// pivot is not positive and finite (the matrix is not positive definite). Right-looking:
 /// each column, once final, is scaled and subtracted from the columns after it, every
-/// inner loop a contiguous `y −= s x` over a column's remaining rows (which the compiler
-/// vectorises; the row-by-row dot products this replaced took three times the
-/// instructions at 39 unknowns).
+/// inner loop a contiguous `y −= s x` over a column's remaining rows, which the compiler
+/// vectorises (the row-by-row dot products this replaced were no faster than faer's sparse
+/// factorisation from 39 unknowns on; this one is, up to [`DENSE_MAX`]).
 fn dense_cholesky(a: &mut [f64], n: usize) -> bool {
     for k in 0..n {
         let (done, rest) = a.split_at_mut((k + 1) * n);
