@@ -156,7 +156,8 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
 #[test]
 fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     let with = ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT));
-    let stalled = Some("the quasi-static continuation stalled");
+    let stall_note = "the quasi-static continuation stalled";
+    let stalled = Some(stall_note);
     // Measured at the default thickness (0.25 % of the radius): 9.6° for the bird (9.4°
     // with the time step), whose contact-free fold reaches its targets (3e-6°): the
     // explicit solver with contact ends at 9.7° on it too (BENCHMARKS.md), the cost of the
@@ -184,8 +185,13 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     ] {
         let c = fold_and_check(name, o);
         let notes = &c.report.notes;
-        if let Some(why) = why {
-            assert!(notes.iter().any(|n| n.contains(why)), "{name}: {notes:?}");
+        match why {
+            Some(why) => assert!(notes.iter().any(|n| n.contains(why)), "{name}: {notes:?}"),
+            // Folded quasi-statically: no stall, no dynamic path.
+            None => assert!(
+                !notes.iter().any(|n| n.contains(stall_note)),
+                "{name}: {notes:?}"
+            ),
         }
         let (rms, free_rms, flat) = (c.rms, c.free_rms, c.flat);
         assert!(

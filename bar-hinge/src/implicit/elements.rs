@@ -316,6 +316,28 @@ fn skew(x: [f64; 3]) -> [[f64; 3]; 3] {
     [[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]]
 }
 
+/// ∇α of the corner at node `o` of a face (sides `u = p_j − p_o`, `v = p_l − p_o`, their
+/// squared lengths `lu`, `lv`, the face's unit normal `n`) over the face's 9 coordinates:
+/// `−n × u / |u|²` at `j`, `n × v / |v|²` at `l`, minus their sum at `o`.
+fn corner_gradient(
+    n: V3<f64>,
+    u: V3<f64>,
+    v: V3<f64>,
+    lu: f64,
+    lv: f64,
+    (o, j, l): (usize, usize, usize),
+) -> [f64; 9] {
+    let gj = (-n.cross(u)).scale(1.0 / lu);
+    let gl = n.cross(v).scale(1.0 / lv);
+    let mut g = [0.0; 9];
+    for c in 0..3 {
+        g[3 * j + c] = gj.0[c];
+        g[3 * l + c] = gl.0[c];
+        g[3 * o + c] = -(gj.0[c] + gl.0[c]);
+    }
+    g
+}
+
 /// The exact Hessian of a face's three angle springs (9×9, row-major) in closed form:
 /// `k Σ (∇α ∇αᵀ + (α − α0) ∇²α)` over the corners the guards keep (the first term is
 /// [`face_gauss_newton`]), equal (to rounding) to [`hessian`] of [`face_gradient`] and
@@ -360,14 +382,9 @@ pub fn face_hessian(a: [f64; 3], b: [f64; 3], c: [f64; 3], rest: [f64; 3], k: f6
         let r2 = lu * lv;
         let d = k * (s.atan2(cs) - rest[i]);
         // ∇α as the gradient has it, ∇c, and b.
-        let gj = (-n.cross(u)).scale(1.0 / lu);
-        let gl = n.cross(v).scale(1.0 / lv);
-        let mut ga = [0.0; 9];
+        let ga = corner_gradient(n, u, v, lu, lv, (o, j, l));
         let mut dc = [0.0; 9];
         for x in 0..3 {
-            ga[3 * j + x] = gj.0[x];
-            ga[3 * l + x] = gl.0[x];
-            ga[3 * o + x] = -(gj.0[x] + gl.0[x]);
             dc[3 * j + x] = v.0[x];
             dc[3 * l + x] = u.0[x];
             dc[3 * o + x] = -(u.0[x] + v.0[x]);
@@ -529,10 +546,7 @@ pub fn crease_hessian_of(
         }
     }
     let s = k * (theta - target);
-    let mut flat = [0.0; 12];
-    for a in 0..4 {
-        flat[3 * a..3 * a + 3].copy_from_slice(&dtheta[a]);
-    }
+    let flat = dtheta.as_flattened();
     // k ∇θ ∇θᵀ + s ∇²θ (symmetrised: the two halves agree to rounding).
     let mut out = [0.0; 144];
     for r in 0..12 {
@@ -562,14 +576,7 @@ pub fn face_gauss_newton(a: [f64; 3], b: [f64; 3], c: [f64; 3], k: f64) -> [f64;
         if lu < g2 || lv < g2 {
             continue;
         }
-        let gj = (-n.cross(u)).scale(1.0 / lu);
-        let gl = n.cross(v).scale(1.0 / lv);
-        let mut g = [0.0; 9];
-        for c in 0..3 {
-            g[3 * j + c] = gj.0[c];
-            g[3 * l + c] = gl.0[c];
-            g[3 * o + c] = -(gj.0[c] + gl.0[c]);
-        }
+        let g = corner_gradient(n, u, v, lu, lv, (o, j, l));
         for r in 0..9 {
             for s in 0..9 {
                 h[r * 9 + s] += k * g[r] * g[s];
@@ -583,10 +590,7 @@ pub fn face_gauss_newton(a: [f64; 3], b: [f64; 3], c: [f64; 3], k: f64) -> [f64;
 /// ([`crease_dtheta`]): positive semidefinite; the dropped part, `k (θ − θ*) ∇²θ`, vanishes
 /// at the target.
 pub fn crease_gauss_newton_of(dtheta: &[[f64; 3]; 4], k: f64) -> [f64; 144] {
-    let mut flat = [0.0; 12];
-    for a in 0..4 {
-        flat[3 * a..3 * a + 3].copy_from_slice(&dtheta[a]);
-    }
+    let flat = dtheta.as_flattened();
     let mut h = [0.0; 144];
     for r in 0..12 {
         for s in 0..12 {
