@@ -147,8 +147,9 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
 }
 
 /// Layers pressed together jam the crane's quasi-static path (its increments halve below
-/// [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at about 50 %): the solver then folds it
-/// again from flat as a dynamic path (backward Euler, then the static equilibrium). The
+/// [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at 75 %): the solver then goes on from
+/// its last converged increment as a dynamic path (backward Euler, then the static
+/// equilibrium). The
 /// flapping bird, which jammed in the same way until the exact Hessian's unshifted steps
 /// were taken with contact too, now folds quasi-statically; with a time step its whole fold
 /// is a dynamic path. Each reaches 100 % with no crossing in any state the solve passes
@@ -161,7 +162,7 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     // Measured at the default thickness (0.25 % of the radius): 9.6° for the bird (9.4°
     // with the time step), whose contact-free fold reaches its targets (3e-6°): the
     // explicit solver with contact ends at 9.7° on it too (BENCHMARKS.md), the cost of the
-    // layers stacked where the wings lie on the body (11.8° at the earlier 0.4 %); 25.5°
+    // layers stacked where the wings lie on the body (11.8° at the earlier 0.4 %); 25.0°
     // for the crane, against 18.6° for its contact-free equilibrium, which has 221 crossing
     // pairs. Both within the 10° of their contact-free folds. Against the flat
     // sheet's error (156° and 139°): the bird within a tenth, as the bases; the crane within

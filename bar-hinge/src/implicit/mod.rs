@@ -52,10 +52,10 @@
 //! [`DYNAMIC_KEEP`] per step; once no node moves by [`DYNAMIC_SLOW`] model radii in a step,
 //! Newton on the static energy gives the equilibrium it ends at. With contact the
 //! quasi-static continuation can jam where layers press together (the increments then halve
-//! without end); below [`CONTACT_MIN_INCREMENT`] points the fold is taken again from where
-//! the solve started as such a dynamic path, with `h` = [`DYNAMIC_STEPS_PER_DT`] explicit
-//! steps and a budget of [`ImplicitOptions::max_iterations`] of its own, and the report's
-//! notes say so.
+//! without end); below [`CONTACT_MIN_INCREMENT`] points the fold goes on from the last
+//! converged increment (at rest) as such a dynamic path, with `h` = [`DYNAMIC_STEPS_PER_DT`]
+//! explicit steps and a budget of [`ImplicitOptions::max_iterations`] of its own, and the
+//! report's notes say so.
 //!
 //! ## Stopping
 //!
@@ -473,18 +473,23 @@ const SWITCH_BELOW: f64 = 1e-1;
 pub const CONTACT_MAX_INCREMENT: f64 = 50.0;
 
 /// With contact, a quasi-static continuation whose increments have been halved below this
-/// many points is given up, and the fold taken again from where the solve started as a
-/// dynamic path (backward Euler, then the static equilibrium): layers pressed together jam
-/// the quasi-static path where the explicit dynamics slide past. (Halving on down to 1e-3
-/// points, `traditionalCrane.svg` stopped at 70.8 % and `flappingBird.svg` at 53.6 % after
-/// 1,000 iterations; giving up below 1 point they stalled at 60 % and 52.5 % and finished
-/// along the dynamic path. Below 10 points, after three failed increments from 50, the
-/// iterations spent on a continuation that will stall are fewer: over the 32 shared
+/// many points is given up, and the fold goes on from its last converged increment (at
+/// rest) as a dynamic path (backward Euler, then the static equilibrium): layers pressed
+/// together jam the quasi-static path where the explicit dynamics slide past. (Halving on
+/// down to 1e-3 points, `traditionalCrane.svg` stopped at 70.8 % and `flappingBird.svg` at
+/// 53.6 % after 1,000 iterations; giving up below 1 point they stalled at 60 % and 52.5 %
+/// and finished along the dynamic path. Below 10 points, after three failed increments from
+/// 50, the iterations spent on a continuation that will stall are fewer: over the 32 shared
 /// patterns the same end states but two, the crane in 936 iterations instead of 1,481, the
 /// bird 330 instead of 523, `waterbomb.svg` 269 instead of 756, and `airplane.svg` leaves
 /// its jam for the explicit dynamics' fold, 19.4° from its targets instead of 49.2°:
 /// BENCHMARKS.md, "Contact"; measured while contact still kept the exact Hessian's shift,
-/// since when the bird no longer stalls.)
+/// since when the bird no longer stalls. The dynamic path started from where the solve
+/// started until going on from the stall was measured, with the exact contact Hessians,
+/// over the same 32 at 100 %: 3,534 → 3,002 iterations, every end state the same but the
+/// crane's, 25.5° → 25.0° from its targets, and `polygamiCross.svg`'s, 9.7° → 10.1°;
+/// `airplane.svg` 728 → 469, `BoxPleatPyramid.fold` 310 → 199, the crane 650 → 522. With
+/// the projected contact Hessians the crane had not settled from its jam.)
 pub const CONTACT_MIN_INCREMENT: f64 = 10.0;
 
 /// The dynamic path's largest backward-Euler step when the solver picks it (the contact
@@ -1367,7 +1372,6 @@ impl ImplicitSolver {
         // The last converged increment (positions and percent), for a secant predictor.
         let mut previous: Option<(Vec<[f64; 3]>, f64)> = None;
         let mut dynamic_note = None;
-        let start = (self.x.clone(), self.theta.clone(), self.at_percent);
         if let Some(h) = self.options.time_step {
             // A dynamic path the whole way: no continuation.
             let (ok, steps) = self.dynamic_path(goal, lambda0, h);
@@ -1418,18 +1422,15 @@ impl ImplicitSolver {
                 step = 0.5 * step.min(left.abs());
                 if self.contact.is_some() && step < CONTACT_MIN_INCREMENT {
                     // Layers in contact jam a quasi-static path (BENCHMARKS.md, "Contact"):
-                    // the fold again from where this solve started, as a dynamic path, the
-                    // way the explicit dynamics go, with a budget of its own.
+                    // the fold goes on from the last converged increment as a dynamic path,
+                    // the way the explicit dynamics go, with a budget of its own.
                     let from = self.at_percent;
-                    let (x, theta, percent) = start.clone();
-                    (self.x, self.theta, self.at_percent) = (x, theta, percent);
-                    self.report.increment_percents.clear();
                     let h = DYNAMIC_STEPS_PER_DT * self.model.dt(&self.params) as f64;
                     self.solve_start = self.iterations;
                     let (ok, steps) = self.dynamic_path(goal, lambda0, h);
                     if ok {
                         dynamic_note = Some(format!(
-                            "the quasi-static continuation stalled at {from:.3} % with layers in contact: the fold was taken again from {percent} % as a dynamic path ({steps} backward-Euler steps of at most {h:.3} time units), then to its static equilibrium"
+                            "the quasi-static continuation stalled at {from:.3} % with layers in contact: the fold went on from there as a dynamic path ({steps} backward-Euler steps of at most {h:.3} time units), then to its static equilibrium"
                         ));
                     } else {
                         reached = false;
