@@ -53,8 +53,9 @@
 //! Newton on the static energy gives the equilibrium it ends at. With contact the
 //! quasi-static continuation can jam where layers press together (the increments then halve
 //! without end); below [`CONTACT_MIN_INCREMENT`] points the fold goes on from the last
-//! converged increment (at rest) as such a dynamic path, with `h` = [`DYNAMIC_STEPS_PER_DT`]
-//! explicit steps and a budget of [`ImplicitOptions::max_iterations`] of its own, and the
+//! converged increment (at rest) as such a dynamic path, its steps starting
+//! [`DYNAMIC_STALL_FIRST`] times shorter than the longest, [`DYNAMIC_STEPS_PER_DT`]
+//! explicit steps, with a budget of [`ImplicitOptions::max_iterations`] of its own, and the
 //! report's notes say so.
 //!
 //! ## Stopping
@@ -495,6 +496,18 @@ pub const CONTACT_MIN_INCREMENT: f64 = 10.0;
 /// The dynamic path's largest backward-Euler step when the solver picks it (the contact
 /// fallback), in explicit steps `Δt` ([`crate::Model::dt`]).
 pub const DYNAMIC_STEPS_PER_DT: f64 = 100.0;
+
+/// The contact fallback's dynamic path starts with a backward-Euler step this many times
+/// shorter than [`DYNAMIC_STEPS_PER_DT`] and doubles it back after easy steps: it starts at
+/// rest where a quasi-static increment has just failed three times, and a long first step is
+/// nearly that static solve. Measured on the six shared patterns that stall at 100 % (one
+/// run each; BENCHMARKS.md, "Contact"): 1,987 iterations with 1, 1,800 with 4, 1,690 with
+/// 8, 1,659 with 16, 1,726 with 32 and 1,616 with 64, every end state but the crane's the
+/// same (25.0° with 1, 8 and 16, 25.9° with 32, 25.1° with 64); `airplane.svg` had first
+/// spent four failed steps of 40 iterations halving down from the longest. Over the 32 at
+/// 100 %, 16 against 1: 3,002 → 2,674 iterations; at 75 %, 1,879 → 1,820 (the crane 219 →
+/// 262 there, `russianTriangle.svg` 276 → 202).
+pub const DYNAMIC_STALL_FIRST: f64 = 16.0;
 
 /// A dynamic path is slow enough for the static solve once no node moved by more than this
 /// many model radii in its last step.
@@ -1374,7 +1387,7 @@ impl ImplicitSolver {
         let mut dynamic_note = None;
         if let Some(h) = self.options.time_step {
             // A dynamic path the whole way: no continuation.
-            let (ok, steps) = self.dynamic_path(goal, lambda0, h);
+            let (ok, steps) = self.dynamic_path(goal, lambda0, h, h);
             reached = ok;
             dynamic_note = ok.then(|| format!(
                 "folded as a dynamic path: {steps} backward-Euler steps of at most {h} time units, then the static equilibrium"
@@ -1427,7 +1440,8 @@ impl ImplicitSolver {
                     let from = self.at_percent;
                     let h = DYNAMIC_STEPS_PER_DT * self.model.dt(&self.params) as f64;
                     self.solve_start = self.iterations;
-                    let (ok, steps) = self.dynamic_path(goal, lambda0, h);
+                    let (ok, steps) =
+                        self.dynamic_path(goal, lambda0, h / DYNAMIC_STALL_FIRST, h);
                     if ok {
                         dynamic_note = Some(format!(
                             "the quasi-static continuation stalled at {from:.3} % with layers in contact: the fold went on from there as a dynamic path ({steps} backward-Euler steps of at most {h:.3} time units), then to its static equilibrium"
@@ -1609,13 +1623,13 @@ impl ImplicitSolver {
 
     /// From the current state to the targets at `goal` % as a dynamic path: backward-Euler
     /// steps (each minimising `E(x) + ‖x − x̂‖² / (2 h²)`, `x̂ = x + h v`, unit masses),
-    /// starting at `h_max` time units, halved after a step that does not converge and
+    /// starting at `h_first` time units, halved after a step that does not converge and
     /// doubled back (up to `h_max`) after an easy one, until no node moves by more than
     /// [`DYNAMIC_SLOW`] model radii in a step; then Newton on the static energy from there,
     /// with what is left of the iteration budget. Returns whether it ended at a static
     /// equilibrium, and the steps taken.
-    fn dynamic_path(&mut self, goal: f64, lambda: f64, h_max: f64) -> (bool, u64) {
-        let mut h = h_max;
+    fn dynamic_path(&mut self, goal: f64, lambda: f64, h_first: f64, h_max: f64) -> (bool, u64) {
+        let mut h = h_first.min(h_max);
         self.set_targets(goal);
         let radius = self.radius();
         let mut v = vec![[0.0; 3]; self.model.nodes()];
