@@ -1440,8 +1440,7 @@ impl ImplicitSolver {
                     let from = self.at_percent;
                     let h = DYNAMIC_STEPS_PER_DT * self.model.dt(&self.params) as f64;
                     self.solve_start = self.iterations;
-                    let (ok, steps) =
-                        self.dynamic_path(goal, lambda0, h / DYNAMIC_STALL_FIRST, h);
+                    let (ok, steps) = self.dynamic_path(goal, lambda0, h / DYNAMIC_STALL_FIRST, h);
                     if ok {
                         dynamic_note = Some(format!(
                             "the quasi-static continuation stalled at {from:.3} % with layers in contact: the fold went on from there as a dynamic path ({steps} backward-Euler steps of at most {h:.3} time units), then to its static equilibrium"
