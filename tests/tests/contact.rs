@@ -162,7 +162,7 @@ fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     // Measured at the default thickness (0.25 % of the radius): 9.6° for the bird (9.4°
     // with the time step), whose contact-free fold reaches its targets (3e-6°): the
     // explicit solver with contact ends at 9.7° on it too (BENCHMARKS.md), the cost of the
-    // layers stacked where the wings lie on the body (11.8° at the earlier 0.4 %); 25.0°
+    // layers stacked where the wings lie on the body (11.8° at the earlier 0.4 %); 25.1°
     // for the crane, against 18.6° for its contact-free equilibrium, which has 221 crossing
     // pairs. Both within the 10° of their contact-free folds. Against the flat
     // sheet's error (156° and 139°): the bird within a tenth, as the bases; the crane within

@@ -558,6 +558,21 @@ pub const CONTACT_WAYPOINT_PATIENCE: u32 = 8;
 /// default waypoint tolerance.
 pub const CONTACT_WAYPOINT_LOOSE: f64 = 30.0;
 
+/// With contact, the last increment of a continuation (the one to the goal, which converges
+/// fully) may take this many times [`ImplicitOptions::max_increment_iterations`] before it
+/// counts as failed. Where layers must slide past each other the line search and the CCD
+/// cut Newton's steps short and the residual stays near its start for tens of iterations
+/// before it falls: `airplane.svg`'s increment from 50 to 100 % stays at a relative residual
+/// of 0.5–1 until its 105th iteration and converges at its 115th; at 40 it failed, the
+/// increments halved and the solve went on as a dynamic path. Measured over the 32 shared
+/// patterns at 100 % (BENCHMARKS.md, "Contact"): 2,674 → 1,832 iterations, every end state
+/// within 0.03° but the crane's (25.0° → 25.1°) and `polygamiCross.svg`'s (9.7° → 10.4°);
+/// `airplane.svg` 309 → 143,
+/// `russianTriangle.svg` 303 → 86 and `waterbomb.svg` 245 → 75 no longer stall,
+/// `BoxPleatPyramid.fold` 238 → 80; the crane, whose last increments fail either way, 403 →
+/// 543. At 75 %: 1,820 → 1,814.
+pub const CONTACT_LAST_INCREMENT: u32 = 3;
+
 /// Backward Euler's inertia term `‖x − x̂‖² / (2 h²)` (unit masses) added to the energy of
 /// one time step.
 #[derive(Clone, Copy)]
@@ -1405,7 +1420,14 @@ impl ImplicitSolver {
             if let Some((px, pp)) = &previous {
                 self.predict(px, *pp, next, lambda0);
             }
-            let max = self.options.max_increment_iterations;
+            let max = match self.contact {
+                // Layers that must slide past each other take many short steps before the
+                // residual falls (see `CONTACT_LAST_INCREMENT`).
+                Some(_) if next == goal => {
+                    CONTACT_LAST_INCREMENT.saturating_mul(self.options.max_increment_iterations)
+                }
+                _ => self.options.max_increment_iterations,
+            };
             self.waypoint_tolerance = if next == goal {
                 0.0
             } else {
