@@ -149,10 +149,9 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
 /// Layers pressed together jam the crane's quasi-static path (its increments halve below
 /// [`bar_hinge::implicit::CONTACT_MIN_INCREMENT`] at 75 %): the solver then goes on from
 /// its last converged increment as a dynamic path (backward Euler, then the static
-/// equilibrium). The
-/// flapping bird, which jammed in the same way until the exact Hessian's unshifted steps
-/// were taken with contact too, now folds quasi-statically; with a time step its whole fold
-/// is a dynamic path. Each reaches 100 % with no crossing in any state the solve passes
+/// equilibrium). The flapping bird, which jammed in the same way until the exact Hessian's
+/// unshifted steps were taken with contact too, now folds quasi-statically; with a time
+/// step its whole fold is a dynamic path. Each reaches 100 % with no crossing in any state the solve passes
 /// through, within 10° of its contact-free fold.
 #[test]
 fn jammed_folds_with_contact_finish_along_a_dynamic_path() {

@@ -506,7 +506,8 @@ pub const DYNAMIC_STEPS_PER_DT: f64 = 100.0;
 /// same (25.0° with 1, 8 and 16, 25.9° with 32, 25.1° with 64); `airplane.svg` had first
 /// spent four failed steps of 40 iterations halving down from the longest. Over the 32 at
 /// 100 %, 16 against 1: 3,002 → 2,674 iterations; at 75 %, 1,879 → 1,820 (the crane 219 →
-/// 262 there, `russianTriangle.svg` 276 → 202).
+/// 262 there, `russianTriangle.svg` 276 → 202). (Measured before
+/// [`CONTACT_LAST_INCREMENT`], since when of the 32 only the crane stalls at 100 %.)
 pub const DYNAMIC_STALL_FIRST: f64 = 16.0;
 
 /// A dynamic path is slow enough for the static solve once no node moved by more than this
@@ -567,10 +568,9 @@ pub const CONTACT_WAYPOINT_LOOSE: f64 = 30.0;
 /// increments halved and the solve went on as a dynamic path. Measured over the 32 shared
 /// patterns at 100 % (BENCHMARKS.md, "Contact"): 2,674 → 1,832 iterations, every end state
 /// within 0.03° but the crane's (25.0° → 25.1°) and `polygamiCross.svg`'s (9.7° → 10.4°);
-/// `airplane.svg` 309 → 143,
-/// `russianTriangle.svg` 303 → 86 and `waterbomb.svg` 245 → 75 no longer stall,
-/// `BoxPleatPyramid.fold` 238 → 80; the crane, whose last increments fail either way, 403 →
-/// 543. At 75 %: 1,820 → 1,814.
+/// `airplane.svg` 309 → 143, `russianTriangle.svg` 303 → 86 and `waterbomb.svg` 245 → 75
+/// no longer stall, `BoxPleatPyramid.fold` 238 → 80; the crane, whose last increments fail
+/// either way, 403 → 543. At 75 %: 1,820 → 1,814; at 50 %: 1,143 → 968.
 pub const CONTACT_LAST_INCREMENT: u32 = 3;
 
 /// Backward Euler's inertia term `‖x − x̂‖² / (2 h²)` (unit masses) added to the energy of
