@@ -627,6 +627,25 @@ fn fold_cmd(
     Ok(())
 }
 
+/// Why an explicit run stopped short of converging, as its warning says it (`None` when it
+/// converged or took the steps asked for). With contact, a stagnated run says what usually
+/// causes it: layers pressed together keep jittering in the explicit step (the barrier is
+/// far stiffer than its time step can integrate; BENCHMARKS.md, "Contact"), which the
+/// implicit method does not.
+pub fn stop_warning(reason: StopReason, contact: bool) -> Option<String> {
+    match reason {
+        StopReason::Stagnated if contact => Some(
+            "stopped improving (stagnated): with --contact, layers pressed together keep a small jitter in the explicit step; `--method implicit` folds to a static equilibrium with contact".to_string(),
+        ),
+        StopReason::Stagnated => Some("stopped improving (stagnated)".to_string()),
+        StopReason::MaxSteps => {
+            Some("ran out of steps (raise --max-steps, or raise the damping)".to_string())
+        }
+        StopReason::MaxSeconds => Some("ran out of time (raise --max-seconds)".to_string()),
+        StopReason::Converged | StopReason::Steps => None,
+    }
+}
+
 /// Where a fold's notes, warnings and progress go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Console {
@@ -655,6 +674,7 @@ pub fn fold(
     let params = args.params();
     let l = app::load_with(input, args.frame, args.triangulation.into())?;
     let model = l.model()?;
+    let contact = args.contact_options(model.scale).is_some();
     let mut warnings = l.warnings();
     let (backend, report, implicit) = match args.method {
         Method::Implicit => {
@@ -690,14 +710,9 @@ pub fn fold(
     for w in implicit.iter().flat_map(|i| &i.warnings).filter(|_| loud) {
         eprintln!("origami: warning: {w}");
     }
-    let why = match report.stop_reason {
-        _ if implicit.is_some() => None,
-        StopReason::Stagnated => Some("stopped improving (stagnated)".to_string()),
-        StopReason::MaxSteps => {
-            Some("ran out of steps (raise --max-steps, or raise the damping)".to_string())
-        }
-        StopReason::MaxSeconds => Some("ran out of time (raise --max-seconds)".to_string()),
-        StopReason::Converged | StopReason::Steps => None,
+    let why = match implicit {
+        Some(_) => None,
+        None => stop_warning(report.stop_reason, contact),
     };
     if let Some(why) = why {
         let w = format!(
@@ -911,4 +926,25 @@ fn progress_bar(run: &Run) -> Option<indicatif::ProgressBar> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     Some(b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stagnated_contact_run_points_to_the_implicit_method() {
+        let with = stop_warning(StopReason::Stagnated, true).unwrap();
+        assert!(with.contains("stagnated") && with.contains("--method implicit"));
+        let without = stop_warning(StopReason::Stagnated, false).unwrap();
+        assert!(without.contains("stagnated") && !without.contains("--method implicit"));
+        // Only stagnation gets the hint; a finished run has no warning either way.
+        for contact in [false, true] {
+            assert_eq!(stop_warning(StopReason::Converged, contact), None);
+            assert_eq!(stop_warning(StopReason::Steps, contact), None);
+            assert!(!stop_warning(StopReason::MaxSteps, contact)
+                .unwrap()
+                .contains("--method implicit"));
+        }
+    }
 }
