@@ -151,8 +151,8 @@ fn flat_folded_bases_fold_without_any_layer_passing_through_another() {
 /// its last converged increment as a dynamic path (backward Euler, then the static
 /// equilibrium). The flapping bird, which jammed in the same way until the exact Hessian's
 /// unshifted steps were taken with contact too, now folds quasi-statically; with a time
-/// step its whole fold is a dynamic path. Each reaches 100 % with no crossing in any state the solve passes
-/// through, within 10° of its contact-free fold.
+/// step its whole fold is a dynamic path. Each reaches 100 % with no crossing in any state
+/// the solve passes through, within 10° of its contact-free fold.
 #[test]
 fn jammed_folds_with_contact_finish_along_a_dynamic_path() {
     let with = ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT));

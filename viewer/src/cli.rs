@@ -632,7 +632,7 @@ fn fold_cmd(
 /// causes it: layers pressed together keep jittering in the explicit step (the barrier is
 /// far stiffer than its time step can integrate; BENCHMARKS.md, "Contact"), which the
 /// implicit method does not.
-pub fn stop_warning(reason: StopReason, contact: bool) -> Option<String> {
+fn stop_warning(reason: StopReason, contact: bool) -> Option<String> {
     match reason {
         StopReason::Stagnated if contact => Some(
             "stopped improving (stagnated): with --contact, layers pressed together keep a small jitter in the explicit step; `--method implicit` folds to a static equilibrium with contact".to_string(),

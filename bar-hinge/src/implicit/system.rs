@@ -386,8 +386,8 @@ impl System {
     }
 
     /// Factorises the matrix: dense up to [`DENSE_MAX`] unknowns, else faer's supernodal
-    /// sparse Cholesky after an approximate minimum-degree ordering; the symbolic analysis and the factor's memory are made on
-    /// the first call and kept.
+    /// sparse Cholesky after an approximate minimum-degree ordering; the symbolic analysis
+    /// and the factor's memory are made on the first call and kept.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         self.factored = false;
         if self.elements.is_some() {
