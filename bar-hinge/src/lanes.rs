@@ -614,29 +614,55 @@ unsafe impl Loads for Avx2 {
     }
 }
 
-/// Loads with AVX-512's `vgatherdps`, sixteen lanes per instruction.
+/// Loads with AVX-512: positions ([`Loads::vec3s`]) by one masked load per lane and a
+/// transpose, the force and normal blocks ([`Loads::flat`]) with `vgatherdps`, sixteen lanes
+/// per instruction.
+///
+/// On AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1 (measured on
+/// the reference machine, 2026-12-21); a position's x, y and z lie side by side, so sixteen
+/// 12-byte loads and seven in-lane shuffles fetch them in a fraction of three gathers' time
+/// (the step at 4,225 nodes: 3,400–3,700 → 4,900 steps/s on one thread).
 #[cfg(target_arch = "x86_64")]
 pub struct Avx512;
 
 #[cfg(target_arch = "x86_64")]
-// SAFETY: as for `Avx2`, on a CPU with AVX-512F.
+// SAFETY: as for `Avx2`, on a CPU with AVX-512F; the masked loads of `vec3s` touch only the
+// three floats of `src[at[i]]` (the masked-off elements are not accessed).
 unsafe impl Loads for Avx512 {
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
+        let base = src.as_ptr().cast::<f32>();
+        // Lane 4k + j's position goes to floats 4k..4k+3 of register q_j: a masked load of
+        // the three floats from an address 4k floats before the position, so that element
+        // 4k of the load is its x. Only the three unmasked elements are read.
+        macro_rules! q {
+            ($j:expr) => {{
+                let p = |k: usize| base.add(3 * at[4 * k + $j] as usize).wrapping_sub(4 * k);
+                let a = _mm512_maskz_loadu_ps(0x0007, p(0));
+                let a = _mm512_mask_loadu_ps(a, 0x0070, p(1));
+                let a = _mm512_mask_loadu_ps(a, 0x0700, p(2));
+                _mm512_mask_loadu_ps(a, 0x7000, p(3))
+            }};
+        }
         // SAFETY: every index is in bounds (the trait's contract, checked above in debug
-        // builds), so each gathered address lies inside `src`; the caller has the CPU
-        // feature these instructions need (the trait's contract); the transmutes are between
-        // types of the same size and layout (sixteen `f32`s).
+        // builds), so `base.add` stays inside `src` and each masked load reads only the
+        // position's own three floats; the caller has the CPU feature these instructions need
+        // (the trait's contract); the transmutes are between types of the same size and
+        // layout (sixteen `f32`s or eight `f64`s).
         unsafe {
-            let i = _mm512_loadu_si512(at.as_ptr().cast());
-            let i3 = _mm512_add_epi32(_mm512_add_epi32(i, i), i);
-            let base = src.as_ptr().cast::<f32>();
+            let (q0, q1, q2, q3) = (q!(0), q!(1), q!(2), q!(3));
+            // A 4 × 4 transpose within each 128-bit lane: (x, y, z, 0) of four positions
+            // into four x's, four y's and four z's.
+            let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(q0, q1));
+            let t1 = _mm512_castps_pd(_mm512_unpacklo_ps(q2, q3));
+            let t2 = _mm512_castps_pd(_mm512_unpackhi_ps(q0, q1));
+            let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(q2, q3));
             V {
-                x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base)),
-                y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(1))),
-                z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(2))),
+                x: std::mem::transmute::<__m512d, L>(_mm512_unpacklo_pd(t0, t1)),
+                y: std::mem::transmute::<__m512d, L>(_mm512_unpackhi_pd(t0, t1)),
+                z: std::mem::transmute::<__m512d, L>(_mm512_unpacklo_pd(t2, t3)),
             }
         }
     }
@@ -914,8 +940,14 @@ mod tests {
         let mut r = Rng(3);
         let pts: Vec<Vec3> = (0..100).map(|_| r.v()).collect();
         let floats: Vec<f32> = (0..100 * BLOCK_FLOATS).map(|_| r.f()).collect();
-        for _ in 0..100 {
-            let at: [u32; W] = std::array::from_fn(|_| (r.u() * 99.0) as u32);
+        for round in 0..100 {
+            // The first round has the last position and the first among its lanes: the
+            // AVX-512 position loads must read neither past the end nor before the start.
+            let at: [u32; W] = std::array::from_fn(|l| match (round, l) {
+                (0, 0) | (0, 7) | (0, 15) => 99,
+                (0, 1) | (0, 12) => 0,
+                _ => (r.u() * 99.0) as u32,
+            });
             let flat_at = at.map(|i| i * 3 * W as u32 + i % W as u32);
             // SAFETY: every index is in bounds.
             let (v, f) = unsafe { (Scalar::vec3s(&pts, &at), Scalar::flat(&floats, &flat_at)) };
