@@ -7,7 +7,7 @@ use crate::coefficients::Coefficients;
 use crate::divergence::divergence;
 use crate::error::SolverError;
 use crate::kernels::Kernels;
-use crate::lanes::{V, W};
+use crate::lanes::{Line, W};
 use crate::metrics::{self, Energy};
 use crate::model::Model;
 use crate::parallel::{Shared, SpinBarrier};
@@ -80,8 +80,8 @@ pub struct CpuSolver {
     plan_coef: PlanCoefficients,
     // Per-step scratch: normal and force blocks, θ in plan order (padded to whole chunks),
     // positions, velocities and fixed flags in the plan's node order.
-    normals: Vec<V>,
-    forces: Vec<V>,
+    normals: Vec<Line>,
+    forces: Vec<Line>,
     theta: Vec<f32>,
     pos: Vec<Vec3>,
     vel: Vec<Vec3>,
@@ -108,11 +108,12 @@ impl CpuSolver {
             theta: model.initial_theta(params.fold_percent),
             steps: 0,
         };
-        let plan = Plan::new(&model);
+        let kernels = Kernels::Auto.resolve();
+        let plan = Plan::new(&model, kernels.layout());
         Ok(CpuSolver {
             fixed: model.fixed.clone(),
-            normals: vec![V::ZERO; plan.normal_blocks()],
-            forces: plan.force_blocks(),
+            normals: plan.normal_lines(),
+            forces: plan.force_lines(),
             theta: vec![0.0; chunks(model.creases.len()) * W],
             pos: vec![Vec3::ZERO; n],
             vel: vec![Vec3::ZERO; n],
@@ -122,7 +123,7 @@ impl CpuSolver {
                 .map(|&i| model.fixed[i as usize])
                 .collect(),
             plan_coef: plan.coefficients(&coef),
-            kernels: Kernels::Auto.resolve(),
+            kernels,
             plan,
             model,
             params,
@@ -147,7 +148,7 @@ impl CpuSolver {
         }
         let saved = (self.state.clone(), self.skipped_creases);
         let time = |s: &mut CpuSolver, k: Kernels, n: u64| {
-            s.kernels = k;
+            s.set_kernels(k);
             let t0 = std::time::Instant::now();
             s.steps_on(n, 1);
             t0.elapsed().as_secs_f64()
@@ -208,11 +209,23 @@ impl CpuSolver {
     /// [`Kernels::Timed`] runs the timed trial on this model). Default [`Kernels::Auto`], the
     /// widest. All give the same bits; this is for checking that, and for timing them.
     pub fn with_kernels(mut self, kernels: Kernels) -> Self {
-        self.kernels = match kernels {
+        let k = match kernels {
             Kernels::Timed => self.kernel_trial(),
             k => k.resolve(),
         };
+        self.set_kernels(k);
         self
+    }
+
+    /// Runs on `kernels` (resolved), storing forces and normals in their layout: the plan
+    /// is rebuilt when the layout changes (same order, other offsets).
+    fn set_kernels(&mut self, kernels: Kernels) {
+        self.kernels = kernels.resolve();
+        if self.plan.layout != self.kernels.layout() {
+            self.plan = Plan::new(&self.model, self.kernels.layout());
+            self.normals = self.plan.normal_lines();
+            self.forces = self.plan.force_lines();
+        }
     }
 
     /// The vector code the step runs on.

@@ -1,6 +1,8 @@
 //! Which vector code runs the CPU step: the widest the CPU's features allow, or, on request,
 //! the quickest of a short timed trial among them ([`Kernels::Timed`]).
 
+use crate::lanes::Layout;
+
 /// Which vector code runs the CPU step. Every choice computes the same IEEE operations, so
 /// they give the same bits; they differ only in speed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -34,6 +36,19 @@ impl Kernels {
             }
         }
         v
+    }
+
+    /// How the step stores forces and normals for these kernels (resolved first): the
+    /// AVX-512 kernels load each lane's vector whole ([`Layout::Slots`]), the others gather
+    /// x, y and z ([`Layout::Blocks`]).
+    pub fn layout(self) -> Layout {
+        match self.resolve() {
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx512 => <crate::lanes::Avx512 as crate::lanes::Loads>::LAYOUT,
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx2 => <crate::lanes::Avx2 as crate::lanes::Loads>::LAYOUT,
+            _ => <crate::lanes::Scalar as crate::lanes::Loads>::LAYOUT,
+        }
     }
 
     /// Lower-case name: `avx512`, `avx2`, `portable` (or `auto`).

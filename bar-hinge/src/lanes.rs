@@ -224,6 +224,63 @@ pub struct V {
     pub z: L,
 }
 
+/// One cache line of the step's force and normal storage: [`W`] floats. A chunk's
+/// [`W`] 3-vectors take [`Layout::lines`] of them, in the layout of the [`Loads`] that
+/// wrote them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct Line(pub [f32; W]);
+
+impl Line {
+    /// Every float zero.
+    pub const ZERO: Line = Line([0.0; W]);
+}
+
+/// How a chunk's [`W`] 3-vectors (element forces, face normals) are stored.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Layout {
+    /// Three lines: [`W`] x's, [`W`] y's, [`W`] z's (one vector store per coordinate; a
+    /// lane's x, y and z are read by three gathers).
+    #[default]
+    Blocks,
+    /// Four lines: `(x, y, z, 0)` lane after lane, so that a lane's vector is one load (and
+    /// an in-register transpose). For cores whose gathers are slow: on AMD Zen 5 a
+    /// sixteen-lane `vgatherdps` takes about 17 cycles even from L1.
+    Slots,
+}
+
+impl Layout {
+    /// Lines per chunk.
+    pub const fn lines(self) -> usize {
+        match self {
+            Layout::Blocks => 3,
+            Layout::Slots => 4,
+        }
+    }
+    /// Float offset of lane `l`'s x in a chunk.
+    pub const fn lane_offset(self, l: usize) -> usize {
+        match self {
+            Layout::Blocks => l,
+            Layout::Slots => 4 * l,
+        }
+    }
+    /// Float offset of the y after an x (z is as far again).
+    pub const fn stride(self) -> usize {
+        match self {
+            Layout::Blocks => W,
+            Layout::Slots => 1,
+        }
+    }
+}
+
+/// `v` as [`Layout::Blocks`] lines (`out`: three).
+#[inline(always)]
+fn store_blocks(v: V, out: &mut [Line]) {
+    out[0] = Line(v.x.0);
+    out[1] = Line(v.y.0);
+    out[2] = Line(v.z.0);
+}
+
 impl V {
     /// Every lane zero.
     pub const ZERO: V = V {
@@ -490,12 +547,20 @@ pub unsafe trait Loads {
     /// # Safety
     /// See the trait.
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V;
-    /// Lane `i` = the vector whose x is `src[at[i]]`, y `src[at[i] + W]`, z `src[at[i] + 2W]`
-    /// (a block of [`V`]s seen as floats).
+    /// How these loads expect forces and normals to be stored, and [`Loads::store`] stores
+    /// them.
+    const LAYOUT: Layout;
+    /// Lane `i` = the vector whose x is `src[at[i]]` and whose y and z follow at
+    /// [`Layout::stride`] (lines of [`Loads::LAYOUT`] seen as floats).
     ///
     /// # Safety
     /// See the trait.
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V;
+    /// Stores `v` as one chunk of [`Loads::LAYOUT`]: `out` has [`Layout::lines`] lines.
+    ///
+    /// # Safety
+    /// See the trait.
+    unsafe fn store(v: V, out: &mut [Line]);
 }
 
 /// Loads one lane at a time, bounds-checked.
@@ -503,6 +568,7 @@ pub struct Scalar;
 
 // SAFETY: every load is a bounds-checked slice index.
 unsafe impl Loads for Scalar {
+    const LAYOUT: Layout = Layout::Blocks;
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         let (mut x, mut y, mut z) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
@@ -533,6 +599,10 @@ unsafe impl Loads for Scalar {
             z: L(z),
         }
     }
+    #[inline(always)]
+    unsafe fn store(v: V, out: &mut [Line]) {
+        store_blocks(v, out);
+    }
 }
 
 /// Loads with AVX2's `vgatherdps`, eight lanes per instruction (faster than eight loads and
@@ -554,6 +624,7 @@ type Halves = [std::arch::x86_64::__m256; 2];
 // SAFETY: the gathers read only `src[at[i]]` (and the two floats after it, or the blocks W
 // and 2W on), in bounds by the trait's contract, on a CPU with AVX2 by the same contract.
 unsafe impl Loads for Avx2 {
+    const LAYOUT: Layout = Layout::Blocks;
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
@@ -612,16 +683,55 @@ unsafe impl Loads for Avx2 {
             V { x, y, z }
         }
     }
+    #[inline(always)]
+    unsafe fn store(v: V, out: &mut [Line]) {
+        store_blocks(v, out);
+    }
 }
 
-/// Loads with AVX-512: positions ([`Loads::vec3s`]) by one masked load per lane and a
-/// transpose, the force and normal blocks ([`Loads::flat`]) with `vgatherdps`, sixteen lanes
-/// per instruction.
+/// Sixteen 3-vectors from sixteen addresses (`$at(l)` for lane `l`, each the vector's x
+/// followed by its y and z) into a [`V`]: one masked load per lane (`$mask`: 0x7 reads the
+/// three floats only, 0xf a whole slot) into 128-bit lane `l / 4` of register `l % 4`, then a
+/// 4 × 4 transpose within each 128-bit lane. Needs AVX-512F and an `unsafe`
+/// block: every address must be valid for the floats the mask reads.
+#[cfg(target_arch = "x86_64")]
+macro_rules! rows_transposed {
+    ($mask:expr, $at:expr) => {{
+        let at = $at;
+        let m: u16 = $mask;
+        // Register q_j, 128-bit lane k: the vector of lane 4k + j. A load into lane k starts
+        // 4k floats before the vector so that its element 4k is the vector's x; only the
+        // elements the mask selects are read.
+        let q = |j: usize| {
+            let a = _mm512_maskz_loadu_ps(m, at(j));
+            let a = _mm512_mask_loadu_ps(a, m << 4, at(4 + j).wrapping_sub(4));
+            let a = _mm512_mask_loadu_ps(a, m << 8, at(8 + j).wrapping_sub(8));
+            _mm512_mask_loadu_ps(a, m << 12, at(12 + j).wrapping_sub(12))
+        };
+        let (q0, q1, q2, q3) = (q(0), q(1), q(2), q(3));
+        let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(q0, q1));
+        let t1 = _mm512_castps_pd(_mm512_unpacklo_ps(q2, q3));
+        let t2 = _mm512_castps_pd(_mm512_unpackhi_ps(q0, q1));
+        let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(q2, q3));
+        // SAFETY: between types of the same size and layout (sixteen `f32`s, eight `f64`s).
+        V {
+            x: std::mem::transmute::<__m512d, L>(_mm512_unpacklo_pd(t0, t1)),
+            y: std::mem::transmute::<__m512d, L>(_mm512_unpackhi_pd(t0, t1)),
+            z: std::mem::transmute::<__m512d, L>(_mm512_unpacklo_pd(t2, t3)),
+        }
+    }};
+}
+
+/// Loads with AVX-512 without gathers: each lane's position (12 bytes) or stored force or
+/// normal ([`Layout::Slots`], 16 bytes) by one masked load, then seven in-lane shuffles
+/// (a 4 × 4 transpose per 128-bit lane) make the x, y and z registers; stores transpose
+/// back.
 ///
 /// On AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1 (measured on
-/// the reference machine, 2026-12-21); a position's x, y and z lie side by side, so sixteen
-/// 12-byte loads and seven in-lane shuffles fetch them in a fraction of three gathers' time
-/// (the step at 4,225 nodes: 3,400–3,700 → 4,900 steps/s on one thread).
+/// the reference machine, 2026-12-21), so three gathers per vector cost more than sixteen
+/// loads and the shuffles: the step at 4,225 nodes went from 3,400–3,700 to about 5,500
+/// steps/s on one thread (BENCHMARKS.md). [`Avx2`] keeps its gathers and
+/// [`Layout::Blocks`].
 #[cfg(target_arch = "x86_64")]
 pub struct Avx512;
 
@@ -629,59 +739,65 @@ pub struct Avx512;
 // SAFETY: as for `Avx2`, on a CPU with AVX-512F; the masked loads of `vec3s` touch only the
 // three floats of `src[at[i]]` (the masked-off elements are not accessed).
 unsafe impl Loads for Avx512 {
+    const LAYOUT: Layout = Layout::Slots;
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
         let base = src.as_ptr().cast::<f32>();
-        // Lane 4k + j's position goes to floats 4k..4k+3 of register q_j: a masked load of
-        // the three floats from an address 4k floats before the position, so that element
-        // 4k of the load is its x. Only the three unmasked elements are read.
-        macro_rules! q {
-            ($j:expr) => {{
-                let p = |k: usize| base.add(3 * at[4 * k + $j] as usize).wrapping_sub(4 * k);
-                let a = _mm512_maskz_loadu_ps(0x0007, p(0));
-                let a = _mm512_mask_loadu_ps(a, 0x0070, p(1));
-                let a = _mm512_mask_loadu_ps(a, 0x0700, p(2));
-                _mm512_mask_loadu_ps(a, 0x7000, p(3))
-            }};
-        }
         // SAFETY: every index is in bounds (the trait's contract, checked above in debug
         // builds), so `base.add` stays inside `src` and each masked load reads only the
-        // position's own three floats; the caller has the CPU feature these instructions need
-        // (the trait's contract); the transmutes are between types of the same size and
-        // layout (sixteen `f32`s or eight `f64`s).
-        unsafe {
-            let (q0, q1, q2, q3) = (q!(0), q!(1), q!(2), q!(3));
-            // A 4 × 4 transpose within each 128-bit lane: (x, y, z, 0) of four positions
-            // into four x's, four y's and four z's.
-            let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(q0, q1));
-            let t1 = _mm512_castps_pd(_mm512_unpacklo_ps(q2, q3));
-            let t2 = _mm512_castps_pd(_mm512_unpackhi_ps(q0, q1));
-            let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(q2, q3));
-            V {
-                x: std::mem::transmute::<__m512d, L>(_mm512_unpacklo_pd(t0, t1)),
-                y: std::mem::transmute::<__m512d, L>(_mm512_unpackhi_pd(t0, t1)),
-                z: std::mem::transmute::<__m512d, L>(_mm512_unpacklo_pd(t2, t3)),
-            }
-        }
+        // position's own three floats (mask 0x7); the caller has the CPU feature these
+        // instructions need (the trait's contract).
+        unsafe { rows_transposed!(0x7, |l: usize| base.add(3 * at[l] as usize)) }
     }
     #[inline(always)]
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
-        debug_assert!(at.iter().all(|&i| (i as usize) + 2 * W < src.len()));
+        debug_assert!(at.iter().all(|&i| (i as usize) + 3 < src.len()));
+        let base = src.as_ptr();
         // SAFETY: every index is in bounds (the trait's contract, checked above in debug
-        // builds), so each gathered address lies inside `src`; the caller has the CPU
-        // feature these instructions need (the trait's contract); the transmutes are between
-        // types of the same size and layout (sixteen `f32`s).
+        // builds), so `base.add` stays inside `src` and each masked load reads only the
+        // slot's four floats (mask 0xf); the caller has the CPU feature these instructions
+        // need (the trait's contract).
+        unsafe { rows_transposed!(0xf, |l: usize| base.add(at[l] as usize)) }
+    }
+    #[inline(always)]
+    unsafe fn store(v: V, out: &mut [Line]) {
+        use std::arch::x86_64::*;
+        // The kernels' results go through memory first: fed straight into the shuffles
+        // below, the optimiser re-vectorised the kernels themselves across x, y and z and
+        // the faces pass took three times as long (measured).
+        let v = std::hint::black_box(v);
+        // SAFETY: the caller has AVX-512F (the trait's contract); the transmutes are between
+        // types of the same size and layout (sixteen `f32`s); `out` has four lines (the
+        // trait's contract), so the stores are in bounds.
         unsafe {
-            let i = _mm512_loadu_si512(at.as_ptr().cast());
-            let base = src.as_ptr();
-            V {
-                x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base)),
-                y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(W))),
-                z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(2 * W))),
-            }
+            let [x, y, z] = [v.x, v.y, v.z].map(|c| std::mem::transmute::<L, __m512>(c));
+            let zero = _mm512_setzero_ps();
+            // Per 128-bit lane k: (x, y) of slots 4k and 4k + 1, of 4k + 2 and 4k + 3, and
+            // (z, 0) of the same.
+            let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(x, y));
+            let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(x, y));
+            let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(z, zero));
+            let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(z, zero));
+            // r_j: slot 4k + j in 128-bit lane k.
+            let r0 = _mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2));
+            let r1 = _mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2));
+            let r2 = _mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3));
+            let r3 = _mm512_castpd_ps(_mm512_unpackhi_pd(t1, t3));
+            // Lanes (0, 1) of r0 and r1, of r2 and r3; then (2, 3) of each.
+            let u0 = _mm512_shuffle_f32x4::<0x44>(r0, r1);
+            let u1 = _mm512_shuffle_f32x4::<0x44>(r2, r3);
+            let u2 = _mm512_shuffle_f32x4::<0xee>(r0, r1);
+            let u3 = _mm512_shuffle_f32x4::<0xee>(r2, r3);
+            // Slots 4m .. 4m + 4: lane m of r0, r1, r2, r3.
+            debug_assert!(out.len() >= 4);
+            let o = out.as_mut_ptr().cast::<f32>();
+            _mm512_store_ps(o, _mm512_shuffle_f32x4::<0x88>(u0, u1));
+            _mm512_store_ps(o.add(W), _mm512_shuffle_f32x4::<0xdd>(u0, u1));
+            _mm512_store_ps(o.add(2 * W), _mm512_shuffle_f32x4::<0x88>(u2, u3));
+            _mm512_store_ps(o.add(3 * W), _mm512_shuffle_f32x4::<0xdd>(u2, u3));
         }
     }
 }
@@ -935,61 +1051,107 @@ mod tests {
         }
     }
 
+    /// What `G` loads at `at` from `pts` and from `floats` (seen as lines of its layout:
+    /// block `at[i]`, lane `at[i] % W`), and how it stores `v`.
+    ///
+    /// # Safety
+    /// `G` may be used on this CPU; `floats` holds 100 blocks of four lines.
+    #[inline(always)]
+    unsafe fn loads_of<G: Loads>(
+        pts: &[Vec3],
+        floats: &[f32],
+        at: &[u32; W],
+        v: V,
+    ) -> (V, V, [u32; W], Vec<Line>) {
+        let lay = G::LAYOUT;
+        let flat_at =
+            at.map(|i| (i as usize * lay.lines() * W + lay.lane_offset(i as usize % W)) as u32);
+        let mut out = vec![Line::ZERO; lay.lines()];
+        // SAFETY: the caller's promises; every index is in bounds.
+        unsafe {
+            G::store(v, &mut out);
+            (G::vec3s(pts, at), G::flat(floats, &flat_at), flat_at, out)
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn avx2_loads(
+        p: &[Vec3],
+        f: &[f32],
+        at: &[u32; W],
+        v: V,
+    ) -> (V, V, [u32; W], Vec<Line>) {
+        // SAFETY: the caller checked for AVX2 and passes what `loads_of` needs.
+        unsafe { loads_of::<Avx2>(p, f, at, v) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn avx512_loads(
+        p: &[Vec3],
+        f: &[f32],
+        at: &[u32; W],
+        v: V,
+    ) -> (V, V, [u32; W], Vec<Line>) {
+        // SAFETY: the caller checked for AVX-512F and passes what `loads_of` needs.
+        unsafe { loads_of::<Avx512>(p, f, at, v) }
+    }
+
     #[test]
-    fn every_way_of_loading_loads_the_same() {
+    fn every_way_of_loading_and_storing_gives_the_same_vectors() {
         let mut r = Rng(3);
         let pts: Vec<Vec3> = (0..100).map(|_| r.v()).collect();
-        let floats: Vec<f32> = (0..100 * BLOCK_FLOATS).map(|_| r.f()).collect();
+        let floats: Vec<f32> = (0..100 * 4 * W).map(|_| r.f()).collect();
         for round in 0..100 {
             // The first round has the last position and the first among its lanes: the
-            // AVX-512 position loads must read neither past the end nor before the start.
+            // AVX-512 loads must read neither past the end nor before the start.
             let at: [u32; W] = std::array::from_fn(|l| match (round, l) {
                 (0, 0) | (0, 7) | (0, 15) => 99,
                 (0, 1) | (0, 12) => 0,
                 _ => (r.u() * 99.0) as u32,
             });
-            let flat_at = at.map(|i| i * 3 * W as u32 + i % W as u32);
-            // SAFETY: every index is in bounds.
-            let (v, f) = unsafe { (Scalar::vec3s(&pts, &at), Scalar::flat(&floats, &flat_at)) };
-            for l in 0..W {
-                assert_eq!(v.lane(l), pts[at[l] as usize]);
-                let o = flat_at[l] as usize;
-                assert_eq!(
-                    f.lane(l),
-                    Vec3::new(floats[o], floats[o + W], floats[o + 2 * W])
-                );
-            }
+            let v = V {
+                x: L(std::array::from_fn(|_| r.f())),
+                y: L(std::array::from_fn(|_| r.f())),
+                z: L(std::array::from_fn(|_| r.f())),
+            };
+            let check = |name: &str, lay: Layout, got: (V, V, [u32; W], Vec<Line>)| {
+                let (pos, flat, flat_at, stored) = got;
+                let stored: Vec<f32> = stored.iter().flat_map(|l| l.0).collect();
+                let (o, s) = (|l: usize| lay.lane_offset(l), lay.stride());
+                for l in 0..W {
+                    assert_eq!(
+                        pos.lane(l),
+                        pts[at[l] as usize],
+                        "{name} position, lane {l}"
+                    );
+                    let f = flat_at[l] as usize;
+                    let want = Vec3::new(floats[f], floats[f + s], floats[f + 2 * s]);
+                    assert_eq!(flat.lane(l), want, "{name} flat load, lane {l}");
+                    let back = Vec3::new(stored[o(l)], stored[o(l) + s], stored[o(l) + 2 * s]);
+                    assert_eq!(back, v.lane(l), "{name} store, lane {l}");
+                }
+            };
+            // SAFETY: scalar loads run anywhere; the buffers are as `loads_of` needs.
+            check("portable", Scalar::LAYOUT, unsafe {
+                loads_of::<Scalar>(&pts, &floats, &at, v)
+            });
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2; every index is in bounds.
-                let (va, fa) = unsafe { avx2_loads(&pts, &floats, &at, &flat_at) };
-                assert_eq!(va, v);
-                assert_eq!(fa, f);
+                // SAFETY: the CPU has AVX2.
+                check("avx2", Avx2::LAYOUT, unsafe {
+                    avx2_loads(&pts, &floats, &at, v)
+                });
             }
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has AVX-512F; every index is in bounds.
-                let (va, fa) = unsafe { avx512_loads(&pts, &floats, &at, &flat_at) };
-                assert_eq!(va, v);
-                assert_eq!(fa, f);
+                // SAFETY: the CPU has AVX-512F.
+                check("avx512", Avx512::LAYOUT, unsafe {
+                    avx512_loads(&pts, &floats, &at, v)
+                });
             }
         }
-    }
-
-    const BLOCK_FLOATS: usize = 3 * W;
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn avx2_loads(p: &[Vec3], f: &[f32], at: &[u32; W], flat_at: &[u32; W]) -> (V, V) {
-        // SAFETY: the test's indices are in bounds; the caller checked for AVX2.
-        unsafe { (Avx2::vec3s(p, at), Avx2::flat(f, flat_at)) }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn avx512_loads(p: &[Vec3], f: &[f32], at: &[u32; W], flat_at: &[u32; W]) -> (V, V) {
-        // SAFETY: the test's indices are in bounds; the caller checked for AVX-512F.
-        unsafe { (Avx512::vec3s(p, at), Avx512::flat(f, flat_at)) }
     }
 
     #[test]

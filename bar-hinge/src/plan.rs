@@ -7,9 +7,11 @@
 //!   that integrates nodes `a..b` computes the elements whose smallest node lies in `a..b`. So
 //!   the forces a node gathers were mostly written by its own thread and are still in its cache;
 //!   in mesh order a quarter of them came from the other core.
-//! * **Blocks of [`W`] lanes.** Elements are computed [`W`] at a time ([`crate::lanes`]); their
-//!   forces and normals are stored as blocks of [`W`] x's, [`W`] y's and [`W`] z's, one vector
-//!   store per coordinate instead of one scalar store per lane and coordinate.
+//! * **Chunks of [`W`] lanes.** Elements are computed [`W`] at a time ([`crate::lanes`]);
+//!   each chunk stores its forces and normals in the [`Layout`] of the kernels that run:
+//!   blocks of [`W`] x's, y's and z's (one vector store per coordinate, read by gathers), or
+//!   `(x, y, z, 0)` slots lane after lane (read by one load per lane, for the AVX-512
+//!   kernels, whose gathers are slow on some cores).
 //!
 //! * **Nodes in fronts.** Where the input listed its vertices in no local order, the nodes
 //!   themselves are renumbered in breadth-first fronts ([`crate::order::solver_order`]), so
@@ -20,12 +22,9 @@
 //! layout put them, so the step's results are the same bits as in mesh order.
 
 use crate::coefficients::Coefficients;
-use crate::lanes::{L, V, W};
+use crate::lanes::{Layout, Line, L, W};
 use crate::model::Model;
 use crate::order::{inverse, ModelOrder};
-
-/// Floats per block: [`W`] x's, then [`W`] y's, then [`W`] z's.
-pub const BLOCK: usize = 3 * W;
 
 /// Chunks of [`W`] needed for `n` elements.
 pub fn chunks(n: usize) -> usize {
@@ -78,6 +77,8 @@ pub struct Plan {
     pub pad: usize,
     /// Number of force blocks, the pad included.
     pub blocks: usize,
+    /// How each block is stored (and so what the offsets above count).
+    pub layout: Layout,
 }
 
 /// Per-element coefficients in the plan's order, per chunk.
@@ -93,9 +94,9 @@ pub struct PlanCoefficients {
     pub crease_target: Vec<L>,
 }
 
-/// Float offset of lane `k % W`'s x in block `block`.
-fn offset(block: usize, k: usize) -> u32 {
-    (block * BLOCK + k % W) as u32
+/// Float offset of lane `k % W`'s x in block `block` of `layout`.
+fn offset(layout: Layout, block: usize, k: usize) -> u32 {
+    (block * layout.lines() * W + layout.lane_offset(k % W)) as u32
 }
 
 /// Per chunk of `order` (tail lanes repeating the last element), `f` of each lane's model
@@ -123,8 +124,8 @@ fn lanes_of(v: Vec<[[f32; W]; 1]>) -> Vec<L> {
 }
 
 impl Plan {
-    /// The plan of `m`.
-    pub fn new(m: &Model) -> Plan {
+    /// The plan of `m`, its forces and normals stored in `layout`.
+    pub fn new(m: &Model, layout: Layout) -> Plan {
         let ModelOrder {
             node_of,
             node_at,
@@ -143,21 +144,21 @@ impl Plan {
         let pad = bar_block + chunks(m.bars.len());
         let normal_at = |f: u32| {
             let k = face_at[f as usize] as usize;
-            offset(k / W, k)
+            offset(layout, k / W, k)
         };
         // Model slot (Model::element_layout) → float offset here.
         let (crease_base, bar_base, _) = m.element_layout();
         let slot = |s: usize| -> u32 {
             if s < crease_base {
                 let k = face_at[s / 3] as usize;
-                offset(3 * (k / W) + s % 3, k)
+                offset(layout, 3 * (k / W) + s % 3, k)
             } else if s < bar_base {
                 let s = s - crease_base;
                 let k = crease_at[s / 4] as usize;
-                offset(crease_block + 4 * (k / W) + s % 4, k)
+                offset(layout, crease_block + 4 * (k / W) + s % 4, k)
             } else {
                 let k = bar_at[s - bar_base] as usize;
-                offset(bar_block + k / W, k)
+                offset(layout, bar_block + k / W, k)
             }
         };
         let nodes = m.nodes();
@@ -175,7 +176,7 @@ impl Plan {
             let depth = (0..W).map(|l| list(l).len()).max().unwrap_or(0);
             gather_rows.push((gather.len() as u32, depth as u32));
             for j in 0..depth {
-                let mut row = [offset(pad, 0); W];
+                let mut row = [offset(layout, pad, 0); W];
                 for (l, r) in row.iter_mut().enumerate() {
                     if let Some(&item) = list(l).get(j) {
                         *r = slot((item & !Model::NEGATE) as usize) | (item & Model::NEGATE);
@@ -205,6 +206,7 @@ impl Plan {
             bar_block,
             pad,
             blocks: pad + 1,
+            layout,
             node_of,
             node_at,
         }
@@ -221,16 +223,16 @@ impl Plan {
         }
     }
 
-    /// Blocks for the normals: one per face chunk.
-    pub fn normal_blocks(&self) -> usize {
-        self.face_nodes.len()
+    /// The normals' lines: one block per face chunk.
+    pub fn normal_lines(&self) -> Vec<Line> {
+        vec![Line::ZERO; self.face_nodes.len() * self.layout.lines()]
     }
 
-    /// The force blocks, zero but for the −0.0 pad.
-    pub fn force_blocks(&self) -> Vec<V> {
-        let mut b = vec![V::ZERO; self.blocks];
-        let z = L::splat(-0.0);
-        b[self.pad] = V { x: z, y: z, z };
+    /// The force blocks' lines, zero but for the −0.0 pad.
+    pub fn force_lines(&self) -> Vec<Line> {
+        let k = self.layout.lines();
+        let mut b = vec![Line::ZERO; self.blocks * k];
+        b[self.pad * k..].fill(Line([-0.0; W]));
         b
     }
 }

@@ -3,12 +3,12 @@
 //! separated by barriers.
 
 use crate::kernels::Kernels;
-use crate::lanes::{self, Loads, Scalar, L, V, W};
+use crate::lanes::{self, Line, Loads, Scalar, L, V, W};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::{Avx2, Avx512};
 use crate::model::Model;
 use crate::parallel::{Shared, SpinBarrier};
-use crate::plan::{chunks, element_range, Plan, PlanCoefficients, BLOCK};
+use crate::plan::{chunks, element_range, Plan, PlanCoefficients};
 use crate::reference::{CREASE_GUARD, FACE_GUARD};
 use glam::Vec3;
 
@@ -21,8 +21,9 @@ pub(crate) struct StepJob<'a> {
     pub pos: Shared<Vec3>,
     pub vel: Shared<Vec3>,
     pub theta: Shared<f32>,
-    pub normals: Shared<V>,
-    pub forces: Shared<V>,
+    /// The normals' and forces' lines, in the plan's layout (that of the kernels).
+    pub normals: Shared<Line>,
+    pub forces: Shared<Line>,
     pub fixed: &'a [bool],
     pub barrier: SpinBarrier,
     pub skipped: std::sync::atomic::AtomicU64,
@@ -89,11 +90,11 @@ impl RunLimit<'_> {
     }
 }
 
-/// `blocks` as the flat floats they are (see [`BLOCK`]).
+/// `lines` as the flat floats they are.
 #[inline(always)]
-fn flat(blocks: &[V]) -> &[f32] {
-    // SAFETY: `V` is `repr(C)`, three `L`s of `W` `f32` each with no padding.
-    unsafe { std::slice::from_raw_parts(blocks.as_ptr().cast::<f32>(), blocks.len() * BLOCK) }
+fn flat(lines: &[Line]) -> &[f32] {
+    // SAFETY: `Line` is `repr(C)`, `W` `f32`s with no padding.
+    unsafe { std::slice::from_raw_parts(lines.as_ptr().cast::<f32>(), lines.len() * W) }
 }
 
 impl StepJob<'_> {
@@ -132,6 +133,9 @@ impl StepJob<'_> {
     #[inline(always)]
     unsafe fn run_lanes<G: Loads>(&self, t: usize) {
         let (pl, threads) = (self.plan, self.threads);
+        debug_assert_eq!(pl.layout, G::LAYOUT);
+        // Lines per block.
+        let k = G::LAYOUT.lines();
         let n_nodes = self.fixed.len();
         let nodes = (self.split[t] * W).min(n_nodes)..(self.split[t + 1] * W).min(n_nodes);
         let fr = element_range(&pl.face_key, nodes.clone(), t, threads);
@@ -153,12 +157,12 @@ impl StepJob<'_> {
             // different threads are disjoint); `G` is usable (the caller's promise).
             unsafe {
                 let (p, v) = (self.pos.all(), self.vel.all());
-                let out_n = self.normals.part(fr.clone());
-                let out_f = self.forces.part(3 * fr.start..3 * fr.end);
+                let out_n = self.normals.part(k * fr.start..k * fr.end);
+                let out_f = self.forces.part(3 * k * fr.start..3 * k * fr.end);
                 faces_pass::<G>(pl, self.face_k, p, fr.clone(), out_n, out_f);
                 let out_b = self
                     .forces
-                    .part(pl.bar_block + br.start..pl.bar_block + br.end);
+                    .part(k * (pl.bar_block + br.start)..k * (pl.bar_block + br.end));
                 bars_pass::<G>(pl, self.pc, p, v, br.clone(), out_b);
             }
             self.wait(&mut t0, &mut busy);
@@ -170,7 +174,7 @@ impl StepJob<'_> {
                 let th = self.theta.part(cr.start * W..cr.end * W);
                 let out = self
                     .forces
-                    .part(pl.crease_block + 4 * cr.start..pl.crease_block + 4 * cr.end);
+                    .part(k * (pl.crease_block + 4 * cr.start)..k * (pl.crease_block + 4 * cr.end));
                 skip += creases_pass::<G>(pl, self.pc, p, nrm, cr.clone(), th, out);
             }
             self.wait(&mut t0, &mut busy);
@@ -277,8 +281,8 @@ unsafe fn faces_pass<G: Loads>(
     face_k: f32,
     p: &[Vec3],
     fr: std::ops::Range<usize>,
-    out_n: &mut [V],
-    out_f: &mut [V],
+    out_n: &mut [Line],
+    out_f: &mut [Line],
 ) {
     let k = L::splat(face_k);
     for (o, q) in fr.enumerate() {
@@ -292,10 +296,15 @@ unsafe fn faces_pass<G: Loads>(
             )
         };
         let (n, f) = lanes::face_angle_forces(a, b, c, pl.face_rest[q], k, FACE_GUARD);
-        out_n[o] = n;
-        out_f[3 * o] = f[0];
-        out_f[3 * o + 1] = f[1];
-        out_f[3 * o + 2] = f[2];
+        let n_l = G::LAYOUT.lines();
+        // SAFETY: `G` is usable.
+        unsafe {
+            G::store(n, &mut out_n[n_l * o..n_l * o + n_l]);
+            for (j, fj) in f.into_iter().enumerate() {
+                let b = 3 * o + j;
+                G::store(fj, &mut out_f[n_l * b..n_l * b + n_l]);
+            }
+        }
     }
 }
 
@@ -310,7 +319,7 @@ unsafe fn bars_pass<G: Loads>(
     p: &[Vec3],
     v: &[Vec3],
     br: std::ops::Range<usize>,
-    out: &mut [V],
+    out: &mut [Line],
 ) {
     for (o, q) in br.enumerate() {
         let [i, j] = &pl.bar_nodes[q];
@@ -323,7 +332,10 @@ unsafe fn bars_pass<G: Loads>(
                 G::vec3s(v, j),
             )
         };
-        out[o] = lanes::bar_force(pi, pj, vi, vj, pl.bar_rest[q], pc.bar_k[q], pc.bar_c[q]);
+        let f = lanes::bar_force(pi, pj, vi, vj, pl.bar_rest[q], pc.bar_k[q], pc.bar_c[q]);
+        let k = G::LAYOUT.lines();
+        // SAFETY: `G` is usable.
+        unsafe { G::store(f, &mut out[k * o..k * o + k]) };
     }
 }
 
@@ -340,7 +352,7 @@ unsafe fn creases_pass<G: Loads>(
     normals: &[f32],
     cr: std::ops::Range<usize>,
     th: &mut [f32],
-    out: &mut [V],
+    out: &mut [Line],
 ) -> u64 {
     let len = pl.crease_of.len();
     let mut skipped = 0;
@@ -372,8 +384,10 @@ unsafe fn creases_pass<G: Loads>(
             CREASE_GUARD,
         );
         th[o * W..o * W + W].copy_from_slice(&new_theta.0);
+        let k = G::LAYOUT.lines();
         for (j, fj) in f.into_iter().enumerate() {
-            out[4 * o + j] = fj;
+            // SAFETY: `G` is usable.
+            unsafe { G::store(fj, &mut out[k * (4 * o + j)..k * (4 * o + j) + k]) };
         }
         skipped += ok.count_false((len - q * W).min(W));
     }
