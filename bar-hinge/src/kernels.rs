@@ -16,7 +16,8 @@ pub enum Kernels {
     /// each set the CPU has ([`Kernels::available`]) and keeps the widest unless another is
     /// at least 10 % quicker (for cores whose wide gathers are slow).
     Timed,
-    /// AVX-512F: sixteen-lane gather instructions (x86-64 CPUs with AVX-512F).
+    /// AVX-512 (F and VL): sixteen lanes, each vector fetched by one load and shuffles
+    /// instead of gathers (x86-64 CPUs with AVX-512F and AVX-512VL).
     Avx512,
     /// AVX2: eight-lane gather instructions (x86-64 CPUs with AVX2).
     Avx2,
@@ -68,7 +69,8 @@ impl Kernels {
     pub fn resolve(self) -> Kernels {
         #[cfg(target_arch = "x86_64")]
         {
-            let avx512 = std::arch::is_x86_feature_detected!("avx512f");
+            let avx512 = std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl");
             let avx2 = std::arch::is_x86_feature_detected!("avx2");
             match self {
                 Kernels::Auto | Kernels::Timed | Kernels::Avx512 if avx512 => Kernels::Avx512,

@@ -540,7 +540,7 @@ pub fn bar_force(pi: V, pj: V, vi: V, vj: V, rest: L, k: L, c: L) -> V {
 /// # Safety
 /// Implementations may skip bounds checks: every index must be in bounds (the plan's indices
 /// are checked when it is built), and [`Avx2`] and [`Avx512`] may only be used on a CPU with
-/// AVX2 and AVX-512F.
+/// AVX2 and AVX-512F with VL.
 pub unsafe trait Loads {
     /// Lane `i` = `src[at[i]]` (x, y and z).
     ///
@@ -689,24 +689,19 @@ unsafe impl Loads for Avx2 {
     }
 }
 
-/// Sixteen 3-vectors from sixteen addresses (`$at(l)` for lane `l`, each the vector's x
-/// followed by its y and z) into a [`V`]: one masked load per lane (`$mask`: 0x7 reads the
-/// three floats only, 0xf a whole slot) into 128-bit lane `l / 4` of register `l % 4`, then a
-/// 4 × 4 transpose within each 128-bit lane. Needs AVX-512F and an `unsafe`
-/// block: every address must be valid for the floats the mask reads.
+/// Sixteen 3-vectors into a [`V`]: `$row(l)` loads lane `l`'s `(x, y, z, ·)` into a
+/// 128-bit register; lane `l` goes to 128-bit lane `l / 4` of register `l % 4`, then a 4 × 4
+/// transpose within each 128-bit lane makes the x, y and z registers. Needs AVX-512F and VL and an
+/// `unsafe` block.
 #[cfg(target_arch = "x86_64")]
 macro_rules! rows_transposed {
-    ($mask:expr, $at:expr) => {{
-        let at = $at;
-        let m: u16 = $mask;
-        // Register q_j, 128-bit lane k: the vector of lane 4k + j. A load into lane k starts
-        // 4k floats before the vector so that its element 4k is the vector's x; only the
-        // elements the mask selects are read.
+    ($row:expr) => {{
+        let row = $row;
         let q = |j: usize| {
-            let a = _mm512_maskz_loadu_ps(m, at(j));
-            let a = _mm512_mask_loadu_ps(a, m << 4, at(4 + j).wrapping_sub(4));
-            let a = _mm512_mask_loadu_ps(a, m << 8, at(8 + j).wrapping_sub(8));
-            _mm512_mask_loadu_ps(a, m << 12, at(12 + j).wrapping_sub(12))
+            let a = _mm512_castps128_ps512(row(j));
+            let a = _mm512_insertf32x4::<1>(a, row(4 + j));
+            let a = _mm512_insertf32x4::<2>(a, row(8 + j));
+            _mm512_insertf32x4::<3>(a, row(12 + j))
         };
         let (q0, q1, q2, q3) = (q(0), q(1), q(2), q(3));
         let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(q0, q1));
@@ -722,22 +717,23 @@ macro_rules! rows_transposed {
     }};
 }
 
-/// Loads with AVX-512 without gathers: each lane's position (12 bytes) or stored force or
-/// normal ([`Layout::Slots`], 16 bytes) by one masked load, then seven in-lane shuffles
-/// (a 4 × 4 transpose per 128-bit lane) make the x, y and z registers; stores transpose
-/// back.
+/// Loads with AVX-512 (F and VL) without gathers: each lane's position (12 bytes, a masked
+/// load) or stored force or normal ([`Layout::Slots`], 16 bytes) by one 128-bit load,
+/// inserted four to a register, then eight in-lane shuffles (a 4 × 4 transpose per 128-bit
+/// lane) make the x, y and z registers; stores transpose back.
 ///
 /// On AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1 (measured on
 /// the reference machine, 2026-12-21), so three gathers per vector cost more than sixteen
-/// loads and the shuffles: the step at 4,225 nodes went from 3,400–3,700 to about 5,500
+/// loads and the shuffles: the step at 4,225 nodes went from 3,400–3,700 to about 7,000
 /// steps/s on one thread (BENCHMARKS.md). [`Avx2`] keeps its gathers and
 /// [`Layout::Blocks`].
 #[cfg(target_arch = "x86_64")]
 pub struct Avx512;
 
 #[cfg(target_arch = "x86_64")]
-// SAFETY: as for `Avx2`, on a CPU with AVX-512F; the masked loads of `vec3s` touch only the
-// three floats of `src[at[i]]` (the masked-off elements are not accessed).
+// SAFETY: as for `Avx2`, on a CPU with AVX-512F and VL; the masked loads of `vec3s` touch
+// only the three floats of `src[at[i]]` (the masked-off element is not accessed), those of
+// `flat` the four floats of a slot.
 unsafe impl Loads for Avx512 {
     const LAYOUT: Layout = Layout::Slots;
     #[inline(always)]
@@ -749,7 +745,9 @@ unsafe impl Loads for Avx512 {
         // builds), so `base.add` stays inside `src` and each masked load reads only the
         // position's own three floats (mask 0x7); the caller has the CPU feature these
         // instructions need (the trait's contract).
-        unsafe { rows_transposed!(0x7, |l: usize| base.add(3 * at[l] as usize)) }
+        unsafe {
+            rows_transposed!(|l: usize| _mm_maskz_loadu_ps(0x7, base.add(3 * at[l] as usize)))
+        }
     }
     #[inline(always)]
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
@@ -757,10 +755,10 @@ unsafe impl Loads for Avx512 {
         debug_assert!(at.iter().all(|&i| (i as usize) + 3 < src.len()));
         let base = src.as_ptr();
         // SAFETY: every index is in bounds (the trait's contract, checked above in debug
-        // builds), so `base.add` stays inside `src` and each masked load reads only the
-        // slot's four floats (mask 0xf); the caller has the CPU feature these instructions
-        // need (the trait's contract).
-        unsafe { rows_transposed!(0xf, |l: usize| base.add(at[l] as usize)) }
+        // builds), so `base.add` stays inside `src` and each load reads the slot's four
+        // floats, all inside `src`; the caller has the CPU feature these instructions need
+        // (the trait's contract).
+        unsafe { rows_transposed!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
     #[inline(always)]
     unsafe fn store(v: V, out: &mut [Line]) {
@@ -769,7 +767,7 @@ unsafe impl Loads for Avx512 {
         // below, the optimiser re-vectorised the kernels themselves across x, y and z and
         // the faces pass took three times as long (measured).
         let v = std::hint::black_box(v);
-        // SAFETY: the caller has AVX-512F (the trait's contract); the transmutes are between
+        // SAFETY: the caller has AVX-512F and VL (the trait's contract); the transmutes are between
         // types of the same size and layout (sixteen `f32`s); `out` has four lines (the
         // trait's contract), so the stores are in bounds.
         unsafe {
@@ -1087,14 +1085,14 @@ mod tests {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,avx512vl")]
     unsafe fn avx512_loads(
         p: &[Vec3],
         f: &[f32],
         at: &[u32; W],
         v: V,
     ) -> (V, V, [u32; W], Vec<Line>) {
-        // SAFETY: the caller checked for AVX-512F and passes what `loads_of` needs.
+        // SAFETY: the caller checked for AVX-512F and VL and passes what `loads_of` needs.
         unsafe { loads_of::<Avx512>(p, f, at, v) }
     }
 
@@ -1145,8 +1143,8 @@ mod tests {
                 });
             }
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has AVX-512F.
+            if crate::Kernels::Avx512.resolve() == crate::Kernels::Avx512 {
+                // SAFETY: the CPU has AVX-512F and VL.
                 check("avx512", Avx512::LAYOUT, unsafe {
                     avx512_loads(&pts, &floats, &at, v)
                 });

@@ -114,9 +114,9 @@ impl StepJob<'_> {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,avx512vl")]
     unsafe fn run_avx512(&self, t: usize) {
-        // SAFETY: the CPU has AVX-512F (the caller's promise); the plan's indices are in
+        // SAFETY: the CPU has AVX-512F and VL (the caller's promise); the plan's indices are in
         // bounds.
         unsafe { self.run_lanes::<Avx512>(t) };
     }
