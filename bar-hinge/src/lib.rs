@@ -26,9 +26,10 @@
 //!
 //! * [`lanes`]: the face, crease and bar kernels on sixteen elements at once, the scalar
 //!   functions of [`math::f32x`] rewritten on lane arrays with their branches as selects. The
-//!   compiler turns them into vector instructions; the loads use the gather instructions of
-//!   AVX-512 or AVX2 where the CPU has them (detected at run time, see [`Kernels`]), plain
-//!   loads on SSE2 or NEON otherwise.
+//!   compiler turns them into vector instructions. The kernel set is chosen at run time
+//!   ([`Kernels`]): on AVX-512 each lane's vector is fetched by one 128-bit load and an
+//!   in-register transpose (no gathers: a sixteen-lane gather takes about 17 cycles on AMD
+//!   Zen 5), on AVX2 by gather instructions, on SSE2 or NEON by plain loads.
 //! * The solver keeps its own node order where the input's is scattered (an SVG's vertices
 //!   come in drawing order): breadth-first fronts through the mesh ([`order`]), so that
 //!   consecutive nodes are neighbours on the sheet and a thread's share of them is one strip.
@@ -36,9 +37,11 @@
 //!   (`huffmanTower.svg`), and a shuffled 263,169-node Miura-ori 3.6× faster on one thread, 4.4× on two.
 //! * The solver keeps its own element order: sorted by smallest node, so a thread that
 //!   integrates a range of nodes computes the elements those nodes mostly gather from, and
-//!   stores every force and normal in blocks of sixteen x's, y's and z's (one vector store
-//!   each). Each node's gather list, padded to the longest of its chunk with −0.0 (the
-//!   identity of addition), is summed sixteen nodes at a time, in the model's order.
+//!   stores every force and normal in 64-byte lines, in the kernels' [`lanes::Layout`]:
+//!   blocks of sixteen x's, y's and z's (one vector store each, for gathers) or
+//!   `(x, y, z, 0)` slots (for AVX-512's whole-vector loads). Each node's gather list, padded
+//!   to the longest of its chunk with −0.0 (the identity of addition), is summed sixteen
+//!   nodes at a time, in the model's order.
 //! * Threads split the nodes (and with them the elements) into whole chunks; the passes of a
 //!   step are separated by spin barriers, all `n` steps of a [`CpuSolver::step`] call run in
 //!   one parallel region, and each thread gets at least [`PARALLEL_THRESHOLD`] nodes (so small
