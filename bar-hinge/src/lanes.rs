@@ -556,6 +556,20 @@ pub unsafe trait Loads {
     /// # Safety
     /// See the trait.
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V;
+    /// Lane `i` = the sum of the vectors [`Loads::flat`] reads at `rows[0][i]`,
+    /// `rows[1][i]`, ..., added in that order to zero (a node chunk's gather).
+    ///
+    /// # Safety
+    /// See the trait.
+    #[inline(always)]
+    unsafe fn sum_rows(src: &[f32], rows: &[[u32; W]]) -> V {
+        let mut sum = V::ZERO;
+        for row in rows {
+            // SAFETY: the caller's promise.
+            sum = sum + unsafe { Self::flat(src, row) };
+        }
+        sum
+    }
     /// Stores `v` as one chunk of [`Loads::LAYOUT`]: `out` has [`Layout::lines`] lines.
     ///
     /// # Safety
@@ -689,21 +703,26 @@ unsafe impl Loads for Avx2 {
     }
 }
 
-/// Sixteen 3-vectors into a [`V`]: `$row(l)` loads lane `l`'s `(x, y, z, ·)` into a
-/// 128-bit register; lane `l` goes to 128-bit lane `l / 4` of register `l % 4`, then a 4 × 4
-/// transpose within each 128-bit lane makes the x, y and z registers. Needs AVX-512F and VL and an
-/// `unsafe` block.
+/// Register `q_j` of sixteen 3-vectors: 128-bit lane `k` holds lane `4k + j`'s
+/// `(x, y, z, ·)`, as `$row(l)` loads lane `l`'s into a 128-bit register. Needs AVX-512F and
+/// an `unsafe` block.
 #[cfg(target_arch = "x86_64")]
-macro_rules! rows_transposed {
-    ($row:expr) => {{
-        let row = $row;
-        let q = |j: usize| {
-            let a = _mm512_castps128_ps512(row(j));
-            let a = _mm512_insertf32x4::<1>(a, row(4 + j));
-            let a = _mm512_insertf32x4::<2>(a, row(8 + j));
-            _mm512_insertf32x4::<3>(a, row(12 + j))
-        };
-        let (q0, q1, q2, q3) = (q(0), q(1), q(2), q(3));
+macro_rules! quarter {
+    ($row:expr, $j:expr) => {{
+        let (row, j) = ($row, $j);
+        let a = _mm512_castps128_ps512(row(j));
+        let a = _mm512_insertf32x4::<1>(a, row(4 + j));
+        let a = _mm512_insertf32x4::<2>(a, row(8 + j));
+        _mm512_insertf32x4::<3>(a, row(12 + j))
+    }};
+}
+
+/// The [`V`] of the four registers `q_j` of [`quarter!`]: a 4 × 4 transpose within each
+/// 128-bit lane makes the x, y and z registers. Needs AVX-512F and an `unsafe` block.
+#[cfg(target_arch = "x86_64")]
+macro_rules! transposed {
+    ($q0:expr, $q1:expr, $q2:expr, $q3:expr) => {{
+        let (q0, q1, q2, q3) = ($q0, $q1, $q2, $q3);
         let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(q0, q1));
         let t1 = _mm512_castps_pd(_mm512_unpacklo_ps(q2, q3));
         let t2 = _mm512_castps_pd(_mm512_unpackhi_ps(q0, q1));
@@ -714,6 +733,21 @@ macro_rules! rows_transposed {
             y: std::mem::transmute::<__m512d, L>(_mm512_unpackhi_pd(t0, t1)),
             z: std::mem::transmute::<__m512d, L>(_mm512_unpacklo_pd(t2, t3)),
         }
+    }};
+}
+
+/// Sixteen 3-vectors into a [`V`], lane `l`'s loaded by `$row(l)` into a 128-bit register:
+/// [`quarter!`] then [`transposed!`]. Needs AVX-512F and an `unsafe` block.
+#[cfg(target_arch = "x86_64")]
+macro_rules! rows_transposed {
+    ($row:expr) => {{
+        let row = $row;
+        transposed!(
+            quarter!(row, 0),
+            quarter!(row, 1),
+            quarter!(row, 2),
+            quarter!(row, 3)
+        )
     }};
 }
 
@@ -760,6 +794,25 @@ unsafe impl Loads for Avx512 {
         // (the trait's contract).
         unsafe { rows_transposed!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
+    /// The slots are summed as they are loaded, `(x, y, z, ·)` per lane (each coordinate
+    /// gets the same additions in the same order), and transposed once at the end.
+    #[inline(always)]
+    unsafe fn sum_rows(src: &[f32], rows: &[[u32; W]]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(rows.iter().flatten().all(|&i| (i as usize) + 3 < src.len()));
+        let base = src.as_ptr();
+        // SAFETY: as in `flat`, for every row.
+        unsafe {
+            let mut acc = [_mm512_setzero_ps(); 4];
+            for at in rows {
+                let row = |l: usize| _mm_loadu_ps(base.add(at[l] as usize));
+                for (j, a) in acc.iter_mut().enumerate() {
+                    *a = _mm512_add_ps(*a, quarter!(row, j));
+                }
+            }
+            transposed!(acc[0], acc[1], acc[2], acc[3])
+        }
+    }
     #[inline(always)]
     unsafe fn store(v: V, out: &mut [Line]) {
         use std::arch::x86_64::*;
@@ -797,18 +850,6 @@ unsafe impl Loads for Avx512 {
             _mm512_store_ps(o.add(2 * W), _mm512_shuffle_f32x4::<0x88>(u2, u3));
             _mm512_store_ps(o.add(3 * W), _mm512_shuffle_f32x4::<0xdd>(u2, u3));
         }
-    }
-}
-
-impl L {
-    /// Flips the sign of the lanes whose `bits` have the sign bit set (`x` → `−x`, exact).
-    #[inline(always)]
-    pub fn flip_sign(self, bits: &[u32; W]) -> L {
-        let mut r = [0.0f32; W];
-        for i in 0..W {
-            r[i] = f32::from_bits(self.0[i].to_bits() ^ (bits[i] & 0x8000_0000));
-        }
-        L(r)
     }
 }
 
@@ -1060,15 +1101,23 @@ mod tests {
         floats: &[f32],
         at: &[u32; W],
         v: V,
-    ) -> (V, V, [u32; W], Vec<Line>) {
+    ) -> (V, V, [u32; W], Vec<Line>, V) {
         let lay = G::LAYOUT;
         let flat_at =
             at.map(|i| (i as usize * lay.lines() * W + lay.lane_offset(i as usize % W)) as u32);
         let mut out = vec![Line::ZERO; lay.lines()];
+        let rows = [flat_at, at.map(|i| flat_at[i as usize % W]), flat_at];
         // SAFETY: the caller's promises; every index is in bounds.
         unsafe {
             G::store(v, &mut out);
-            (G::vec3s(pts, at), G::flat(floats, &flat_at), flat_at, out)
+            let sum = G::sum_rows(floats, &rows);
+            (
+                G::vec3s(pts, at),
+                G::flat(floats, &flat_at),
+                flat_at,
+                out,
+                sum,
+            )
         }
     }
 
@@ -1079,7 +1128,7 @@ mod tests {
         f: &[f32],
         at: &[u32; W],
         v: V,
-    ) -> (V, V, [u32; W], Vec<Line>) {
+    ) -> (V, V, [u32; W], Vec<Line>, V) {
         // SAFETY: the caller checked for AVX2 and passes what `loads_of` needs.
         unsafe { loads_of::<Avx2>(p, f, at, v) }
     }
@@ -1091,7 +1140,7 @@ mod tests {
         f: &[f32],
         at: &[u32; W],
         v: V,
-    ) -> (V, V, [u32; W], Vec<Line>) {
+    ) -> (V, V, [u32; W], Vec<Line>, V) {
         // SAFETY: the caller checked for AVX-512F and VL and passes what `loads_of` needs.
         unsafe { loads_of::<Avx512>(p, f, at, v) }
     }
@@ -1114,8 +1163,8 @@ mod tests {
                 y: L(std::array::from_fn(|_| r.f())),
                 z: L(std::array::from_fn(|_| r.f())),
             };
-            let check = |name: &str, lay: Layout, got: (V, V, [u32; W], Vec<Line>)| {
-                let (pos, flat, flat_at, stored) = got;
+            let check = |name: &str, lay: Layout, got: (V, V, [u32; W], Vec<Line>, V)| {
+                let (pos, flat, flat_at, stored, sum) = got;
                 let stored: Vec<f32> = stored.iter().flat_map(|l| l.0).collect();
                 let (o, s) = (|l: usize| lay.lane_offset(l), lay.stride());
                 for l in 0..W {
@@ -1129,6 +1178,15 @@ mod tests {
                     assert_eq!(flat.lane(l), want, "{name} flat load, lane {l}");
                     let back = Vec3::new(stored[o(l)], stored[o(l) + s], stored[o(l) + 2 * s]);
                     assert_eq!(back, v.lane(l), "{name} store, lane {l}");
+                    // The rows' sum: lane l's vector, lane (at[l] % W)'s, lane l's again, in
+                    // that order from zero.
+                    let w = |f: usize| Vec3::new(floats[f], floats[f + s], floats[f + 2 * s]);
+                    let other = w(flat_at[at[l] as usize % W] as usize);
+                    assert_eq!(
+                        sum.lane(l),
+                        Vec3::ZERO + want + other + want,
+                        "{name} sum, lane {l}"
+                    );
                 }
             };
             // SAFETY: scalar loads run anywhere; the buffers are as `loads_of` needs.
@@ -1149,16 +1207,6 @@ mod tests {
                     avx512_loads(&pts, &floats, &at, v)
                 });
             }
-        }
-    }
-
-    #[test]
-    fn sign_flips_only_where_asked() {
-        let x = L(std::array::from_fn(|i| i as f32 - 3.5));
-        let bits: [u32; W] = std::array::from_fn(|i| if i % 3 == 0 { 0x8000_0005 } else { 7 });
-        let y = x.flip_sign(&bits);
-        for i in 0..W {
-            assert_eq!(y.0[i], if i % 3 == 0 { -x.0[i] } else { x.0[i] });
         }
     }
 }

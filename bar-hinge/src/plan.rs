@@ -65,13 +65,15 @@ pub struct Plan {
     /// are (the longest list of its nodes).
     pub gather_rows: Vec<(u32, u32)>,
     /// Gather rows: lane i of row j of a node chunk is the float offset of the x of the j-th
-    /// force node i gathers, with [`Model::NEGATE`] as in [`Model::gather`]; lists shorter
-    /// than the row count are padded with [`Plan::pad`], a block of −0.0 (adding −0.0 changes
-    /// no sum, so the sums are exactly those of the lists in order).
+    /// force node i gathers (where [`Model::gather`] has [`Model::NEGATE`], a bar's force on
+    /// its second node, the offset of the bar's negated copy: every row is a plain sum);
+    /// lists shorter than the row count are padded with [`Plan::pad`], a block of −0.0
+    /// (adding −0.0 changes no sum, so the sums are exactly those of the lists in order).
     pub gather: Vec<[u32; W]>,
     /// First block of the creases' forces (the faces' come first, three blocks per chunk).
     pub crease_block: usize,
-    /// First block of the bars' forces (after four blocks per crease chunk).
+    /// First block of the bars' forces (after four blocks per crease chunk): two per bar
+    /// chunk, the force on each bar's first node and its negation (the force on the second).
     pub bar_block: usize,
     /// The −0.0 block that pads the gather rows (the last block).
     pub pad: usize,
@@ -141,14 +143,17 @@ impl Plan {
             (inverse(&face_of), inverse(&bar_of), inverse(&crease_of));
         let crease_block = 3 * chunks(m.faces.len());
         let bar_block = crease_block + 4 * chunks(m.creases.len());
-        let pad = bar_block + chunks(m.bars.len());
+        let pad = bar_block + 2 * chunks(m.bars.len());
         let normal_at = |f: u32| {
             let k = face_at[f as usize] as usize;
             offset(layout, k / W, k)
         };
         // Model slot (Model::element_layout) → float offset here.
         let (crease_base, bar_base, _) = m.element_layout();
-        let slot = |s: usize| -> u32 {
+        let slot = |item: u32| -> u32 {
+            let s = (item & !Model::NEGATE) as usize;
+            let negated = item & Model::NEGATE != 0;
+            debug_assert!(!negated || s >= bar_base, "only bar forces are negated");
             if s < crease_base {
                 let k = face_at[s / 3] as usize;
                 offset(layout, 3 * (k / W) + s % 3, k)
@@ -158,7 +163,7 @@ impl Plan {
                 offset(layout, crease_block + 4 * (k / W) + s % 4, k)
             } else {
                 let k = bar_at[s - bar_base] as usize;
-                offset(layout, bar_block + k / W, k)
+                offset(layout, bar_block + 2 * (k / W) + negated as usize, k)
             }
         };
         let nodes = m.nodes();
@@ -179,7 +184,7 @@ impl Plan {
                 let mut row = [offset(layout, pad, 0); W];
                 for (l, r) in row.iter_mut().enumerate() {
                     if let Some(&item) = list(l).get(j) {
-                        *r = slot((item & !Model::NEGATE) as usize) | (item & Model::NEGATE);
+                        *r = slot(item);
                     }
                 }
                 gather.push(row);

@@ -3,10 +3,9 @@
 //! separated by barriers.
 
 use crate::kernels::Kernels;
-use crate::lanes::{self, Line, Loads, Scalar, L, V, W};
+use crate::lanes::{self, Line, Loads, Scalar, L, W};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::{Avx2, Avx512};
-use crate::model::Model;
 use crate::parallel::{Shared, SpinBarrier};
 use crate::plan::{chunks, element_range, Plan, PlanCoefficients};
 use crate::reference::{CREASE_GUARD, FACE_GUARD};
@@ -162,7 +161,7 @@ impl StepJob<'_> {
                 faces_pass::<G>(pl, self.face_k, p, fr.clone(), out_n, out_f);
                 let out_b = self
                     .forces
-                    .part(k * (pl.bar_block + br.start)..k * (pl.bar_block + br.end));
+                    .part(k * (pl.bar_block + 2 * br.start)..k * (pl.bar_block + 2 * br.end));
                 bars_pass::<G>(pl, self.pc, p, v, br.clone(), out_b);
             }
             self.wait(&mut t0, &mut busy);
@@ -243,21 +242,8 @@ unsafe fn nodes_pass<G: Loads>(
 ) {
     for start in nodes.clone().step_by(W) {
         let (row0, depth) = pl.gather_rows[start / W];
-        let mut sum = V::ZERO;
-        for row in &pl.gather[row0 as usize..(row0 + depth) as usize] {
-            let mut at = [0u32; W];
-            for l in 0..W {
-                at[l] = row[l] & !Model::NEGATE;
-            }
-            // SAFETY: the plan's offsets are in bounds; `G` is usable (the caller's promise).
-            let g = unsafe { G::flat(f, &at) };
-            sum = sum
-                + V {
-                    x: g.x.flip_sign(row),
-                    y: g.y.flip_sign(row),
-                    z: g.z.flip_sign(row),
-                };
-        }
+        // SAFETY: the plan's offsets are in bounds; `G` is usable (the caller's promise).
+        let sum = unsafe { G::sum_rows(f, &pl.gather[row0 as usize..(row0 + depth) as usize]) };
         for l in 0..(nodes.end - start).min(W) {
             let (i, k) = (start + l, start + l - nodes.start);
             if fixed[i] {
@@ -335,7 +321,10 @@ unsafe fn bars_pass<G: Loads>(
         let f = lanes::bar_force(pi, pj, vi, vj, pl.bar_rest[q], pc.bar_k[q], pc.bar_c[q]);
         let k = G::LAYOUT.lines();
         // SAFETY: `G` is usable.
-        unsafe { G::store(f, &mut out[k * o..k * o + k]) };
+        unsafe {
+            G::store(f, &mut out[2 * k * o..2 * k * o + k]);
+            G::store(-f, &mut out[2 * k * o + k..2 * k * o + 2 * k]);
+        }
     }
 }
 
