@@ -137,8 +137,8 @@ impl CpuSolver {
     }
 
     /// Times a few single-thread steps of every kernel set the CPU has on this model, three
-    /// rounds interleaved (the least time of each counts), and returns the quickest (the
-    /// widest unless another is at least 10 % quicker); the
+    /// rounds interleaved (the least time of each counts), and returns the quickest
+    /// ([`Kernels::Auto`]'s choice unless another is at least 10 % quicker); the
     /// state is left as it was (every set computes the same bits, so the choice changes only
     /// the speed). About 3 ms for small models; one step a set and round for large ones.
     fn kernel_trial(&mut self) -> Kernels {
@@ -153,7 +153,7 @@ impl CpuSolver {
             s.steps_on(n, 1);
             t0.elapsed().as_secs_f64()
         };
-        // Steps per sample: about 0.3 ms each, from one step of the widest set (after one
+        // Steps per sample: about 0.3 ms each, from one step of the first set (after one
         // untimed step, which faults the buffers in).
         time(self, candidates[0], 1);
         let one = time(self, candidates[0], 1).max(1e-7);
@@ -166,8 +166,8 @@ impl CpuSolver {
             }
         }
         (self.state, self.skipped_creases) = saved;
-        // The widest set unless another beats it by 10 %: a noisy host's samples must not
-        // move a run off its usual kernels for a few percent.
+        // Auto's set unless another beats it by 10 %: a noisy host's samples must not move a
+        // run off its usual kernels for a few percent.
         let fastest = (0..candidates.len())
             .min_by(|&a, &b| best[a].total_cmp(&best[b]))
             .unwrap_or(0);
@@ -206,8 +206,9 @@ impl CpuSolver {
     }
 
     /// Runs the step on `kernels` (resolved for this CPU, see [`Kernels::resolve`];
-    /// [`Kernels::Timed`] runs the timed trial on this model). Default [`Kernels::Auto`], the
-    /// widest. All give the same bits; this is for checking that, and for timing them.
+    /// [`Kernels::Timed`] runs the timed trial on this model). Default [`Kernels::Auto`], by
+    /// the CPU's features and vendor. All give the same bits; this is for checking that, and
+    /// for timing them.
     pub fn with_kernels(mut self, kernels: Kernels) -> Self {
         let k = match kernels {
             Kernels::Timed => self.kernel_trial(),

@@ -853,6 +853,57 @@ unsafe impl Loads for Avx512 {
     }
 }
 
+/// Loads with AVX-512's `vgatherdps`, sixteen lanes per instruction, forces and normals in
+/// [`Layout::Blocks`]: the AVX-512 kernels before the gather-free [`Avx512`], kept for the
+/// cores whose gathers are quick (the Intel hosts of BENCHMARKS.md ran the step at 87–110×
+/// the app's speed on them); needs AVX-512F only.
+#[cfg(target_arch = "x86_64")]
+pub struct Avx512Gather;
+
+#[cfg(target_arch = "x86_64")]
+// SAFETY: as for `Avx2`, on a CPU with AVX-512F.
+unsafe impl Loads for Avx512Gather {
+    const LAYOUT: Layout = Layout::Blocks;
+    #[inline(always)]
+    unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
+        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        // builds), so each gathered address lies inside `src`; the caller has the CPU
+        // feature these instructions need (the trait's contract); the transmutes are between
+        // types of the same size and layout (sixteen `f32`s).
+        unsafe {
+            let i = _mm512_loadu_si512(at.as_ptr().cast());
+            let i3 = _mm512_add_epi32(_mm512_add_epi32(i, i), i);
+            let base = src.as_ptr().cast::<f32>();
+            V {
+                x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base)),
+                y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(1))),
+                z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base.add(2))),
+            }
+        }
+    }
+    #[inline(always)]
+    unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) + 2 * W < src.len()));
+        // SAFETY: as in `vec3s`.
+        unsafe {
+            let i = _mm512_loadu_si512(at.as_ptr().cast());
+            let base = src.as_ptr();
+            V {
+                x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base)),
+                y: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(W))),
+                z: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i, base.add(2 * W))),
+            }
+        }
+    }
+    #[inline(always)]
+    unsafe fn store(v: V, out: &mut [Line]) {
+        store_blocks(v, out);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1134,6 +1185,18 @@ mod tests {
     }
 
     #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn avx512_gather_loads(
+        p: &[Vec3],
+        f: &[f32],
+        at: &[u32; W],
+        v: V,
+    ) -> (V, V, [u32; W], Vec<Line>, V) {
+        // SAFETY: the caller checked for AVX-512F and passes what `loads_of` needs.
+        unsafe { loads_of::<Avx512Gather>(p, f, at, v) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl")]
     unsafe fn avx512_loads(
         p: &[Vec3],
@@ -1199,6 +1262,12 @@ mod tests {
                 check("avx2", Avx2::LAYOUT, unsafe {
                     avx2_loads(&pts, &floats, &at, v)
                 });
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F.
+                let got = unsafe { avx512_gather_loads(&pts, &floats, &at, v) };
+                check("avx512-gather", Avx512Gather::LAYOUT, got);
             }
             #[cfg(target_arch = "x86_64")]
             if crate::Kernels::Avx512.resolve() == crate::Kernels::Avx512 {

@@ -5,7 +5,7 @@
 use crate::kernels::Kernels;
 use crate::lanes::{self, Line, Loads, Scalar, L, W};
 #[cfg(target_arch = "x86_64")]
-use crate::lanes::{Avx2, Avx512};
+use crate::lanes::{Avx2, Avx512, Avx512Gather};
 use crate::parallel::{Shared, SpinBarrier};
 use crate::plan::{chunks, element_range, Plan, PlanCoefficients};
 use crate::reference::{CREASE_GUARD, FACE_GUARD};
@@ -106,6 +106,9 @@ impl StepJob<'_> {
             Kernels::Avx512 => unsafe { self.run_avx512(t) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
+            Kernels::Avx512Gather => unsafe { self.run_avx512_gather(t) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
             Kernels::Avx2 => unsafe { self.run_avx2(t) },
             // SAFETY: scalar loads are bounds-checked.
             _ => unsafe { self.run_lanes::<Scalar>(t) },
@@ -118,6 +121,14 @@ impl StepJob<'_> {
         // SAFETY: the CPU has AVX-512F and VL (the caller's promise); the plan's indices are in
         // bounds.
         unsafe { self.run_lanes::<Avx512>(t) };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512_gather(&self, t: usize) {
+        // SAFETY: the CPU has AVX-512F (the caller's promise); the plan's indices are in
+        // bounds.
+        unsafe { self.run_lanes::<Avx512Gather>(t) };
     }
 
     #[cfg(target_arch = "x86_64")]

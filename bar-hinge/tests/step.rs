@@ -158,13 +158,21 @@ fn the_step_is_the_reference_step_bit_for_bit() {
 
 /// Every kernel set this CPU can run (the portable one always).
 fn every_kernel() -> Vec<Kernels> {
-    let mut k: Vec<Kernels> = [Kernels::Avx512, Kernels::Avx2, Kernels::Portable]
-        .iter()
-        .map(|k| k.resolve())
-        .collect();
+    let mut k: Vec<Kernels> = [
+        Kernels::Avx512,
+        Kernels::Avx512Gather,
+        Kernels::Avx2,
+        Kernels::Portable,
+    ]
+    .iter()
+    .map(|k| k.resolve())
+    .collect();
     k.dedup();
     eprintln!("kernels on this CPU: {k:?}");
-    assert_eq!(k, Kernels::available());
+    let mut available = Kernels::available();
+    assert_eq!(available[0], Kernels::Auto.resolve(), "Auto's choice first");
+    available.sort_by_key(|a| k.iter().position(|b| b == a));
+    assert_eq!(k, available, "every set, once");
     k
 }
 

@@ -1,6 +1,6 @@
 //! Quick timing of the CPU step on Miura-ori of several sizes, for profiling (`T` = threads,
-//! default 1; `KERNELS` = avx512, avx2, portable or timed, default the widest the CPU has;
-//! `SIZES` = node counts, default 81,625,4225); the recorded figures come from the criterion
+//! default 1; `KERNELS` = avx512, avx512-gather, avx2, portable or timed, default
+//! `Kernels::Auto`'s choice; `SIZES` = node counts, default 81,625,4225); the recorded figures come from the criterion
 //! benchmarks.
 use bar_hinge::Solver;
 fn main() {
@@ -24,6 +24,7 @@ fn main() {
             )
             .with_kernels(match std::env::var("KERNELS").as_deref() {
                 Ok("avx512") => bar_hinge::Kernels::Avx512,
+                Ok("avx512-gather") => bar_hinge::Kernels::Avx512Gather,
                 Ok("avx2") => bar_hinge::Kernels::Avx2,
                 Ok("portable") => bar_hinge::Kernels::Portable,
                 Ok("timed") => bar_hinge::Kernels::Timed,
