@@ -1141,18 +1141,17 @@ mod tests {
         }
     }
 
+    /// What [`loads_of`] returns: the positions, the flat loads and their offsets, the
+    /// stored lines of `v`, the rows' sum.
+    type Got = (V, V, [u32; W], Vec<Line>, V);
+
     /// What `G` loads at `at` from `pts` and from `floats` (seen as lines of its layout:
     /// block `at[i]`, lane `at[i] % W`), and how it stores `v`.
     ///
     /// # Safety
     /// `G` may be used on this CPU; `floats` holds 100 blocks of four lines.
     #[inline(always)]
-    unsafe fn loads_of<G: Loads>(
-        pts: &[Vec3],
-        floats: &[f32],
-        at: &[u32; W],
-        v: V,
-    ) -> (V, V, [u32; W], Vec<Line>, V) {
+    unsafe fn loads_of<G: Loads>(pts: &[Vec3], floats: &[f32], at: &[u32; W], v: V) -> Got {
         let lay = G::LAYOUT;
         let flat_at =
             at.map(|i| (i as usize * lay.lines() * W + lay.lane_offset(i as usize % W)) as u32);
@@ -1172,41 +1171,21 @@ mod tests {
         }
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn avx2_loads(
-        p: &[Vec3],
-        f: &[f32],
-        at: &[u32; W],
-        v: V,
-    ) -> (V, V, [u32; W], Vec<Line>, V) {
-        // SAFETY: the caller checked for AVX2 and passes what `loads_of` needs.
-        unsafe { loads_of::<Avx2>(p, f, at, v) }
+    /// `$name`: [`loads_of`] for `$g`, compiled with the CPU features `$features` (the
+    /// caller checks that the CPU has them).
+    macro_rules! loads_with {
+        ($name:ident, $features:literal, $g:ty) => {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = $features)]
+            unsafe fn $name(p: &[Vec3], f: &[f32], at: &[u32; W], v: V) -> Got {
+                // SAFETY: the caller checked the features and passes what `loads_of` needs.
+                unsafe { loads_of::<$g>(p, f, at, v) }
+            }
+        };
     }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn avx512_gather_loads(
-        p: &[Vec3],
-        f: &[f32],
-        at: &[u32; W],
-        v: V,
-    ) -> (V, V, [u32; W], Vec<Line>, V) {
-        // SAFETY: the caller checked for AVX-512F and passes what `loads_of` needs.
-        unsafe { loads_of::<Avx512Gather>(p, f, at, v) }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl")]
-    unsafe fn avx512_loads(
-        p: &[Vec3],
-        f: &[f32],
-        at: &[u32; W],
-        v: V,
-    ) -> (V, V, [u32; W], Vec<Line>, V) {
-        // SAFETY: the caller checked for AVX-512F and VL and passes what `loads_of` needs.
-        unsafe { loads_of::<Avx512>(p, f, at, v) }
-    }
+    loads_with!(avx2_loads, "avx2", Avx2);
+    loads_with!(avx512_gather_loads, "avx512f", Avx512Gather);
+    loads_with!(avx512_loads, "avx512f,avx512vl", Avx512);
 
     #[test]
     fn every_way_of_loading_and_storing_gives_the_same_vectors() {
@@ -1226,7 +1205,7 @@ mod tests {
                 y: L(std::array::from_fn(|_| r.f())),
                 z: L(std::array::from_fn(|_| r.f())),
             };
-            let check = |name: &str, lay: Layout, got: (V, V, [u32; W], Vec<Line>, V)| {
+            let check = |name: &str, lay: Layout, got: Got| {
                 let (pos, flat, flat_at, stored, sum) = got;
                 let stored: Vec<f32> = stored.iter().flat_map(|l| l.0).collect();
                 let (o, s) = (|l: usize| lay.lane_offset(l), lay.stride());
