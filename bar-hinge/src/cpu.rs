@@ -140,7 +140,8 @@ impl CpuSolver {
     /// rounds interleaved (the least time of each counts), and returns the quickest
     /// ([`Kernels::Auto`]'s choice unless another is at least 10 % quicker); the
     /// state is left as it was (every set computes the same bits, so the choice changes only
-    /// the speed). About 3 ms for small models; one step a set and round for large ones.
+    /// the speed). About 3 ms for small models; one step a set and round for large ones,
+    /// plus a rebuild of the plan at each switch between sets of different layouts.
     fn kernel_trial(&mut self) -> Kernels {
         let candidates = Kernels::available();
         if candidates.len() < 2 || self.model.nodes() == 0 {
