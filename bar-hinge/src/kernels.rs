@@ -11,7 +11,8 @@ pub enum Kernels {
     /// Chosen by the CPU's features (detected at run time) and vendor: on AMD (and Hygon)
     /// CPUs with AVX-512F and VL the gather-free [`Kernels::Avx512`] (1.6–1.9× the gathering
     /// set's speed on Zen 5), on other CPUs with AVX-512F [`Kernels::Avx512Gather`] (the set
-    /// measured on the Intel hosts), else AVX2, else portable. A timed choice on a noisy
+    /// measured on the Intel hosts), else AVX2 (gather-free [`Kernels::Avx2Free`] on AMD and
+    /// Hygon), else portable. A timed choice on a noisy
     /// virtual machine sometimes picked a slower set (BENCHMARKS.md), so this is by flags.
     #[default]
     Auto,
@@ -27,6 +28,9 @@ pub enum Kernels {
     Avx512Gather,
     /// AVX2: eight-lane gather instructions (x86-64 CPUs with AVX2).
     Avx2,
+    /// AVX2 without gathers: each vector fetched by one 128-bit load and shuffles (x86-64
+    /// CPUs with AVX2; for cores whose gathers are slow, as AMD's).
+    Avx2Free,
     /// Lane-by-lane loads and the compiler's baseline vector unit (SSE2 on x86-64, NEON on
     /// aarch64): runs anywhere.
     Portable,
@@ -42,6 +46,7 @@ impl Kernels {
             Kernels::Avx512,
             Kernels::Avx512Gather,
             Kernels::Avx2,
+            Kernels::Avx2Free,
             Kernels::Portable,
         ] {
             let r = k.resolve();
@@ -63,11 +68,14 @@ impl Kernels {
             Kernels::Avx512Gather => <crate::lanes::Avx512Gather as crate::lanes::Loads>::LAYOUT,
             #[cfg(target_arch = "x86_64")]
             Kernels::Avx2 => <crate::lanes::Avx2 as crate::lanes::Loads>::LAYOUT,
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx2Free => <crate::lanes::Avx2Free as crate::lanes::Loads>::LAYOUT,
             _ => <crate::lanes::Scalar as crate::lanes::Loads>::LAYOUT,
         }
     }
 
-    /// Lower-case name: `avx512`, `avx512-gather`, `avx2`, `portable` (or `auto`, `timed`).
+    /// Lower-case name: `avx512`, `avx512-gather`, `avx2`, `avx2-free`, `portable` (or
+    /// `auto`, `timed`).
     pub fn name(self) -> &'static str {
         match self {
             Kernels::Auto => "auto",
@@ -75,6 +83,7 @@ impl Kernels {
             Kernels::Avx512 => "avx512",
             Kernels::Avx512Gather => "avx512-gather",
             Kernels::Avx2 => "avx2",
+            Kernels::Avx2Free => "avx2-free",
             Kernels::Portable => "portable",
         }
     }
@@ -88,14 +97,18 @@ impl Kernels {
             let f = std::arch::is_x86_feature_detected!("avx512f");
             let vl = f && std::arch::is_x86_feature_detected!("avx512vl");
             let avx2 = std::arch::is_x86_feature_detected!("avx2");
+            let slow = slow_gathers();
             let asked = match self {
-                Kernels::Auto | Kernels::Timed if vl && slow_gathers() => Kernels::Avx512,
-                Kernels::Auto | Kernels::Timed => Kernels::Avx512Gather,
+                Kernels::Auto | Kernels::Timed if vl && slow => Kernels::Avx512,
+                Kernels::Auto | Kernels::Timed if f => Kernels::Avx512Gather,
+                Kernels::Auto | Kernels::Timed if slow => Kernels::Avx2Free,
+                Kernels::Auto | Kernels::Timed => Kernels::Avx2,
                 k => k,
             };
             match asked {
                 Kernels::Avx512 if vl => Kernels::Avx512,
                 Kernels::Avx512 | Kernels::Avx512Gather if f => Kernels::Avx512Gather,
+                Kernels::Avx2Free if avx2 => Kernels::Avx2Free,
                 Kernels::Avx512 | Kernels::Avx512Gather | Kernels::Avx2 if avx2 => Kernels::Avx2,
                 _ => Kernels::Portable,
             }

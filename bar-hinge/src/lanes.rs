@@ -619,8 +619,9 @@ unsafe impl Loads for Scalar {
     }
 }
 
-/// Loads with AVX2's `vgatherdps`, eight lanes per instruction (faster than eight loads and
-/// inserts, which all queue on one shuffle port).
+/// Loads with AVX2's `vgatherdps`, eight lanes per instruction (on the Intel hosts faster
+/// than eight loads and inserts, which all queue on one shuffle port there; [`Avx2Free`] is
+/// the gather-free set for AMD's cores).
 #[cfg(target_arch = "x86_64")]
 pub struct Avx2;
 
@@ -700,6 +701,107 @@ unsafe impl Loads for Avx2 {
     #[inline(always)]
     unsafe fn store(v: V, out: &mut [Line]) {
         store_blocks(v, out);
+    }
+}
+
+/// Loads with AVX2 without gathers, forces and normals in [`Layout::Slots`]: what [`Avx512`]
+/// does, on eight-lane registers. Each lane's position (a masked 128-bit load) or slot (a
+/// 128-bit load) goes into one half of a register, and an in-lane 4 × 4 transpose makes the
+/// x, y and z halves. For AMD cores without AVX-512, whose gathers are slow.
+#[cfg(target_arch = "x86_64")]
+pub struct Avx2Free;
+
+/// `V` from lane `l`'s `(x, y, z, ·)` as `row(l)` loads it into a 128-bit register, eight
+/// lanes a half: AVX2's form of [`rows_transposed!`]. Needs AVX and an `unsafe` block.
+#[cfg(target_arch = "x86_64")]
+macro_rules! rows_transposed_avx2 {
+    ($row:expr) => {{
+        let row = $row;
+        let mut out = [[_mm256_setzero_ps(); 2]; 3];
+        for h in 0..2 {
+            let q0 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(row(8 * h)), row(8 * h + 4));
+            let q1 =
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(row(8 * h + 1)), row(8 * h + 5));
+            let q2 =
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(row(8 * h + 2)), row(8 * h + 6));
+            let q3 =
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(row(8 * h + 3)), row(8 * h + 7));
+            let t0 = _mm256_castps_pd(_mm256_unpacklo_ps(q0, q1));
+            let t1 = _mm256_castps_pd(_mm256_unpacklo_ps(q2, q3));
+            let t2 = _mm256_castps_pd(_mm256_unpackhi_ps(q0, q1));
+            let t3 = _mm256_castps_pd(_mm256_unpackhi_ps(q2, q3));
+            out[0][h] = _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t1));
+            out[1][h] = _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t1));
+            out[2][h] = _mm256_castpd_ps(_mm256_unpacklo_pd(t2, t3));
+        }
+        // SAFETY: between types of the same size and layout (sixteen `f32`s).
+        V {
+            x: std::mem::transmute::<Halves, L>(out[0]),
+            y: std::mem::transmute::<Halves, L>(out[1]),
+            z: std::mem::transmute::<Halves, L>(out[2]),
+        }
+    }};
+}
+
+#[cfg(target_arch = "x86_64")]
+// SAFETY: on a CPU with AVX2 (the trait's contract); the masked loads of `vec3s` touch only
+// the three floats of `src[at[i]]` (`vmaskmovps` does not access masked-off elements), those
+// of `flat` the four floats of a slot.
+unsafe impl Loads for Avx2Free {
+    const LAYOUT: Layout = Layout::Slots;
+    #[inline(always)]
+    unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
+        let base = src.as_ptr().cast::<f32>();
+        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        // builds), so `base.add` stays inside `src` and each masked load reads only the
+        // position's three floats; the caller has AVX2 (the trait's contract).
+        unsafe {
+            let three = _mm_setr_epi32(-1, -1, -1, 0);
+            rows_transposed_avx2!(|l: usize| _mm_maskload_ps(base.add(3 * at[l] as usize), three))
+        }
+    }
+    #[inline(always)]
+    unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
+        use std::arch::x86_64::*;
+        debug_assert!(at.iter().all(|&i| (i as usize) + 3 < src.len()));
+        let base = src.as_ptr();
+        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        // builds), so each load reads a slot's four floats inside `src`; the caller has AVX2.
+        unsafe { rows_transposed_avx2!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
+    }
+    #[inline(always)]
+    unsafe fn store(v: V, out: &mut [Line]) {
+        use std::arch::x86_64::*;
+        // Through memory first, as in `Avx512::store`.
+        let v = std::hint::black_box(v);
+        debug_assert!(out.len() >= 4);
+        // SAFETY: the caller has AVX2 (the trait's contract); the transmutes are between types
+        // of the same size and layout (sixteen `f32`s); `out` has four lines (the trait's
+        // contract), so the stores are in bounds.
+        unsafe {
+            let [x, y, z] = [v.x, v.y, v.z].map(|c| std::mem::transmute::<L, Halves>(c));
+            let zero = _mm256_setzero_ps();
+            for h in 0..2 {
+                // Per 128-bit half: (x, y) of slots 4k and 4k + 1, of 4k + 2 and 4k + 3, and
+                // (z, 0) of the same.
+                let t0 = _mm256_castps_pd(_mm256_unpacklo_ps(x[h], y[h]));
+                let t1 = _mm256_castps_pd(_mm256_unpackhi_ps(x[h], y[h]));
+                let t2 = _mm256_castps_pd(_mm256_unpacklo_ps(z[h], zero));
+                let t3 = _mm256_castps_pd(_mm256_unpackhi_ps(z[h], zero));
+                // Slots (0 | 4), (1 | 5), (2 | 6), (3 | 7) of these eight lanes.
+                let r0 = _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2));
+                let r1 = _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2));
+                let r2 = _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3));
+                let r3 = _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3));
+                let o = out.as_mut_ptr().cast::<f32>().add(32 * h);
+                _mm256_storeu_ps(o, _mm256_permute2f128_ps::<0x20>(r0, r1));
+                _mm256_storeu_ps(o.add(8), _mm256_permute2f128_ps::<0x20>(r2, r3));
+                _mm256_storeu_ps(o.add(16), _mm256_permute2f128_ps::<0x31>(r0, r1));
+                _mm256_storeu_ps(o.add(24), _mm256_permute2f128_ps::<0x31>(r2, r3));
+            }
+        }
     }
 }
 
@@ -1184,6 +1286,7 @@ mod tests {
         };
     }
     loads_with!(avx2_loads, "avx2", Avx2);
+    loads_with!(avx2_free_loads, "avx2", Avx2Free);
     loads_with!(avx512_gather_loads, "avx512f", Avx512Gather);
     loads_with!(avx512_loads, "avx512f,avx512vl", Avx512);
 
@@ -1241,6 +1344,9 @@ mod tests {
                 check("avx2", Avx2::LAYOUT, unsafe {
                     avx2_loads(&pts, &floats, &at, v)
                 });
+                // SAFETY: the CPU has AVX2.
+                let got = unsafe { avx2_free_loads(&pts, &floats, &at, v) };
+                check("avx2-free", Avx2Free::LAYOUT, got);
             }
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx512f") {

@@ -27,10 +27,10 @@
 //! * [`lanes`]: the face, crease and bar kernels on sixteen elements at once, the scalar
 //!   functions of [`math::f32x`] rewritten on lane arrays with their branches as selects. The
 //!   compiler turns them into vector instructions. The kernel set is chosen at run time
-//!   ([`Kernels`]): on AMD CPUs with AVX-512 each lane's vector is fetched by one 128-bit
-//!   load and an in-register transpose (no gathers: a sixteen-lane gather takes about 17
-//!   cycles on Zen 5), on other AVX-512 CPUs and on AVX2 by gather instructions, on SSE2 or
-//!   NEON by plain loads.
+//!   ([`Kernels`]): on AMD CPUs (AVX-512 or AVX2) each lane's vector is fetched by one
+//!   128-bit load and an in-register transpose (no gathers: a sixteen-lane gather takes
+//!   about 17 cycles on Zen 5), on other CPUs with AVX-512 or AVX2 by gather instructions,
+//!   on SSE2 or NEON by plain loads.
 //! * The solver keeps its own node order where the input's is scattered (an SVG's vertices
 //!   come in drawing order): breadth-first fronts through the mesh ([`order`]), so that
 //!   consecutive nodes are neighbours on the sheet and a thread's share of them is one strip.

@@ -5,7 +5,7 @@
 use crate::kernels::Kernels;
 use crate::lanes::{self, Line, Loads, Scalar, L, W};
 #[cfg(target_arch = "x86_64")]
-use crate::lanes::{Avx2, Avx512, Avx512Gather};
+use crate::lanes::{Avx2, Avx2Free, Avx512, Avx512Gather};
 use crate::parallel::{Shared, SpinBarrier};
 use crate::plan::{chunks, element_range, Plan, PlanCoefficients};
 use crate::reference::{CREASE_GUARD, FACE_GUARD};
@@ -110,6 +110,9 @@ impl StepJob<'_> {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
             Kernels::Avx2 => unsafe { self.run_avx2(t) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            Kernels::Avx2Free => unsafe { self.run_avx2_free(t) },
             // SAFETY: scalar loads are bounds-checked.
             _ => unsafe { self.run_lanes::<Scalar>(t) },
         }
@@ -129,6 +132,13 @@ impl StepJob<'_> {
         // SAFETY: the CPU has AVX-512F (the caller's promise); the plan's indices are in
         // bounds.
         unsafe { self.run_lanes::<Avx512Gather>(t) };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2_free(&self, t: usize) {
+        // SAFETY: the CPU has AVX2 (the caller's promise); the plan's indices are in bounds.
+        unsafe { self.run_lanes::<Avx2Free>(t) };
     }
 
     #[cfg(target_arch = "x86_64")]

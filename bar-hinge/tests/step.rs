@@ -162,6 +162,7 @@ fn every_kernel() -> Vec<Kernels> {
         Kernels::Avx512,
         Kernels::Avx512Gather,
         Kernels::Avx2,
+        Kernels::Avx2Free,
         Kernels::Portable,
     ]
     .iter()

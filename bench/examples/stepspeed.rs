@@ -1,5 +1,5 @@
 //! Quick timing of the CPU step on Miura-ori of several sizes, for profiling (`T` = threads,
-//! default 1; `KERNELS` = avx512, avx512-gather, avx2, portable or timed, default
+//! default 1; `KERNELS` = avx512, avx512-gather, avx2, avx2-free, portable or timed, default
 //! `Kernels::Auto`'s choice; `SIZES` = node counts, default 81,625,4225); the recorded figures come from the criterion
 //! benchmarks.
 use bar_hinge::Solver;
@@ -26,6 +26,7 @@ fn main() {
                 Ok("avx512") => bar_hinge::Kernels::Avx512,
                 Ok("avx512-gather") => bar_hinge::Kernels::Avx512Gather,
                 Ok("avx2") => bar_hinge::Kernels::Avx2,
+                Ok("avx2-free") => bar_hinge::Kernels::Avx2Free,
                 Ok("portable") => bar_hinge::Kernels::Portable,
                 Ok("timed") => bar_hinge::Kernels::Timed,
                 _ => bar_hinge::Kernels::Auto,
