@@ -861,8 +861,8 @@ macro_rules! rows_transposed {
 /// On AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1 (measured on
 /// the reference machine, 2026-12-21), so three gathers per vector cost more than sixteen
 /// loads and the shuffles: the step at 4,225 nodes went from 3,400–3,700 to about 7,000
-/// steps/s on one thread (BENCHMARKS.md). [`Avx2`] keeps its gathers and
-/// [`Layout::Blocks`].
+/// steps/s on one thread (BENCHMARKS.md). [`Avx2Free`] does the same on AVX2;
+/// [`Avx512Gather`] and [`Avx2`] keep the gathers and [`Layout::Blocks`].
 #[cfg(target_arch = "x86_64")]
 pub struct Avx512;
 
