@@ -213,7 +213,7 @@ impl CpuSolver {
     pub fn with_kernels(mut self, kernels: Kernels) -> Self {
         let k = match kernels {
             Kernels::Timed => self.kernel_trial(),
-            k => k.resolve(),
+            k => k,
         };
         self.set_kernels(k);
         self

@@ -12,8 +12,8 @@ pub enum Kernels {
     /// CPUs with AVX-512F and VL the gather-free [`Kernels::Avx512`] (1.6–1.9× the gathering
     /// set's speed on Zen 5), on other CPUs with AVX-512F [`Kernels::Avx512Gather`] (the set
     /// measured on the Intel hosts), else AVX2 (gather-free [`Kernels::Avx2Free`] on AMD and
-    /// Hygon), else portable. A timed choice on a noisy
-    /// virtual machine sometimes picked a slower set (BENCHMARKS.md), so this is by flags.
+    /// Hygon), else portable. A timed choice on a noisy virtual machine sometimes picked a
+    /// slower set (BENCHMARKS.md), so this is by flags.
     #[default]
     Auto,
     /// The quickest on this CPU and model: `CpuSolver::with_kernels` times a few steps of
@@ -126,9 +126,7 @@ fn slow_gathers() -> bool {
     // SAFETY: `cpuid` exists on every x86-64 CPU; leaf 0 gives the vendor string.
     #[allow(unused_unsafe)]
     let r = unsafe { std::arch::x86_64::__cpuid(0) };
-    let vendor: Vec<u8> = [r.ebx, r.edx, r.ecx]
-        .iter()
-        .flat_map(|x| x.to_le_bytes())
-        .collect();
+    let [b, d, c] = [r.ebx, r.edx, r.ecx].map(u32::to_le_bytes);
+    let vendor = [b, d, c].concat();
     vendor == b"AuthenticAMD" || vendor == b"HygonGenuine"
 }

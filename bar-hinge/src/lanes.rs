@@ -533,14 +533,15 @@ pub fn bar_force(pi: V, pj: V, vi: V, vj: V, rest: L, k: L, c: L) -> V {
     axial + (vj - vi) * c
 }
 
-/// How a chunk's lanes are loaded from the solver's arrays: [`Scalar`] loads on any CPU, or
-/// the gather instructions of AVX2 ([`Avx2`]) or AVX-512 ([`Avx512`]). All load the same
-/// values.
+/// How a chunk's lanes are loaded from the solver's arrays and its results stored:
+/// [`Scalar`] loads on any CPU, the gather instructions of AVX2 ([`Avx2`]) or AVX-512
+/// ([`Avx512Gather`]), or one load per lane and a transpose ([`Avx2Free`], [`Avx512`]). All
+/// load the same values.
 ///
 /// # Safety
 /// Implementations may skip bounds checks: every index must be in bounds (the plan's indices
-/// are checked when it is built), and [`Avx2`] and [`Avx512`] may only be used on a CPU with
-/// AVX2 and AVX-512F with VL.
+/// are checked when it is built), and [`Avx2`] and [`Avx2Free`] may only be used on a CPU
+/// with AVX2, [`Avx512Gather`] with AVX-512F, [`Avx512`] with AVX-512F and VL.
 pub unsafe trait Loads {
     /// Lane `i` = `src[at[i]]` (x, y and z).
     ///
