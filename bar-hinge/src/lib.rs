@@ -77,7 +77,9 @@
 //! Newton step limited by CCD), the CPU solver through [`CpuSolver::with_contact`] (the
 //! barrier's force and a per-step displacement limit; while no pair is within the thickness,
 //! runs of plain steps, the same bits as without contact; the same result on any number of
-//! threads).
+//! threads). An explicit run with contact can hover instead of settling (layers pressed
+//! together jitter under the displacement limit); [`settle`] takes such a state to the
+//! static equilibrium it hovers near, by the implicit solver's Newton iterations from it.
 //!
 //! ## Files
 //!
@@ -143,6 +145,7 @@ pub use cpu::{CpuSolver, PARALLEL_THRESHOLD};
 pub use divergence::{divergence, MAX_GLOBAL_ERROR_PERCENT, MAX_RADIUS};
 pub use error::SolverError;
 pub use implicit::matrix_free::{CgSettings, ElementSystem};
+pub use implicit::settle::{settle, Settled, SETTLE_ITERATIONS};
 pub use implicit::system::CgReport;
 pub use implicit::{
     CgBackend, HessianMode, ImplicitOptions, ImplicitReport, ImplicitSolver, LinearSolver, Loads,

@@ -349,3 +349,70 @@ fn explicit_contact_is_the_same_on_any_thread_count() {
         assert_eq!(run(threads), one, "{threads} threads");
     }
 }
+
+/// An explicit run with contact that stagnates (its layers in contact hovering: BENCHMARKS.md,
+/// "Contact") is settled by Newton's method from where it hovers: converged, at rest, no
+/// crossing pair, every pair at least h/2 apart, and the fold the run hovered at, not
+/// another (its fold-angle error within 1° of the hovering state's: measured changes of
+/// 0.0–0.8° over the 13 shared patterns whose runs stagnate). On `simpleVertex.svg` the
+/// implicit solver folding from flat ends at the same equilibrium, so the settled fold
+/// matches it to 1e-3° (the two agree to 2e-7° in release builds).
+#[test]
+fn explicit_runs_that_stagnate_settle_to_a_static_equilibrium() {
+    use bar_hinge::{settle, Convergence, CpuSolver, StopReason, SETTLE_ITERATIONS};
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    for name in ["SimpleFolds/simpleVertex.svg", "Bases/pinwheelBase.svg"] {
+        let (_, mesh) = load(&patterns().join("origami-simulator").join(name));
+        let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+        let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_contact(Some(ContactOptions::DEFAULT));
+        let r = s.until_converged(&Convergence::default()).unwrap();
+        assert_eq!(r.stop_reason, StopReason::Stagnated, "{name}: {r:?}");
+        let hovering = s.fold_angle_rms_error_deg().unwrap();
+        assert!(s.probe().unwrap().max_speed > 1e-4, "{name}: not moving");
+        let settled = settle(
+            &model,
+            &Params::DEFAULT,
+            Some(ContactOptions::DEFAULT),
+            s.state(),
+            SETTLE_ITERATIONS,
+        )
+        .unwrap();
+        assert!(settled.converged, "{name}: {settled:?}");
+        assert!(settled.residual <= 1e-6, "{name}: {}", settled.residual);
+        assert!(settled.iterations >= 1, "{name}");
+        assert_eq!(settled.state.steps, s.state().steps, "{name}");
+        assert!(
+            settled.state.vel.iter().all(|v| *v == glam::Vec3::ZERO),
+            "{name}"
+        );
+        let x: Vec<[f64; 3]> = settled
+            .state
+            .pos
+            .iter()
+            .map(|p| p.as_dvec3().to_array())
+            .collect();
+        assert_eq!(
+            intersecting_pairs(&x, &model.faces, 1e-6).len(),
+            0,
+            "{name}"
+        );
+        let c = Contact::new(&model, Contact::barrier_of(&ContactOptions::DEFAULT, 0.7));
+        let pairs = c.pairs(&x, None, h);
+        let d = c.min_distance(&x, &pairs);
+        assert!(d >= 0.5 * h && d < h, "{name}: {d}");
+        s.write_state(&settled.state).unwrap();
+        let rms = s.fold_angle_rms_error_deg().unwrap();
+        assert!(
+            (rms - hovering).abs() <= 1.0,
+            "{name}: {hovering}° → {rms}°"
+        );
+        if name.contains("simpleVertex") {
+            let (mut implicit, _) = fold(&model, Some(ContactOptions::DEFAULT));
+            assert!(implicit.solve().unwrap().converged);
+            let theirs = implicit.fold_angle_rms_error_deg().unwrap();
+            assert!((rms - theirs).abs() <= 1e-3, "{rms}° against {theirs}°");
+        }
+    }
+}

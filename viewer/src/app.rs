@@ -280,6 +280,52 @@ pub fn drive(
     })
 }
 
+/// What [`settle_stagnated`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SettleReport {
+    /// Whether Newton converged (the solver then holds the settled state).
+    pub converged: bool,
+    /// Newton iterations taken.
+    pub iterations: u64,
+    /// The relative residual at the end.
+    pub residual: f64,
+    /// Seconds it took.
+    pub seconds: f64,
+    /// The fold-angle RMS error (degrees) of the state it started from.
+    pub rms_before: f64,
+}
+
+/// Settles an explicit run with contact that stopped as stagnated (its layers in contact
+/// hovering near a static equilibrium: [`bar_hinge::implicit::settle`]): Newton's method
+/// from the solver's state, with the same contact, at most
+/// [`bar_hinge::SETTLE_ITERATIONS`] iterations. Where it converges the solver is given the
+/// settled state (at rest); where not, the solver keeps its own.
+pub fn settle_stagnated(
+    solver: &mut dyn Solver,
+    contact: bar_hinge::contact::ContactOptions,
+) -> Result<SettleReport, SolverError> {
+    let t0 = std::time::Instant::now();
+    let state = solver.read_state()?;
+    let rms_before = solver.fold_angle_rms_error_deg()?;
+    let s = bar_hinge::settle(
+        solver.model(),
+        solver.params(),
+        Some(contact),
+        &state,
+        bar_hinge::SETTLE_ITERATIONS,
+    )?;
+    if s.converged {
+        solver.write_state(&s.state)?;
+    }
+    Ok(SettleReport {
+        converged: s.converged,
+        iterations: s.iterations,
+        residual: s.residual,
+        seconds: t0.elapsed().as_secs_f64(),
+        rms_before,
+    })
+}
+
 /// The folded result in the input's units, with each edge's current fold angle: the
 /// solver's unwrapped θ for driven creases, the measured angle for free hinges, 0 for
 /// borders.

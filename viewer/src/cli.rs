@@ -224,6 +224,11 @@ pub struct FoldArgs {
     /// lavapipe, where the CPU's search is faster.
     #[arg(long, value_enum, default_value_t = PairSearchArg::Auto)]
     pub pair_search: PairSearchArg,
+    /// With --contact, explicit: keep the last state of a run that stagnates (layers in
+    /// contact hovering) instead of settling it to the static equilibrium by Newton's
+    /// method from there (the default).
+    #[arg(long)]
+    pub no_settle: bool,
 }
 
 /// Where the GPU solver searches its contact pairs (`gpu_solver::PairSearch`).
@@ -304,6 +309,12 @@ impl FoldArgs {
             return Err(AppError::new(
                 Exit::Usage,
                 "--thickness belongs to --contact",
+            ));
+        }
+        if self.no_settle && (self.method == Method::Implicit || !self.contact) {
+            return Err(AppError::new(
+                Exit::Usage,
+                "--no-settle belongs to --contact with the explicit method (only its runs are settled)",
             ));
         }
         if self.method == Method::Explicit && self.linear.is_some() {
@@ -631,7 +642,8 @@ fn fold_cmd(
 /// converged or took the steps asked for). With contact, a stagnated run says what usually
 /// causes it: layers pressed together keep jittering in the explicit step (the barrier is
 /// far stiffer than its time step can integrate; BENCHMARKS.md, "Contact"), which the
-/// implicit method does not.
+/// implicit method does not. (Such a run is settled by Newton's method unless `--no-settle`:
+/// this warning is for a kept hovering state.)
 fn stop_warning(reason: StopReason, contact: bool) -> Option<String> {
     match reason {
         StopReason::Stagnated if contact => Some(
@@ -674,9 +686,10 @@ pub fn fold(
     let params = args.params();
     let l = app::load_with(input, args.frame, args.triangulation.into())?;
     let model = l.model()?;
-    let contact = args.contact_options(model.scale).is_some();
+    let model_scale = model.scale;
+    let contact = args.contact_options(model_scale).is_some();
     let mut warnings = l.warnings();
-    let (backend, report, implicit) = match args.method {
+    let (mut backend, report, implicit) = match args.method {
         Method::Implicit => {
             let (b, r, i) = implicit_run(args, &l, model, params, run)?;
             warnings.extend(i.warnings.iter().cloned());
@@ -707,12 +720,39 @@ pub fn fold(
             (backend, report, None)
         }
     };
+    // An explicit run with contact that hovers is settled to its static equilibrium.
+    let settled = match args.contact_options(model_scale) {
+        Some(c)
+            if implicit.is_none()
+                && report.stop_reason == StopReason::Stagnated
+                && !args.no_settle =>
+        {
+            let s = app::settle_stagnated(backend.solver_mut(), c)
+                .map_err(|e| app::solver_error(&l.name, e))?;
+            if s.converged && loud {
+                eprintln!(
+                    "origami: note: {}: the explicit run stagnated after {} steps (layers in contact jitter); settled to the static equilibrium from there in {} Newton iterations ({:.2} s)",
+                    l.name, report.steps, s.iterations, s.seconds
+                );
+            }
+            Some(s)
+        }
+        _ => None,
+    };
+    let settled_ok = settled.as_ref().is_some_and(|s| s.converged);
     for w in implicit.iter().flat_map(|i| &i.warnings).filter(|_| loud) {
         eprintln!("origami: warning: {w}");
     }
-    let why = match implicit {
-        Some(_) => None,
-        None => stop_warning(report.stop_reason, contact),
+    let why = match (&implicit, &settled) {
+        (Some(_), _) => None,
+        (None, Some(s)) if s.converged => None,
+        (None, Some(s)) => stop_warning(report.stop_reason, contact).map(|w| {
+            format!(
+                "{w} (settling by Newton's method from there did not converge in {} iterations, relative residual {:.2e}: the explicit run's state is kept)",
+                s.iterations, s.residual
+            )
+        }),
+        (None, None) => stop_warning(report.stop_reason, contact),
     };
     if let Some(why) = why {
         let w = format!(
@@ -741,8 +781,8 @@ pub fn fold(
         "beams": model.bars.len(),
         "creases": model.creases.len(),
         "steps": report.steps,
-        "converged": report.converged,
-        "stop_reason": report.stop_reason.as_str(),
+        "converged": report.converged || settled_ok,
+        "stop_reason": if settled_ok { "settled" } else { report.stop_reason.as_str() },
         "solver": backend.name(),
         "dt": solver.dt(),
         "seconds": report.seconds,
@@ -756,6 +796,13 @@ pub fn fold(
     });
     if let Backend::Cpu(s) = &backend {
         v["kernels"] = json!(s.kernels().name());
+    }
+    if let Some(s) = &settled {
+        v["settle_converged"] = json!(s.converged);
+        v["settle_iterations"] = json!(s.iterations);
+        v["settle_residual"] = json!(s.residual);
+        v["settle_seconds"] = json!(s.seconds);
+        v["fold_angle_rms_error_deg_before_settle"] = json!(s.rms_before);
     }
     if let Some(i) = &implicit {
         v["iterations"] = json!(i.iterations);

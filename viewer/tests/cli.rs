@@ -916,6 +916,77 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
     }
 }
 
+/// An explicit run with contact that stagnates is settled by Newton's method from where it
+/// hovers (`simpleVertex.svg`'s runs stagnate after 40,000 steps): `stop_reason` "settled",
+/// converged, at rest, no crossing pair, every pair at least h/2 apart, the `settle_*` fields
+/// filled in, and the implicit method's own fold (the same equilibrium: 1e-3°); with
+/// `--no-settle` the explicit state is kept, as a warning that points to the implicit method.
+#[test]
+fn a_stagnating_contact_run_is_settled_to_its_static_equilibrium() {
+    let file = shared("origami-simulator/SimpleFolds/simpleVertex.svg");
+    let run = |args: &[&str]| -> (Value, String) {
+        let out = origami()
+            .arg("fold")
+            .arg(&file)
+            .args(["--contact", "--json"])
+            .args(args)
+            .output()
+            .unwrap();
+        succeeded(&out);
+        (
+            json_of(&out.stdout),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (v, err) = run(&["--solver", "cpu"]);
+    assert_eq!(v["stop_reason"], "settled", "{v}");
+    assert_eq!(v["converged"], true, "{v}");
+    assert_eq!(v["kinetic_energy"], 0.0, "{v}");
+    assert_eq!(v["intersecting_pairs"], 0, "{v}");
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
+    let (h, d) = (
+        v["thickness"].as_f64().unwrap(),
+        v["min_distance"].as_f64().unwrap(),
+    );
+    assert!(d >= 0.5 * h && d < h, "{d} for {h}");
+    assert_eq!(v["settle_converged"], true, "{v}");
+    assert!(v["settle_iterations"].as_u64().unwrap() >= 1, "{v}");
+    assert!(v["settle_residual"].as_f64().unwrap() <= 1e-6, "{v}");
+    assert!(err.contains("settled to the static equilibrium"), "{err}");
+    let rms = v["fold_angle_rms_error_deg"].as_f64().unwrap();
+    let before = v["fold_angle_rms_error_deg_before_settle"]
+        .as_f64()
+        .unwrap();
+    assert!((rms - before).abs() <= 1.0, "{before}° → {rms}°");
+    let (implicit, _) = run(&["--method", "implicit"]);
+    let theirs = implicit["fold_angle_rms_error_deg"].as_f64().unwrap();
+    assert!((rms - theirs).abs() <= 1e-3, "{rms}° against {theirs}°");
+    assert!(implicit.get("settle_iterations").is_none(), "{implicit}");
+
+    let (kept, _) = run(&["--solver", "cpu", "--no-settle"]);
+    assert_eq!(kept["stop_reason"], "stagnated", "{kept}");
+    assert_eq!(kept["converged"], false, "{kept}");
+    assert!(kept.get("settle_iterations").is_none(), "{kept}");
+    assert!(kept["kinetic_energy"].as_f64().unwrap() > 0.0, "{kept}");
+    assert_eq!(kept["fold_angle_rms_error_deg"].as_f64().unwrap(), before);
+    let w = kept["warnings"][0].as_str().unwrap();
+    assert!(
+        w.contains("stagnated") && w.contains("--method implicit"),
+        "{w}"
+    );
+    // --no-settle where nothing is settled: a usage error, not an ignored flag.
+    for args in [
+        &["fold", "--no-settle"][..],
+        &["fold", "--contact", "--method", "implicit", "--no-settle"][..],
+        &["animate", "--contact", "--no-settle", "--out", "x.gif"][..],
+    ] {
+        let out = origami().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--no-settle"), "{args:?}: {err}");
+    }
+}
+
 /// `--contact --solver gpu`: the explicit method with contact on the GPU, no crossing pair,
 /// every pair at least h/2 apart, the adapter named.
 #[test]

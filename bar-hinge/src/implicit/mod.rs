@@ -58,6 +58,12 @@
 //! explicit steps, with a budget of [`ImplicitOptions::max_iterations`] of its own, and the
 //! report's notes say so.
 //!
+//! ## Settling a state of the dynamics
+//!
+//! [`settle::settle`] runs Newton from a given state (an explicit run's, with its contact)
+//! at the fold percent it is already at: the static equilibrium nearest it, in a few
+//! iterations.
+//!
 //! ## Stopping
 //!
 //! An increment has converged when the gradient's norm over the free degrees of freedom is
@@ -81,6 +87,7 @@
 pub mod elements;
 pub mod matrix_free;
 pub mod real;
+pub mod settle;
 pub mod system;
 
 use crate::contact::{Contact, ContactOptions, Pair};

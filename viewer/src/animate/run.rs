@@ -52,6 +52,12 @@ pub fn record(
             "--steps does not apply to animate: use --steps-per-frame N",
         ));
     }
+    if fold.no_settle {
+        return Err(AppError::new(
+            Exit::Usage,
+            "--no-settle does not apply to animate: its frames are the run's own states, never settled",
+        ));
+    }
     if !(a.fps.is_finite() && a.fps > 0.0 && a.fps <= 100.0) {
         return Err(AppError::new(
             Exit::Usage,
