@@ -987,6 +987,43 @@ fn a_stagnating_contact_run_is_settled_to_its_static_equilibrium() {
     }
 }
 
+/// The same on the GPU solver: its explicit run with contact stagnates too, and settling
+/// from where it hovers ends at the CPU run's equilibrium (the fold-angle error to 1e-3°;
+/// the two differ in their last digits on lavapipe, 2.6855827° each).
+#[test]
+fn a_stagnating_contact_run_on_the_gpu_is_settled_as_on_the_cpu() {
+    let file = shared("origami-simulator/SimpleFolds/simpleVertex.svg");
+    let run = |solver: &str| {
+        origami()
+            .arg("fold")
+            .arg(&file)
+            .args(["--contact", "--json", "--solver", solver])
+            .output()
+            .unwrap()
+    };
+    let out = run("gpu");
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        // No adapter (exit 4): fails only where a GPU is required.
+        assert_eq!(out.status.code(), Some(4), "{err}");
+        assert!(!gpu_required(), "ORIGAMI_REQUIRE_GPU=1 but: {err}");
+        return;
+    }
+    let gpu = json_of(&out.stdout);
+    assert!(gpu["solver"].as_str().unwrap().starts_with("gpu:"), "{gpu}");
+    assert_eq!(gpu["stop_reason"], "settled", "{gpu}");
+    assert_eq!(gpu["settle_converged"], true, "{gpu}");
+    assert_eq!(gpu["intersecting_pairs"], 0, "{gpu}");
+    let cpu = run("cpu");
+    succeeded(&cpu);
+    let cpu = json_of(&cpu.stdout);
+    let (a, b) = (
+        gpu["fold_angle_rms_error_deg"].as_f64().unwrap(),
+        cpu["fold_angle_rms_error_deg"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 1e-3, "gpu {a}° against cpu {b}°");
+}
+
 /// `--contact --solver gpu`: the explicit method with contact on the GPU, no crossing pair,
 /// every pair at least h/2 apart, the adapter named.
 #[test]
