@@ -56,6 +56,15 @@ impl Pool {
         }
     }
 
+    /// `f` on this thread when `here`, else on the pool ([`Pool::install`]).
+    fn install_unless<R: Send>(&self, here: bool, f: impl FnOnce() -> R + Send) -> R {
+        if here {
+            f()
+        } else {
+            self.install(f)
+        }
+    }
+
     /// Runs `f(t)` on every thread t of the pool (only `f(0)` without one).
     fn broadcast(&self, f: impl Fn(usize) + Sync) {
         match &self.0 {
@@ -518,27 +527,27 @@ impl Solver for CpuSolver {
             Some(mut c) => {
                 let dt = self.coef.dt;
                 let mut left = n;
+                // A model stepped on one thread has its contact work done on this thread
+                // too: handing it to the pool twice a step cost more than the step (a
+                // 9-node sheet: 50 µs a step against 0.3 µs without contact).
+                c.inline = threads == 1;
                 while left > 0 {
                     // While no pair is within h, the barrier has no force: steps run as
                     // without contact, limited so that none comes within h (a free run);
                     // otherwise one step and its contact correction.
                     let x0 = self.state.pos.clone();
-                    let pool = &self.pool;
-                    match pool.install(|| c.free_run_limits(&x0, &self.fixed)) {
+                    let limit = self
+                        .pool
+                        .install_unless(c.inline, || c.free_run_limits(&x0, &self.fixed));
+                    match limit {
                         Some(limit) if left > 1 => {
                             left -= self.limited_steps_on(left, threads, Some(&limit));
                         }
                         _ => {
                             self.steps_on(1, threads);
-                            let pool = &self.pool;
-                            pool.install(|| {
-                                c.correct(
-                                    &x0,
-                                    &mut self.state.pos,
-                                    &mut self.state.vel,
-                                    &self.fixed,
-                                    dt,
-                                )
+                            let (pos, vel) = (&mut self.state.pos, &mut self.state.vel);
+                            self.pool.install_unless(c.inline, || {
+                                c.correct(&x0, pos, vel, &self.fixed, dt)
                             });
                             left -= 1;
                         }

@@ -26,8 +26,11 @@
 //! the largest displacement of each side's nodes): a settled flat fold, whose layers jitter
 //! in place, re-measures only its pairs near `h` and those of the nodes that really move.
 //! The pairs are measured, and their barrier gradients taken, in parallel on the solver's
-//! pool; forces are summed in the pairs' order, so the result does not depend on the thread
-//! count.
+//! pool (all on the calling thread for a model the CPU solver steps on one thread, where
+//! handing the work to the pool costs more than the work); forces are summed in the pairs'
+//! order, so the result does not depend on the thread count. A step with a pair within `h`
+//! measures the pairs once: [`ExplicitContact::free_run_limits`], which finds that pair,
+//! keeps what it measured for the step's [`ExplicitContact::correct`].
 //!
 //! The GPU solver (`gpu-solver`) runs the same scheme in its kernels, with this type's
 //! margins ([`ExplicitContact::search_reach`], [`ExplicitContact::refresh_drift`], each node
@@ -85,6 +88,14 @@ pub struct ExplicitContact {
     pub searches: u64,
     /// Free runs so far ([`ExplicitContact::free_run_limits`] that found no pair within `h`).
     pub free_runs: u64,
+    /// What the last [`ExplicitContact::free_run_limits`] measured where it found a pair
+    /// within `h`, for the step's [`ExplicitContact::correct`] from the same positions.
+    measured_at: Option<Measured>,
+    /// Whether the pair searches and measures run all on the calling thread instead of in
+    /// parallel on the calling rayon pool (the same results): set by the CPU solver for a
+    /// model it steps on one thread, where handing the work to a pool thread and waiting
+    /// for it (tens of µs a call) costs more than the work.
+    pub(crate) inline: bool,
 }
 
 impl ExplicitContact {
@@ -98,6 +109,8 @@ impl ExplicitContact {
             limited: 0,
             searches: 0,
             free_runs: 0,
+            measured_at: None,
+            inline: false,
         }
     }
 
@@ -181,7 +194,9 @@ impl ExplicitContact {
         if drift <= limit {
             return Some(drift);
         }
-        self.pairs = self.contact.pairs(x, None, self.search_reach());
+        self.pairs = self
+            .contact
+            .pairs_in(x, None, self.search_reach(), !self.inline);
         self.measured = self
             .pairs
             .iter()
@@ -209,13 +224,8 @@ impl ExplicitContact {
         let b = self.contact.barrier;
         let h = b.thickness;
         let mut bound = vec![0.0; self.pairs.len()];
-        let grads: Vec<Vec<(usize, Gradient)>> = self
-            .pairs
-            .par_chunks(CHUNK)
-            .zip(self.measured.par_chunks_mut(CHUNK))
-            .zip(bound.par_chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(c, ((pairs, measured), bound))| {
+        let work =
+            |c: usize, pairs: &[Pair], measured: &mut [(f64, [Vec3; 4])], bound: &mut [f64]| {
                 let mut grads = Vec::new();
                 let all = pairs.iter().zip(measured.iter_mut().zip(bound));
                 for (k, (p, (m, bd))) in all.enumerate() {
@@ -240,8 +250,26 @@ impl ExplicitContact {
                     }
                 }
                 grads
-            })
-            .collect();
+            };
+        // In parallel on the calling pool, or all on this thread ([`Self::inline`]): the
+        // same gradients, in the same order, either way.
+        let grads: Vec<Vec<(usize, Gradient)>> = if self.inline || self.pairs.len() <= CHUNK {
+            self.pairs
+                .chunks(CHUNK)
+                .zip(self.measured.chunks_mut(CHUNK))
+                .zip(bound.chunks_mut(CHUNK))
+                .enumerate()
+                .map(|(c, ((p, m), b))| work(c, p, m, b))
+                .collect()
+        } else {
+            self.pairs
+                .par_chunks(CHUNK)
+                .zip(self.measured.par_chunks_mut(CHUNK))
+                .zip(bound.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(|(c, ((p, m), b))| work(c, p, m, b))
+                .collect()
+        };
         (bound, grads.into_iter().flatten().collect())
     }
 
@@ -256,11 +284,18 @@ impl ExplicitContact {
         self.refresh(&x, x0);
         let h = self.contact.barrier.thickness;
         let mut cap = vec![STEP * self.margin(); x.len()];
-        let (bound, _) = self.bounds(&x, x0, false);
+        // With the gradients of the pairs within h (there are none in a free run): a step
+        // with contact from `x0` follows, and `correct` takes them from here.
+        let (bound, grads) = self.bounds(&x, x0, true);
+        if bound.iter().any(|&d| d < h) {
+            self.measured_at = Some(Measured {
+                x0: x0.to_vec(),
+                bound,
+                grads,
+            });
+            return None;
+        }
         for (p, &d) in self.pairs.iter().zip(&bound) {
-            if d < h {
-                return None;
-            }
             for &n in &p.nodes {
                 cap[n as usize] = cap[n as usize].min(0.45 * (d - h));
             }
@@ -291,11 +326,17 @@ impl ExplicitContact {
         dt: f32,
     ) {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
+        let searched = self.searches;
         self.refresh(&x, x0);
         let core = self.contact.barrier.core();
         let mut f = vec![[0.0; 3]; x.len()];
         let mut cap = vec![STEP * self.margin(); x.len()];
-        let (bound, grads) = self.bounds(&x, x0, true);
+        // What `free_run_limits` measured at these very positions (and this pair list), or
+        // measured now: the same, since measuring again where nothing moved changes nothing.
+        let (bound, grads) = match self.measured_at.take() {
+            Some(m) if self.searches == searched && m.x0 == x0 => (m.bound, m.grads),
+            _ => self.bounds(&x, x0, true),
+        };
         for (p, &d) in self.pairs.iter().zip(&bound) {
             let gap = (d - core).max(0.0);
             for &n in &p.nodes {
@@ -371,6 +412,14 @@ pub fn give_back_momentum(
 
 /// A pair's barrier gradient: one vector per node.
 type Gradient = [[f64; 3]; 4];
+
+/// The pairs' bounds and the gradients of those within `h`, measured at `x0`.
+#[derive(Clone, Debug)]
+struct Measured {
+    x0: Vec<Vec3>,
+    bound: Vec<f64>,
+    grads: Vec<(usize, Gradient)>,
+}
 
 /// A pair's barrier gradient over its four nodes (zero beyond `h`; the energy is infinite
 /// inside the core, where the gradient is left zero: the displacement limit keeps every

@@ -57,6 +57,30 @@ use broad::{Aabb, Grid};
 /// Primitives per task of the pair search's parallel queries.
 const CHUNK: usize = 512;
 
+/// `f(k, chunk)` over the chunks of `size` items of `items`, results in chunk order: with
+/// `parallel`, on the calling rayon pool (where there is more than one chunk), else on this
+/// thread. The same results either way.
+pub(crate) fn chunked<T: Sync, R: Send>(
+    items: &[T],
+    size: usize,
+    parallel: bool,
+    f: impl Fn(usize, &[T]) -> R + Sync + Send,
+) -> Vec<R> {
+    use rayon::prelude::*;
+    if !parallel || items.len() <= size {
+        return items
+            .chunks(size)
+            .enumerate()
+            .map(|(k, c)| f(k, c))
+            .collect();
+    }
+    items
+        .par_chunks(size)
+        .enumerate()
+        .map(|(k, c)| f(k, c))
+        .collect()
+}
+
 /// How contact is modelled. Every default is documented on its field.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactOptions {
@@ -169,7 +193,18 @@ impl Contact {
     /// ascending order. The queries run in parallel on the calling rayon pool (the global
     /// one, or the one a solver installs); the list does not depend on the threads.
     pub fn pairs(&self, x: &[[f64; 3]], motion: Option<&[[f64; 3]]>, reach: f64) -> Vec<Pair> {
-        use rayon::prelude::*;
+        self.pairs_in(x, motion, reach, true)
+    }
+
+    /// [`Self::pairs`], in parallel on the calling pool or (`parallel` false) all on this
+    /// thread: the same list.
+    pub(crate) fn pairs_in(
+        &self,
+        x: &[[f64; 3]],
+        motion: Option<&[[f64; 3]]>,
+        reach: f64,
+        parallel: bool,
+    ) -> Vec<Pair> {
         let end = |i: u32| -> [f64; 3] {
             let p = x[i as usize];
             match motion {
@@ -184,68 +219,64 @@ impl Contact {
                 || barrier::pair_squared_distance(kind, &Self::at(x, nodes)) < reach * reach
         };
         let faces = Grid::new(
-            self.faces
-                .par_iter()
-                .map(|t| sweep(t).inflated(reach))
-                .collect(),
+            chunked(&self.faces, CHUNK, parallel, |_, c| {
+                c.iter()
+                    .map(|t| sweep(t).inflated(reach))
+                    .collect::<Vec<_>>()
+            })
+            .concat(),
         );
         // Queries in chunks on the calling rayon pool, joined in order: the same list, in
         // the same order, on any number of threads.
         let vertices: Vec<u32> = (0..x.len() as u32).collect();
-        let vf: Vec<Vec<Pair>> = vertices
-            .par_chunks(CHUNK)
-            .map(|chunk| {
-                let (mut out, mut near) = (Vec::new(), Vec::new());
-                for &v in chunk {
-                    faces.query(&sweep(&[v]), &mut near);
-                    for &f in &near {
-                        let t = self.faces[f as usize];
-                        if t.contains(&v) {
-                            continue;
-                        }
-                        let nodes = [v, t[0], t[1], t[2]];
-                        if near_enough(PairKind::VertexFace, nodes)
-                            && !self.excluded(PairKind::VertexFace, nodes)
-                        {
-                            out.push(self.pair(PairKind::VertexFace, nodes));
-                        }
+        let vf: Vec<Vec<Pair>> = chunked(&vertices, CHUNK, parallel, |_, chunk| {
+            let (mut out, mut near) = (Vec::new(), Vec::new());
+            for &v in chunk {
+                faces.query(&sweep(&[v]), &mut near);
+                for &f in &near {
+                    let t = self.faces[f as usize];
+                    if t.contains(&v) {
+                        continue;
+                    }
+                    let nodes = [v, t[0], t[1], t[2]];
+                    if near_enough(PairKind::VertexFace, nodes)
+                        && !self.excluded(PairKind::VertexFace, nodes)
+                    {
+                        out.push(self.pair(PairKind::VertexFace, nodes));
                     }
                 }
-                out
-            })
-            .collect();
+            }
+            out
+        });
         // Two edges' boxes inflated by half the reach each overlap when they are within it.
-        let boxes: Vec<Aabb> = self
-            .edges
-            .par_iter()
-            .map(|e| sweep(e).inflated(0.5 * reach))
-            .collect();
+        let boxes: Vec<Aabb> = chunked(&self.edges, CHUNK, parallel, |_, c| {
+            c.iter()
+                .map(|e| sweep(e).inflated(0.5 * reach))
+                .collect::<Vec<_>>()
+        })
+        .concat();
         let edges = Grid::new(boxes.clone());
-        let ee: Vec<Vec<Pair>> = boxes
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(k, chunk)| {
-                let (mut out, mut near) = (Vec::new(), Vec::new());
-                for (j, b) in chunk.iter().enumerate() {
-                    let e = k * CHUNK + j;
-                    edges.query(b, &mut near);
-                    let [a0, a1] = self.edges[e];
-                    for &f in near.iter().filter(|&&f| f as usize > e) {
-                        let [b0, b1] = self.edges[f as usize];
-                        if a0 == b0 || a0 == b1 || a1 == b0 || a1 == b1 {
-                            continue;
-                        }
-                        let nodes = [a0, a1, b0, b1];
-                        if near_enough(PairKind::EdgeEdge, nodes)
-                            && !self.excluded(PairKind::EdgeEdge, nodes)
-                        {
-                            out.push(self.pair(PairKind::EdgeEdge, nodes));
-                        }
+        let ee: Vec<Vec<Pair>> = chunked(&boxes, CHUNK, parallel, |k, chunk| {
+            let (mut out, mut near) = (Vec::new(), Vec::new());
+            for (j, b) in chunk.iter().enumerate() {
+                let e = k * CHUNK + j;
+                edges.query(b, &mut near);
+                let [a0, a1] = self.edges[e];
+                for &f in near.iter().filter(|&&f| f as usize > e) {
+                    let [b0, b1] = self.edges[f as usize];
+                    if a0 == b0 || a0 == b1 || a1 == b0 || a1 == b1 {
+                        continue;
+                    }
+                    let nodes = [a0, a1, b0, b1];
+                    if near_enough(PairKind::EdgeEdge, nodes)
+                        && !self.excluded(PairKind::EdgeEdge, nodes)
+                    {
+                        out.push(self.pair(PairKind::EdgeEdge, nodes));
                     }
                 }
-                out
-            })
-            .collect();
+            }
+            out
+        });
         vf.into_iter().chain(ee).flatten().collect()
     }
 

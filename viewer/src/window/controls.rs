@@ -23,7 +23,7 @@ pub struct Controls {
     /// Self-contact on (in whichever solver folds).
     pub contact: bool,
     /// The sheet thickness with contact, in per cent of the pattern's radius (model units
-    /// × 100); default 0.4, [`bar_hinge::contact::ContactOptions::DEFAULT_THICKNESS`].
+    /// × 100); default 0.25, [`bar_hinge::contact::ContactOptions::DEFAULT_THICKNESS`].
     pub thickness_percent: f64,
     /// The pattern's number of fold stages, when it has any (the timeline slider).
     pub stage_count: Option<usize>,
