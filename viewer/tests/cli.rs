@@ -25,6 +25,18 @@ fn gpu_required() -> bool {
     std::env::var("ORIGAMI_REQUIRE_GPU").is_ok_and(|v| v == "1")
 }
 
+/// The JSON of a `--solver gpu` run, or `None` where it found no usable adapter (exit 4),
+/// which fails the test only where a GPU is required (`ORIGAMI_REQUIRE_GPU=1`).
+fn gpu_json(out: &std::process::Output) -> Option<Value> {
+    if out.status.success() {
+        return Some(json_of(&out.stdout));
+    }
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{err}");
+    assert!(!gpu_required(), "ORIGAMI_REQUIRE_GPU=1 but: {err}");
+    None
+}
+
 #[test]
 fn info_json_has_the_documented_fields() {
     let out = origami()
@@ -746,15 +758,10 @@ fn implicit_method_runs_its_conjugate_gradients_on_the_gpu() {
             .output()
             .unwrap()
     };
-    let out = run("gpu");
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        // No adapter, or one without f64 (exit 4): fails only where a GPU is required.
-        assert_eq!(out.status.code(), Some(4), "{err}");
-        assert!(!gpu_required(), "ORIGAMI_REQUIRE_GPU=1 but: {err}");
+    // No adapter, or one without f64: skipped unless a GPU is required.
+    let Some(g) = gpu_json(&run("gpu")) else {
         return;
-    }
-    let g = json_of(&out.stdout);
+    };
     let c = json_of(&run("cpu").stdout);
     assert!(g["solver"].as_str().unwrap().starts_with("gpu:"), "{g}");
     assert_eq!(c["solver"], "cpu");
@@ -1001,15 +1008,9 @@ fn a_stagnating_contact_run_on_the_gpu_is_settled_as_on_the_cpu() {
             .output()
             .unwrap()
     };
-    let out = run("gpu");
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        // No adapter (exit 4): fails only where a GPU is required.
-        assert_eq!(out.status.code(), Some(4), "{err}");
-        assert!(!gpu_required(), "ORIGAMI_REQUIRE_GPU=1 but: {err}");
+    let Some(gpu) = gpu_json(&run("gpu")) else {
         return;
-    }
-    let gpu = json_of(&out.stdout);
+    };
     assert!(gpu["solver"].as_str().unwrap().starts_with("gpu:"), "{gpu}");
     assert_eq!(gpu["stop_reason"], "settled", "{gpu}");
     assert_eq!(gpu["settle_converged"], true, "{gpu}");
@@ -1035,14 +1036,9 @@ fn contact_folds_on_the_gpu_solver() {
         .args(["--contact", "--solver", "gpu", "--steps", "15000", "--json"])
         .output()
         .unwrap();
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        // No adapter (exit 4): fails only where a GPU is required.
-        assert_eq!(out.status.code(), Some(4), "{err}");
-        assert!(!gpu_required(), "ORIGAMI_REQUIRE_GPU=1 but: {err}");
+    let Some(v) = gpu_json(&out) else {
         return;
-    }
-    let v = json_of(&out.stdout);
+    };
     assert!(v["solver"].as_str().unwrap().starts_with("gpu:"), "{v}");
     assert_eq!(v["intersecting_pairs"], 0, "{v}");
     let h = v["thickness"].as_f64().unwrap();
