@@ -285,7 +285,9 @@ impl ExplicitContact {
         let h = self.contact.barrier.thickness;
         let mut cap = vec![STEP * self.margin(); x.len()];
         // With the gradients of the pairs within h (there are none in a free run): a step
-        // with contact from `x0` follows, and `correct` takes them from here.
+        // with contact from `x0` follows, and `correct` takes them from here. (Anything
+        // kept from an earlier call is dropped: measuring changes the pairs' records.)
+        self.measured_at = None;
         let (bound, grads) = self.bounds(&x, x0, true);
         if bound.iter().any(|&d| d < h) {
             self.measured_at = Some(Measured {
