@@ -881,6 +881,9 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
     for method in ["implicit", "explicit"] {
         let v = run(&["--method", method, "--contact", "--solver", "cpu"]);
         assert_eq!(v["intersecting_pairs"], 0, "{method}: {v}");
+        // Both converge (the explicit run in 5,300 steps): nothing to settle.
+        assert_eq!(v["stop_reason"], "converged", "{method}: {v}");
+        assert!(v.get("settle_iterations").is_none(), "{method}: {v}");
         let h = v["thickness"].as_f64().unwrap();
         let d = v["min_distance"].as_f64().unwrap();
         // Input units (the SVG's): the default thickness is 0.25 % of the radius.
