@@ -536,18 +536,18 @@ impl Solver for CpuSolver {
                     // without contact, limited so that none comes within h (a free run);
                     // otherwise one step and its contact correction.
                     let x0 = self.state.pos.clone();
-                    let limit = self
+                    let look = self
                         .pool
-                        .install_unless(c.inline, || c.free_run_limits(&x0, &self.fixed));
-                    match limit {
-                        Some(limit) if left > 1 => {
+                        .install_unless(c.inline, || c.free_run_or_measured(&x0, &self.fixed));
+                    match look {
+                        Ok(limit) if left > 1 => {
                             left -= self.limited_steps_on(left, threads, Some(&limit));
                         }
-                        _ => {
+                        look => {
                             self.steps_on(1, threads);
                             let (pos, vel) = (&mut self.state.pos, &mut self.state.vel);
                             self.pool.install_unless(c.inline, || {
-                                c.correct(&x0, pos, vel, &self.fixed, dt)
+                                c.correct_measured(look.err(), &x0, pos, vel, &self.fixed, dt)
                             });
                             left -= 1;
                         }

@@ -686,8 +686,8 @@ pub fn fold(
     let params = args.params();
     let l = app::load_with(input, args.frame, args.triangulation.into())?;
     let model = l.model()?;
-    let model_scale = model.scale;
-    let contact = args.contact_options(model_scale).is_some();
+    let contact_options = args.contact_options(model.scale);
+    let contact = contact_options.is_some();
     let mut warnings = l.warnings();
     let (mut backend, report, implicit) = match args.method {
         Method::Implicit => {
@@ -721,7 +721,7 @@ pub fn fold(
         }
     };
     // An explicit run with contact that hovers is settled to its static equilibrium.
-    let settled = match args.contact_options(model_scale) {
+    let settled = match contact_options {
         Some(c)
             if implicit.is_none()
                 && report.stop_reason == StopReason::Stagnated
@@ -812,7 +812,7 @@ pub fn fold(
         v["line_search_cuts"] = json!(i.line_search_cuts);
         v["energy"] = json!(i.energy);
     }
-    if let Some(c) = args.contact_options(model.scale) {
+    if let Some(c) = contact_options {
         let s = model.scale;
         v["thickness"] = json!(c.thickness / s);
         if let Some(i) = &implicit {

@@ -28,9 +28,9 @@
 //! The pairs are measured, and their barrier gradients taken, in parallel on the solver's
 //! pool (all on the calling thread for a model the CPU solver steps on one thread, where
 //! handing the work to the pool costs more than the work); forces are summed in the pairs'
-//! order, so the result does not depend on the thread count. A step with a pair within `h`
-//! measures the pairs once: [`ExplicitContact::free_run_limits`], which finds that pair,
-//! keeps what it measured for the step's [`ExplicitContact::correct`].
+//! order, so the result does not depend on the thread count. The CPU solver's step with a
+//! pair within `h` measures the pairs once: what the look for a free run measured, which
+//! found that pair, goes to the step's correction.
 //!
 //! The GPU solver (`gpu-solver`) runs the same scheme in its kernels, with this type's
 //! margins ([`ExplicitContact::search_reach`], [`ExplicitContact::refresh_drift`], each node
@@ -88,9 +88,6 @@ pub struct ExplicitContact {
     pub searches: u64,
     /// Free runs so far ([`ExplicitContact::free_run_limits`] that found no pair within `h`).
     pub free_runs: u64,
-    /// What the last [`ExplicitContact::free_run_limits`] measured where it found a pair
-    /// within `h`, for the step's [`ExplicitContact::correct`] from the same positions.
-    measured_at: Option<Measured>,
     /// Whether the pair searches and measures run all on the calling thread instead of in
     /// parallel on the calling rayon pool (the same results): set by the CPU solver for a
     /// model it steps on one thread, where handing the work to a pool thread and waiting
@@ -109,7 +106,6 @@ impl ExplicitContact {
             limited: 0,
             searches: 0,
             free_runs: 0,
-            measured_at: None,
             inline: false,
         }
     }
@@ -280,22 +276,25 @@ impl ExplicitContact {
     /// pair comes within `h`, so the barrier's force stays zero all along the run, and the
     /// run is the contact-free dynamics.
     pub fn free_run_limits(&mut self, x0: &[Vec3], fixed: &[bool]) -> Option<Vec<f64>> {
+        self.free_run_or_measured(x0, fixed).ok()
+    }
+
+    /// [`Self::free_run_limits`], with what it measured where a pair is within `h`: the
+    /// bounds and the gradients a step with contact from `x0` needs, for
+    /// [`Self::correct_measured`] (the CPU solver's step, which so measures the pairs once).
+    pub(crate) fn free_run_or_measured(
+        &mut self,
+        x0: &[Vec3],
+        fixed: &[bool],
+    ) -> Result<Vec<f64>, Measured> {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
         self.refresh(&x, x0);
         let h = self.contact.barrier.thickness;
         let mut cap = vec![STEP * self.margin(); x.len()];
-        // With the gradients of the pairs within h (there are none in a free run): a step
-        // with contact from `x0` follows, and `correct` takes them from here. (Anything
-        // kept from an earlier call is dropped: measuring changes the pairs' records.)
-        self.measured_at = None;
+        // With the gradients of the pairs within h (there are none in a free run).
         let (bound, grads) = self.bounds(&x, x0, true);
         if bound.iter().any(|&d| d < h) {
-            self.measured_at = Some(Measured {
-                x0: x0.to_vec(),
-                bound,
-                grads,
-            });
-            return None;
+            return Err(Measured { bound, grads });
         }
         for (p, &d) in self.pairs.iter().zip(&bound) {
             for &n in &p.nodes {
@@ -308,7 +307,7 @@ impl ExplicitContact {
             }
         }
         self.free_runs += 1;
-        Some(cap)
+        Ok(cap)
     }
 
     /// After an unconstrained step from `x0` to `pos`, `vel` (time step `dt`): adds the
@@ -327,17 +326,34 @@ impl ExplicitContact {
         fixed: &[bool],
         dt: f32,
     ) {
+        self.correct_measured(None, x0, pos, vel, fixed, dt);
+    }
+
+    /// [`Self::correct`], with `measured` what [`Self::free_run_or_measured`] returned at
+    /// these same positions `x0`, called just before (no other call between): the pairs are
+    /// not measured again (measuring again where nothing moved gives the same).
+    pub(crate) fn correct_measured(
+        &mut self,
+        measured: Option<Measured>,
+        x0: &[Vec3],
+        pos: &mut [Vec3],
+        vel: &mut [Vec3],
+        fixed: &[bool],
+        dt: f32,
+    ) {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
         let searched = self.searches;
         self.refresh(&x, x0);
         let core = self.contact.barrier.core();
         let mut f = vec![[0.0; 3]; x.len()];
         let mut cap = vec![STEP * self.margin(); x.len()];
-        // What `free_run_limits` measured at these very positions (and this pair list), or
-        // measured now: the same, since measuring again where nothing moved changes nothing.
-        let (bound, grads) = match self.measured_at.take() {
-            Some(m) if self.searches == searched && m.x0 == x0 => (m.bound, m.grads),
-            _ => self.bounds(&x, x0, true),
+        let (bound, grads) = match measured {
+            Some(m) => {
+                // The same positions as the measure's refresh: no search can be due.
+                debug_assert_eq!(self.searches, searched);
+                (m.bound, m.grads)
+            }
+            None => self.bounds(&x, x0, true),
         };
         for (p, &d) in self.pairs.iter().zip(&bound) {
             let gap = (d - core).max(0.0);
@@ -415,10 +431,10 @@ pub fn give_back_momentum(
 /// A pair's barrier gradient: one vector per node.
 type Gradient = [[f64; 3]; 4];
 
-/// The pairs' bounds and the gradients of those within `h`, measured at `x0`.
+/// The listed pairs' bounds at some positions, and the gradients of those within `h`
+/// ([`ExplicitContact::free_run_or_measured`]).
 #[derive(Clone, Debug)]
-struct Measured {
-    x0: Vec<Vec3>,
+pub(crate) struct Measured {
     bound: Vec<f64>,
     grads: Vec<(usize, Gradient)>,
 }
