@@ -1,7 +1,7 @@
 //! Quick timing of the CPU step on Miura-ori of several sizes, for profiling (`T` = threads,
 //! default 1; `KERNELS` = avx512, avx512-gather, avx2, avx2-free, portable or timed, default
-//! `Kernels::Auto`'s choice; `SIZES` = node counts, default 81,625,4225); the recorded figures come from the criterion
-//! benchmarks.
+//! `Kernels::Auto`'s choice; `SIZES` = node counts, default 81,625,4225); the recorded
+//! figures come from the criterion benchmarks.
 use bar_hinge::Solver;
 fn main() {
     let sizes: Vec<usize> = std::env::var("SIZES")
