@@ -280,7 +280,7 @@ pub fn drive(
     })
 }
 
-/// What [`settle_stagnated`] did.
+/// What [`settle_explicit`] did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SettleReport {
     /// Whether Newton converged (the solver then holds the settled state).
@@ -295,14 +295,16 @@ pub struct SettleReport {
     pub rms_before: f64,
 }
 
-/// Settles an explicit run with contact that stopped as stagnated (its layers in contact
-/// hovering near a static equilibrium: [`bar_hinge::implicit::settle`]): Newton's method
-/// from the solver's state, with the same contact, at most
+/// Settles an explicit solver where it is: Newton's method
+/// ([`bar_hinge::implicit::settle`]) from the solver's state to the static equilibrium
+/// nearest it, with `contact` as the run had it (`None`: none), at most
 /// [`bar_hinge::SETTLE_ITERATIONS`] iterations. Where it converges the solver is given the
-/// settled state (at rest); where not, the solver keeps its own.
-pub fn settle_stagnated(
+/// settled state (at rest); where not, the solver keeps its own. `origami fold` settles
+/// runs with contact that stagnate (their layers in contact hovering near a static
+/// equilibrium) or run out of steps; the window's Settle button, any state.
+pub fn settle_explicit(
     solver: &mut dyn Solver,
-    contact: bar_hinge::contact::ContactOptions,
+    contact: Option<bar_hinge::contact::ContactOptions>,
 ) -> Result<SettleReport, SolverError> {
     let t0 = std::time::Instant::now();
     let state = solver.read_state()?;
@@ -310,7 +312,7 @@ pub fn settle_stagnated(
     let s = bar_hinge::settle(
         solver.model(),
         solver.params(),
-        Some(contact),
+        contact,
         &state,
         bar_hinge::SETTLE_ITERATIONS,
     )?;

@@ -225,8 +225,8 @@ pub struct FoldArgs {
     #[arg(long, value_enum, default_value_t = PairSearchArg::Auto)]
     pub pair_search: PairSearchArg,
     /// With --contact, explicit: keep the last state of a run that stagnates (layers in
-    /// contact hovering) instead of settling it to the static equilibrium by Newton's
-    /// method from there (the default).
+    /// contact hovering) or runs out of --max-steps instead of settling it to the static
+    /// equilibrium by Newton's method from there (the default).
     #[arg(long)]
     pub no_settle: bool,
 }
@@ -642,8 +642,8 @@ fn fold_cmd(
 /// converged or took the steps asked for). With contact, a stagnated run says what usually
 /// causes it: layers pressed together keep jittering in the explicit step (the barrier is
 /// far stiffer than its time step can integrate; BENCHMARKS.md, "Contact"), which the
-/// implicit method does not. (Such a run is settled by Newton's method unless `--no-settle`:
-/// this warning is for a kept hovering state.)
+/// implicit method does not. (Such a run, like one out of steps, is settled by Newton's
+/// method unless `--no-settle`: this warning is for a kept explicit state.)
 fn stop_warning(reason: StopReason, contact: bool) -> Option<String> {
     match reason {
         StopReason::Stagnated if contact => Some(
@@ -720,18 +720,27 @@ pub fn fold(
             (backend, report, None)
         }
     };
-    // An explicit run with contact that hovers is settled to its static equilibrium.
+    // An explicit run with contact that hovers, or runs out of steps (the crane creeps on
+    // for 372,000), is settled to its static equilibrium; one out of time is not (settling
+    // would overrun the time asked for).
     let settled = match contact_options {
         Some(c)
             if implicit.is_none()
-                && report.stop_reason == StopReason::Stagnated
+                && matches!(
+                    report.stop_reason,
+                    StopReason::Stagnated | StopReason::MaxSteps
+                )
                 && !args.no_settle =>
         {
-            let s = app::settle_stagnated(backend.solver_mut(), c)
+            let s = app::settle_explicit(backend.solver_mut(), Some(c))
                 .map_err(|e| app::solver_error(&l.name, e))?;
             if s.converged && loud {
+                let how = match report.stop_reason {
+                    StopReason::Stagnated => "stagnated after",
+                    _ => "ran out of its",
+                };
                 eprintln!(
-                    "origami: note: {}: the explicit run stagnated after {} steps (layers in contact jitter); settled to the static equilibrium from there in {} Newton iterations ({:.2} s)",
+                    "origami: note: {}: the explicit run {how} {} steps (layers in contact jitter); settled to the static equilibrium from there in {} Newton iterations ({:.2} s)",
                     l.name, report.steps, s.iterations, s.seconds
                 );
             }

@@ -997,6 +997,70 @@ fn a_stagnating_contact_run_is_settled_to_its_static_equilibrium() {
     }
 }
 
+/// An explicit run with contact that runs out of its `--max-steps` is settled too, and from
+/// far off: `birdBase.svg` stopped after 300 steps, 74° from its targets, ends at rest on
+/// the fold its run to convergence reaches (5,300 steps): the fold-angle error within 0.05°
+/// of it (measured 0.005°; the flat sheet is 166° away), no crossing pair, every pair at
+/// least h/2 apart. `--no-settle` keeps the 300-step state as `max_steps`; a run out of
+/// time (`--max-seconds 0`) is not settled.
+#[test]
+fn a_contact_run_out_of_steps_is_settled_but_not_one_out_of_time() {
+    let file = shared("origami-simulator/Bases/birdBase.svg");
+    let run = |args: &[&str]| -> (Value, String) {
+        let out = origami()
+            .arg("fold")
+            .arg(&file)
+            .args(["--contact", "--json", "--solver", "cpu"])
+            .args(args)
+            .output()
+            .unwrap();
+        succeeded(&out);
+        (
+            json_of(&out.stdout),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (v, err) = run(&["--max-steps", "300"]);
+    assert_eq!(v["stop_reason"], "settled", "{v}");
+    assert_eq!(v["converged"], true, "{v}");
+    assert_eq!(v["steps"], 300, "{v}");
+    assert_eq!(v["kinetic_energy"], 0.0, "{v}");
+    assert_eq!(v["intersecting_pairs"], 0, "{v}");
+    assert_eq!(v["settle_converged"], true, "{v}");
+    assert!(v["settle_residual"].as_f64().unwrap() <= 1e-6, "{v}");
+    assert!(err.contains("ran out of its 300 steps"), "{err}");
+    let (h, d) = (
+        v["thickness"].as_f64().unwrap(),
+        v["min_distance"].as_f64().unwrap(),
+    );
+    assert!(d >= 0.5 * h, "{d} for {h}");
+    let before = v["fold_angle_rms_error_deg_before_settle"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        before > 30.0,
+        "the 300-step state is still folding: {before}°"
+    );
+    let (full, _) = run(&[]);
+    assert_eq!(full["stop_reason"], "converged", "{full}");
+    let (a, b) = (
+        v["fold_angle_rms_error_deg"].as_f64().unwrap(),
+        full["fold_angle_rms_error_deg"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 0.05, "settled {a}° against converged {b}°");
+
+    let (kept, _) = run(&["--max-steps", "300", "--no-settle"]);
+    assert_eq!(kept["stop_reason"], "max_steps", "{kept}");
+    assert_eq!(kept["fold_angle_rms_error_deg"].as_f64().unwrap(), before);
+    assert!(kept.get("settle_iterations").is_none(), "{kept}");
+    let w = kept["warnings"][0].as_str().unwrap();
+    assert!(w.contains("ran out of steps"), "{w}");
+
+    let (timed, _) = run(&["--max-seconds", "0"]);
+    assert_eq!(timed["stop_reason"], "max_seconds", "{timed}");
+    assert!(timed.get("settle_iterations").is_none(), "{timed}");
+}
+
 /// The same on the GPU solver: its explicit run with contact stagnates too, and settling
 /// from where it hovers ends at the CPU run's equilibrium (the fold-angle error to 1e-3°;
 /// the two differ in their last digits on lavapipe, 2.6855827° each).
