@@ -104,3 +104,62 @@ fn auto_folds_on_the_cpu_what_does_not_fit_the_gpu() {
         Backend::on_device(SolverChoice::Gpu, &device, &queue, &info, model, p, "w").unwrap();
     assert_eq!(b.name(), format!("gpu:{}", info.name));
 }
+
+/// The window's Settle button (`app::settle_explicit`, the line `controls::settle_line`
+/// shows) on the backends the window drives, the CPU and the adapter's GPU solver, with the
+/// window's contact: `birdBase.svg` stopped after 300 steps (still folding, over 30° from
+/// its targets) ends at rest, no layer through another, on the fold its explicit run
+/// reaches when it converges (1.85°; within 0.05°, as `origami fold` measures it), and
+/// both backends on the same equilibrium (the GPU's state differs from the CPU's in its
+/// last digits: within 1e-3°).
+#[test]
+fn the_settle_button_brings_an_explicit_run_to_rest_on_the_cpu_and_the_gpu() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/patterns/origami-simulator/Bases/birdBase.svg");
+    let loaded = viewer::app::load(Some(&path), 0).unwrap();
+    let model = loaded.model().unwrap();
+    let contact = bar_hinge::contact::ContactOptions::DEFAULT;
+    let settle = |mut b: Backend| -> f64 {
+        b.set_contact(Some(contact), "bird").unwrap();
+        b.solver_mut().step(300).unwrap();
+        let before = b.solver().fold_angle_rms_error_deg().unwrap();
+        assert!(before > 30.0, "{before}° from the targets after 300 steps");
+        let r = viewer::app::settle_explicit(b.solver_mut(), Some(contact));
+        let line = viewer::window::controls::settle_line(r.clone(), "bird");
+        let r = r.unwrap();
+        assert!(r.converged && r.residual <= 1e-6, "{r:?}");
+        assert!(line.starts_with("settled in"), "{line}");
+        assert_eq!(r.rms_before, before);
+        let s = b.solver().read_state().unwrap();
+        assert!(s.vel.iter().all(|v| *v == glam::Vec3::ZERO), "not at rest");
+        let m = b.solver().model();
+        assert_eq!(viewer::app::intersecting_pairs(m, &s.pos), 0);
+        let rms = b.solver().fold_angle_rms_error_deg().unwrap();
+        assert!((rms - 1.85).abs() <= 0.05, "settled at {rms}°");
+        rms
+    };
+    let cpu = settle(
+        Backend::new(SolverChoice::Cpu, model.clone(), Params::DEFAULT, "bird")
+            .unwrap()
+            .0,
+    );
+    let Some((device, queue, info)) = device_with(|l| l) else {
+        return;
+    };
+    let (gpu, _) = Backend::on_device(
+        SolverChoice::Gpu,
+        &device,
+        &queue,
+        &info,
+        model,
+        Params::DEFAULT,
+        "bird",
+    )
+    .unwrap();
+    assert!(gpu.gpu().is_some());
+    let on_gpu = settle(gpu);
+    assert!(
+        (on_gpu - cpu).abs() <= 1e-3,
+        "gpu {on_gpu}° against cpu {cpu}°"
+    );
+}

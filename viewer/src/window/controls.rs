@@ -82,6 +82,10 @@ pub enum Action {
     /// Load example `k` of [`Controls::examples`].
     Example(usize),
     Step,
+    /// The explicit run settled where it is: Newton's method to the static equilibrium
+    /// nearest the current state, with the controls' contact ([`crate::app::settle_explicit`]);
+    /// the dynamics then pause.
+    Settle,
     Reset,
     Params,
     Open(PathBuf),
@@ -93,6 +97,25 @@ pub enum Action {
     Record(&'static str),
     /// Stop recording and save.
     StopRecording,
+}
+
+/// The status line after the Settle button: what [`crate::app::settle_explicit`] did to the
+/// pattern `name`.
+pub fn settle_line(
+    r: Result<crate::app::SettleReport, bar_hinge::SolverError>,
+    name: &str,
+) -> String {
+    match r {
+        Ok(s) if s.converged => format!(
+            "settled in {} Newton iterations ({:.2} s): at rest, fold-angle error {:.2}° before; Play resumes the dynamics",
+            s.iterations, s.seconds, s.rms_before
+        ),
+        Ok(s) => format!(
+            "settling did not converge in {} Newton iterations (relative residual {:.1e}): the state is kept",
+            s.iterations, s.residual
+        ),
+        Err(e) => crate::app::solver_error(name, e).message,
+    }
 }
 
 /// Draws the side and status panels into `ui`, editing `c`; returns the actions asked for.
@@ -110,6 +133,16 @@ pub fn panels(ui: &mut egui::Ui, c: &mut Controls, status_line: String) -> Vec<A
             }
             if ui.button("Step").clicked() {
                 actions.push(Action::Step);
+            }
+            // The implicit method is at a static equilibrium already when it stops.
+            if ui
+                .add_enabled(!c.implicit, egui::Button::new("Settle"))
+                .on_hover_text(
+                    "Newton's method from here to the static equilibrium nearest this state (contact included when on): the fold at rest; Play resumes the dynamics",
+                )
+                .clicked()
+            {
+                actions.push(Action::Settle);
             }
             if ui.button("Reset").clicked() {
                 actions.push(Action::Reset);

@@ -740,6 +740,20 @@ impl Page {
         for a in actions {
             match a {
                 Action::Step => self.step(1),
+                // Newton on the CPU from the solver's state; the page reads a GPU solver's
+                // state back asynchronously, so that one is not settled here.
+                Action::Settle if self.model.backend.gpu().is_some() => {
+                    self.controls.status =
+                        "Settle works on the CPU solver: pick CPU above, then Settle".into()
+                }
+                Action::Settle => {
+                    self.controls.playing = false;
+                    let contact = self.controls.contact_options();
+                    self.controls.status = controls::settle_line(
+                        app::settle_explicit(self.model.backend.solver_mut(), contact),
+                        &self.model.loaded.name,
+                    );
+                }
                 Action::Reset => self.reset(),
                 Action::Params => {
                     let p = self.controls.params;
