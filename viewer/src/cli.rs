@@ -638,6 +638,10 @@ fn fold_cmd(
     Ok(())
 }
 
+/// Above this many nodes `origami fold` says before settling that it is settling (the
+/// Newton iterations of `BoxPleatPyramid.fold`, 2,704 nodes, took about a minute).
+const SETTLE_NOTE_NODES: usize = 1000;
+
 /// Why an explicit run stopped short of converging, as its warning says it (`None` when it
 /// converged or took the steps asked for). With contact, a stagnated run says what usually
 /// causes it: layers pressed together keep jittering in the explicit step (the barrier is
@@ -732,16 +736,29 @@ pub fn fold(
                 )
                 && !args.no_settle =>
         {
+            let how = match report.stop_reason {
+                StopReason::Stagnated => {
+                    format!(
+                        "stagnated after {} steps (layers in contact jitter)",
+                        report.steps
+                    )
+                }
+                _ => format!("ran out of its {} steps", report.steps),
+            };
+            // A large model's Newton iterations take a while: say what is going on.
+            if loud && backend.solver().model().nodes() > SETTLE_NOTE_NODES {
+                eprintln!(
+                    "origami: note: {}: the explicit run {how}; settling it by Newton's method (at most {} iterations; --no-settle skips this)",
+                    l.name,
+                    bar_hinge::SETTLE_ITERATIONS
+                );
+            }
             let s = app::settle_explicit(backend.solver_mut(), Some(c))
                 .map_err(|e| app::solver_error(&l.name, e))?;
             if s.converged && loud {
-                let how = match report.stop_reason {
-                    StopReason::Stagnated => "stagnated after",
-                    _ => "ran out of its",
-                };
                 eprintln!(
-                    "origami: note: {}: the explicit run {how} {} steps (layers in contact jitter); settled to the static equilibrium from there in {} Newton iterations ({:.2} s)",
-                    l.name, report.steps, s.iterations, s.seconds
+                    "origami: note: {}: the explicit run {how}; settled to the static equilibrium from there in {} Newton iterations ({:.2} s)",
+                    l.name, s.iterations, s.seconds
                 );
             }
             Some(s)
