@@ -423,6 +423,40 @@ pub fn intersecting_pairs(model: &Model, pos: &[glam::Vec3]) -> usize {
         .len()
 }
 
+/// The warning for contact on a folded rest state (a FOLD file's folded form without its
+/// crease pattern) whose stacked layers lie within the thickness `contact.thickness` of
+/// each other: contact leaves such pairs out, as neighbours on the paper, so those layers
+/// may pass through each other ([`bar_hinge::contact::Contact::folded_rest_pairs`]).
+/// `None` when there are none, as on every flat crease pattern. `name` is the file's.
+pub fn folded_rest_warning(
+    name: &str,
+    model: &Model,
+    contact: &bar_hinge::contact::ContactOptions,
+) -> Option<String> {
+    let c = bar_hinge::contact::Contact::new(
+        model,
+        bar_hinge::contact::Contact::barrier_of(contact, 1.0),
+    );
+    let pairs = c.folded_rest_pairs();
+    let first = pairs.first()?;
+    let n = first.nodes;
+    let what = match first.kind {
+        bar_hinge::contact::PairKind::VertexFace => format!(
+            "vertex {} lies within it of the triangle of vertices {}, {}, {}",
+            n[0], n[1], n[2], n[3]
+        ),
+        bar_hinge::contact::PairKind::EdgeEdge => format!(
+            "the edge of vertices {}, {} lies within it of the edge of vertices {}, {}",
+            n[0], n[1], n[2], n[3]
+        ),
+    };
+    Some(format!(
+        "{name}: with contact, {} pairs of layers lie within the thickness ({:.3e} input units) of each other in the file's own folded state, as stacked layers do (e.g. {what}): contact cannot tell them from neighbours on the paper and leaves them out, so these layers may pass through each other; fold the flat crease pattern instead, or give a state whose layers are at least the thickness apart",
+        pairs.len(),
+        contact.thickness / model.scale,
+    ))
+}
+
 /// The pairs of vertex-disjoint triangles of a mesh as it was read (a folded FOLD file's own
 /// 3D positions; 0 for a flat pattern) that pass through each other, with
 /// [`INTERSECTION_TOLERANCE`] of the mesh's size.

@@ -693,6 +693,12 @@ pub fn fold(
     let contact_options = args.contact_options(model.scale);
     let contact = contact_options.is_some();
     let mut warnings = l.warnings();
+    if let Some(w) = contact_options.and_then(|c| app::folded_rest_warning(&l.name, &model, &c)) {
+        if loud {
+            eprintln!("origami: warning: {w}");
+        }
+        warnings.push(w);
+    }
     let (mut backend, report, implicit) = match args.method {
         Method::Implicit => {
             let (b, r, i) = implicit_run(args, &l, model, params, run)?;

@@ -1061,6 +1061,49 @@ fn a_contact_run_out_of_steps_is_settled_but_not_one_out_of_time() {
     assert!(timed.get("settle_iterations").is_none(), "{timed}");
 }
 
+/// Contact on a FOLD file's folded form: `fold-spec/box.fold` gives only the folded box,
+/// whose tucked flaps lie on its walls (0 apart), so the pairs of those layers are within
+/// the thickness at rest and contact leaves them out as neighbours on the paper. That is
+/// said, not silent: a warning names the file, the number of such pairs and one of them;
+/// a flat crease pattern (`birdBase.svg`) has none, and neither has the box without
+/// `--contact`.
+#[test]
+fn contact_on_a_folded_form_warns_of_the_layers_it_cannot_keep_apart() {
+    let warnings = |file: &str, contact: bool| -> Vec<String> {
+        let out = origami()
+            .arg("fold")
+            .arg(shared(file))
+            .args(["--steps", "0", "--json", "--solver", "cpu"])
+            .args(contact.then_some("--contact"))
+            .output()
+            .unwrap();
+        succeeded(&out);
+        json_of(&out.stdout)["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap().to_string())
+            .filter(|w| w.contains("pairs of layers"))
+            .collect()
+    };
+    let w = warnings("fold-spec/box.fold", true);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("box.fold") && w[0].contains("vertex"),
+        "{}",
+        w[0]
+    );
+    let n: usize = w[0]
+        .split("with contact, ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap();
+    assert!(n > 0, "{}", w[0]);
+    assert!(warnings("fold-spec/box.fold", false).is_empty());
+    assert!(warnings("origami-simulator/Bases/birdBase.svg", true).is_empty());
+}
+
 /// The same on the GPU solver: its explicit run with contact stagnates too, and settling
 /// from where it hovers ends at the CPU run's equilibrium (the fold-angle error to 1e-3°;
 /// the two differ in their last digits on lavapipe, 2.6855827° each).

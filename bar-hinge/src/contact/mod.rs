@@ -7,7 +7,10 @@
 //! the four nodes of a pair all different. Pairs closer than `h` on the flat, unfolded sheet
 //! are left out too: they are neighbours on the paper, kept apart by its own elasticity, and
 //! with them gone nothing is within `h` in the rest state, so the flat sheet feels no contact
-//! at all.
+//! at all. A rest state that is already folded (a FOLD file's folded form given without its
+//! crease pattern) has layers stacked within `h` that are no neighbours on the paper; the
+//! rule leaves them out too, so they may pass through each other:
+//! [`Contact::folded_rest_pairs`] lists them, and `origami` warns of them.
 //!
 //! Pairs across one crease's own two triangles are kept, although the issue that asked for
 //! contact (#15) proposed leaving them out: left out, nothing stops a crease from folding
@@ -56,6 +59,50 @@ use broad::{Aabb, Grid};
 
 /// Primitives per task of the pair search's parallel queries.
 const CHUNK: usize = 512;
+
+/// How many bars apart two primitives may be and still count as neighbours on the paper,
+/// for [`Contact::folded_rest_pairs`].
+pub const PAPER_NEIGHBOUR_HOPS: usize = 2;
+
+/// Whether every point of `x` lies within `tol` of one plane (the plane through the first
+/// point and normal to the largest cross product of two of its offsets from it; fewer than
+/// three points, or all on a line, are planar).
+fn planar(x: &[[f64; 3]], tol: f64) -> bool {
+    let Some(&o) = x.first() else {
+        return true;
+    };
+    let d = |p: [f64; 3]| [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+    let far = x
+        .iter()
+        .copied()
+        .max_by(|a, b| norm2(d(*a)).total_cmp(&norm2(d(*b))))
+        .map_or([0.0; 3], d);
+    let n = x
+        .iter()
+        .map(|&p| cross(far, d(p)))
+        .max_by(|a, b| norm2(*a).total_cmp(&norm2(*b)))
+        .unwrap_or([0.0; 3]);
+    let len = norm2(n).sqrt();
+    if len == 0.0 {
+        return true;
+    }
+    x.iter().all(|&p| {
+        let q = d(p);
+        ((q[0] * n[0] + q[1] * n[1] + q[2] * n[2]) / len).abs() <= tol
+    })
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn norm2(a: [f64; 3]) -> f64 {
+    a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+}
 
 /// `f(k, chunk)` over the chunks of `size` items of `items`, results in chunk order: with
 /// `parallel`, on the calling rayon pool (where there is more than one chunk), else on this
@@ -205,6 +252,64 @@ impl Contact {
         reach: f64,
         parallel: bool,
     ) -> Vec<Pair> {
+        self.pairs_kept(x, motion, reach, parallel, |kind, nodes| {
+            !self.excluded(kind, nodes)
+        })
+    }
+
+    /// The pairs that are close at the rest state but not neighbours on the paper: left out
+    /// by the rule of the module doc (closer than `h` at rest), although they are layers
+    /// stacked by a fold. Only a folded rest state has them: one of a FOLD file that gives
+    /// a folded form without its crease pattern (`fold-spec/box.fold`, whose tucked flaps
+    /// lie on the walls). On a flat rest state (every crease pattern) the list is empty by
+    /// definition: there, being close at rest is being close on the paper. Elsewhere a pair
+    /// counts as neighbours on the paper when a node of one primitive is at most
+    /// [`PAPER_NEIGHBOUR_HOPS`] bars from a node of the other (a vertex within `h` of a
+    /// triangle on a flat sheet is a corner's neighbour, or its neighbour's, unless the
+    /// triangles are thinner than `h`). These pairs feel no contact, so their layers may
+    /// pass through each other: `origami fold --contact` warns about them.
+    pub fn folded_rest_pairs(&self) -> Vec<Pair> {
+        if planar(&self.rest, 1e-6) {
+            return Vec::new();
+        }
+        let mut adjacent = vec![Vec::new(); self.rest.len()];
+        for &[a, b] in &self.edges {
+            adjacent[a as usize].push(b);
+            adjacent[b as usize].push(a);
+        }
+        let near_on_paper = |kind: PairKind, nodes: [u32; 4]| {
+            let (from, to): (&[u32], &[u32]) = match kind {
+                PairKind::VertexFace => (&nodes[..1], &nodes[1..]),
+                PairKind::EdgeEdge => (&nodes[..2], &nodes[2..]),
+            };
+            let mut reached: Vec<u32> = from.to_vec();
+            let mut ring = reached.clone();
+            for _ in 0..PAPER_NEIGHBOUR_HOPS {
+                let next: Vec<u32> = ring
+                    .iter()
+                    .flat_map(|&i| adjacent[i as usize].iter().copied())
+                    .filter(|j| !reached.contains(j))
+                    .collect();
+                reached.extend(&next);
+                ring = next;
+            }
+            to.iter().any(|j| reached.contains(j))
+        };
+        let h = self.barrier.thickness;
+        self.pairs_kept(&self.rest, None, h, true, |kind, nodes| {
+            self.excluded(kind, nodes) && !near_on_paper(kind, nodes)
+        })
+    }
+
+    /// [`Self::pairs_in`] with the pairs `keep` accepts instead of those the rule keeps.
+    fn pairs_kept(
+        &self,
+        x: &[[f64; 3]],
+        motion: Option<&[[f64; 3]]>,
+        reach: f64,
+        parallel: bool,
+        keep: impl Fn(PairKind, [u32; 4]) -> bool + Sync,
+    ) -> Vec<Pair> {
         let end = |i: u32| -> [f64; 3] {
             let p = x[i as usize];
             match motion {
@@ -239,8 +344,7 @@ impl Contact {
                         continue;
                     }
                     let nodes = [v, t[0], t[1], t[2]];
-                    if near_enough(PairKind::VertexFace, nodes)
-                        && !self.excluded(PairKind::VertexFace, nodes)
+                    if near_enough(PairKind::VertexFace, nodes) && keep(PairKind::VertexFace, nodes)
                     {
                         out.push(self.pair(PairKind::VertexFace, nodes));
                     }
@@ -268,9 +372,7 @@ impl Contact {
                         continue;
                     }
                     let nodes = [a0, a1, b0, b1];
-                    if near_enough(PairKind::EdgeEdge, nodes)
-                        && !self.excluded(PairKind::EdgeEdge, nodes)
-                    {
+                    if near_enough(PairKind::EdgeEdge, nodes) && keep(PairKind::EdgeEdge, nodes) {
                         out.push(self.pair(PairKind::EdgeEdge, nodes));
                     }
                 }
@@ -354,6 +456,56 @@ mod tests {
             .map(|(i, p)| glam::Vec3::new(p[0] as f32 + 5.0 * (i / 4) as f32, p[1] as f32, 0.0))
             .collect();
         (m, x)
+    }
+
+    /// A rest state that is folded (two sheets stacked 0.015 apart, closer than h = 0.02,
+    /// and not joined by any bar) leaves their pairs out, and `folded_rest_pairs` lists
+    /// exactly those: the pairs the same sheets would have with a flat rest. With the flat
+    /// rest of `two_sheets` (side by side in one plane) there are none; and a pair whose
+    /// primitives are joined within two bars counts as neighbours on the paper.
+    #[test]
+    fn folded_rest_pairs_are_the_stacked_layers_a_folded_rest_leaves_out() {
+        let b = Barrier {
+            thickness: 0.02,
+            stiffness: 1.0,
+        };
+        let (flat, x) = two_sheets(0.015);
+        let with_flat_rest = Contact::new(&flat, b);
+        assert!(with_flat_rest.folded_rest_pairs().is_empty());
+        let expected = with_flat_rest.pairs(&x, None, 0.02);
+        let vf = expected.iter().filter(|p| p.kind == PairKind::VertexFace);
+        assert_eq!(vf.count(), 12, "{expected:?}");
+        let mut folded = flat.clone();
+        folded.rest = x.iter().map(|p| glam::DVec3::from(*p).as_vec3()).collect();
+        let c = Contact::new(&folded, b);
+        assert!(
+            c.pairs(&x, None, 0.02).is_empty(),
+            "left out at a close rest"
+        );
+        let listed = c.folded_rest_pairs();
+        let nodes = |v: &[Pair]| v.iter().map(|p| (p.kind, p.nodes)).collect::<Vec<_>>();
+        assert_eq!(nodes(&listed), nodes(&expected));
+        // Join each node to the one above it by a bar: every pair then has a node within
+        // two bars of the other primitive's (up or down one, then along a sheet, where each
+        // node is a bar from a node of every edge and triangle), so none is listed.
+        folded.bars.extend((0..4).map(|i| [i, i + 4]));
+        assert!(Contact::new(&folded, b).folded_rest_pairs().is_empty());
+    }
+
+    #[test]
+    fn planarity_is_up_to_the_tolerance() {
+        let sq = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        assert!(planar(&sq, 1e-12));
+        let mut tilted = sq;
+        tilted[2][2] = 1e-3;
+        assert!(!planar(&tilted, 1e-6));
+        assert!(planar(&tilted, 1e-2));
+        assert!(planar(&sq[..2], 0.0), "two points lie in a plane");
     }
 
     #[test]

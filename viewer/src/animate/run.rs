@@ -96,6 +96,12 @@ pub fn record(
     // `fold.check()` validated the parameters; the percents are checked above.
     let mut params = fold.params().with_fold_percent(percent_of(0));
     let base = model.clone();
+    let folded_rest = fold
+        .contact_options(model.scale)
+        .and_then(|c| crate::app::folded_rest_warning(&l.name, &model, &c));
+    if let Some(w) = folded_rest.filter(|_| console == Console::Terminal) {
+        eprintln!("origami: warning: {w}");
+    }
     let mut backend = match fold.method {
         Method::Implicit => Backend::Implicit(Box::new(crate::cli::implicit_solver(
             fold, l, model, params,

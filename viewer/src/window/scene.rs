@@ -66,6 +66,11 @@ impl Model3d {
         contact: Option<bar_hinge::contact::ContactOptions>,
     ) -> Result<Model3d, AppError> {
         let model = loaded.model()?;
+        if let Some(w) =
+            contact.and_then(|c| crate::app::folded_rest_warning(&loaded.name, &model, &c))
+        {
+            eprintln!("origami: warning: {w}");
+        }
         let stages = crate::stages::Stages::of(&loaded, &model).ok();
         let full_targets = model.crease_target.clone();
         let (backend, note) = if implicit {
