@@ -926,6 +926,30 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
     }
 }
 
+/// `origami fold FILE --contact --json ARGS`, which must succeed: its object and its stderr.
+fn contact_fold(file: &Path, args: &[&str]) -> (Value, String) {
+    let out = origami()
+        .arg("fold")
+        .arg(file)
+        .args(["--contact", "--json"])
+        .args(args)
+        .output()
+        .unwrap();
+    succeeded(&out);
+    (
+        json_of(&out.stdout),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// What every settled run reports: settled, converged, at rest, no crossing pair.
+fn assert_settled(v: &Value) {
+    assert_eq!(v["stop_reason"], "settled", "{v}");
+    assert_eq!(v["converged"], true, "{v}");
+    assert_eq!(v["kinetic_energy"], 0.0, "{v}");
+    assert_eq!(v["intersecting_pairs"], 0, "{v}");
+}
+
 /// An explicit run with contact that stagnates is settled by Newton's method from where it
 /// hovers (`simpleVertex.svg`'s runs stagnate after 40,000 steps): `stop_reason` "settled",
 /// converged, at rest, no crossing pair, every pair at least h/2 apart, the `settle_*` fields
@@ -934,25 +958,9 @@ fn contact_folds_a_bird_base_without_crossings_and_reports_its_distances() {
 #[test]
 fn a_stagnating_contact_run_is_settled_to_its_static_equilibrium() {
     let file = shared("origami-simulator/SimpleFolds/simpleVertex.svg");
-    let run = |args: &[&str]| -> (Value, String) {
-        let out = origami()
-            .arg("fold")
-            .arg(&file)
-            .args(["--contact", "--json"])
-            .args(args)
-            .output()
-            .unwrap();
-        succeeded(&out);
-        (
-            json_of(&out.stdout),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
+    let run = |args: &[&str]| contact_fold(&file, args);
     let (v, err) = run(&["--solver", "cpu"]);
-    assert_eq!(v["stop_reason"], "settled", "{v}");
-    assert_eq!(v["converged"], true, "{v}");
-    assert_eq!(v["kinetic_energy"], 0.0, "{v}");
-    assert_eq!(v["intersecting_pairs"], 0, "{v}");
+    assert_settled(&v);
     assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
     let (h, d) = (
         v["thickness"].as_f64().unwrap(),
@@ -1006,26 +1014,10 @@ fn a_stagnating_contact_run_is_settled_to_its_static_equilibrium() {
 #[test]
 fn a_contact_run_out_of_steps_is_settled_but_not_one_out_of_time() {
     let file = shared("origami-simulator/Bases/birdBase.svg");
-    let run = |args: &[&str]| -> (Value, String) {
-        let out = origami()
-            .arg("fold")
-            .arg(&file)
-            .args(["--contact", "--json", "--solver", "cpu"])
-            .args(args)
-            .output()
-            .unwrap();
-        succeeded(&out);
-        (
-            json_of(&out.stdout),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
+    let run = |args: &[&str]| contact_fold(&file, &[&["--solver", "cpu"], args].concat());
     let (v, err) = run(&["--max-steps", "300"]);
-    assert_eq!(v["stop_reason"], "settled", "{v}");
-    assert_eq!(v["converged"], true, "{v}");
+    assert_settled(&v);
     assert_eq!(v["steps"], 300, "{v}");
-    assert_eq!(v["kinetic_energy"], 0.0, "{v}");
-    assert_eq!(v["intersecting_pairs"], 0, "{v}");
     assert_eq!(v["settle_converged"], true, "{v}");
     assert!(v["settle_residual"].as_f64().unwrap() <= 1e-6, "{v}");
     assert!(err.contains("ran out of its 300 steps"), "{err}");
