@@ -68,40 +68,23 @@ pub const PAPER_NEIGHBOUR_HOPS: usize = 2;
 /// point and normal to the largest cross product of two of its offsets from it; fewer than
 /// three points, or all on a line, are planar).
 fn planar(x: &[[f64; 3]], tol: f64) -> bool {
+    use glam::DVec3;
     let Some(&o) = x.first() else {
         return true;
     };
-    let d = |p: [f64; 3]| [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
-    let far = x
-        .iter()
-        .copied()
-        .max_by(|a, b| norm2(d(*a)).total_cmp(&norm2(d(*b))))
-        .map_or([0.0; 3], d);
+    let d = |p: &[f64; 3]| DVec3::from(*p) - DVec3::from(o);
+    let longest = |a: &DVec3, b: &DVec3| a.length_squared().total_cmp(&b.length_squared());
+    let far = x.iter().map(d).max_by(longest).unwrap_or(DVec3::ZERO);
     let n = x
         .iter()
-        .map(|&p| cross(far, d(p)))
-        .max_by(|a, b| norm2(*a).total_cmp(&norm2(*b)))
-        .unwrap_or([0.0; 3]);
-    let len = norm2(n).sqrt();
-    if len == 0.0 {
+        .map(|p| far.cross(d(p)))
+        .max_by(longest)
+        .unwrap_or(DVec3::ZERO);
+    if n == DVec3::ZERO {
         return true;
     }
-    x.iter().all(|&p| {
-        let q = d(p);
-        ((q[0] * n[0] + q[1] * n[1] + q[2] * n[2]) / len).abs() <= tol
-    })
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn norm2(a: [f64; 3]) -> f64 {
-    a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+    let n = n.normalize();
+    x.iter().all(|p| n.dot(d(p)).abs() <= tol)
 }
 
 /// `f(k, chunk)` over the chunks of `size` items of `items`, results in chunk order: with

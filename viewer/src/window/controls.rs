@@ -99,6 +99,15 @@ pub enum Action {
     StopRecording,
 }
 
+/// The Settle button, for the window and the page alike: pauses the dynamics, settles
+/// `solver` (the pattern `name`) with the contact `c` asks for
+/// ([`crate::app::settle_explicit`]) and puts what happened in the status line.
+pub fn settle(c: &mut Controls, solver: &mut dyn bar_hinge::Solver, name: &str) {
+    c.playing = false;
+    let r = crate::app::settle_explicit(solver, c.contact_options());
+    c.status = settle_line(r, name);
+}
+
 /// The status line after the Settle button: what [`crate::app::settle_explicit`] did to the
 /// pattern `name`.
 pub fn settle_line(

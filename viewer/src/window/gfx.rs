@@ -339,17 +339,6 @@ impl Gfx {
         self.set_stage_targets();
     }
 
-    /// The Settle button: the explicit run to its static equilibrium, paused there; the
-    /// line the status shows.
-    fn settle(&mut self) -> String {
-        self.controls.playing = false;
-        let contact = self.controls.contact_options();
-        controls::settle_line(
-            app::settle_explicit(self.model.backend.solver_mut(), contact),
-            &self.model.loaded.name,
-        )
-    }
-
     fn step(&mut self, n: u64) {
         if self.controls.implicit {
             return self.newton_within_budget();
@@ -534,7 +523,11 @@ impl Gfx {
         for a in actions {
             match a {
                 Action::Step => self.step(1),
-                Action::Settle => self.controls.status = self.settle(),
+                Action::Settle => controls::settle(
+                    &mut self.controls,
+                    self.model.backend.solver_mut(),
+                    &self.model.loaded.name,
+                ),
                 Action::Reset => self.reset(),
                 Action::Params => {
                     let p = self.controls.params;

@@ -746,14 +746,11 @@ impl Page {
                     self.controls.status =
                         "Settle works on the CPU solver: pick CPU above, then Settle".into()
                 }
-                Action::Settle => {
-                    self.controls.playing = false;
-                    let contact = self.controls.contact_options();
-                    self.controls.status = controls::settle_line(
-                        app::settle_explicit(self.model.backend.solver_mut(), contact),
-                        &self.model.loaded.name,
-                    );
-                }
+                Action::Settle => controls::settle(
+                    &mut self.controls,
+                    self.model.backend.solver_mut(),
+                    &self.model.loaded.name,
+                ),
                 Action::Reset => self.reset(),
                 Action::Params => {
                     let p = self.controls.params;
