@@ -88,7 +88,9 @@ pub struct CpuSolver {
     plan: Plan,
     plan_coef: PlanCoefficients,
     // Per-step scratch: normal and force blocks, θ in plan order (padded to whole chunks),
-    // positions, velocities and fixed flags in the plan's node order.
+    // positions, velocities and fixed flags in the plan's node order. Positions and
+    // velocities end with one padding element, which the lane loads may read past a node
+    // (`crate::lanes::Loads`): never stepped, never read back.
     normals: Vec<Line>,
     forces: Vec<Line>,
     theta: Vec<f32>,
@@ -124,8 +126,8 @@ impl CpuSolver {
             normals: plan.normal_lines(),
             forces: plan.force_lines(),
             theta: vec![0.0; chunks(model.creases.len()) * W],
-            pos: vec![Vec3::ZERO; n],
-            vel: vec![Vec3::ZERO; n],
+            pos: vec![Vec3::ZERO; n + 1],
+            vel: vec![Vec3::ZERO; n + 1],
             fixed_plan: plan
                 .node_of
                 .iter()
@@ -328,7 +330,8 @@ impl CpuSolver {
             Some(_) => self.pos.clone(),
             None => Vec::new(),
         };
-        let mut lost = vec![Vec3::ZERO; if limit.is_some() { self.pos.len() } else { 0 }];
+        let n_nodes = self.fixed_plan.len();
+        let mut lost = vec![Vec3::ZERO; if limit.is_some() { n_nodes } else { 0 }];
         let squared: Vec<f32> = match limit {
             Some(l) => self
                 .plan
@@ -377,8 +380,8 @@ impl CpuSolver {
         if !lost.is_empty() {
             crate::contact::explicit::give_back_momentum(
                 lost.iter().map(|l| l.as_dvec3()).sum(),
-                &mut self.pos,
-                &mut self.vel,
+                &mut self.pos[..n_nodes],
+                &mut self.vel[..n_nodes],
                 &self.fixed_plan,
                 self.coef.dt,
             );

@@ -540,10 +540,16 @@ pub fn bar_force(pi: V, pj: V, vi: V, vj: V, rest: L, k: L, c: L) -> V {
 ///
 /// # Safety
 /// Implementations may skip bounds checks: every index must be in bounds (the plan's indices
-/// are checked when it is built), and [`Avx2`] and [`Avx2Free`] may only be used on a CPU
+/// are checked when it is built), [`Loads::vec3s`] offsets are multiples of 3, and every
+/// position it reads must have another after it (the solver's position and velocity arrays end with a padding element), and [`Avx2`] and [`Avx2Free`] may only be used on a CPU
 /// with AVX2, [`Avx512Gather`] with AVX-512F, [`Avx512`] with AVX-512F and VL.
 pub unsafe trait Loads {
-    /// Lane `i` = `src[at[i]]` (x, y and z).
+    /// Lane `i` = the position whose x is float `at[i]` of `src` (`at[i]` = 3 × its index:
+    /// the plan stores positions' offsets, so that no lane multiplies). The one-load sets
+    /// read 16 bytes at each position, its x, y and z and the next one's x (dropped): every
+    /// position read must have another after it, as the trait says. Unmasked loads of
+    /// precomputed offsets: on AMD Zen 5 the masked 12-byte loads, and an address
+    /// computation per lane, made the step slower (BENCHMARKS.md).
     ///
     /// # Safety
     /// See the trait.
@@ -578,6 +584,13 @@ pub unsafe trait Loads {
     unsafe fn store(v: V, out: &mut [Line]);
 }
 
+/// `v`'s floats, x, y, z of each in turn.
+#[inline(always)]
+fn floats(v: &[Vec3]) -> &[f32] {
+    // SAFETY: glam's `Vec3` is `repr(C)`, three `f32`s with no padding.
+    unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f32>(), 3 * v.len()) }
+}
+
 /// Loads one lane at a time, bounds-checked.
 pub struct Scalar;
 
@@ -586,12 +599,13 @@ unsafe impl Loads for Scalar {
     const LAYOUT: Layout = Layout::Blocks;
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
+        let f = floats(src);
         let (mut x, mut y, mut z) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
         for i in 0..W {
-            let p = src[at[i] as usize];
-            x[i] = p.x;
-            y[i] = p.y;
-            z[i] = p.z;
+            let o = at[i] as usize;
+            x[i] = f[o];
+            y[i] = f[o + 1];
+            z[i] = f[o + 2];
         }
         V {
             x: L(x),
@@ -644,8 +658,8 @@ unsafe impl Loads for Avx2 {
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
-        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
-        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        debug_assert!(at.iter().all(|&o| (o as usize) + 2 < 3 * src.len()));
+        // SAFETY: every offset is in bounds (the trait's contract, checked above in debug
         // builds), so each gathered address lies inside `src`; the caller has the CPU
         // feature these instructions need (the trait's contract); the transmutes are between
         // types of the same size and layout (sixteen `f32`s).
@@ -653,10 +667,6 @@ unsafe impl Loads for Avx2 {
             let base = src.as_ptr().cast::<f32>();
             let i0 = _mm256_loadu_si256(at.as_ptr().cast());
             let i1 = _mm256_loadu_si256(at.as_ptr().add(8).cast());
-            let (i0, i1) = (
-                _mm256_add_epi32(_mm256_add_epi32(i0, i0), i0),
-                _mm256_add_epi32(_mm256_add_epi32(i1, i1), i1),
-            );
             let x = std::mem::transmute::<Halves, L>([
                 _mm256_i32gather_ps::<4>(base, i0),
                 _mm256_i32gather_ps::<4>(base, i1),
@@ -706,8 +716,7 @@ unsafe impl Loads for Avx2 {
 }
 
 /// Loads with AVX2 without gathers, forces and normals in [`Layout::Slots`]: what [`Avx512`]
-/// does, on eight-lane registers. Each lane's position (a masked 128-bit load) or slot (a
-/// 128-bit load) goes into one half of a register, and an in-lane 4 × 4 transpose makes the
+/// does, on eight-lane registers. Each lane's position or slot (a 128-bit load) goes into one half of a register, and an in-lane 4 × 4 transpose makes the
 /// x, y and z halves. For AMD cores without AVX-512, whose gathers are slow.
 #[cfg(target_arch = "x86_64")]
 pub struct Avx2Free;
@@ -745,23 +754,20 @@ macro_rules! rows_transposed_avx2 {
 }
 
 #[cfg(target_arch = "x86_64")]
-// SAFETY: on a CPU with AVX2 (the trait's contract); the masked loads of `vec3s` touch only
-// the three floats of `src[at[i]]` (`vmaskmovps` does not access masked-off elements), those
-// of `flat` the four floats of a slot.
+// SAFETY: on a CPU with AVX2 (the trait's contract); the loads of `vec3s` touch the three
+// floats of `src[at[i]]` and the next element's first (in bounds: the trait's contract),
+// those of `flat` the four floats of a slot.
 unsafe impl Loads for Avx2Free {
     const LAYOUT: Layout = Layout::Slots;
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
-        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
+        debug_assert!(at.iter().all(|&o| (o as usize) + 3 < 3 * src.len()));
         let base = src.as_ptr().cast::<f32>();
-        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
-        // builds), so `base.add` stays inside `src` and each masked load reads only the
-        // position's three floats; the caller has AVX2 (the trait's contract).
-        unsafe {
-            let three = _mm_setr_epi32(-1, -1, -1, 0);
-            rows_transposed_avx2!(|l: usize| _mm_maskload_ps(base.add(3 * at[l] as usize), three))
-        }
+        // SAFETY: every position read has another element after it (the trait's contract,
+        // checked above in debug builds), so each 16-byte load at a position stays inside `src`; the
+        // caller has AVX2 (the trait's contract).
+        unsafe { rows_transposed_avx2!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
     #[inline(always)]
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
@@ -854,8 +860,8 @@ macro_rules! rows_transposed {
     }};
 }
 
-/// Loads with AVX-512 (F and VL) without gathers: each lane's position (12 bytes, a masked
-/// load) or stored force or normal ([`Layout::Slots`], 16 bytes) by one 128-bit load,
+/// Loads with AVX-512 (F and VL) without gathers: each lane's position (its 12 bytes and the
+/// next position's x) or stored force or normal ([`Layout::Slots`], 16 bytes) by one 128-bit load,
 /// inserted four to a register, then eight in-lane shuffles (a 4 × 4 transpose per 128-bit
 /// lane) make the x, y and z registers; stores transpose back.
 ///
@@ -868,23 +874,20 @@ macro_rules! rows_transposed {
 pub struct Avx512;
 
 #[cfg(target_arch = "x86_64")]
-// SAFETY: as for `Avx2`, on a CPU with AVX-512F and VL; the masked loads of `vec3s` touch
-// only the three floats of `src[at[i]]` (the masked-off element is not accessed), those of
-// `flat` the four floats of a slot.
+// SAFETY: as for `Avx2`, on a CPU with AVX-512F and VL; the loads of `vec3s` touch the
+// three floats of `src[at[i]]` and the next element's first (in bounds: the trait's
+// contract), those of `flat` the four floats of a slot.
 unsafe impl Loads for Avx512 {
     const LAYOUT: Layout = Layout::Slots;
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
-        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
+        debug_assert!(at.iter().all(|&o| (o as usize) + 3 < 3 * src.len()));
         let base = src.as_ptr().cast::<f32>();
-        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
-        // builds), so `base.add` stays inside `src` and each masked load reads only the
-        // position's own three floats (mask 0x7); the caller has the CPU feature these
-        // instructions need (the trait's contract).
-        unsafe {
-            rows_transposed!(|l: usize| _mm_maskz_loadu_ps(0x7, base.add(3 * at[l] as usize)))
-        }
+        // SAFETY: every position read has another element after it (the trait's contract,
+        // checked above in debug builds), so each 16-byte load at a position stays inside `src`; the
+        // caller has the CPU feature these instructions need (the trait's contract).
+        unsafe { rows_transposed!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
     #[inline(always)]
     unsafe fn flat(src: &[f32], at: &[u32; W]) -> V {
@@ -970,14 +973,13 @@ unsafe impl Loads for Avx512Gather {
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
-        debug_assert!(at.iter().all(|&i| (i as usize) < src.len()));
-        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
+        debug_assert!(at.iter().all(|&o| (o as usize) + 2 < 3 * src.len()));
+        // SAFETY: every offset is in bounds (the trait's contract, checked above in debug
         // builds), so each gathered address lies inside `src`; the caller has the CPU
         // feature these instructions need (the trait's contract); the transmutes are between
         // types of the same size and layout (sixteen `f32`s).
         unsafe {
-            let i = _mm512_loadu_si512(at.as_ptr().cast());
-            let i3 = _mm512_add_epi32(_mm512_add_epi32(i, i), i);
+            let i3 = _mm512_loadu_si512(at.as_ptr().cast());
             let base = src.as_ptr().cast::<f32>();
             V {
                 x: std::mem::transmute::<__m512, L>(_mm512_i32gather_ps::<4>(i3, base)),
@@ -1265,7 +1267,8 @@ mod tests {
             G::store(v, &mut out);
             let sum = G::sum_rows(floats, &rows);
             (
-                G::vec3s(pts, at),
+                // Positions are loaded by their float offsets.
+                G::vec3s(pts, &at.map(|i| 3 * i)),
                 G::flat(floats, &flat_at),
                 flat_at,
                 out,
@@ -1294,7 +1297,8 @@ mod tests {
     #[test]
     fn every_way_of_loading_and_storing_gives_the_same_vectors() {
         let mut r = Rng(3);
-        let pts: Vec<Vec3> = (0..100).map(|_| r.v()).collect();
+        // A hundred positions and the padding element the solver's arrays end with.
+        let pts: Vec<Vec3> = (0..101).map(|_| r.v()).collect();
         let floats: Vec<f32> = (0..100 * 4 * W).map(|_| r.f()).collect();
         for round in 0..100 {
             // The first round has the last position and the first among its lanes: the

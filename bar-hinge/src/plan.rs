@@ -39,7 +39,9 @@ pub struct Plan {
     pub node_of: Vec<u32>,
     /// Model node i is internal node `node_at[i]`.
     pub node_at: Vec<u32>,
-    /// Node indices of each chunk's faces, corner-major (tail lanes repeat the last face).
+    /// Positions of each chunk's faces' corners, corner-major (tail lanes repeat the last
+    /// face), as float offsets (3 × the node index, what [`crate::lanes::Loads::vec3s`]
+    /// takes); so are the bars' and creases' nodes below.
     pub face_nodes: Vec<[[u32; W]; 3]>,
     /// Rest angles of each chunk's faces.
     pub face_rest: Vec<[L; 3]>,
@@ -138,7 +140,8 @@ impl Plan {
             bar_of,
             bar_key,
         } = ModelOrder::of(m);
-        let at = |i: u32| node_at[i as usize];
+        // A node's position as a float offset (3 × its index here).
+        let at = |i: u32| 3 * node_at[i as usize];
         let (face_at, bar_at, crease_at) =
             (inverse(&face_of), inverse(&bar_of), inverse(&crease_of));
         let crease_block = 3 * chunks(m.faces.len());
