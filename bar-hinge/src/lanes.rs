@@ -577,11 +577,33 @@ pub unsafe trait Loads {
         }
         sum
     }
+    /// Integrates a chunk of nodes (`p`, `v` and `fixed` theirs, at most [`W`], lane `l` of
+    /// `sum` the force on node `l`): `v += F Δt`, `p += v Δt`, or `v = 0` where fixed.
+    ///
+    /// # Safety
+    /// See the trait.
+    #[inline(always)]
+    unsafe fn integrate(sum: V, dt: f32, fixed: &[bool], p: &mut [Vec3], v: &mut [Vec3]) {
+        integrate_lanes(sum, dt, fixed, p, v);
+    }
     /// Stores `v` as one chunk of [`Loads::LAYOUT`]: `out` has [`Layout::lines`] lines.
     ///
     /// # Safety
     /// See the trait.
     unsafe fn store(v: V, out: &mut [Line]);
+}
+
+/// [`Loads::integrate`] one node at a time.
+#[inline(always)]
+fn integrate_lanes(sum: V, dt: f32, fixed: &[bool], p: &mut [Vec3], v: &mut [Vec3]) {
+    for (l, ((p, v), &fixed)) in p.iter_mut().zip(v.iter_mut()).zip(fixed).enumerate() {
+        if fixed {
+            *v = Vec3::ZERO;
+            continue;
+        }
+        *v += sum.lane(l) * dt;
+        *p += *v * dt;
+    }
 }
 
 /// `v`'s floats, x, y, z of each in turn.
@@ -873,12 +895,71 @@ macro_rules! rows_transposed {
 #[cfg(target_arch = "x86_64")]
 pub struct Avx512;
 
+/// For [`Avx512`]'s integration, per register q of sixteen interleaved `(x, y, z)` (floats
+/// 16q .. 16q + 16): the `vpermt2ps` indices that pick the x's (0 ..) and y's (16 ..), then
+/// those that keep them (0 ..) and pick the z's (16 ..), and each float's node.
+#[cfg(target_arch = "x86_64")]
+const INTERLEAVE: [([i32; W], [i32; W], [i32; W]); 3] = {
+    let mut t = [([0; W], [0; W], [0; W]); 3];
+    let mut q = 0;
+    while q < 3 {
+        let mut f = 0;
+        while f < W {
+            let (node, c) = (((W * q + f) / 3) as i32, (W * q + f) % 3);
+            t[q].0[f] = if c == 1 { 16 + node } else { node };
+            t[q].1[f] = if c == 2 { 16 + node } else { f as i32 };
+            t[q].2[f] = node;
+            f += 1;
+        }
+        q += 1;
+    }
+    t
+};
+
 #[cfg(target_arch = "x86_64")]
 // SAFETY: as for `Avx2`, on a CPU with AVX-512F and VL; the loads of `vec3s` touch the
 // three floats of `src[at[i]]` and the next element's first (in bounds: the trait's
 // contract), those of `flat` the four floats of a slot.
 unsafe impl Loads for Avx512 {
     const LAYOUT: Layout = Layout::Slots;
+    /// A whole chunk on the sixteen nodes' positions and velocities as they lie in memory
+    /// (48 floats each, three registers): the sums are interleaved into that order, and
+    /// every float gets the multiply and the add it gets one node at a time (fixed nodes
+    /// masked: `v` = +0, `p` kept). A shorter chunk (the last) goes one node at a time.
+    #[inline(always)]
+    unsafe fn integrate(sum: V, dt: f32, fixed: &[bool], p: &mut [Vec3], v: &mut [Vec3]) {
+        use std::arch::x86_64::*;
+        if p.len() != W || v.len() != W || fixed.len() != W {
+            return integrate_lanes(sum, dt, fixed, p, v);
+        }
+        // SAFETY: `p` and `v` hold 48 floats each and `fixed` 16 bytes (checked above), so
+        // every unaligned load and store is in bounds; a `bool` is one byte, 0 or 1; the
+        // caller has AVX-512F (the trait's contract); the transmutes are between types of
+        // the same size (sixteen `f32`s).
+        unsafe {
+            let [x, y, z] = [sum.x, sum.y, sum.z].map(|c| std::mem::transmute::<L, __m512>(c));
+            let dt = _mm512_set1_ps(dt);
+            let flags = _mm512_cvtepu8_epi32(_mm_loadu_si128(fixed.as_ptr().cast()));
+            let (pp, vp) = (p.as_mut_ptr().cast::<f32>(), v.as_mut_ptr().cast::<f32>());
+            for (q, (first, second, node)) in INTERLEAVE.iter().enumerate() {
+                let idx = |a: &[i32; W]| _mm512_loadu_si512(a.as_ptr().cast());
+                // Floats 16q .. 16q + 16 of the sixteen (x, y, z): x and y first, then z.
+                let xy = _mm512_permutex2var_ps(x, idx(first), y);
+                let f = _mm512_permutex2var_ps(xy, idx(second), z);
+                let node_flags = _mm512_permutexvar_epi32(idx(node), flags);
+                let free = _mm512_testn_epi32_mask(node_flags, node_flags);
+                let (pq, vq) = (pp.add(W * q), vp.add(W * q));
+                let nv = _mm512_maskz_mov_ps(
+                    free,
+                    _mm512_add_ps(_mm512_loadu_ps(vq), _mm512_mul_ps(f, dt)),
+                );
+                let old = _mm512_loadu_ps(pq);
+                let np = _mm512_mask_mov_ps(old, free, _mm512_add_ps(old, _mm512_mul_ps(nv, dt)));
+                _mm512_storeu_ps(vq, nv);
+                _mm512_storeu_ps(pq, np);
+            }
+        }
+    }
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;

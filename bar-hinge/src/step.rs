@@ -263,16 +263,18 @@ unsafe fn nodes_pass<G: Loads>(
 ) {
     for start in nodes.clone().step_by(W) {
         let (row0, depth) = pl.gather_rows[start / W];
+        let (end, k) = ((start + W).min(nodes.end), start - nodes.start);
+        let own = k..k + (end - start);
         // SAFETY: the plan's offsets are in bounds; `G` is usable (the caller's promise).
-        let sum = unsafe { G::sum_rows(f, &pl.gather[row0 as usize..(row0 + depth) as usize]) };
-        for l in 0..(nodes.end - start).min(W) {
-            let (i, k) = (start + l, start + l - nodes.start);
-            if fixed[i] {
-                v[k] = Vec3::ZERO;
-                continue;
-            }
-            v[k] += sum.lane(l) * dt;
-            p[k] += v[k] * dt;
+        unsafe {
+            let sum = G::sum_rows(f, &pl.gather[row0 as usize..(row0 + depth) as usize]);
+            G::integrate(
+                sum,
+                dt,
+                &fixed[start..end],
+                &mut p[own.clone()],
+                &mut v[own],
+            );
         }
     }
 }
