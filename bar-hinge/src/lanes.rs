@@ -803,7 +803,8 @@ unsafe impl Loads for Avx2Free {
     #[inline(always)]
     unsafe fn store(v: V, out: &mut [Line]) {
         use std::arch::x86_64::*;
-        // Through memory first, as in `Avx512::store`.
+        // Through memory first, for the reason `Avx512::store` gives (its in-register
+        // `opaque` needs AVX-512).
         let v = std::hint::black_box(v);
         debug_assert!(out.len() >= 4);
         // SAFETY: the caller has AVX2 (the trait's contract); the transmutes are between types
@@ -894,6 +895,20 @@ macro_rules! rows_transposed {
 /// [`Avx512Gather`] and [`Avx2`] keep the gathers and [`Layout::Blocks`].
 #[cfg(target_arch = "x86_64")]
 pub struct Avx512;
+
+/// `a`, through an empty `asm!` that the optimiser cannot see into.
+///
+/// # Safety
+/// The CPU has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn opaque(a: std::arch::x86_64::__m512) -> std::arch::x86_64::__m512 {
+    let mut a = a;
+    // SAFETY: an empty template: nothing is read or written but the register itself.
+    unsafe { std::arch::asm!("/* {0} */", inout(zmm_reg) a, options(pure, nomem, nostack)) };
+    a
+}
 
 /// For [`Avx512`]'s integration, per register q of sixteen interleaved `(x, y, z)` (floats
 /// 16q .. 16q + 16): the `vpermt2ps` indices that pick the x's (0 ..) and y's (16 ..), then
@@ -1003,15 +1018,15 @@ unsafe impl Loads for Avx512 {
     #[inline(always)]
     unsafe fn store(v: V, out: &mut [Line]) {
         use std::arch::x86_64::*;
-        // The kernels' results go through memory first: fed straight into the shuffles
+        // The kernels' results pass through `opaque` first: fed straight into the shuffles
         // below, the optimiser re-vectorised the kernels themselves across x, y and z and
-        // the faces pass took three times as long (measured).
-        let v = std::hint::black_box(v);
+        // the faces pass took three times as long (measured). `std::hint::black_box` did the
+        // same through memory, 2–5 % slower for the whole step (measured, 2026-12-25).
         // SAFETY: the caller has AVX-512F and VL (the trait's contract); the transmutes are between
         // types of the same size and layout (sixteen `f32`s); `out` has four lines (the
         // trait's contract), so the stores are in bounds.
         unsafe {
-            let [x, y, z] = [v.x, v.y, v.z].map(|c| std::mem::transmute::<L, __m512>(c));
+            let [x, y, z] = [v.x, v.y, v.z].map(|c| opaque(std::mem::transmute::<L, __m512>(c)));
             let zero = _mm512_setzero_ps();
             // Per 128-bit lane k: (x, y) of slots 4k and 4k + 1, of 4k + 2 and 4k + 3, and
             // (z, 0) of the same.
