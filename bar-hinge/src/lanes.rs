@@ -247,13 +247,18 @@ pub enum Layout {
     /// an in-register transpose). For cores whose gathers are slow: on AMD Zen 5 a
     /// sixteen-lane `vgatherdps` takes about 17 cycles even from L1.
     Slots,
+    /// Three lines: `(x, y, z)` lane after lane, packed, each lane's vector read by one
+    /// 16-byte load as in [`Layout::Slots`] (the fourth float, the next lane's x, is
+    /// dropped, so the arrays end with a float to spare). A quarter less memory than
+    /// `Slots`, and fewer shuffles to store: [`Avx512`]'s layout.
+    Packed,
 }
 
 impl Layout {
     /// Lines per chunk.
     pub const fn lines(self) -> usize {
         match self {
-            Layout::Blocks => 3,
+            Layout::Blocks | Layout::Packed => 3,
             Layout::Slots => 4,
         }
     }
@@ -262,13 +267,14 @@ impl Layout {
         match self {
             Layout::Blocks => l,
             Layout::Slots => 4 * l,
+            Layout::Packed => 3 * l,
         }
     }
     /// Float offset of the y after an x (z is as far again).
     pub const fn stride(self) -> usize {
         match self {
             Layout::Blocks => W,
-            Layout::Slots => 1,
+            Layout::Slots | Layout::Packed => 1,
         }
     }
 }
@@ -558,7 +564,8 @@ pub unsafe trait Loads {
     /// them.
     const LAYOUT: Layout;
     /// Lane `i` = the vector whose x is `src[at[i]]` and whose y and z follow at
-    /// [`Layout::stride`] (lines of [`Loads::LAYOUT`] seen as floats).
+    /// [`Layout::stride`] (lines of [`Loads::LAYOUT`] seen as floats). The sets that load a
+    /// lane whole read four floats from `at[i]`: those must be in bounds.
     ///
     /// # Safety
     /// See the trait.
@@ -738,8 +745,9 @@ unsafe impl Loads for Avx2 {
 }
 
 /// Loads with AVX2 without gathers, forces and normals in [`Layout::Slots`]: what [`Avx512`]
-/// does, on eight-lane registers. Each lane's position or slot (a 128-bit load) goes into one half of a register, and an in-lane 4 × 4 transpose makes the
-/// x, y and z halves. For AMD cores without AVX-512, whose gathers are slow.
+/// does, on eight-lane registers. Each lane's position or slot (a 128-bit load) goes into
+/// one half of a register, and an in-lane 4 × 4 transpose makes the x, y and z halves. For
+/// AMD cores without AVX-512, whose gathers are slow.
 #[cfg(target_arch = "x86_64")]
 pub struct Avx2Free;
 
@@ -883,10 +891,12 @@ macro_rules! rows_transposed {
     }};
 }
 
-/// Loads with AVX-512 (F and VL) without gathers: each lane's position (its 12 bytes and the
-/// next position's x) or stored force or normal ([`Layout::Slots`], 16 bytes) by one 128-bit load,
+/// Loads with AVX-512 (F and VL) without gathers: each lane's position or stored force or
+/// normal ([`Layout::Packed`]) by one 128-bit load (its 12 bytes and the next one's x),
 /// inserted four to a register, then eight in-lane shuffles (a 4 × 4 transpose per 128-bit
-/// lane) make the x, y and z registers; stores transpose back.
+/// lane) make the x, y and z registers; stores interleave x, y and z back by six permutes
+/// ([`interleaved`]). Packed rather than in 16-byte slots: a quarter less memory for the
+/// forces, the step 11–20 % quicker at 4,225 nodes (BENCHMARKS.md).
 ///
 /// On AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1 (measured on
 /// the reference machine, 2026-12-21), so three gathers per vector cost more than sixteen
@@ -895,6 +905,32 @@ macro_rules! rows_transposed {
 /// [`Avx512Gather`] and [`Avx2`] keep the gathers and [`Layout::Blocks`].
 #[cfg(target_arch = "x86_64")]
 pub struct Avx512;
+
+/// Sixteen `(x, y, z)` from their x, y and z registers, interleaved as they lie in memory
+/// (lane after lane, packed: [`Layout::Packed`], and a chunk of positions): three registers,
+/// by two `vpermt2ps` each ([`INTERLEAVE`]).
+///
+/// # Safety
+/// The CPU has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn interleaved(
+    x: std::arch::x86_64::__m512,
+    y: std::arch::x86_64::__m512,
+    z: std::arch::x86_64::__m512,
+) -> [std::arch::x86_64::__m512; 3] {
+    use std::arch::x86_64::*;
+    // SAFETY: sixteen `i32`s are read from an array of sixteen.
+    let idx = |a: &[i32; W]| unsafe { _mm512_loadu_si512(a.as_ptr().cast()) };
+    let t = &INTERLEAVE;
+    // The x's and y's first, then the z's.
+    let one = |q: usize| {
+        let xy = _mm512_permutex2var_ps(x, idx(&t[q].0), y);
+        _mm512_permutex2var_ps(xy, idx(&t[q].1), z)
+    };
+    [one(0), one(1), one(2)]
+}
 
 /// `a`, through an empty `asm!` that the optimiser cannot see into.
 ///
@@ -914,7 +950,7 @@ unsafe fn opaque(a: std::arch::x86_64::__m512) -> std::arch::x86_64::__m512 {
 /// 16q .. 16q + 16): the `vpermt2ps` indices that pick the x's (0 ..) and y's (16 ..), then
 /// those that keep them (0 ..) and pick the z's (16 ..), and each float's node.
 #[cfg(target_arch = "x86_64")]
-const INTERLEAVE: [([i32; W], [i32; W], [i32; W]); 3] = {
+static INTERLEAVE: [([i32; W], [i32; W], [i32; W]); 3] = {
     let mut t = [([0; W], [0; W], [0; W]); 3];
     let mut q = 0;
     while q < 3 {
@@ -934,9 +970,9 @@ const INTERLEAVE: [([i32; W], [i32; W], [i32; W]); 3] = {
 #[cfg(target_arch = "x86_64")]
 // SAFETY: as for `Avx2`, on a CPU with AVX-512F and VL; the loads of `vec3s` touch the
 // three floats of `src[at[i]]` and the next element's first (in bounds: the trait's
-// contract), those of `flat` the four floats of a slot.
+// contract), those of `flat` a packed vector and the float after it (in bounds: the same).
 unsafe impl Loads for Avx512 {
-    const LAYOUT: Layout = Layout::Slots;
+    const LAYOUT: Layout = Layout::Packed;
     /// A whole chunk on the sixteen nodes' positions and velocities as they lie in memory
     /// (48 floats each, three registers): the sums are interleaved into that order, and
     /// every float gets the multiply and the add it gets one node at a time (fixed nodes
@@ -956,12 +992,10 @@ unsafe impl Loads for Avx512 {
             let dt = _mm512_set1_ps(dt);
             let flags = _mm512_cvtepu8_epi32(_mm_loadu_si128(fixed.as_ptr().cast()));
             let (pp, vp) = (p.as_mut_ptr().cast::<f32>(), v.as_mut_ptr().cast::<f32>());
-            for (q, (first, second, node)) in INTERLEAVE.iter().enumerate() {
-                let idx = |a: &[i32; W]| _mm512_loadu_si512(a.as_ptr().cast());
-                // Floats 16q .. 16q + 16 of the sixteen (x, y, z): x and y first, then z.
-                let xy = _mm512_permutex2var_ps(x, idx(first), y);
-                let f = _mm512_permutex2var_ps(xy, idx(second), z);
-                let node_flags = _mm512_permutexvar_epi32(idx(node), flags);
+            let forces = interleaved(x, y, z);
+            for (q, (f, (_, _, node))) in forces.into_iter().zip(&INTERLEAVE).enumerate() {
+                let node = _mm512_loadu_si512(node.as_ptr().cast());
+                let node_flags = _mm512_permutexvar_epi32(node, flags);
                 let free = _mm512_testn_epi32_mask(node_flags, node_flags);
                 let (pq, vq) = (pp.add(W * q), vp.add(W * q));
                 let nv = _mm512_maskz_mov_ps(
@@ -990,10 +1024,10 @@ unsafe impl Loads for Avx512 {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) + 3 < src.len()));
         let base = src.as_ptr();
-        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
-        // builds), so `base.add` stays inside `src` and each load reads the slot's four
-        // floats, all inside `src`; the caller has the CPU feature these instructions need
-        // (the trait's contract).
+        // SAFETY: four floats from every offset are in bounds (the trait's contract, checked
+        // above in debug builds: a packed vector's three and the float after it, which the
+        // arrays keep to spare), so each load stays inside `src`; the caller has the CPU
+        // feature these instructions need (the trait's contract).
         unsafe { rows_transposed!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
     /// The slots are summed as they are loaded, `(x, y, z, ·)` per lane (each coordinate
@@ -1022,35 +1056,16 @@ unsafe impl Loads for Avx512 {
         // below, the optimiser re-vectorised the kernels themselves across x, y and z and
         // the faces pass took three times as long (measured). `std::hint::black_box` did the
         // same through memory, 2–5 % slower for the whole step (measured, 2026-12-25).
-        // SAFETY: the caller has AVX-512F and VL (the trait's contract); the transmutes are between
-        // types of the same size and layout (sixteen `f32`s); `out` has four lines (the
-        // trait's contract), so the stores are in bounds.
+        // SAFETY: the caller has AVX-512F and VL (the trait's contract); the transmutes are
+        // between types of the same size and layout (sixteen `f32`s); `out` has three lines
+        // (the trait's contract), so the stores are in bounds.
         unsafe {
             let [x, y, z] = [v.x, v.y, v.z].map(|c| opaque(std::mem::transmute::<L, __m512>(c)));
-            let zero = _mm512_setzero_ps();
-            // Per 128-bit lane k: (x, y) of slots 4k and 4k + 1, of 4k + 2 and 4k + 3, and
-            // (z, 0) of the same.
-            let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(x, y));
-            let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(x, y));
-            let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(z, zero));
-            let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(z, zero));
-            // r_j: slot 4k + j in 128-bit lane k.
-            let r0 = _mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2));
-            let r1 = _mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2));
-            let r2 = _mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3));
-            let r3 = _mm512_castpd_ps(_mm512_unpackhi_pd(t1, t3));
-            // Lanes (0, 1) of r0 and r1, of r2 and r3; then (2, 3) of each.
-            let u0 = _mm512_shuffle_f32x4::<0x44>(r0, r1);
-            let u1 = _mm512_shuffle_f32x4::<0x44>(r2, r3);
-            let u2 = _mm512_shuffle_f32x4::<0xee>(r0, r1);
-            let u3 = _mm512_shuffle_f32x4::<0xee>(r2, r3);
-            // Slots 4m .. 4m + 4: lane m of r0, r1, r2, r3.
-            debug_assert!(out.len() >= 4);
+            debug_assert!(out.len() >= 3);
             let o = out.as_mut_ptr().cast::<f32>();
-            _mm512_store_ps(o, _mm512_shuffle_f32x4::<0x88>(u0, u1));
-            _mm512_store_ps(o.add(W), _mm512_shuffle_f32x4::<0xdd>(u0, u1));
-            _mm512_store_ps(o.add(2 * W), _mm512_shuffle_f32x4::<0x88>(u2, u3));
-            _mm512_store_ps(o.add(3 * W), _mm512_shuffle_f32x4::<0xdd>(u2, u3));
+            for (q, r) in interleaved(x, y, z).into_iter().enumerate() {
+                _mm512_store_ps(o.add(W * q), r);
+            }
         }
     }
 }

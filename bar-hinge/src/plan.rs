@@ -9,9 +9,10 @@
 //!   in mesh order a quarter of them came from the other core.
 //! * **Chunks of [`W`] lanes.** Elements are computed [`W`] at a time ([`crate::lanes`]);
 //!   each chunk stores its forces and normals in the [`Layout`] of the kernels that run:
-//!   blocks of [`W`] x's, y's and z's (one vector store per coordinate, read by gathers), or
-//!   `(x, y, z, 0)` slots lane after lane (read by one load per lane, for the AVX-512
-//!   kernels, whose gathers are slow on some cores).
+//!   blocks of [`W`] x's, y's and z's (one vector store per coordinate, read by gathers),
+//!   `(x, y, z, 0)` slots lane after lane (read by one load per lane, for the AVX2 kernels
+//!   without gathers), or `(x, y, z)` packed lane after lane (the same loads, a quarter less
+//!   memory: the AVX-512 kernels, whose gathers are slow on some cores).
 //!
 //! * **Nodes in fronts.** Where the input listed its vertices in no local order, the nodes
 //!   themselves are renumbered in breadth-first fronts ([`crate::order::solver_order`]), so
@@ -231,9 +232,10 @@ impl Plan {
         }
     }
 
-    /// The normals' lines: one block per face chunk.
+    /// The normals' lines: one block per face chunk, and a line to spare (a
+    /// [`Layout::Packed`] load of the last normal reads a float past it).
     pub fn normal_lines(&self) -> Vec<Line> {
-        vec![Line::ZERO; self.face_nodes.len() * self.layout.lines()]
+        vec![Line::ZERO; self.face_nodes.len() * self.layout.lines() + 1]
     }
 
     /// The force blocks' lines, zero but for the −0.0 pad.
