@@ -895,7 +895,7 @@ macro_rules! rows_transposed {
 /// normal ([`Layout::Packed`]) by one 128-bit load (its 12 bytes and the next one's x),
 /// inserted four to a register, then eight in-lane shuffles (a 4 × 4 transpose per 128-bit
 /// lane) make the x, y and z registers; stores interleave x, y and z back by six permutes
-/// ([`interleaved`]). Packed rather than in 16-byte slots: a quarter less memory for the
+/// (`interleaved`). Packed rather than in 16-byte slots: a quarter less memory for the
 /// forces, the step 11–20 % quicker at 4,225 nodes (BENCHMARKS.md).
 ///
 /// On AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1 (measured on
