@@ -58,9 +58,8 @@ impl Kernels {
     }
 
     /// How the step stores forces and normals for these kernels (resolved first): the
-    /// gather-free sets load each lane's vector whole ([`Kernels::Avx512`] from
-    /// [`Layout::Packed`], [`Kernels::Avx2Free`] from [`Layout::Slots`]), the others gather
-    /// or load x, y and z ([`Layout::Blocks`]).
+    /// gather-free sets ([`Kernels::Avx512`], [`Kernels::Avx2Free`]) load each lane's vector
+    /// whole ([`Layout::Packed`]), the others gather or load x, y and z ([`Layout::Blocks`]).
     pub fn layout(self) -> Layout {
         match self.resolve() {
             #[cfg(target_arch = "x86_64")]

@@ -243,14 +243,13 @@ pub enum Layout {
     /// lane's x, y and z are read by three gathers).
     #[default]
     Blocks,
-    /// Four lines: `(x, y, z, 0)` lane after lane, so that a lane's vector is one load (and
-    /// an in-register transpose). For cores whose gathers are slow: on AMD Zen 5 a
-    /// sixteen-lane `vgatherdps` takes about 17 cycles even from L1.
-    Slots,
-    /// Three lines: `(x, y, z)` lane after lane, packed, each lane's vector read by one
-    /// 16-byte load as in [`Layout::Slots`] (the fourth float, the next lane's x, is
-    /// dropped, so the arrays end with a float to spare). A quarter less memory than
-    /// `Slots`, and fewer shuffles to store: [`Avx512`]'s layout.
+    /// Three lines: `(x, y, z)` lane after lane, packed, so that a lane's vector is one
+    /// 16-byte load (and an in-register transpose; the fourth float, the next lane's x, is
+    /// dropped, so the arrays end with a float to spare). For cores whose gathers are slow:
+    /// on AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1. The
+    /// gather-free sets ([`Avx512`], [`Avx2Free`]) stored `(x, y, z, 0)` slots before
+    /// 2026-12-25: a quarter more memory and more shuffles a store, the step 18–23 % slower
+    /// (BENCHMARKS.md).
     Packed,
 }
 
@@ -259,14 +258,12 @@ impl Layout {
     pub const fn lines(self) -> usize {
         match self {
             Layout::Blocks | Layout::Packed => 3,
-            Layout::Slots => 4,
         }
     }
     /// Float offset of lane `l`'s x in a chunk.
     pub const fn lane_offset(self, l: usize) -> usize {
         match self {
             Layout::Blocks => l,
-            Layout::Slots => 4 * l,
             Layout::Packed => 3 * l,
         }
     }
@@ -274,7 +271,7 @@ impl Layout {
     pub const fn stride(self) -> usize {
         match self {
             Layout::Blocks => W,
-            Layout::Slots | Layout::Packed => 1,
+            Layout::Packed => 1,
         }
     }
 }
@@ -744,10 +741,12 @@ unsafe impl Loads for Avx2 {
     }
 }
 
-/// Loads with AVX2 without gathers, forces and normals in [`Layout::Slots`]: what [`Avx512`]
-/// does, on eight-lane registers. Each lane's position or slot (a 128-bit load) goes into
-/// one half of a register, and an in-lane 4 × 4 transpose makes the x, y and z halves. For
-/// AMD cores without AVX-512, whose gathers are slow.
+/// Loads with AVX2 without gathers, forces and normals in [`Layout::Packed`]: what [`Avx512`]
+/// does, on eight-lane registers. Each lane's position or vector (a 128-bit load) goes into
+/// one half of a register, and an in-lane 4 × 4 transpose makes the x, y and z halves;
+/// stores interleave them back by permutes and blends. For AMD cores without AVX-512,
+/// whose gathers are slow (packed rather than in 16-byte slots: the step 22–24 % quicker on
+/// the Zen 5 host of BENCHMARKS.md, running these kernels).
 #[cfg(target_arch = "x86_64")]
 pub struct Avx2Free;
 
@@ -783,12 +782,21 @@ macro_rules! rows_transposed_avx2 {
     }};
 }
 
+/// For [`Avx2Free`]'s packed stores: per register r of eight interleaved `(x, y, z)`
+/// (floats 8r .. 8r + 8), each float's node.
+#[cfg(target_arch = "x86_64")]
+static PACK8: [[i32; 8]; 3] = [
+    [0, 0, 0, 1, 1, 1, 2, 2],
+    [2, 3, 3, 3, 4, 4, 4, 5],
+    [5, 5, 6, 6, 6, 7, 7, 7],
+];
+
 #[cfg(target_arch = "x86_64")]
 // SAFETY: on a CPU with AVX2 (the trait's contract); the loads of `vec3s` touch the three
 // floats of `src[at[i]]` and the next element's first (in bounds: the trait's contract),
-// those of `flat` the four floats of a slot.
+// those of `flat` a packed vector and the float after it (in bounds: the same).
 unsafe impl Loads for Avx2Free {
-    const LAYOUT: Layout = Layout::Slots;
+    const LAYOUT: Layout = Layout::Packed;
     #[inline(always)]
     unsafe fn vec3s(src: &[Vec3], at: &[u32; W]) -> V {
         use std::arch::x86_64::*;
@@ -804,8 +812,8 @@ unsafe impl Loads for Avx2Free {
         use std::arch::x86_64::*;
         debug_assert!(at.iter().all(|&i| (i as usize) + 3 < src.len()));
         let base = src.as_ptr();
-        // SAFETY: every index is in bounds (the trait's contract, checked above in debug
-        // builds), so each load reads a slot's four floats inside `src`; the caller has AVX2.
+        // SAFETY: four floats from every offset are in bounds (the trait's contract, checked
+        // above in debug builds), so each load stays inside `src`; the caller has AVX2.
         unsafe { rows_transposed_avx2!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
     #[inline(always)]
@@ -814,30 +822,27 @@ unsafe impl Loads for Avx2Free {
         // Through memory first, for the reason `Avx512::store` gives (its in-register
         // `opaque` needs AVX-512).
         let v = std::hint::black_box(v);
-        debug_assert!(out.len() >= 4);
+        debug_assert!(out.len() >= 3);
         // SAFETY: the caller has AVX2 (the trait's contract); the transmutes are between types
-        // of the same size and layout (sixteen `f32`s); `out` has four lines (the trait's
+        // of the same size and layout (sixteen `f32`s); `out` has three lines (the trait's
         // contract), so the stores are in bounds.
         unsafe {
             let [x, y, z] = [v.x, v.y, v.z].map(|c| std::mem::transmute::<L, Halves>(c));
-            let zero = _mm256_setzero_ps();
+            // Per half, floats 8r .. 8r + 8 of its eight interleaved (x, y, z): each lane's
+            // node by one permute of x, y and z, then its coordinate by two blends.
+            let node = |r: usize| _mm256_loadu_si256(PACK8[r].as_ptr().cast());
             for h in 0..2 {
-                // Per 128-bit half: (x, y) of slots 4k and 4k + 1, of 4k + 2 and 4k + 3, and
-                // (z, 0) of the same.
-                let t0 = _mm256_castps_pd(_mm256_unpacklo_ps(x[h], y[h]));
-                let t1 = _mm256_castps_pd(_mm256_unpackhi_ps(x[h], y[h]));
-                let t2 = _mm256_castps_pd(_mm256_unpacklo_ps(z[h], zero));
-                let t3 = _mm256_castps_pd(_mm256_unpackhi_ps(z[h], zero));
-                // Slots (0 | 4), (1 | 5), (2 | 6), (3 | 7) of these eight lanes.
-                let r0 = _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2));
-                let r1 = _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2));
-                let r2 = _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3));
-                let r3 = _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3));
-                let o = out.as_mut_ptr().cast::<f32>().add(32 * h);
-                _mm256_storeu_ps(o, _mm256_permute2f128_ps::<0x20>(r0, r1));
-                _mm256_storeu_ps(o.add(8), _mm256_permute2f128_ps::<0x20>(r2, r3));
-                _mm256_storeu_ps(o.add(16), _mm256_permute2f128_ps::<0x31>(r0, r1));
-                _mm256_storeu_ps(o.add(24), _mm256_permute2f128_ps::<0x31>(r2, r3));
+                let o = out.as_mut_ptr().cast::<f32>().add(24 * h);
+                for r in 0..3 {
+                    let [px, py, pz] =
+                        [x[h], y[h], z[h]].map(|c| _mm256_permutevar8x32_ps(c, node(r)));
+                    let f = match r {
+                        0 => _mm256_blend_ps::<0x24>(_mm256_blend_ps::<0x92>(px, py), pz),
+                        1 => _mm256_blend_ps::<0x49>(_mm256_blend_ps::<0x24>(px, py), pz),
+                        _ => _mm256_blend_ps::<0x92>(_mm256_blend_ps::<0x49>(px, py), pz),
+                    };
+                    _mm256_storeu_ps(o.add(8 * r), f);
+                }
             }
         }
     }
@@ -1030,7 +1035,7 @@ unsafe impl Loads for Avx512 {
         // feature these instructions need (the trait's contract).
         unsafe { rows_transposed!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
-    /// The slots are summed as they are loaded, `(x, y, z, ·)` per lane (each coordinate
+    /// The vectors are summed as they are loaded, `(x, y, z, ·)` per lane (each coordinate
     /// gets the same additions in the same order), and transposed once at the end.
     #[inline(always)]
     unsafe fn sum_rows(src: &[f32], rows: &[[u32; W]]) -> V {

@@ -39,9 +39,9 @@
 //! * The solver keeps its own element order: sorted by smallest node, so a thread that
 //!   integrates a range of nodes computes the elements those nodes mostly gather from, and
 //!   stores every force and normal in 64-byte lines, in the kernels' [`lanes::Layout`]:
-//!   blocks of sixteen x's, y's and z's (one vector store each, for gathers),
-//!   `(x, y, z, 0)` slots (for AVX2's whole-vector loads) or `(x, y, z)` packed lane after
-//!   lane (the same 16-byte loads, a quarter less memory: AVX-512's). Positions are loaded
+//!   blocks of sixteen x's, y's and z's (one vector store each, for gathers) or
+//!   `(x, y, z)` packed lane after lane (for the gather-free kernels' 16-byte loads of a
+//!   lane's whole vector). Positions are loaded
 //!   by offsets the plan stores, 16 bytes each (the position arrays end with a padding
 //!   element). Each node's gather list, padded
 //!   to the longest of its chunk with −0.0 (the identity of addition), is summed sixteen

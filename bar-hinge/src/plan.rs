@@ -10,9 +10,8 @@
 //! * **Chunks of [`W`] lanes.** Elements are computed [`W`] at a time ([`crate::lanes`]);
 //!   each chunk stores its forces and normals in the [`Layout`] of the kernels that run:
 //!   blocks of [`W`] x's, y's and z's (one vector store per coordinate, read by gathers),
-//!   `(x, y, z, 0)` slots lane after lane (read by one load per lane, for the AVX2 kernels
-//!   without gathers), or `(x, y, z)` packed lane after lane (the same loads, a quarter less
-//!   memory: the AVX-512 kernels, whose gathers are slow on some cores).
+//!   or `(x, y, z)` packed lane after lane (read by one 16-byte load per lane, for the
+//!   kernels without gathers, which are slow on some cores).
 //!
 //! * **Nodes in fronts.** Where the input listed its vertices in no local order, the nodes
 //!   themselves are renumbered in breadth-first fronts ([`crate::order::solver_order`]), so
