@@ -248,8 +248,8 @@ pub enum Layout {
     /// dropped, so the arrays end with a float to spare). For cores whose gathers are slow:
     /// on AMD Zen 5 a sixteen-lane `vgatherdps` takes about 17 cycles even from L1. The
     /// gather-free sets ([`Avx512`], [`Avx2Free`]) stored `(x, y, z, 0)` slots before
-    /// 2026-12-25: a quarter more memory and more shuffles a store, the step 18–23 % slower
-    /// (BENCHMARKS.md).
+    /// 2026-12-25: a quarter more memory and more shuffles a store (packing made the AVX-512
+    /// step up to 20 % quicker, the AVX2 one 22–24 %: BENCHMARKS.md).
     Packed,
 }
 
@@ -543,9 +543,10 @@ pub fn bar_force(pi: V, pj: V, vi: V, vj: V, rest: L, k: L, c: L) -> V {
 ///
 /// # Safety
 /// Implementations may skip bounds checks: every index must be in bounds (the plan's indices
-/// are checked when it is built), [`Loads::vec3s`] offsets are multiples of 3, and every
-/// position it reads must have another after it (the solver's position and velocity arrays end with a padding element), and [`Avx2`] and [`Avx2Free`] may only be used on a CPU
-/// with AVX2, [`Avx512Gather`] with AVX-512F, [`Avx512`] with AVX-512F and VL.
+/// are checked when it is built), [`Loads::vec3s`] offsets are multiples of 3, every
+/// position it reads must have another after it (the solver's position and velocity arrays
+/// end with a padding element), and [`Avx2`] and [`Avx2Free`] may only be used on a CPU with
+/// AVX2, [`Avx512Gather`] with AVX-512F, [`Avx512`] with AVX-512F and VL.
 pub unsafe trait Loads {
     /// Lane `i` = the position whose x is float `at[i]` of `src` (`at[i]` = 3 × its index:
     /// the plan stores positions' offsets, so that no lane multiplies). The one-load sets
@@ -803,8 +804,8 @@ unsafe impl Loads for Avx2Free {
         debug_assert!(at.iter().all(|&o| (o as usize) + 3 < 3 * src.len()));
         let base = src.as_ptr().cast::<f32>();
         // SAFETY: every position read has another element after it (the trait's contract,
-        // checked above in debug builds), so each 16-byte load at a position stays inside `src`; the
-        // caller has AVX2 (the trait's contract).
+        // checked above in debug builds), so each 16-byte load at a position stays inside
+        // `src`; the caller has AVX2 (the trait's contract).
         unsafe { rows_transposed_avx2!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
     #[inline(always)]
@@ -1020,8 +1021,8 @@ unsafe impl Loads for Avx512 {
         debug_assert!(at.iter().all(|&o| (o as usize) + 3 < 3 * src.len()));
         let base = src.as_ptr().cast::<f32>();
         // SAFETY: every position read has another element after it (the trait's contract,
-        // checked above in debug builds), so each 16-byte load at a position stays inside `src`; the
-        // caller has the CPU feature these instructions need (the trait's contract).
+        // checked above in debug builds), so each 16-byte load at a position stays inside
+        // `src`; the caller has the CPU feature these instructions need (the trait's contract).
         unsafe { rows_transposed!(|l: usize| _mm_loadu_ps(base.add(at[l] as usize))) }
     }
     #[inline(always)]
@@ -1370,7 +1371,8 @@ mod tests {
     /// block `at[i]`, lane `at[i] % W`), and how it stores `v`.
     ///
     /// # Safety
-    /// `G` may be used on this CPU; `floats` holds 100 blocks of four lines.
+    /// `G` may be used on this CPU; `floats` holds 100 blocks of three lines and more (the
+    /// last lane's 16-byte load stays inside).
     #[inline(always)]
     unsafe fn loads_of<G: Loads>(pts: &[Vec3], floats: &[f32], at: &[u32; W], v: V) -> Got {
         let lay = G::LAYOUT;

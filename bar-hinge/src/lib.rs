@@ -41,11 +41,10 @@
 //!   stores every force and normal in 64-byte lines, in the kernels' [`lanes::Layout`]:
 //!   blocks of sixteen x's, y's and z's (one vector store each, for gathers) or
 //!   `(x, y, z)` packed lane after lane (for the gather-free kernels' 16-byte loads of a
-//!   lane's whole vector). Positions are loaded
-//!   by offsets the plan stores, 16 bytes each (the position arrays end with a padding
-//!   element). Each node's gather list, padded
-//!   to the longest of its chunk with −0.0 (the identity of addition), is summed sixteen
-//!   nodes at a time, in the model's order.
+//!   lane's whole vector). Positions are loaded by offsets the plan stores, 16 bytes each
+//!   (the position arrays end with a padding element). Each node's gather list, padded to
+//!   the longest of its chunk with −0.0 (the identity of addition), is summed sixteen nodes
+//!   at a time, in the model's order.
 //! * Threads split the nodes (and with them the elements) into whole chunks; the passes of a
 //!   step are separated by spin barriers, all `n` steps of a [`CpuSolver::step`] call run in
 //!   one parallel region, and each thread gets at least [`PARALLEL_THRESHOLD`] nodes (so small
