@@ -104,6 +104,8 @@ pub struct CpuSolver {
     split: Vec<usize>,
     /// Self-contact, when on ([`CpuSolver::with_contact`]).
     contact: Option<crate::contact::explicit::ExplicitContact>,
+    /// Whether contact keeps the full search margin ([`CpuSolver::with_full_contact_margin`]).
+    full_contact_margin: bool,
 }
 
 impl CpuSolver {
@@ -144,6 +146,7 @@ impl CpuSolver {
             skipped_creases: 0,
             split: Vec::new(),
             contact: None,
+            full_contact_margin: false,
         })
     }
 
@@ -268,7 +271,8 @@ impl CpuSolver {
 
     /// Turns self-contact on ([`crate::contact`], [`crate::contact::explicit`]): every step
     /// adds the barrier's force and limits each node's displacement so that no layer passes
-    /// through another. Steps are then taken one at a time; `None` turns it off.
+    /// through another. While no pair is within the thickness, steps run many at a time as
+    /// without contact; otherwise one at a time. `None` turns it off.
     pub fn with_contact(mut self, options: Option<crate::contact::ContactOptions>) -> Self {
         self.set_contact(options);
         self
@@ -283,6 +287,17 @@ impl CpuSolver {
                 b,
             ))
         });
+    }
+
+    /// With `on`, contact keeps the full search margin ([`crate::contact::explicit::MARGIN`]
+    /// thicknesses, at least [`crate::contact::explicit::MIN_MARGIN`]) at every search, as
+    /// the GPU solver does. By default (`false`) the margin narrows while the nodes move
+    /// slowly (down to [`crate::contact::explicit::NARROW_MARGIN`] thicknesses: the module
+    /// doc of [`crate::contact::explicit`]), which lists fewer pairs in a folded flat stack;
+    /// no layer passes through another either way.
+    pub fn with_full_contact_margin(mut self, on: bool) -> Self {
+        self.full_contact_margin = on;
+        self
     }
 
     /// The contact state, when contact is on.
@@ -534,6 +549,7 @@ impl Solver for CpuSolver {
                 // too: handing it to the pool twice a step cost more than the step (a
                 // 9-node sheet: 50 µs a step against 0.3 µs without contact).
                 c.inline = threads == 1;
+                c.adaptive = !self.full_contact_margin;
                 while left > 0 {
                     // While no pair is within h, the barrier has no force: steps run as
                     // without contact, limited so that none comes within h (a free run);

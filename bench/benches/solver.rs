@@ -494,7 +494,9 @@ fn import_and_mesh(c: &mut Criterion) {
 /// Contact's cost: the explicit step with and without contact at the app's 625 and 4,225
 /// nodes (Miura-ori at 100 %, all threads; each solver folded 2,000 steps from flat first,
 /// and every iteration the same 100 steps from that state, restored by `write_state`, so
-/// that each sample times the same work), and the broad
+/// that each sample times the same work); the same from a Miura-ori folded flat (169 and
+/// 625 nodes, its layers within the thickness of each other: the implicit solver with
+/// contact folds it first), with the narrowing margin and with the full one; and the broad
 /// phase (`Contact::pairs` at the thickness, on the flat sheet of a Miura-ori, at the default
 /// thickness and at one proportional to the mesh spacing) against the number of triangles up
 /// to `CONTACT_MAX_TRIANGLES` (default 1,000,000).
@@ -515,6 +517,44 @@ fn contact(c: &mut Criterion) {
             g.throughput(Throughput::Elements(nodes as u64 * 100));
             let id = format!("{}/{nodes}", if on { "with" } else { "without" });
             g.bench_function(id, |b| {
+                b.iter(|| {
+                    s.write_state(&start).unwrap();
+                    s.step(100).unwrap()
+                })
+            });
+        }
+    }
+    g.finish();
+    // The same on a sheet folded flat: the exact Miura-ori folding flat (γ = 90°), folded to
+    // 100 % by the implicit solver with contact, its layers stacked within the thickness of
+    // each other, so that every step with contact takes the barrier's forces and limits.
+    let mut g = c.benchmark_group("contact/explicit_step_flat");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    for nodes in [169, 625] {
+        let k = ((nodes as f64).sqrt().round() as usize) - 1;
+        let pattern = miura(k, k, 1.0, 1.0, 60f64.to_radians(), 90f64.to_radians());
+        let model = model_of(&pattern.pattern);
+        let mut flat = ImplicitSolver::new(
+            model.clone(),
+            Params::DEFAULT,
+            ImplicitOptions::DEFAULT.with_contact(Some(ContactOptions::DEFAULT)),
+        )
+        .unwrap();
+        assert!(flat.solve().unwrap().converged);
+        let start = flat.read_state().unwrap();
+        for (id, on, full) in [
+            ("without", false, false),
+            ("with", true, false),
+            ("with_full_margin", true, true),
+        ] {
+            let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
+                .unwrap()
+                .with_contact(on.then_some(ContactOptions::DEFAULT))
+                .with_full_contact_margin(full);
+            g.throughput(Throughput::Elements(nodes as u64 * 100));
+            g.bench_function(format!("{id}/{nodes}"), |b| {
                 b.iter(|| {
                     s.write_state(&start).unwrap();
                     s.step(100).unwrap()

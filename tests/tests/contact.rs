@@ -318,6 +318,63 @@ fn free_runs_are_the_contact_free_dynamics_bit_for_bit() {
     );
 }
 
+/// The CPU solver's narrowing search margin on a sheet folded flat: `miura-ori.svg` folded
+/// to 100 % by the implicit solver with contact (its layers stacked within the thickness of
+/// each other), then 1,000 explicit steps from that state with the margin narrowing (the
+/// default) and with the full one. The narrowed margin lists at most half as many pairs (a
+/// quarter when this was written: its reach fell from `h` plus the full margin, `7.4 h`, to
+/// `2.2 h`); every state looked at has no crossing pair and every pair at least `h/2`
+/// apart; and the two runs stay within `h/10` of each other (the same bits when this was
+/// written: they can differ only where a node's limit comes from a pair that one list has
+/// and the other not, or where the narrowed step cap clips a step).
+#[test]
+fn a_narrowed_margin_lists_fewer_pairs_on_a_flat_stack() {
+    use bar_hinge::CpuSolver;
+    let name = "Tessellations/miura-ori.svg";
+    let h = ContactOptions::DEFAULT_THICKNESS;
+    let (_, mesh) = load(&patterns().join("origami-simulator").join(name));
+    let model = Model::new(&mesh, &ModelOptions::default()).unwrap();
+    let (mut flat, _) = fold(&model, Some(ContactOptions::DEFAULT));
+    assert!(flat.solve().unwrap().converged);
+    let start = flat.read_state().unwrap();
+    let x = |s: &CpuSolver| -> Vec<[f64; 3]> {
+        s.state()
+            .pos
+            .iter()
+            .map(|p| p.as_dvec3().to_array())
+            .collect()
+    };
+    let run = |full: bool| {
+        let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
+            .unwrap()
+            .with_contact(Some(ContactOptions::DEFAULT))
+            .with_full_contact_margin(full);
+        s.write_state(&start).unwrap();
+        let mut listed = 0;
+        check_contact_run(name, &model, &x(&s), 10, || {
+            s.step(100).unwrap();
+            listed += s.contact().unwrap().pairs().len();
+            x(&s)
+        });
+        (x(&s), listed, s.contact().unwrap().search_reach())
+    };
+    let (narrow, full) = (run(false), run(true));
+    assert!(
+        2 * narrow.1 <= full.1,
+        "{} pairs against {}",
+        narrow.1,
+        full.1
+    );
+    assert!(narrow.2 < full.2, "reach {} against {}", narrow.2, full.2);
+    let apart = narrow
+        .0
+        .iter()
+        .zip(&full.0)
+        .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    assert!(apart <= 0.1 * h, "the runs are {apart} apart");
+}
+
 /// The explicit solver with contact gives the same bits on any number of threads: the pairs
 /// are measured and their gradients taken in parallel, but forces are summed in the pairs'
 /// order (the Miura-ori folding flat at 100 %, with pairs within the thickness: the

@@ -20,7 +20,13 @@
 //! of the positions where they were last found; no node moves by more than an eighth of the
 //! margin in a step or a run ([`STEP`]), and they are found again once some node has
 //! drifted by three eighths ([`REFRESH`]), so a pair that is not listed is always farther
-//! apart than `h` (and cannot cross). Between searches a listed pair is measured again only
+//! apart than `h` (and cannot cross). The CPU solver narrows the margin while its nodes
+//! move slowly: at each search to [`NARROW_PER_STEP`] times the largest step a node made
+//! (or would have made but for the step cap) since the last, at least [`NARROW_MARGIN`] `h`,
+//! and back to the full margin after a free run or a step the narrowed cap clipped. A
+//! sheet folded flat, whose stacked layers all lie within `h` plus the full margin of each
+//! other, then lists a quarter to a half as many pairs; the argument above holds for any
+//! margin ([`crate::CpuSolver::with_full_contact_margin`] keeps the full one). Between searches a listed pair is measured again only
 //! when its distance when it was last measured, less twice the largest displacement of its
 //! four nodes since then, no longer keeps it beyond `h` (a pair's distance falls by at most
 //! the largest displacement of each side's nodes): a settled flat fold, whose layers jitter
@@ -64,6 +70,18 @@ pub const MARGIN: f64 = 4.0;
 /// sheet), and the pairs are searched no more often than at that default.
 pub const MIN_MARGIN: f64 = 0.016;
 
+/// The narrowest search margin of a solver that narrows it (the module doc), in
+/// thicknesses.
+pub const NARROW_MARGIN: f64 = 1.0;
+
+/// How many times the largest step since the last search a narrowed margin is (the module
+/// doc): the step cap ([`STEP`] margins) is then half as much again as that step.
+pub const NARROW_PER_STEP: f64 = 12.0;
+
+/// Steps with contact after a search at which a narrowing solver searches again early, when
+/// the steps since allow a margin under half the present one (the module doc).
+pub const NARROW_AFTER: u32 = 50;
+
 /// The drift (in margins) after which the pairs are found again.
 pub const REFRESH: f64 = 0.375;
 
@@ -93,6 +111,27 @@ pub struct ExplicitContact {
     /// model it steps on one thread, where handing the work to a pool thread and waiting
     /// for it (tens of µs a call) costs more than the work.
     pub(crate) inline: bool,
+    /// Whether the margin narrows while the nodes move slowly (set by the CPU solver; the
+    /// GPU solver keeps the full margin, whose caps its kernels take once). At each search
+    /// the margin is [`NARROW_PER_STEP`] times the largest displacement a node made in one
+    /// step since the last search, or would have made but for the step cap, between
+    /// [`NARROW_MARGIN`] thicknesses and the full margin ([`MARGIN`] `h`, at least
+    /// [`MIN_MARGIN`]); it is the full one at the first search and after a free run or a
+    /// step the cap clipped (which search again at once). After [`NARROW_AFTER`] steps
+    /// whose largest allows a margin under half the present one, the pairs are found again
+    /// early. A folded flat stack then lists the layers within about `2 h` of each other
+    /// instead of `7 h`; the argument that no unlisted pair comes within `h` is the same
+    /// for any margin.
+    pub(crate) adaptive: bool,
+    /// The margin of the last search (model units; 0 before the first).
+    width: f64,
+    /// The largest displacement of a node in one step since the last search, or what it
+    /// would have been without the step cap.
+    peak: f64,
+    /// Whether the next search takes the full margin (after a free run or a clipped step).
+    wide: bool,
+    /// Steps with contact since the last search.
+    since: u32,
 }
 
 impl ExplicitContact {
@@ -107,12 +146,36 @@ impl ExplicitContact {
             searches: 0,
             free_runs: 0,
             inline: false,
+            adaptive: false,
+            width: 0.0,
+            peak: 0.0,
+            wide: false,
+            since: 0,
         }
     }
 
-    /// The search margin: [`MARGIN`] thicknesses, at least [`MIN_MARGIN`].
-    fn margin(&self) -> f64 {
+    /// The full search margin: [`MARGIN`] thicknesses, at least [`MIN_MARGIN`].
+    fn full_margin(&self) -> f64 {
         (MARGIN * self.contact.barrier.thickness).max(MIN_MARGIN)
+    }
+
+    /// The search margin: the full one, or that of the last search where it narrows
+    /// ([`Self::adaptive`]).
+    fn margin(&self) -> f64 {
+        if self.width > 0.0 {
+            self.width
+        } else {
+            self.full_margin()
+        }
+    }
+
+    /// The margin for a search now ([`Self::adaptive`]).
+    fn next_margin(&self) -> f64 {
+        let full = self.full_margin();
+        if !self.adaptive || self.wide || self.anchor.is_empty() {
+            return full;
+        }
+        (NARROW_PER_STEP * self.peak).clamp(NARROW_MARGIN * self.contact.barrier.thickness, full)
     }
 
     /// The pairs listed now.
@@ -187,9 +250,20 @@ impl ExplicitContact {
     fn refresh(&mut self, x: &[[f64; 3]], x0: &[Vec3]) -> Option<f64> {
         let limit = REFRESH * self.margin();
         let drift = self.drift_of(x);
-        if drift <= limit {
+        // A narrowing solver searches again early when the margin could change: back to
+        // the full one as soon as it is needed, down to a narrower one once the steps have
+        // stayed small for a while.
+        let early = self.adaptive
+            && !self.anchor.is_empty()
+            && ((self.wide && self.width < self.full_margin())
+                || (self.since >= NARROW_AFTER && self.next_margin() < 0.5 * self.width));
+        if drift <= limit && !early {
             return Some(drift);
         }
+        self.width = self.next_margin();
+        self.peak = 0.0;
+        self.wide = false;
+        self.since = 0;
         self.pairs = self
             .contact
             .pairs_in(x, None, self.search_reach(), !self.inline);
@@ -307,6 +381,9 @@ impl ExplicitContact {
             }
         }
         self.free_runs += 1;
+        // A free run's steps are not looked at one by one: the next search takes the full
+        // margin.
+        self.wide = true;
         Ok(cap)
     }
 
@@ -346,7 +423,9 @@ impl ExplicitContact {
         self.refresh(&x, x0);
         let core = self.contact.barrier.core();
         let mut f = vec![[0.0; 3]; x.len()];
-        let mut cap = vec![STEP * self.margin(); x.len()];
+        // Each node's limit from its pairs; the step cap on top of that.
+        let step_cap = STEP * self.margin();
+        let mut cap = vec![f64::INFINITY; x.len()];
         let (bound, grads) = match measured {
             Some(m) => {
                 // The same positions as the measure's refresh: no search can be due.
@@ -383,9 +462,14 @@ impl ExplicitContact {
             let start = x0[i].as_dvec3();
             let mut d = pos[i].as_dvec3() - start + fi * dt * dt;
             let len = d.length();
-            if len > cap[i] {
+            self.peak = self.peak.max(len.min(cap[i]));
+            if len > step_cap && cap[i] > step_cap {
+                self.wide = true;
+            }
+            let limit = cap[i].min(step_cap);
+            if len > limit {
                 let wanted = v;
-                d *= cap[i] / len;
+                d *= limit / len;
                 v = d / dt;
                 lost += (v - wanted).as_vec3().as_dvec3();
                 self.limited += 1;
@@ -396,6 +480,7 @@ impl ExplicitContact {
         if self.limited > 0 {
             give_back_momentum(lost, pos, vel, fixed, dt as f32);
         }
+        self.since = self.since.saturating_add(1);
     }
 }
 
