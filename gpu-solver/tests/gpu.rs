@@ -744,9 +744,11 @@ fn gpu_pair_search_lists_the_cpu_pairs() {
     ] {
         let o = Some(ContactOptions::DEFAULT.with_thickness(h));
         let m = model(name);
+        // With the GPU solver's full margin, whose reach the lists below are compared at.
         let mut fold = CpuSolver::new(m.clone(), Params::DEFAULT)
             .unwrap()
-            .with_contact(o);
+            .with_contact(o)
+            .with_full_contact_margin(true);
         fold.step(steps).unwrap();
         let state = fold.state().clone();
         let mut gpu = GpuSolver::new(&ctx.device, &ctx.queue, m.clone(), Params::DEFAULT)

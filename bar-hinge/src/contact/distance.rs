@@ -130,9 +130,30 @@ fn point_segment(x: &[[f64; 3]; 4], p: usize, a: usize, b: usize) -> (Closest, f
     (kind, squared_f64(kind, x))
 }
 
+/// [`squared`] on `f64`, on plain arrays: the same operations in the same order (so the same
+/// bits), without the generic vectors' conversions, in the pair measures' inner loop.
 fn squared_f64(kind: Closest, x: &[[f64; 3]; 4]) -> f64 {
-    let v = x.map(V3::<f64>::of);
-    squared(kind, &v)
+    match kind {
+        Closest::PointPoint(i, j) => {
+            let r = sub(x[i], x[j]);
+            dot(r, r)
+        }
+        Closest::PointLine(p, a, b) => {
+            let e = sub(x[b], x[a]);
+            let c = cross(sub(x[a], x[p]), sub(x[b], x[p]));
+            dot(c, c) / dot(e, e)
+        }
+        Closest::PointPlane => {
+            let n = cross(sub(x[2], x[1]), sub(x[3], x[1]));
+            let s = dot(sub(x[0], x[1]), n);
+            s * s / dot(n, n)
+        }
+        Closest::LineLine => {
+            let n = cross(sub(x[1], x[0]), sub(x[3], x[2]));
+            let s = dot(sub(x[2], x[0]), n);
+            s * s / dot(n, n)
+        }
+    }
 }
 
 fn nearest(options: impl IntoIterator<Item = (Closest, f64)>) -> (Closest, f64) {
@@ -206,6 +227,29 @@ mod tests {
     use super::*;
     use crate::contact::jet::VARS;
     use crate::test_rng::Rng;
+
+    /// The plain-array `f64` formulas are the generic ones to the bit, for every feature
+    /// pair, on random nodes (the pair measures use the first, the jets the second).
+    #[test]
+    fn the_f64_formulas_are_the_generic_ones_bit_for_bit() {
+        let mut rng = Rng(7);
+        for _ in 0..500 {
+            let x: [[f64; 3]; 4] =
+                std::array::from_fn(|_| std::array::from_fn(|_| rng.unit() - 0.5));
+            let v = x.map(V3::<f64>::of);
+            for kind in [
+                Closest::PointPoint(0, 2),
+                Closest::PointPoint(3, 1),
+                Closest::PointLine(0, 1, 2),
+                Closest::PointLine(2, 3, 0),
+                Closest::PointPlane,
+                Closest::LineLine,
+            ] {
+                let (a, b) = (squared_f64(kind, &x), squared(kind, &v));
+                assert_eq!(a.to_bits(), b.to_bits(), "{kind:?}: {a} against {b}");
+            }
+        }
+    }
 
     /// The distance from a point to a triangle, by sampling the triangle densely: an
     /// independent upper bound that the exact distance must meet within the sampling step.

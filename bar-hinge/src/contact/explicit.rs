@@ -26,11 +26,13 @@
 //! and back to the full margin after a free run or a step the narrowed cap clipped. A
 //! sheet folded flat, whose stacked layers all lie within `h` plus the full margin of each
 //! other, then lists a quarter to a half as many pairs; the argument above holds for any
-//! margin ([`crate::CpuSolver::with_full_contact_margin`] keeps the full one). Between searches a listed pair is measured again only
-//! when its distance when it was last measured, less twice the largest displacement of its
-//! four nodes since then, no longer keeps it beyond `h` (a pair's distance falls by at most
-//! the largest displacement of each side's nodes): a settled flat fold, whose layers jitter
-//! in place, re-measures only its pairs near `h` and those of the nodes that really move.
+//! margin ([`crate::CpuSolver::with_full_contact_margin`] keeps the full one).
+//!
+//! Between searches a listed pair is measured again only when its distance when it was last
+//! measured, less twice the largest displacement of its four nodes since then, no longer
+//! keeps it beyond `h` (a pair's distance falls by at most the largest displacement of each
+//! side's nodes): a settled flat fold, whose layers jitter in place, re-measures only its
+//! pairs near `h` and those of the nodes that really move.
 //! The pairs are measured, and their barrier gradients taken, in parallel on the solver's
 //! pool (all on the calling thread for a model the CPU solver steps on one thread, where
 //! handing the work to the pool costs more than the work); forces are summed in the pairs'
@@ -97,8 +99,13 @@ pub struct ExplicitContact {
     /// The contact model.
     pub contact: Contact,
     pairs: Vec<Pair>,
-    /// Each pair's distance when it was last measured, and its nodes' positions then.
-    measured: Vec<(f64, [Vec3; 4])>,
+    /// Each listed pair's nodes (those of [`Self::pairs`], beside the two lists below for
+    /// the bounds' loop).
+    nodes: Vec<[u32; 4]>,
+    /// Each pair's distance when it was last measured.
+    dist: Vec<f64>,
+    /// Each pair's nodes' positions then.
+    at: Vec<[Vec3; 4]>,
     anchor: Vec<[f64; 3]>,
     /// Nodes whose displacement the last step limited.
     pub limited: usize,
@@ -140,7 +147,9 @@ impl ExplicitContact {
         ExplicitContact {
             contact,
             pairs: Vec::new(),
-            measured: Vec::new(),
+            nodes: Vec::new(),
+            dist: Vec::new(),
+            at: Vec::new(),
             anchor: Vec::new(),
             limited: 0,
             searches: 0,
@@ -200,6 +209,15 @@ impl ExplicitContact {
     /// before the first search).
     pub fn anchor(&self) -> &[[f64; 3]] {
         &self.anchor
+    }
+
+    /// How far beyond `h` (in a free run) or beyond the core (in a step with contact) a
+    /// pair's distance bound must be for its limit on its nodes, 0.45 of that gap, to lie
+    /// above the step cap ([`Self::step_cap`]), which every node's limit is under anyway:
+    /// the pairs farther are passed over. The relative slack is far above the rounding of
+    /// the products, so that passing them over changes no limit by a bit.
+    fn past_cap(&self) -> f64 {
+        self.step_cap() / 0.45 * (1.0 + 1e-9)
     }
 
     /// The most a node moves in one step: [`STEP`] margins.
@@ -267,13 +285,16 @@ impl ExplicitContact {
         self.pairs = self
             .contact
             .pairs_in(x, None, self.search_reach(), !self.inline);
-        self.measured = self
+        self.nodes = self.pairs.iter().map(|p| p.nodes).collect();
+        self.dist = self
             .pairs
             .iter()
-            .map(|p| {
-                let d = barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize]));
-                (d.sqrt(), p.nodes.map(|i| x0[i as usize]))
-            })
+            .map(|p| barrier::pair_squared_distance(p.kind, &p.nodes.map(|i| x[i as usize])).sqrt())
+            .collect();
+        self.at = self
+            .nodes
+            .iter()
+            .map(|n| n.map(|i| x0[i as usize]))
             .collect();
         self.anchor = x.to_vec();
         self.searches += 1;
@@ -294,39 +315,37 @@ impl ExplicitContact {
         let b = self.contact.barrier;
         let h = b.thickness;
         let mut bound = vec![0.0; self.pairs.len()];
-        let work =
-            |c: usize, pairs: &[Pair], measured: &mut [(f64, [Vec3; 4])], bound: &mut [f64]| {
-                let mut grads = Vec::new();
-                let all = pairs.iter().zip(measured.iter_mut().zip(bound));
-                for (k, (p, (m, bd))) in all.enumerate() {
-                    let moved = (0..4)
-                        .map(|a| {
-                            let (q, r) = (x[p.nodes[a] as usize], m.1[a].as_dvec3());
-                            (q[0] - r.x).powi(2) + (q[1] - r.y).powi(2) + (q[2] - r.z).powi(2)
-                        })
-                        .fold(0.0, f64::max);
-                    let lower = m.0 - 2.0 * moved.sqrt();
-                    if lower >= h {
-                        *bd = lower;
-                        continue;
-                    }
-                    let y = p.nodes.map(|i| x[i as usize]);
-                    let (feature, s) = barrier::closest(p.kind, &y);
-                    let d = s.sqrt();
-                    *m = (d, p.nodes.map(|i| x0[i as usize]));
-                    *bd = d;
-                    if gradients && d < h {
-                        grads.push((c * CHUNK + k, gradient_at(p, &y, &b, feature, s)));
-                    }
+        // Two passes a chunk: every pair's bound in a tight loop, then the few it lets
+        // within `h` measured again.
+        let work = |c: usize,
+                    (pairs, nodes): (&[Pair], &[[u32; 4]]),
+                    (dist, at): (&mut [f64], &mut [[Vec3; 4]]),
+                    bound: &mut [f64]| {
+            lower_bounds(x, nodes, dist, at, bound);
+            let mut grads = Vec::new();
+            for k in 0..pairs.len() {
+                if bound[k] >= h {
+                    continue;
                 }
-                grads
-            };
+                let p = &pairs[k];
+                let y = p.nodes.map(|i| x[i as usize]);
+                let (feature, s) = barrier::closest(p.kind, &y);
+                let d = s.sqrt();
+                (dist[k], at[k]) = (d, p.nodes.map(|i| x0[i as usize]));
+                bound[k] = d;
+                if gradients && d < h {
+                    grads.push((c * CHUNK + k, gradient_at(p, &y, &b, feature, s)));
+                }
+            }
+            grads
+        };
         // In parallel on the calling pool, or all on this thread ([`Self::inline`]): the
         // same gradients, in the same order, either way.
         let grads: Vec<Vec<(usize, Gradient)>> = if self.inline || self.pairs.len() <= CHUNK {
             self.pairs
                 .chunks(CHUNK)
-                .zip(self.measured.chunks_mut(CHUNK))
+                .zip(self.nodes.chunks(CHUNK))
+                .zip(self.dist.chunks_mut(CHUNK).zip(self.at.chunks_mut(CHUNK)))
                 .zip(bound.chunks_mut(CHUNK))
                 .enumerate()
                 .map(|(c, ((p, m), b))| work(c, p, m, b))
@@ -334,7 +353,12 @@ impl ExplicitContact {
         } else {
             self.pairs
                 .par_chunks(CHUNK)
-                .zip(self.measured.par_chunks_mut(CHUNK))
+                .zip(self.nodes.par_chunks(CHUNK))
+                .zip(
+                    self.dist
+                        .par_chunks_mut(CHUNK)
+                        .zip(self.at.par_chunks_mut(CHUNK)),
+                )
                 .zip(bound.par_chunks_mut(CHUNK))
                 .enumerate()
                 .map(|(c, ((p, m), b))| work(c, p, m, b))
@@ -370,8 +394,12 @@ impl ExplicitContact {
         if bound.iter().any(|&d| d < h) {
             return Err(Measured { bound, grads });
         }
-        for (p, &d) in self.pairs.iter().zip(&bound) {
-            for &n in &p.nodes {
+        let far = h + self.past_cap();
+        for (n, &d) in self.nodes.iter().zip(&bound) {
+            if d >= far {
+                continue;
+            }
+            for &n in n {
                 cap[n as usize] = cap[n as usize].min(0.45 * (d - h));
             }
         }
@@ -434,9 +462,15 @@ impl ExplicitContact {
             }
             None => self.bounds(&x, x0, true),
         };
-        for (p, &d) in self.pairs.iter().zip(&bound) {
+        // (A pair farther than `far` could only lower a node's limit to somewhere above the
+        // step cap, which the limit is under anyway.)
+        let far = core + self.past_cap();
+        for (n, &d) in self.nodes.iter().zip(&bound) {
+            if d >= far {
+                continue;
+            }
             let gap = (d - core).max(0.0);
-            for &n in &p.nodes {
+            for &n in n {
                 cap[n as usize] = cap[n as usize].min(0.45 * gap);
             }
         }
@@ -515,6 +549,28 @@ pub fn give_back_momentum(
 
 /// A pair's barrier gradient: one vector per node.
 type Gradient = [[f64; 3]; 4];
+
+/// Each pair's lower bound on its distance at `x`: its distance `dist` when it was last
+/// measured, less twice the largest displacement of its `nodes` from where they were then
+/// (`at`).
+#[inline(never)]
+fn lower_bounds(
+    x: &[[f64; 3]],
+    nodes: &[[u32; 4]],
+    dist: &[f64],
+    at: &[[Vec3; 4]],
+    bound: &mut [f64],
+) {
+    for (((n, &d), r), bd) in nodes.iter().zip(dist).zip(at).zip(bound) {
+        let mut moved = 0.0f64;
+        for a in 0..4 {
+            let (q, r) = (x[n[a] as usize], r[a]);
+            let (dx, dy, dz) = (q[0] - r.x as f64, q[1] - r.y as f64, q[2] - r.z as f64);
+            moved = moved.max(dx * dx + dy * dy + dz * dz);
+        }
+        *bd = d - 2.0 * moved.sqrt();
+    }
+}
 
 /// The listed pairs' bounds at some positions, and the gradients of those within `h`
 /// ([`ExplicitContact::free_run_or_measured`]).
