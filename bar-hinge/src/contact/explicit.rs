@@ -23,10 +23,12 @@
 //! apart than `h` (and cannot cross). The CPU solver narrows the margin while its nodes
 //! move slowly: at each search to [`NARROW_PER_STEP`] times the largest step a node made
 //! (or would have made but for the step cap) since the last, at least [`NARROW_MARGIN`] `h`,
-//! and back to the full margin after a free run or a step the narrowed cap clipped. A
-//! sheet folded flat, whose stacked layers all lie within `h` plus the full margin of each
-//! other, then lists a quarter to a half as many pairs; the argument above holds for any
-//! margin ([`crate::CpuSolver::with_full_contact_margin`] keeps the full one).
+//! once the list holds [`NARROW_FROM`] pairs per node.
+//! The narrowed cap never clips a motion: a free run, or a step it would clip, finds the
+//! pairs again in the full margin first and goes on with that. A sheet folded flat, whose
+//! stacked layers all lie within `h` plus the full margin of each other, then lists a
+//! quarter to a half as many pairs; the argument above holds for any margin
+//! ([`crate::CpuSolver::with_full_contact_margin`] keeps the full one).
 //!
 //! Between searches a listed pair is measured again only when its distance when it was last
 //! measured, less twice the largest displacement of its four nodes since then, no longer
@@ -80,6 +82,11 @@ pub const NARROW_MARGIN: f64 = 1.0;
 /// doc): the step cap ([`STEP`] margins) is then half as much again as that step.
 pub const NARROW_PER_STEP: f64 = 12.0;
 
+/// The listed pairs per node from which a narrowing solver narrows its margin (the module
+/// doc): a sparser list costs little to bound, and a narrower margin would only search
+/// more often.
+pub const NARROW_FROM: usize = 16;
+
 /// Steps with contact after a search at which a narrowing solver searches again early, when
 /// the steps since allow a margin under half the present one (the module doc).
 pub const NARROW_AFTER: u32 = 50;
@@ -123,10 +130,11 @@ pub struct ExplicitContact {
     /// the margin is [`NARROW_PER_STEP`] times the largest displacement a node made in one
     /// step since the last search, or would have made but for the step cap, between
     /// [`NARROW_MARGIN`] thicknesses and the full margin ([`MARGIN`] `h`, at least
-    /// [`MIN_MARGIN`]); it is the full one at the first search and after a free run or a
-    /// step the cap clipped (which search again at once). After [`NARROW_AFTER`] steps
-    /// whose largest allows a margin under half the present one, the pairs are found again
-    /// early. A folded flat stack then lists the layers within about `2 h` of each other
+    /// [`MIN_MARGIN`]); it is the full one at the first search, for a free run and for a
+    /// step the narrowed cap would clip (each searches again at once, in the full margin,
+    /// so that the narrowing never clips a motion), and at the search after either. After
+    /// [`NARROW_AFTER`] steps whose largest allows a margin under half the present one, the
+    /// pairs are found again early. A folded flat stack then lists the layers within about `2 h` of each other
     /// instead of `7 h`; the argument that no unlisted pair comes within `h` is the same
     /// for any margin.
     pub(crate) adaptive: bool,
@@ -135,10 +143,13 @@ pub struct ExplicitContact {
     /// The largest displacement of a node in one step since the last search, or what it
     /// would have been without the step cap.
     peak: f64,
-    /// Whether the next search takes the full margin (after a free run or a clipped step).
+    /// Whether the next search takes the full margin (for or after a free run, or a step
+    /// the cap clips or the narrowed cap would).
     wide: bool,
     /// Steps with contact since the last search.
     since: u32,
+    /// Whether the last search in the full margin listed [`NARROW_FROM`] pairs per node.
+    dense: bool,
 }
 
 impl ExplicitContact {
@@ -160,6 +171,7 @@ impl ExplicitContact {
             peak: 0.0,
             wide: false,
             since: 0,
+            dense: false,
         }
     }
 
@@ -178,10 +190,15 @@ impl ExplicitContact {
         }
     }
 
+    /// Whether the margin is narrowed now ([`Self::adaptive`]).
+    fn narrowed(&self) -> bool {
+        self.adaptive && self.width < self.full_margin()
+    }
+
     /// The margin for a search now ([`Self::adaptive`]).
     fn next_margin(&self) -> f64 {
         let full = self.full_margin();
-        if !self.adaptive || self.wide || self.anchor.is_empty() {
+        if !self.adaptive || self.wide || self.anchor.is_empty() || !self.dense {
             return full;
         }
         (NARROW_PER_STEP * self.peak).clamp(NARROW_MARGIN * self.contact.barrier.thickness, full)
@@ -297,6 +314,9 @@ impl ExplicitContact {
             .map(|n| n.map(|i| x0[i as usize]))
             .collect();
         self.anchor = x.to_vec();
+        if self.width >= self.full_margin() {
+            self.dense = self.pairs.len() >= NARROW_FROM * x.len();
+        }
         self.searches += 1;
         None
     }
@@ -386,14 +406,23 @@ impl ExplicitContact {
         fixed: &[bool],
     ) -> Result<Vec<f64>, Measured> {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
-        self.refresh(&x, x0);
         let h = self.contact.barrier.thickness;
+        let bound = loop {
+            self.refresh(&x, x0);
+            // With the gradients of the pairs within h (there are none in a free run).
+            let (bound, grads) = self.bounds(&x, x0, true);
+            if bound.iter().any(|&d| d < h) {
+                return Err(Measured { bound, grads });
+            }
+            // A free run takes the full margin: its steps are not looked at one by one,
+            // and a narrowed cap would hold back a sheet that starts to move.
+            if self.narrowed() {
+                self.wide = true;
+                continue;
+            }
+            break bound;
+        };
         let mut cap = vec![STEP * self.margin(); x.len()];
-        // With the gradients of the pairs within h (there are none in a free run).
-        let (bound, grads) = self.bounds(&x, x0, true);
-        if bound.iter().any(|&d| d < h) {
-            return Err(Measured { bound, grads });
-        }
         let far = h + self.past_cap();
         for (n, &d) in self.nodes.iter().zip(&bound) {
             if d >= far {
@@ -409,8 +438,7 @@ impl ExplicitContact {
             }
         }
         self.free_runs += 1;
-        // A free run's steps are not looked at one by one: the next search takes the full
-        // margin.
+        // And the next search too.
         self.wide = true;
         Ok(cap)
     }
@@ -447,41 +475,57 @@ impl ExplicitContact {
         dt: f32,
     ) {
         let x: Vec<[f64; 3]> = x0.iter().map(|p| p.as_dvec3().to_array()).collect();
-        let searched = self.searches;
-        self.refresh(&x, x0);
         let core = self.contact.barrier.core();
-        let mut f = vec![[0.0; 3]; x.len()];
-        // Each node's limit from its pairs; the step cap on top of that.
-        let step_cap = STEP * self.margin();
-        let mut cap = vec![f64::INFINITY; x.len()];
-        let (bound, grads) = match measured {
-            Some(m) => {
-                // The same positions as the measure's refresh: no search can be due.
-                debug_assert_eq!(self.searches, searched);
-                (m.bound, m.grads)
-            }
-            None => self.bounds(&x, x0, true),
-        };
-        // (A pair farther than `far` could only lower a node's limit to somewhere above the
-        // step cap, which the limit is under anyway.)
-        let far = core + self.past_cap();
-        for (n, &d) in self.nodes.iter().zip(&bound) {
-            if d >= far {
-                continue;
-            }
-            let gap = (d - core).max(0.0);
-            for &n in n {
-                cap[n as usize] = cap[n as usize].min(0.45 * gap);
-            }
-        }
-        for (k, g) in grads {
-            for (a, &n) in self.pairs[k].nodes.iter().enumerate() {
-                for c in 0..3 {
-                    f[n as usize][c] -= g[a][c];
+        let dt = dt as f64;
+        let mut measured = measured;
+        let (f, cap, step_cap) = loop {
+            let searched = self.searches;
+            self.refresh(&x, x0);
+            let mut f = vec![[0.0; 3]; x.len()];
+            // Each node's limit from its pairs; the step cap on top of that.
+            let step_cap = STEP * self.margin();
+            let mut cap = vec![f64::INFINITY; x.len()];
+            let (bound, grads) = match measured.take() {
+                Some(m) => {
+                    // The same positions as the measure's refresh: no search can be due.
+                    debug_assert_eq!(self.searches, searched);
+                    (m.bound, m.grads)
+                }
+                None => self.bounds(&x, x0, true),
+            };
+            // (A pair farther than `far` could only lower a node's limit to somewhere above
+            // the step cap, which the limit is under anyway.)
+            let far = core + self.past_cap();
+            for (n, &d) in self.nodes.iter().zip(&bound) {
+                if d >= far {
+                    continue;
+                }
+                let gap = (d - core).max(0.0);
+                for &n in n {
+                    cap[n as usize] = cap[n as usize].min(0.45 * gap);
                 }
             }
-        }
-        let dt = dt as f64;
+            for (k, g) in grads {
+                for (a, &n) in self.pairs[k].nodes.iter().enumerate() {
+                    for c in 0..3 {
+                        f[n as usize][c] -= g[a][c];
+                    }
+                }
+            }
+            // A narrowed step cap never clips a step: where it would, the pairs are found
+            // again in the full margin and the step is limited as with that.
+            if self.narrowed()
+                && (0..x.len()).any(|i| {
+                    let d =
+                        pos[i].as_dvec3() - x0[i].as_dvec3() + glam::DVec3::from(f[i]) * dt * dt;
+                    !fixed[i] && d.length() > step_cap && cap[i] > step_cap
+                })
+            {
+                self.wide = true;
+                continue;
+            }
+            break (f, cap, step_cap);
+        };
         self.limited = 0;
         // The velocity the limits take, summed in node order (each node's rounded to f32,
         // as a free run records its own).
