@@ -33,6 +33,11 @@ fn brute_force_crossings(x: &[[f64; 3]], faces: &[[u32; 3]], tol: f64) -> usize 
     n
 }
 
+/// A state's positions in `f64` (model order), as the contact functions take them.
+fn positions(s: &bar_hinge::State) -> Vec<[f64; 3]> {
+    s.pos.iter().map(|p| p.as_dvec3().to_array()).collect()
+}
+
 /// The tolerance of the crossing count: 1e-9 model radii (f64 states; a real crossing is
 /// of the order of the thickness, 4e-3).
 const TOL: f64 = 1e-9;
@@ -268,13 +273,7 @@ fn the_explicit_solver_folds_bases_without_crossings() {
         let mut free = CpuSolver::new(model.clone(), Params::DEFAULT).unwrap();
         free.until_converged(&Convergence::default()).unwrap();
         let free_rms = free.fold_angle_rms_error_deg().unwrap();
-        let x = |s: &CpuSolver| -> Vec<[f64; 3]> {
-            s.state()
-                .pos
-                .iter()
-                .map(|p| p.as_dvec3().to_array())
-                .collect()
-        };
+        let x = |s: &CpuSolver| positions(s.state());
         crossed_without += intersecting_pairs(&x(&free), &model.faces, 1e-6).len();
 
         let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
@@ -337,13 +336,7 @@ fn a_narrowed_margin_lists_fewer_pairs_on_a_flat_stack() {
     let (mut flat, _) = fold(&model, Some(ContactOptions::DEFAULT));
     assert!(flat.solve().unwrap().converged);
     let start = flat.read_state().unwrap();
-    let x = |s: &CpuSolver| -> Vec<[f64; 3]> {
-        s.state()
-            .pos
-            .iter()
-            .map(|p| p.as_dvec3().to_array())
-            .collect()
-    };
+    let x = |s: &CpuSolver| positions(s.state());
     let run = |full: bool| {
         let mut s = CpuSolver::new(model.clone(), Params::DEFAULT)
             .unwrap()
@@ -391,12 +384,7 @@ fn explicit_contact_is_the_same_on_any_thread_count() {
             .with_contact(Some(ContactOptions::DEFAULT));
         s.step(6000).unwrap();
         let c = s.contact().unwrap();
-        let x: Vec<[f64; 3]> = s
-            .state()
-            .pos
-            .iter()
-            .map(|p| p.as_dvec3().to_array())
-            .collect();
+        let x = positions(s.state());
         let within = c.contact.pairs(&x, None, c.contact.barrier.thickness).len();
         (s.state().pos.clone(), within, c.searches)
     };
@@ -444,12 +432,7 @@ fn explicit_runs_that_stagnate_settle_to_a_static_equilibrium() {
             settled.state.vel.iter().all(|v| *v == glam::Vec3::ZERO),
             "{name}"
         );
-        let x: Vec<[f64; 3]> = settled
-            .state
-            .pos
-            .iter()
-            .map(|p| p.as_dvec3().to_array())
-            .collect();
+        let x = positions(&settled.state);
         assert_eq!(
             intersecting_pairs(&x, &model.faces, 1e-6).len(),
             0,
