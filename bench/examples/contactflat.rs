@@ -111,7 +111,8 @@ fn main() {
                         all.sort_by(|a, b| b.partial_cmp(a).unwrap());
                         let c = s.contact().unwrap();
                         eprintln!(
-                            "last step: nodes over 1e-4: {}, over 1e-5: {}, top {:?}, limited {}, searches {}",
+                            "last step: nodes moved > 1e-4: {}, > 1e-5: {}, top {:?}, limited {}, \
+                             searches {}",
                             all.iter().filter(|&&d| d > 1e-4).count(),
                             all.iter().filter(|&&d| d > 1e-5).count(),
                             &all[..5],
@@ -122,7 +123,7 @@ fn main() {
                 }
                 worst.sort_by(|a, b| a.partial_cmp(b).unwrap());
                 eprintln!(
-                    "largest step displacement over 300 steps: median {:.2e}, 90% {:.2e}, max {:.2e}",
+                    "largest step over 300 steps: median {:.2e}, 90% {:.2e}, max {:.2e}",
                     worst[150], worst[270], worst[299]
                 );
             }

@@ -21,14 +21,14 @@
 //! margin in a step or a run ([`STEP`]), and they are found again once some node has
 //! drifted by three eighths ([`REFRESH`]), so a pair that is not listed is always farther
 //! apart than `h` (and cannot cross). The CPU solver narrows the margin while its nodes
-//! move slowly: at each search to [`NARROW_PER_STEP`] times the largest step a node made
-//! (or would have made but for the step cap) since the last, at least [`NARROW_MARGIN`] `h`,
-//! once the list holds [`NARROW_FROM`] pairs per node.
-//! The narrowed cap never clips a motion: a free run, or a step it would clip, finds the
-//! pairs again in the full margin first and goes on with that. A sheet folded flat, whose
-//! stacked layers all lie within `h` plus the full margin of each other, then lists a
-//! quarter to a half as many pairs; the argument above holds for any margin
-//! ([`crate::CpuSolver::with_full_contact_margin`] keeps the full one).
+//! move slowly, once the list holds [`NARROW_FROM`] pairs per node: at each search to
+//! [`NARROW_PER_STEP`] times the largest step a node made (or would have made but for the
+//! step cap) since the last, at least [`NARROW_MARGIN`] `h`. The narrowed cap never clips a
+//! motion: a free run, or a step it would clip, finds the pairs again in the full margin
+//! first and goes on with that. A sheet folded flat, whose stacked layers all lie within
+//! `h` plus the full margin of each other, then lists a quarter to a half as many pairs;
+//! the argument above holds for any margin ([`crate::CpuSolver::with_full_contact_margin`]
+//! keeps the full one).
 //!
 //! Between searches a listed pair is measured again only when its distance when it was last
 //! measured, less twice the largest displacement of its four nodes since then, no longer
@@ -130,13 +130,14 @@ pub struct ExplicitContact {
     /// the margin is [`NARROW_PER_STEP`] times the largest displacement a node made in one
     /// step since the last search, or would have made but for the step cap, between
     /// [`NARROW_MARGIN`] thicknesses and the full margin ([`MARGIN`] `h`, at least
-    /// [`MIN_MARGIN`]); it is the full one at the first search, for a free run and for a
-    /// step the narrowed cap would clip (each searches again at once, in the full margin,
-    /// so that the narrowing never clips a motion), and at the search after either. After
-    /// [`NARROW_AFTER`] steps whose largest allows a margin under half the present one, the
-    /// pairs are found again early. A folded flat stack then lists the layers within about `2 h` of each other
-    /// instead of `7 h`; the argument that no unlisted pair comes within `h` is the same
-    /// for any margin.
+    /// [`MIN_MARGIN`]); it is the full one at the first search, while the last search in
+    /// the full margin listed fewer than [`NARROW_FROM`] pairs per node, for a free run and
+    /// for a step the narrowed cap would clip (each searches again at once, in the full
+    /// margin, so that the narrowing never clips a motion), and at the search after either.
+    /// After [`NARROW_AFTER`] steps whose largest allows a margin under half the present
+    /// one, the pairs are found again early. A folded flat stack then lists the layers
+    /// within about `2 h` of each other instead of `7 h`; the argument that no unlisted
+    /// pair comes within `h` is the same for any margin.
     pub(crate) adaptive: bool,
     /// The margin of the last search (model units; 0 before the first).
     width: f64,
