@@ -96,18 +96,13 @@ fn main() {
                 for _ in 0..300 {
                     let a = s.state().pos.clone();
                     s.step(1).unwrap();
-                    let m = a
+                    let mut all: Vec<f32> = a
                         .iter()
                         .zip(&s.state().pos)
                         .map(|(p, q)| (*p - *q).length())
-                        .fold(0.0f32, f32::max);
-                    worst.push(m);
+                        .collect();
+                    worst.push(all.iter().copied().fold(0.0f32, f32::max));
                     if worst.len() == 300 {
-                        let mut all: Vec<f32> = a
-                            .iter()
-                            .zip(&s.state().pos)
-                            .map(|(p, q)| (*p - *q).length())
-                            .collect();
                         all.sort_by(|a, b| b.partial_cmp(a).unwrap());
                         let c = s.contact().unwrap();
                         eprintln!(

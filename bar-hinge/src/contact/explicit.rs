@@ -517,9 +517,8 @@ impl ExplicitContact {
             // again in the full margin and the step is limited as with that.
             if self.narrowed()
                 && (0..x.len()).any(|i| {
-                    let d =
-                        pos[i].as_dvec3() - x0[i].as_dvec3() + glam::DVec3::from(f[i]) * dt * dt;
-                    !fixed[i] && d.length() > step_cap && cap[i] > step_cap
+                    let len = wanted_step(x0[i], pos[i], f[i], dt).length();
+                    !fixed[i] && len > step_cap && cap[i] > step_cap
                 })
             {
                 self.wide = true;
@@ -536,10 +535,9 @@ impl ExplicitContact {
                 continue;
             }
             let mut v = vel[i].as_dvec3();
-            let fi = glam::DVec3::from(f[i]);
-            v += fi * dt;
+            v += glam::DVec3::from(f[i]) * dt;
             let start = x0[i].as_dvec3();
-            let mut d = pos[i].as_dvec3() - start + fi * dt * dt;
+            let mut d = wanted_step(x0[i], pos[i], f[i], dt);
             let len = d.length();
             self.peak = self.peak.max(len.min(cap[i]));
             if len > step_cap && cap[i] > step_cap {
@@ -561,6 +559,12 @@ impl ExplicitContact {
         }
         self.since = self.since.saturating_add(1);
     }
+}
+
+/// A node's displacement over the step from `x0` to `pos` with the barrier's force `f`
+/// added (`f Δt²`), before any limit.
+fn wanted_step(x0: Vec3, pos: Vec3, f: [f64; 3], dt: f64) -> glam::DVec3 {
+    pos.as_dvec3() - x0.as_dvec3() + glam::DVec3::from(f) * dt * dt
 }
 
 /// Gives the momentum that displacement limits took (`lost`: the nodes' velocity changes
